@@ -1,0 +1,81 @@
+//! Log schemas of redrock: the protobuf messages every tool reads and writes, the MCAP topic
+//! contract, and a typed writer and streaming reader built on the `mcap` crate.
+//!
+//! A run is one MCAP file. Each channel embeds the compiled `FileDescriptorSet` of
+//! `proto/redrock/v1/redrock.proto` (schema encoding `protobuf`), so any MCAP tool can decode
+//! it without this crate.
+//!
+//! ```
+//! use redrock_schemas::{topics, RunWriter, RunReader, TopicSet, Record, proto};
+//!
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("run.mcap");
+//! let mut writer = RunWriter::create(&path).unwrap();
+//! writer.write_run(&proto::RunInfo {
+//!     schema_version: Some(redrock_schemas::SCHEMA_VERSION),
+//!     ..Default::default()
+//! }).unwrap();
+//! writer.finish().unwrap();
+//!
+//! let mut reader = RunReader::open(&path, TopicSet::ALL).unwrap();
+//! let first = reader.next().unwrap().unwrap();
+//! assert!(matches!(first.record, Record::Run(_)));
+//! assert_eq!(first.topic(), topics::RUN);
+//! ```
+
+mod reader;
+mod writer;
+
+pub use reader::{LogMessage, ReadError, Record, RunReader, TopicSet, read_run_info};
+pub use writer::{RunWriter, WriteError, partial_path};
+
+/// Generated protobuf types of `redrock.v1`.
+#[allow(missing_docs, clippy::all, clippy::pedantic)]
+pub mod proto {
+    include!(concat!(env!("OUT_DIR"), "/redrock.v1.rs"));
+}
+
+/// The compiled `FileDescriptorSet` of the schema, embedded in every channel.
+pub const FILE_DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/redrock_descriptor.bin"));
+
+/// Schema version written into `/run`. Readers refuse files of another major version.
+pub const SCHEMA_VERSION: proto::SchemaVersion = proto::SchemaVersion { major: 1, minor: 0 };
+
+/// MCAP profile string in the file header.
+pub const MCAP_PROFILE: &str = "redrock";
+
+/// Simulated clock: nanoseconds of `log_time` per simulated iteration (one simulated second).
+pub const LOG_TIME_NANOS_PER_ITERATION: u64 = 1_000_000_000;
+
+/// Topic names: a public contract, users' scripts read them by name.
+pub mod topics {
+    /// Run description ([`crate::proto::RunInfo`]), once, first.
+    pub const RUN: &str = "/run";
+    /// World of each simulated epoch ([`crate::proto::World`]).
+    pub const WORLD: &str = "/world";
+    /// Per-iteration agent state ([`crate::proto::Frame`]).
+    pub const FRAMES: &str = "/frames";
+    /// Per-epoch per-agent summaries ([`crate::proto::EpochSummary`]).
+    pub const EPOCHS: &str = "/epochs";
+    /// Rock and agent events ([`crate::proto::Event`]).
+    pub const EVENTS: &str = "/events";
+}
+
+/// Fully qualified protobuf message names, as MCAP schema names.
+pub mod schema_names {
+    /// `/run`.
+    pub const RUN_INFO: &str = "redrock.v1.RunInfo";
+    /// `/world`.
+    pub const WORLD: &str = "redrock.v1.World";
+    /// `/frames`.
+    pub const FRAME: &str = "redrock.v1.Frame";
+    /// `/epochs`.
+    pub const EPOCH_SUMMARY: &str = "redrock.v1.EpochSummary";
+    /// `/events`.
+    pub const EVENT: &str = "redrock.v1.Event";
+}
+
+/// Name of the attachment holding the effective configuration.
+pub const CONFIG_ATTACHMENT: &str = "config.toml";
+/// Name of the MCAP metadata record holding run facts (schema version, method, seed, config).
+pub const RUN_METADATA: &str = "redrock.run";

@@ -1,0 +1,210 @@
+//! Typed MCAP writer. Writes to `<out>.partial` and renames to `<out>` on [`RunWriter::finish`],
+//! so a killed run never leaves a file that looks complete; its finished chunks stay readable.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use mcap::records::MessageHeader;
+use prost::Message;
+
+use crate::{LOG_TIME_NANOS_PER_ITERATION, proto, schema_names, topics};
+
+/// Errors of [`RunWriter`].
+#[derive(Debug, thiserror::Error)]
+pub enum WriteError {
+    /// The output (or its `.partial` sibling) could not be created or renamed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// File concerned.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// The MCAP layer failed.
+    #[error("MCAP error writing {path}: {source}")]
+    Mcap {
+        /// File concerned.
+        path: PathBuf,
+        /// Underlying error.
+        source: mcap::McapError,
+    },
+}
+
+/// `<out>.partial`: where a run is written until it finishes.
+#[must_use]
+pub fn partial_path(out: &Path) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".partial");
+    PathBuf::from(name)
+}
+
+struct Channels {
+    run: u16,
+    world: u16,
+    frames: u16,
+    epochs: u16,
+    events: u16,
+}
+
+/// Writes one run's MCAP file (zstd chunks, schemas embedded, summary and indexes).
+pub struct RunWriter {
+    out: PathBuf,
+    partial: PathBuf,
+    inner: mcap::Writer<BufWriter<File>>,
+    channels: Channels,
+    sequence: u32,
+    buf: Vec<u8>,
+}
+
+impl RunWriter {
+    /// Creates `<out>.partial` with default chunking (zstd, 1 MiB chunks).
+    pub fn create(out: &Path) -> Result<Self, WriteError> {
+        Self::create_with_chunk_size(out, 1 << 20)
+    }
+
+    /// Creates `<out>.partial`; `chunk_size_bytes` bounds the uncompressed chunk size and so
+    /// how much a killed run can lose.
+    pub fn create_with_chunk_size(out: &Path, chunk_size_bytes: u64) -> Result<Self, WriteError> {
+        let partial = partial_path(out);
+        let file = File::create(&partial).map_err(|source| WriteError::Io {
+            path: partial.clone(),
+            source,
+        })?;
+        let mcap_err = |source| WriteError::Mcap {
+            path: partial.clone(),
+            source,
+        };
+        let mut inner = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(chunk_size_bytes))
+            .profile(crate::MCAP_PROFILE)
+            .library(concat!("redrock-schemas ", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::with_capacity(1 << 16, file))
+            .map_err(mcap_err)?;
+        let mut channel = |topic: &str, schema: &str| -> Result<u16, WriteError> {
+            let schema_id = inner
+                .add_schema(schema, "protobuf", crate::FILE_DESCRIPTOR_SET)
+                .map_err(mcap_err)?;
+            inner
+                .add_channel(schema_id, topic, "protobuf", &BTreeMap::new())
+                .map_err(mcap_err)
+        };
+        let channels = Channels {
+            run: channel(topics::RUN, schema_names::RUN_INFO)?,
+            world: channel(topics::WORLD, schema_names::WORLD)?,
+            frames: channel(topics::FRAMES, schema_names::FRAME)?,
+            epochs: channel(topics::EPOCHS, schema_names::EPOCH_SUMMARY)?,
+            events: channel(topics::EVENTS, schema_names::EVENT)?,
+        };
+        Ok(Self {
+            out: out.to_path_buf(),
+            partial,
+            inner,
+            channels,
+            sequence: 0,
+            buf: Vec::with_capacity(1 << 12),
+        })
+    }
+
+    fn mcap_err(&self, source: mcap::McapError) -> WriteError {
+        WriteError::Mcap {
+            path: self.partial.clone(),
+            source,
+        }
+    }
+
+    fn write(&mut self, channel_id: u16, global_iteration: u64, msg: &impl Message) -> Result<(), WriteError> {
+        self.buf.clear();
+        // Encoding into a Vec cannot fail: it grows as needed.
+        msg.encode(&mut self.buf).expect("Vec<u8> has unbounded capacity");
+        let log_time = global_iteration * LOG_TIME_NANOS_PER_ITERATION;
+        let header = MessageHeader {
+            channel_id,
+            sequence: self.sequence,
+            log_time,
+            publish_time: log_time,
+        };
+        self.sequence = self.sequence.wrapping_add(1);
+        let buf = std::mem::take(&mut self.buf);
+        let result = self.inner.write_to_known_channel(&header, &buf);
+        self.buf = buf;
+        result.map_err(|e| self.mcap_err(e))
+    }
+
+    /// Writes `/run` (log time 0), the configuration attachment and the run metadata record.
+    /// Call first: readers check the schema version from it.
+    pub fn write_run(&mut self, run: &proto::RunInfo) -> Result<(), WriteError> {
+        self.write(self.channels.run, 0, run)?;
+        let attachment = mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: crate::CONFIG_ATTACHMENT.to_owned(),
+            media_type: "application/toml".to_owned(),
+            data: std::borrow::Cow::Borrowed(run.config_toml.as_bytes()),
+        };
+        self.inner.attach(&attachment).map_err(|e| self.mcap_err(e))?;
+        let version = run.schema_version.unwrap_or_default();
+        let metadata = mcap::records::Metadata {
+            name: crate::RUN_METADATA.to_owned(),
+            metadata: BTreeMap::from([
+                ("schema_version".to_owned(), format!("{}.{}", version.major, version.minor)),
+                ("redrock_version".to_owned(), run.redrock_version.clone()),
+                ("method".to_owned(), run.method().as_str_name().to_owned()),
+                ("group_type".to_owned(), run.group_type.clone()),
+                ("structure".to_owned(), run.structure.to_string()),
+                ("seed".to_owned(), run.seed.to_string()),
+                ("config_toml".to_owned(), run.config_toml.clone()),
+            ]),
+        };
+        self.inner.write_metadata(&metadata).map_err(|e| self.mcap_err(e))
+    }
+
+    /// Writes a `/world` record at the world's first global iteration.
+    pub fn write_world(&mut self, world: &proto::World) -> Result<(), WriteError> {
+        self.write(self.channels.world, world.first_global_iteration, world)
+    }
+
+    /// Writes a `/frames` record.
+    pub fn write_frame(&mut self, global_iteration: u64, frame: &proto::Frame) -> Result<(), WriteError> {
+        self.write(self.channels.frames, global_iteration, frame)
+    }
+
+    /// Writes an `/epochs` record.
+    pub fn write_epoch(&mut self, global_iteration: u64, epoch: &proto::EpochSummary) -> Result<(), WriteError> {
+        self.write(self.channels.epochs, global_iteration, epoch)
+    }
+
+    /// Writes an `/events` record.
+    pub fn write_event(&mut self, global_iteration: u64, event: &proto::Event) -> Result<(), WriteError> {
+        self.write(self.channels.events, global_iteration, event)
+    }
+
+    /// Completes the file (summary, indexes, footer), flushes it and renames it from
+    /// `<out>.partial` to `<out>`. Returns the final path.
+    pub fn finish(mut self) -> Result<PathBuf, WriteError> {
+        self.inner.finish().map_err(|e| self.mcap_err(e))?;
+        let buf = self.inner.into_inner();
+        let file = buf.into_inner().map_err(|e| WriteError::Io {
+            path: self.partial.clone(),
+            source: e.into_error(),
+        })?;
+        file.sync_all().map_err(|source| WriteError::Io {
+            path: self.partial.clone(),
+            source,
+        })?;
+        drop(file);
+        std::fs::rename(&self.partial, &self.out).map_err(|source| WriteError::Io {
+            path: self.out.clone(),
+            source,
+        })?;
+        Ok(self.out)
+    }
+
+    /// Path being written (`<out>.partial`).
+    #[must_use]
+    pub fn partial(&self) -> &Path {
+        &self.partial
+    }
+}

@@ -1,0 +1,36 @@
+//! One module per subcommand.
+
+pub mod config;
+pub mod groups;
+pub mod run;
+
+use std::path::PathBuf;
+
+use crate::cli::UsageError;
+use crate::config::Config;
+
+/// `--config` and `--set`, shared by `run` and `config`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ConfigSource {
+    /// TOML file with parameters (missing fields take the paper's defaults).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Override one field, e.g. `--set agents.comm_range_voxels=50` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl ConfigSource {
+    /// Loads, overrides and validates; every failure is a usage error.
+    pub fn load(&self) -> Result<Config, UsageError> {
+        let mut cfg = match &self.config {
+            Some(path) => Config::from_file(path).map_err(|e| UsageError(e.to_string()))?,
+            None => Config::default(),
+        };
+        for arg in &self.set {
+            cfg.set(arg).map_err(|e| UsageError(e.to_string()))?;
+        }
+        cfg.validate().map_err(|e| UsageError(e.to_string()))?;
+        Ok(cfg)
+    }
+}

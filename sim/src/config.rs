@@ -1,0 +1,528 @@
+//! Every simulation parameter in one serde struct, with the paper's values as defaults.
+//! Loaded from TOML (unknown keys are errors), overridden field by field with `--set`.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// Errors of configuration loading, overriding and validation.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The config file could not be read.
+    #[error("cannot read config file {path}: {source}")]
+    Read {
+        /// File concerned.
+        path: PathBuf,
+        /// Underlying error.
+        source: std::io::Error,
+    },
+    /// The config file is not valid TOML for this schema.
+    #[error("invalid config file {path}: {message}")]
+    Parse {
+        /// File concerned.
+        path: PathBuf,
+        /// What the parser said (names the key).
+        message: String,
+    },
+    /// A `--set` argument is not `key=value`.
+    #[error("--set {arg:?}: expected key=value, e.g. --set agents.comm_range_voxels=50")]
+    SetSyntax {
+        /// The argument.
+        arg: String,
+    },
+    /// A `--set` key names no config field.
+    #[error("--set {key}: unknown key; valid keys are: {valid}")]
+    UnknownKey {
+        /// The key.
+        key: String,
+        /// The valid keys.
+        valid: String,
+    },
+    /// A `--set` value does not fit its field.
+    #[error("--set {key}={value}: {message}")]
+    BadValue {
+        /// The key.
+        key: String,
+        /// The value given.
+        value: String,
+        /// Why it does not fit.
+        message: String,
+    },
+    /// A field is outside its valid range.
+    #[error("config field {field} = {value} is out of range: {valid}")]
+    OutOfRange {
+        /// Dotted field name.
+        field: &'static str,
+        /// The value.
+        value: String,
+        /// The valid range.
+        valid: String,
+    },
+}
+
+/// How credit (fitness) and energy rewards are assigned for delivered red rock value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CreditMode {
+    /// Each delivered valued rock credits 1/3 to its detector, evaluator and deliverer.
+    Chain,
+    /// The evaluating agent is credited 1 at evaluation (the paper's literal reward).
+    Evaluator,
+    /// Every agent is credited with each unit the group delivers.
+    Group,
+}
+
+/// The whole configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// World and rocks.
+    pub world: WorldConfig,
+    /// Explorers and lander.
+    pub agents: AgentConfig,
+    /// Detection sensor.
+    pub detection: DetectionConfig,
+    /// Heuristic method.
+    pub heuristic: HeuristicConfig,
+    /// Credit assignment.
+    pub credit: CreditConfig,
+    /// Simulation length.
+    pub simulation: SimulationConfig,
+}
+
+/// World parameters (section 6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldConfig {
+    /// Edge of the cubic world (section 6.1: 200).
+    pub size_voxels: u32,
+    /// Rocks of value 1 among the `size_voxels^2` base rocks.
+    pub valued_rocks: u32,
+    /// Gaussian-mixture centroids (section 6.3: 4).
+    pub centroids: u32,
+    /// Isotropic sigma per degree of structure 0..9; 0 means uniform.
+    pub structure_sigmas_voxels: Vec<f64>,
+    /// Lander position (x, y, z).
+    pub lander_voxels: [u32; 3],
+    /// Explorers that may share one voxel (section 7: 4).
+    pub max_agents_per_voxel: u32,
+}
+
+/// Agent parameters (Table 6).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AgentConfig {
+    /// Number of explorers (100).
+    pub explorers: u32,
+    /// Initial explorer battery (1000).
+    pub battery_units: f64,
+    /// Lander battery, the source of recharge energy (100 000).
+    pub lander_battery_units: f64,
+    /// Energy cost of every action (0.5).
+    pub action_cost_units: f64,
+    /// Maximum Euclidean move per iteration (3).
+    pub max_move_voxels: f64,
+    /// Broadcast range (100).
+    pub comm_range_voxels: f64,
+    /// Below this energy an explorer flies to the lander (500).
+    pub recharge_threshold_units: f64,
+    /// Energy per unit of red rock value credited since the last recharge (100).
+    pub energy_reward_per_value: f64,
+    /// Known targets an explorer remembers; a new one replaces the farthest.
+    pub memory_targets: u32,
+    /// Evaluation data items an explorer carries; a new one replaces the oldest.
+    pub memory_evaluations: u32,
+    /// Deliver carried evaluation data when docking at the lander (not in the spec's default).
+    pub deliver_on_dock: bool,
+    /// Chance per exploration move of drawing a new random heading (0: persistent).
+    pub heading_change_probability: f64,
+    /// Whether received targets are broadcast on again (gossip). Off by default: a target
+    /// is broadcast once, by the agent that detected it, to everyone in range.
+    pub relay_targets: bool,
+}
+
+/// Detection sensor parameters (Table 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DetectionConfig {
+    /// Probability of detection success for FOV 1, 9, 25, 49.
+    pub pods: [f64; 4],
+    /// If true, each unevaluated rock in view is classified correctly with probability PODS
+    /// (so unvalued rocks are misreported as valued with 1 - PODS); if false, PODS is only the
+    /// chance of seeing a valued rock and unvalued rocks are never reported.
+    pub false_positives: bool,
+}
+
+/// Heuristic method parameters (Table 3, section 8).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HeuristicConfig {
+    /// Field of view of heuristic explorers: 1, 9, 25 or 49.
+    pub fov_voxels: u32,
+    /// Detector action probabilities detect/evaluate/move/communicate.
+    pub detector: [f64; 4],
+    /// Evaluator action probabilities.
+    pub evaluator: [f64; 4],
+    /// Communicator action probabilities.
+    pub communicator: [f64; 4],
+}
+
+/// Credit assignment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CreditConfig {
+    /// `chain`, `evaluator` or `group`.
+    pub mode: CreditMode,
+}
+
+/// Simulation length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationConfig {
+    /// Iterations of a heuristic run or test simulation (Table 6: 2500).
+    pub iterations: u32,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        // s = 0 uniform; s = 1..9 geometric from 100 down to 6 voxels.
+        let ratio = (6.0f64 / 100.0).powf(1.0 / 8.0);
+        let mut sigmas = vec![0.0];
+        sigmas.extend((0..9).map(|k| round3(100.0 * ratio.powi(k))));
+        Self {
+            size_voxels: 200,
+            valued_rocks: 10_000,
+            centroids: 4,
+            structure_sigmas_voxels: sigmas,
+            lander_voxels: [100, 100, 0],
+            max_agents_per_voxel: 4,
+        }
+    }
+}
+
+fn round3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
+
+impl Default for AgentConfig {
+    fn default() -> Self {
+        Self {
+            explorers: 100,
+            battery_units: 1000.0,
+            lander_battery_units: 100_000.0,
+            action_cost_units: 0.5,
+            max_move_voxels: 3.0,
+            comm_range_voxels: 100.0,
+            recharge_threshold_units: 500.0,
+            energy_reward_per_value: 100.0,
+            memory_targets: 32,
+            memory_evaluations: 32,
+            deliver_on_dock: false,
+            heading_change_probability: 0.0,
+            relay_targets: false,
+        }
+    }
+}
+
+impl Default for DetectionConfig {
+    fn default() -> Self {
+        Self {
+            pods: [0.69, 0.79, 0.89, 0.99],
+            false_positives: true,
+        }
+    }
+}
+
+impl Default for HeuristicConfig {
+    fn default() -> Self {
+        Self {
+            fov_voxels: 9,
+            detector: [0.6, 0.1, 0.2, 0.1],
+            evaluator: [0.1, 0.6, 0.2, 0.1],
+            communicator: [0.1, 0.1, 0.2, 0.6],
+        }
+    }
+}
+
+impl Default for CreditConfig {
+    fn default() -> Self {
+        Self {
+            mode: CreditMode::Chain,
+        }
+    }
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        Self { iterations: 2500 }
+    }
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            world: WorldConfig::default(),
+            agents: AgentConfig::default(),
+            detection: DetectionConfig::default(),
+            heuristic: HeuristicConfig::default(),
+            credit: CreditConfig::default(),
+            simulation: SimulationConfig::default(),
+        }
+    }
+}
+
+/// Valid FOV sizes and their index into `detection.pods`.
+pub const FOV_SIZES: [u32; 4] = [1, 9, 25, 49];
+
+/// Index of a FOV size in [`FOV_SIZES`].
+#[must_use]
+pub fn fov_index(fov_voxels: u32) -> Option<usize> {
+    FOV_SIZES.iter().position(|&f| f == fov_voxels)
+}
+
+impl Config {
+    /// Loads a TOML file; missing fields take defaults, unknown keys are errors.
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text).map_err(|message| ConfigError::Parse {
+            path: path.to_path_buf(),
+            message,
+        })
+    }
+
+    fn from_toml_str(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e| e.to_string().trim().replace('\n', " "))
+    }
+
+    /// The effective configuration as TOML (what `redrock-sim config` prints).
+    #[must_use]
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("config serializes to TOML")
+    }
+
+    /// Applies one `key=value` override, e.g. `agents.comm_range_voxels=50`.
+    pub fn set(&mut self, arg: &str) -> Result<(), ConfigError> {
+        let (key, value) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax { arg: arg.to_owned() })?;
+        let key = key.trim();
+        let value = value.trim();
+        let mut doc: toml::Table = toml::from_str(&self.to_toml()).expect("own TOML parses");
+        let unknown = || ConfigError::UnknownKey {
+            key: key.to_owned(),
+            valid: all_keys().join(", "),
+        };
+        let (section, field) = key.split_once('.').ok_or_else(unknown)?;
+        let table = doc.get_mut(section).and_then(toml::Value::as_table_mut).ok_or_else(unknown)?;
+        let slot = table.get_mut(field).ok_or_else(unknown)?;
+        // Parse the value as TOML; a bare word is taken as a string (e.g. mode=group).
+        let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.to_owned()));
+        // TOML integers are accepted where the field is a float.
+        let parsed = match (&*slot, parsed) {
+            (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+            (_, p) => p,
+        };
+        *slot = parsed;
+        let text = toml::to_string(&doc).expect("table serializes");
+        *self = Self::from_toml_str(&text).map_err(|message| ConfigError::BadValue {
+            key: key.to_owned(),
+            value: value.to_owned(),
+            message,
+        })?;
+        Ok(())
+    }
+
+    /// Checks every field's range. Errors name the field and the valid range.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        fn check(ok: bool, field: &'static str, value: impl std::fmt::Display, valid: &str) -> Result<(), ConfigError> {
+            if ok {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange {
+                    field,
+                    value: value.to_string(),
+                    valid: valid.to_owned(),
+                })
+            }
+        }
+        let w = &self.world;
+        check((8..=65_535).contains(&w.size_voxels), "world.size_voxels", w.size_voxels, "8..=65535")?;
+        let base = u64::from(w.size_voxels).pow(2);
+        check(
+            u64::from(w.valued_rocks) <= base,
+            "world.valued_rocks",
+            w.valued_rocks,
+            &format!("0..={base} (the base's rock count)"),
+        )?;
+        check((1..=64).contains(&w.centroids), "world.centroids", w.centroids, "1..=64")?;
+        check(
+            w.structure_sigmas_voxels.len() == 10,
+            "world.structure_sigmas_voxels",
+            format!("{} entries", w.structure_sigmas_voxels.len()),
+            "exactly 10 entries (structures 0..9)",
+        )?;
+        check(
+            w.structure_sigmas_voxels.iter().all(|s| s.is_finite() && *s >= 0.0),
+            "world.structure_sigmas_voxels",
+            format!("{:?}", w.structure_sigmas_voxels),
+            "finite values >= 0 (0 = uniform)",
+        )?;
+        check(
+            w.lander_voxels.iter().all(|&c| c < w.size_voxels),
+            "world.lander_voxels",
+            format!("{:?}", w.lander_voxels),
+            &format!("each coordinate in 0..{}", w.size_voxels),
+        )?;
+        check(w.max_agents_per_voxel >= 1, "world.max_agents_per_voxel", w.max_agents_per_voxel, ">= 1")?;
+        let a = &self.agents;
+        let capacity = u64::from(w.size_voxels).pow(3) * u64::from(w.max_agents_per_voxel);
+        check(
+            a.explorers >= 1 && u64::from(a.explorers) <= capacity.min(1_000_000),
+            "agents.explorers",
+            a.explorers,
+            "1..=1000000 (and at most the world's voxel capacity)",
+        )?;
+        check(a.battery_units > 0.0 && a.battery_units.is_finite(), "agents.battery_units", a.battery_units, "> 0")?;
+        check(
+            a.lander_battery_units >= 0.0 && a.lander_battery_units.is_finite(),
+            "agents.lander_battery_units",
+            a.lander_battery_units,
+            ">= 0",
+        )?;
+        check(
+            a.action_cost_units >= 0.0 && a.action_cost_units.is_finite(),
+            "agents.action_cost_units",
+            a.action_cost_units,
+            ">= 0",
+        )?;
+        check(
+            (1.0..=1000.0).contains(&a.max_move_voxels),
+            "agents.max_move_voxels",
+            a.max_move_voxels,
+            "1..=1000",
+        )?;
+        check(
+            a.comm_range_voxels > 0.0 && a.comm_range_voxels.is_finite(),
+            "agents.comm_range_voxels",
+            a.comm_range_voxels,
+            "> 0",
+        )?;
+        check(
+            a.recharge_threshold_units >= 0.0 && a.recharge_threshold_units.is_finite(),
+            "agents.recharge_threshold_units",
+            a.recharge_threshold_units,
+            ">= 0",
+        )?;
+        check(
+            a.energy_reward_per_value >= 0.0 && a.energy_reward_per_value.is_finite(),
+            "agents.energy_reward_per_value",
+            a.energy_reward_per_value,
+            ">= 0",
+        )?;
+        check((1..=4096).contains(&a.memory_targets), "agents.memory_targets", a.memory_targets, "1..=4096")?;
+        check(
+            (1..=4096).contains(&a.memory_evaluations),
+            "agents.memory_evaluations",
+            a.memory_evaluations,
+            "1..=4096",
+        )?;
+        check(
+            (0.0..=1.0).contains(&a.heading_change_probability),
+            "agents.heading_change_probability",
+            a.heading_change_probability,
+            "0..=1",
+        )?;
+        check(
+            self.detection.pods.iter().all(|p| (0.0..=1.0).contains(p)),
+            "detection.pods",
+            format!("{:?}", self.detection.pods),
+            "each in 0..=1",
+        )?;
+        let h = &self.heuristic;
+        check(
+            fov_index(h.fov_voxels).is_some(),
+            "heuristic.fov_voxels",
+            h.fov_voxels,
+            "one of 1, 9, 25, 49",
+        )?;
+        for (field, p) in [
+            ("heuristic.detector", &h.detector),
+            ("heuristic.evaluator", &h.evaluator),
+            ("heuristic.communicator", &h.communicator),
+        ] {
+            let sum: f64 = p.iter().sum();
+            check(
+                p.iter().all(|x| (0.0..=1.0).contains(x)) && (sum - 1.0).abs() < 1e-9,
+                field,
+                format!("{p:?}"),
+                "four probabilities in 0..=1 summing to 1",
+            )?;
+        }
+        check(
+            (1..=10_000_000).contains(&self.simulation.iterations),
+            "simulation.iterations",
+            self.simulation.iterations,
+            "1..=10000000",
+        )?;
+        Ok(())
+    }
+}
+
+/// Every `section.field` key, for error messages.
+#[must_use]
+pub fn all_keys() -> Vec<String> {
+    let doc: toml::Table = toml::from_str(&Config::default().to_toml()).expect("own TOML parses");
+    let mut keys = Vec::new();
+    for (section, value) in &doc {
+        if let Some(table) = value.as_table() {
+            keys.extend(table.keys().map(|k| format!("{section}.{k}")));
+        }
+    }
+    keys
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_round_trip() {
+        let c = Config::default();
+        c.validate().unwrap();
+        let back = Config::from_toml_str(&c.to_toml()).unwrap();
+        assert_eq!(c, back);
+        assert_eq!(c.world.structure_sigmas_voxels.len(), 10);
+        assert!((c.world.structure_sigmas_voxels[1] - 100.0).abs() < 1e-9);
+        assert!((c.world.structure_sigmas_voxels[9] - 6.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn set_overrides_and_rejects() {
+        let mut c = Config::default();
+        c.set("agents.comm_range_voxels=50").unwrap();
+        assert!((c.agents.comm_range_voxels - 50.0).abs() < f64::EPSILON);
+        c.set("credit.mode=group").unwrap();
+        assert_eq!(c.credit.mode, CreditMode::Group);
+        c.set("detection.false_positives=false").unwrap();
+        assert!(!c.detection.false_positives);
+        c.set("world.lander_voxels=[10, 10, 0]").unwrap();
+        assert_eq!(c.world.lander_voxels, [10, 10, 0]);
+        assert!(matches!(c.set("agents.nope=1"), Err(ConfigError::UnknownKey { .. })));
+        assert!(matches!(c.set("nope"), Err(ConfigError::SetSyntax { .. })));
+        assert!(matches!(c.set("credit.mode=banana"), Err(ConfigError::BadValue { .. })));
+        assert!(matches!(c.set("agents.explorers=-3"), Err(ConfigError::BadValue { .. })));
+        c.set("heuristic.fov_voxels=7").unwrap();
+        let err = c.validate().unwrap_err();
+        assert!(err.to_string().contains("heuristic.fov_voxels"), "{err}");
+    }
+
+    #[test]
+    fn unknown_keys_in_files_are_errors() {
+        let err = Config::from_toml_str("[world]\nsize = 3\n").unwrap_err();
+        assert!(err.contains("size"), "{err}");
+    }
+}

@@ -1,0 +1,297 @@
+//! Recording simulations into MCAP: maps simulator state to the `redrock.v1` messages and
+//! drives a heuristic run end to end.
+
+use std::path::{Path, PathBuf};
+
+use redrock_schemas::{RunWriter, WriteError, proto};
+
+use crate::config::Config;
+use crate::groups::{AgentType, GroupType};
+use crate::heuristic::Heuristic;
+use crate::sim::{Activity, Event, EventKind, Simulation};
+
+/// How much of a run is recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
+pub enum RecordLevel {
+    /// `/run`, `/world`, `/epochs`.
+    Summary,
+    /// Summary plus `/events`.
+    Events,
+    /// Events plus `/frames`.
+    Frames,
+}
+
+impl RecordLevel {
+    fn proto(self) -> proto::RecordLevel {
+        match self {
+            Self::Summary => proto::RecordLevel::Summary,
+            Self::Events => proto::RecordLevel::Events,
+            Self::Frames => proto::RecordLevel::Frames,
+        }
+    }
+}
+
+/// Which epoch of a run a recording belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EpochId {
+    /// Generation (0 for heuristic runs).
+    pub generation: u32,
+    /// Epoch within the generation.
+    pub epoch: u32,
+    /// The measured simulation (heuristic run or NE test).
+    pub test: bool,
+}
+
+/// Writes the messages of simulated epochs into a [`RunWriter`].
+pub struct EpochRecorder {
+    level: RecordLevel,
+    frame_stride: u32,
+    frame: proto::Frame,
+    next_global_iteration: u64,
+}
+
+impl EpochRecorder {
+    /// A recorder at `level`, keeping every `frame_stride`-th iteration's frame.
+    #[must_use]
+    pub fn new(level: RecordLevel, frame_stride: u32) -> Self {
+        Self {
+            level,
+            frame_stride: frame_stride.max(1),
+            frame: proto::Frame::default(),
+            next_global_iteration: 0,
+        }
+    }
+
+    /// Whether the simulation should collect events.
+    #[must_use]
+    pub fn wants_events(&self) -> bool {
+        self.level >= RecordLevel::Events
+    }
+
+    /// Writes `/world` for a new epoch; returns its first global iteration.
+    pub fn begin_epoch(&mut self, w: &mut RunWriter, sim: &Simulation, id: EpochId) -> Result<u64, WriteError> {
+        let world = &sim.world;
+        let lander = sim.lander();
+        let msg = proto::World {
+            generation: id.generation,
+            epoch: id.epoch,
+            test: id.test,
+            size_voxels: world.size_voxels,
+            lander_x_voxels: u32::from(lander[0]),
+            lander_y_voxels: u32::from(lander[1]),
+            lander_z_voxels: u32::from(lander[2]),
+            centroids: world
+                .centroids
+                .iter()
+                .map(|c| proto::Centroid {
+                    x_voxels: c.x_voxels,
+                    y_voxels: c.y_voxels,
+                    sigma_voxels: c.sigma_voxels,
+                })
+                .collect(),
+            rock_count: world.rocks.len() as u32,
+            valued_rock_cells: world.valued_cells(),
+            first_global_iteration: self.next_global_iteration,
+        };
+        w.write_world(&msg)?;
+        Ok(self.next_global_iteration)
+    }
+
+    /// Records what happened in the iteration just simulated (events, and the frame if due).
+    pub fn after_step(&mut self, w: &mut RunWriter, sim: &mut Simulation, id: EpochId) -> Result<(), WriteError> {
+        let iteration = sim.iteration() - 1;
+        let global = self.next_global_iteration + u64::from(iteration);
+        if self.wants_events() {
+            let size = sim.world.size_voxels;
+            for e in sim.drain_events() {
+                w.write_event(global, &event_proto(&e, id, size))?;
+            }
+        }
+        if self.level >= RecordLevel::Frames && iteration % self.frame_stride == 0 {
+            self.fill_frame(sim, id, iteration);
+            w.write_frame(global, &self.frame)?;
+        }
+        Ok(())
+    }
+
+    fn fill_frame(&mut self, sim: &Simulation, id: EpochId, iteration: u32) {
+        let f = &mut self.frame;
+        f.generation = id.generation;
+        f.epoch = id.epoch;
+        f.test = id.test;
+        f.iteration = iteration;
+        f.rrvg = sim.rrvg();
+        f.x_voxels.clear();
+        f.y_voxels.clear();
+        f.z_voxels.clear();
+        for p in sim.positions() {
+            f.x_voxels.push(u32::from(p[0]));
+            f.y_voxels.push(u32::from(p[1]));
+            f.z_voxels.push(u32::from(p[2]));
+        }
+        f.activity.clear();
+        f.activity.extend(sim.activities().iter().map(|&a| a as i32));
+        f.energy_deciunits.clear();
+        f.energy_deciunits
+            .extend(sim.energies().iter().map(|&e| (e * 10.0).round().max(0.0) as u32));
+        f.fov_voxels.clear();
+        f.fov_voxels.extend(sim.fov_voxels());
+    }
+
+    /// Writes `/epochs` for the finished epoch and advances the simulated clock.
+    pub fn end_epoch(&mut self, w: &mut RunWriter, sim: &Simulation, id: EpochId) -> Result<(), WriteError> {
+        let iterations = sim.iteration();
+        let last = self.next_global_iteration + u64::from(iterations.saturating_sub(1));
+        w.write_epoch(last, &summary_proto(sim, id))?;
+        self.next_global_iteration += u64::from(iterations);
+        Ok(())
+    }
+}
+
+/// The `/epochs` message of a finished simulation.
+#[must_use]
+pub fn summary_proto(sim: &Simulation, id: EpochId) -> proto::EpochSummary {
+    let stats = sim.stats();
+    let col = |f: &dyn Fn(&crate::sim::AgentStats) -> u32| stats.iter().map(f).collect::<Vec<u32>>();
+    proto::EpochSummary {
+        generation: id.generation,
+        epoch: id.epoch,
+        test: id.test,
+        iterations: sim.iteration(),
+        rrvg: sim.rrvg(),
+        iterations_detect: col(&|s| s.iterations[Activity::Detect as usize]),
+        iterations_evaluate: col(&|s| s.iterations[Activity::Evaluate as usize]),
+        iterations_move: col(&|s| s.iterations[Activity::Move as usize]),
+        iterations_communicate: col(&|s| s.iterations[Activity::Communicate as usize]),
+        iterations_recharge: col(&|s| s.iterations[Activity::Recharge as usize]),
+        iterations_idle: col(&|s| s.iterations[Activity::Idle as usize]),
+        energy_final_units: sim.energies().to_vec(),
+        credit: stats.iter().map(|s| s.credit).collect(),
+        rocks_detected: col(&|s| s.rocks_detected),
+        rocks_evaluated: col(&|s| s.rocks_evaluated),
+        rocks_delivered: col(&|s| s.rocks_delivered),
+        rocks_rejected: col(&|s| s.rocks_rejected),
+        recharges: col(&|s| s.recharges),
+        fov_final_voxels: sim.fov_voxels().collect(),
+        lander_energy_given_units: sim.lander_energy_given(),
+        evaluations_lost: sim.evaluations_lost(),
+    }
+}
+
+fn event_proto(e: &Event, id: EpochId, size_voxels: u32) -> proto::Event {
+    let kind = match e.kind {
+        EventKind::Evaluation => proto::EventKind::Evaluation,
+        EventKind::Delivery => proto::EventKind::Delivery,
+        EventKind::Recharge => proto::EventKind::Recharge,
+        EventKind::Docked => proto::EventKind::Docked,
+        EventKind::Depleted => proto::EventKind::Depleted,
+    };
+    let rock = matches!(e.kind, EventKind::Evaluation | EventKind::Delivery);
+    proto::Event {
+        generation: id.generation,
+        epoch: id.epoch,
+        test: id.test,
+        iteration: e.iteration,
+        kind: kind as i32,
+        agent: e.agent,
+        rock_x_voxels: if rock { e.cell % size_voxels } else { 0 },
+        rock_y_voxels: if rock { e.cell / size_voxels } else { 0 },
+        rock_value: e.value,
+        detector: e.detector,
+        evaluator: e.evaluator,
+        relays: e.relays.clone(),
+        energy_units: e.energy_units,
+        energy_reward_units: e.energy_reward_units,
+    }
+}
+
+/// Everything that defines one heuristic run.
+#[derive(Debug, Clone)]
+pub struct HeuristicRun {
+    /// Effective configuration (iterations in `simulation.iterations`).
+    pub config: Config,
+    /// Group type.
+    pub group: &'static GroupType,
+    /// Degree of structure 0..9.
+    pub structure: u32,
+    /// Run seed.
+    pub seed: u64,
+    /// Recording level.
+    pub record: RecordLevel,
+    /// Frame stride.
+    pub frame_stride: u32,
+}
+
+/// Result of a finished run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// Final file.
+    pub path: PathBuf,
+    /// Red rock value gathered.
+    pub rrvg: u32,
+    /// Iterations simulated.
+    pub iterations: u32,
+}
+
+fn agent_type_proto(t: AgentType) -> i32 {
+    (match t {
+        AgentType::Detector => proto::AgentType::Detector,
+        AgentType::Evaluator => proto::AgentType::Evaluator,
+        AgentType::Communicator => proto::AgentType::Communicator,
+    }) as i32
+}
+
+impl HeuristicRun {
+    /// The `/run` message.
+    #[must_use]
+    pub fn run_info(&self, types: &[AgentType]) -> proto::RunInfo {
+        proto::RunInfo {
+            schema_version: Some(redrock_schemas::SCHEMA_VERSION),
+            redrock_version: env!("CARGO_PKG_VERSION").to_owned(),
+            method: proto::Method::Heuristic as i32,
+            group_type: self.group.name.to_owned(),
+            structure: self.structure,
+            seed: self.seed,
+            config_toml: self.config.to_toml(),
+            record_level: self.record.proto() as i32,
+            frame_stride: self.frame_stride,
+            agent_count: self.config.agents.explorers,
+            world_size_voxels: self.config.world.size_voxels,
+            iterations_per_epoch: self.config.simulation.iterations,
+            log_time_nanos_per_iteration: redrock_schemas::LOG_TIME_NANOS_PER_ITERATION,
+            agent_types: types.iter().map(|&t| agent_type_proto(t)).collect(),
+        }
+    }
+
+    /// Simulates and records to `out` (via `out.partial`). `progress` is called with the
+    /// iteration count as the run proceeds.
+    pub fn execute(&self, out: &Path, mut progress: impl FnMut(u32)) -> Result<RunOutcome, WriteError> {
+        let cfg = &self.config;
+        let types = self.group.assign(cfg.agents.explorers);
+        let mut controller = Heuristic::new(&cfg.heuristic, &types);
+        let mut sim = Simulation::new(cfg, self.structure, self.seed, 0, 0, cfg.heuristic.fov_voxels);
+        let mut writer = RunWriter::create(out)?;
+        writer.write_run(&self.run_info(&types))?;
+        let mut rec = EpochRecorder::new(self.record, self.frame_stride);
+        sim.set_record_events(rec.wants_events());
+        let id = EpochId {
+            generation: 0,
+            epoch: 0,
+            test: true,
+        };
+        rec.begin_epoch(&mut writer, &sim, id)?;
+        let iterations = cfg.simulation.iterations;
+        while sim.iteration() < iterations {
+            sim.step(&mut controller);
+            rec.after_step(&mut writer, &mut sim, id)?;
+            if sim.iteration() % 64 == 0 {
+                progress(sim.iteration());
+            }
+        }
+        rec.end_epoch(&mut writer, &sim, id)?;
+        let rrvg = sim.rrvg();
+        let path = writer.finish()?;
+        progress(iterations);
+        Ok(RunOutcome { path, rrvg, iterations })
+    }
+}

@@ -1,0 +1,234 @@
+//! Spatial structures: a uniform grid for range queries (communication is O(agents x
+//! neighbours), not O(agents^2)) and voxel occupancy for the 4-per-voxel limit.
+
+use rustc_hash::FxHashMap;
+
+/// Uniform grid over the world with cells of the communication range.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    cell_voxels: f64,
+    dims: usize,
+    cells: Vec<Vec<u32>>,
+    /// Cell of each agent, or `usize::MAX` when not in the grid.
+    agent_cell: Vec<usize>,
+}
+
+impl Grid {
+    /// A grid for a cubic world of `size_voxels` with query radius `range_voxels`.
+    #[must_use]
+    pub fn new(size_voxels: u32, range_voxels: f64, agents: usize) -> Self {
+        let cell = range_voxels.max(1.0);
+        let dims = ((f64::from(size_voxels) / cell).ceil() as usize).max(1);
+        Self {
+            cell_voxels: cell,
+            dims,
+            cells: vec![Vec::new(); dims * dims * dims],
+            agent_cell: vec![usize::MAX; agents],
+        }
+    }
+
+    fn axis(&self, v: u16) -> usize {
+        ((f64::from(v) / self.cell_voxels) as usize).min(self.dims - 1)
+    }
+
+    fn cell_of(&self, p: [u16; 3]) -> usize {
+        self.axis(p[0]) + self.dims * (self.axis(p[1]) + self.dims * self.axis(p[2]))
+    }
+
+    /// Puts `agent` at `p` (inserting or moving it).
+    pub fn place(&mut self, agent: u32, p: [u16; 3]) {
+        let new = self.cell_of(p);
+        let old = self.agent_cell[agent as usize];
+        if old == new {
+            return;
+        }
+        if old != usize::MAX {
+            let list = &mut self.cells[old];
+            if let Some(k) = list.iter().position(|&a| a == agent) {
+                list.swap_remove(k);
+            }
+        }
+        self.cells[new].push(agent);
+        self.agent_cell[agent as usize] = new;
+    }
+
+    /// Takes `agent` out of the grid.
+    pub fn remove(&mut self, agent: u32) {
+        let old = self.agent_cell[agent as usize];
+        if old != usize::MAX {
+            let list = &mut self.cells[old];
+            if let Some(k) = list.iter().position(|&a| a == agent) {
+                list.swap_remove(k);
+            }
+            self.agent_cell[agent as usize] = usize::MAX;
+        }
+    }
+
+    /// Calls `f` for every agent (other than `except`) within `range_voxels` of `p`.
+    /// Agents are visited in grid order; callers that need an order-independent result sort.
+    pub fn for_each_within(&self, p: [u16; 3], range_voxels: f64, positions: &[[u16; 3]], except: u32, mut f: impl FnMut(u32)) {
+        let r2 = range_voxels * range_voxels;
+        let reach = (range_voxels / self.cell_voxels).ceil() as isize;
+        let c = [self.axis(p[0]) as isize, self.axis(p[1]) as isize, self.axis(p[2]) as isize];
+        let dims = self.dims as isize;
+        let lo = |a: isize| (a - reach).max(0);
+        let hi = |a: isize| (a + reach).min(dims - 1);
+        for z in lo(c[2])..=hi(c[2]) {
+            for y in lo(c[1])..=hi(c[1]) {
+                for x in lo(c[0])..=hi(c[0]) {
+                    let cell = (x + dims * (y + dims * z)) as usize;
+                    for &a in &self.cells[cell] {
+                        if a == except {
+                            continue;
+                        }
+                        let q = positions[a as usize];
+                        let d2 = sq(p[0], q[0]) + sq(p[1], q[1]) + sq(p[2], q[2]);
+                        if d2 <= r2 {
+                            f(a);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn sq(a: u16, b: u16) -> f64 {
+    let d = f64::from(a) - f64::from(b);
+    d * d
+}
+
+/// Explorers per voxel: dense bytes for worlds up to 2^27 voxels, a hash map beyond.
+#[derive(Debug, Clone)]
+pub enum Occupancy {
+    /// One byte per voxel.
+    Dense {
+        /// World edge.
+        size: u64,
+        /// Counts.
+        counts: Vec<u8>,
+    },
+    /// Occupied voxels only.
+    Sparse {
+        /// World edge.
+        size: u64,
+        /// Counts of occupied voxels.
+        counts: FxHashMap<u64, u8>,
+    },
+}
+
+impl Occupancy {
+    /// An empty occupancy map for a cubic world.
+    #[must_use]
+    pub fn new(size_voxels: u32) -> Self {
+        let size = u64::from(size_voxels);
+        let volume = size * size * size;
+        if volume <= 1 << 27 {
+            Self::Dense {
+                size,
+                counts: vec![0; volume as usize],
+            }
+        } else {
+            Self::Sparse {
+                size,
+                counts: FxHashMap::default(),
+            }
+        }
+    }
+
+    fn key(size: u64, p: [u16; 3]) -> u64 {
+        u64::from(p[0]) + size * (u64::from(p[1]) + size * u64::from(p[2]))
+    }
+
+    /// Explorers in voxel `p`.
+    #[must_use]
+    pub fn get(&self, p: [u16; 3]) -> u8 {
+        match self {
+            Self::Dense { size, counts } => counts[Self::key(*size, p) as usize],
+            Self::Sparse { size, counts } => counts.get(&Self::key(*size, p)).copied().unwrap_or(0),
+        }
+    }
+
+    /// One more explorer in `p`.
+    pub fn add(&mut self, p: [u16; 3]) {
+        match self {
+            Self::Dense { size, counts } => {
+                let c = &mut counts[Self::key(*size, p) as usize];
+                *c = c.saturating_add(1);
+            }
+            Self::Sparse { size, counts } => {
+                let c = counts.entry(Self::key(*size, p)).or_insert(0);
+                *c = c.saturating_add(1);
+            }
+        }
+    }
+
+    /// One explorer fewer in `p`.
+    pub fn remove(&mut self, p: [u16; 3]) {
+        match self {
+            Self::Dense { size, counts } => {
+                let c = &mut counts[Self::key(*size, p) as usize];
+                *c = c.saturating_sub(1);
+            }
+            Self::Sparse { size, counts } => {
+                let key = Self::key(*size, p);
+                if let Some(c) = counts.get_mut(&key) {
+                    *c -= 1;
+                    if *c == 0 {
+                        counts.remove(&key);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_query_matches_brute_force() {
+        let positions: Vec<[u16; 3]> = (0..300u32)
+            .map(|i| [(i * 37 % 200) as u16, (i * 91 % 200) as u16, (i * 53 % 200) as u16])
+            .collect();
+        let mut grid = Grid::new(200, 40.0, positions.len());
+        for (i, p) in positions.iter().enumerate() {
+            grid.place(i as u32, *p);
+        }
+        for probe in [0u32, 17, 150] {
+            let p = positions[probe as usize];
+            let mut got = Vec::new();
+            grid.for_each_within(p, 40.0, &positions, probe, |a| got.push(a));
+            got.sort_unstable();
+            let want: Vec<u32> = (0..300u32)
+                .filter(|&a| a != probe)
+                .filter(|&a| {
+                    let q = positions[a as usize];
+                    sq(p[0], q[0]) + sq(p[1], q[1]) + sq(p[2], q[2]) <= 1600.0
+                })
+                .collect();
+            assert_eq!(got, want);
+        }
+        grid.remove(5);
+        let mut seen = false;
+        grid.for_each_within(positions[5], 1000.0, &positions, u32::MAX, |a| seen |= a == 5);
+        assert!(!seen);
+    }
+
+    #[test]
+    fn occupancy_dense_and_sparse_agree() {
+        for size in [200u32, 1000] {
+            let mut o = Occupancy::new(size);
+            let p = [3, 4, 5];
+            o.add(p);
+            o.add(p);
+            assert_eq!(o.get(p), 2);
+            o.remove(p);
+            assert_eq!(o.get(p), 1);
+            o.remove(p);
+            assert_eq!(o.get(p), 0);
+        }
+        assert!(matches!(Occupancy::new(1000), Occupancy::Sparse { .. }));
+    }
+}
