@@ -36,7 +36,8 @@ pub mod proto {
 }
 
 /// The compiled `FileDescriptorSet` of the schema, embedded in every channel.
-pub const FILE_DESCRIPTOR_SET: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/redrock_descriptor.bin"));
+pub const FILE_DESCRIPTOR_SET: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/redrock_descriptor.bin"));
 
 /// Schema version written into `/run`. Readers refuse files of another major version.
 pub const SCHEMA_VERSION: proto::SchemaVersion = proto::SchemaVersion { major: 1, minor: 0 };

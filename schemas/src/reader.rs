@@ -31,7 +31,9 @@ pub enum ReadError {
         path: PathBuf,
     },
     /// The file ends early or is corrupt after some point; everything before it was read.
-    #[error("{path} is truncated or corrupt after {messages_read} messages ({detail}); the rest is lost")]
+    #[error(
+        "{path} is truncated or corrupt after {messages_read} messages ({detail}); the rest is lost"
+    )]
     Truncated {
         /// File concerned.
         path: PathBuf,
@@ -439,9 +441,15 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("a.mcap");
         sample(&path, 50);
-        let all: Vec<_> = RunReader::open(&path, TopicSet::ALL).unwrap().map(Result::unwrap).collect();
+        let all: Vec<_> = RunReader::open(&path, TopicSet::ALL)
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
         assert_eq!(all.len(), 52);
-        let frames = all.iter().filter(|m| matches!(m.record, Record::Frame(_))).count();
+        let frames = all
+            .iter()
+            .filter(|m| matches!(m.record, Record::Frame(_)))
+            .count();
         assert_eq!(frames, 50);
         let summaries: Vec<_> = RunReader::open(&path, TopicSet::SUMMARIES)
             .unwrap()
@@ -472,7 +480,11 @@ mod tests {
         assert!(ok > 50, "read {ok} messages");
         assert!(ok < 4001, "read {ok} messages of 4002");
         assert_eq!(errors.len(), 1);
-        assert!(matches!(errors[0], ReadError::Truncated { .. }), "{:?}", errors[0]);
+        assert!(
+            matches!(errors[0], ReadError::Truncated { .. }),
+            "{:?}",
+            errors[0]
+        );
     }
 
     #[test]
@@ -480,7 +492,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let junk = dir.path().join("junk.mcap");
         std::fs::write(&junk, b"hello, this is not an mcap file").unwrap();
-        assert!(matches!(RunReader::open(&junk, TopicSet::ALL), Err(ReadError::NotMcap { .. })));
+        assert!(matches!(
+            RunReader::open(&junk, TopicSet::ALL),
+            Err(ReadError::NotMcap { .. })
+        ));
 
         let future = dir.path().join("future.mcap");
         let mut w = RunWriter::create(&future).unwrap();

@@ -115,10 +115,16 @@ impl RunWriter {
         }
     }
 
-    fn write(&mut self, channel_id: u16, global_iteration: u64, msg: &impl Message) -> Result<(), WriteError> {
+    fn write(
+        &mut self,
+        channel_id: u16,
+        global_iteration: u64,
+        msg: &impl Message,
+    ) -> Result<(), WriteError> {
         self.buf.clear();
         // Encoding into a Vec cannot fail: it grows as needed.
-        msg.encode(&mut self.buf).expect("Vec<u8> has unbounded capacity");
+        msg.encode(&mut self.buf)
+            .expect("Vec<u8> has unbounded capacity");
         let log_time = global_iteration * LOG_TIME_NANOS_PER_ITERATION;
         let header = MessageHeader {
             channel_id,
@@ -144,12 +150,17 @@ impl RunWriter {
             media_type: "application/toml".to_owned(),
             data: std::borrow::Cow::Borrowed(run.config_toml.as_bytes()),
         };
-        self.inner.attach(&attachment).map_err(|e| self.mcap_err(e))?;
+        self.inner
+            .attach(&attachment)
+            .map_err(|e| self.mcap_err(e))?;
         let version = run.schema_version.unwrap_or_default();
         let metadata = mcap::records::Metadata {
             name: crate::RUN_METADATA.to_owned(),
             metadata: BTreeMap::from([
-                ("schema_version".to_owned(), format!("{}.{}", version.major, version.minor)),
+                (
+                    "schema_version".to_owned(),
+                    format!("{}.{}", version.major, version.minor),
+                ),
                 ("redrock_version".to_owned(), run.redrock_version.clone()),
                 ("method".to_owned(), run.method().as_str_name().to_owned()),
                 ("group_type".to_owned(), run.group_type.clone()),
@@ -158,7 +169,9 @@ impl RunWriter {
                 ("config_toml".to_owned(), run.config_toml.clone()),
             ]),
         };
-        self.inner.write_metadata(&metadata).map_err(|e| self.mcap_err(e))
+        self.inner
+            .write_metadata(&metadata)
+            .map_err(|e| self.mcap_err(e))
     }
 
     /// Writes a `/world` record at the world's first global iteration.
@@ -167,17 +180,29 @@ impl RunWriter {
     }
 
     /// Writes a `/frames` record.
-    pub fn write_frame(&mut self, global_iteration: u64, frame: &proto::Frame) -> Result<(), WriteError> {
+    pub fn write_frame(
+        &mut self,
+        global_iteration: u64,
+        frame: &proto::Frame,
+    ) -> Result<(), WriteError> {
         self.write(self.channels.frames, global_iteration, frame)
     }
 
     /// Writes an `/epochs` record.
-    pub fn write_epoch(&mut self, global_iteration: u64, epoch: &proto::EpochSummary) -> Result<(), WriteError> {
+    pub fn write_epoch(
+        &mut self,
+        global_iteration: u64,
+        epoch: &proto::EpochSummary,
+    ) -> Result<(), WriteError> {
         self.write(self.channels.epochs, global_iteration, epoch)
     }
 
     /// Writes an `/events` record.
-    pub fn write_event(&mut self, global_iteration: u64, event: &proto::Event) -> Result<(), WriteError> {
+    pub fn write_event(
+        &mut self,
+        global_iteration: u64,
+        event: &proto::Event,
+    ) -> Result<(), WriteError> {
         self.write(self.channels.events, global_iteration, event)
     }
 

@@ -305,7 +305,9 @@ impl Config {
 
     /// Applies one `key=value` override, e.g. `agents.comm_range_voxels=50`.
     pub fn set(&mut self, arg: &str) -> Result<(), ConfigError> {
-        let (key, value) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax { arg: arg.to_owned() })?;
+        let (key, value) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax {
+            arg: arg.to_owned(),
+        })?;
         let key = key.trim();
         let value = value.trim();
         let mut doc: toml::Table = toml::from_str(&self.to_toml()).expect("own TOML parses");
@@ -314,7 +316,10 @@ impl Config {
             valid: all_keys().join(", "),
         };
         let (section, field) = key.split_once('.').ok_or_else(unknown)?;
-        let table = doc.get_mut(section).and_then(toml::Value::as_table_mut).ok_or_else(unknown)?;
+        let table = doc
+            .get_mut(section)
+            .and_then(toml::Value::as_table_mut)
+            .ok_or_else(unknown)?;
         let slot = table.get_mut(field).ok_or_else(unknown)?;
         // Parse the value as TOML; a bare word is taken as a string (e.g. mode=group).
         let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
@@ -338,7 +343,12 @@ impl Config {
 
     /// Checks every field's range. Errors name the field and the valid range.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        fn check(ok: bool, field: &'static str, value: impl std::fmt::Display, valid: &str) -> Result<(), ConfigError> {
+        fn check(
+            ok: bool,
+            field: &'static str,
+            value: impl std::fmt::Display,
+            valid: &str,
+        ) -> Result<(), ConfigError> {
             if ok {
                 Ok(())
             } else {
@@ -350,7 +360,12 @@ impl Config {
             }
         }
         let w = &self.world;
-        check((8..=65_535).contains(&w.size_voxels), "world.size_voxels", w.size_voxels, "8..=65535")?;
+        check(
+            (8..=65_535).contains(&w.size_voxels),
+            "world.size_voxels",
+            w.size_voxels,
+            "8..=65535",
+        )?;
         let base = u64::from(w.size_voxels).pow(2);
         check(
             u64::from(w.valued_rocks) <= base,
@@ -358,7 +373,12 @@ impl Config {
             w.valued_rocks,
             &format!("0..={base} (the base's rock count)"),
         )?;
-        check((1..=64).contains(&w.centroids), "world.centroids", w.centroids, "1..=64")?;
+        check(
+            (1..=64).contains(&w.centroids),
+            "world.centroids",
+            w.centroids,
+            "1..=64",
+        )?;
         check(
             w.structure_sigmas_voxels.len() == 10,
             "world.structure_sigmas_voxels",
@@ -366,7 +386,9 @@ impl Config {
             "exactly 10 entries (structures 0..9)",
         )?;
         check(
-            w.structure_sigmas_voxels.iter().all(|s| s.is_finite() && *s >= 0.0),
+            w.structure_sigmas_voxels
+                .iter()
+                .all(|s| s.is_finite() && *s >= 0.0),
             "world.structure_sigmas_voxels",
             format!("{:?}", w.structure_sigmas_voxels),
             "finite values >= 0 (0 = uniform)",
@@ -377,7 +399,12 @@ impl Config {
             format!("{:?}", w.lander_voxels),
             &format!("each coordinate in 0..{}", w.size_voxels),
         )?;
-        check(w.max_agents_per_voxel >= 1, "world.max_agents_per_voxel", w.max_agents_per_voxel, ">= 1")?;
+        check(
+            w.max_agents_per_voxel >= 1,
+            "world.max_agents_per_voxel",
+            w.max_agents_per_voxel,
+            ">= 1",
+        )?;
         let a = &self.agents;
         let capacity = u64::from(w.size_voxels).pow(3) * u64::from(w.max_agents_per_voxel);
         check(
@@ -386,7 +413,12 @@ impl Config {
             a.explorers,
             "1..=1000000 (and at most the world's voxel capacity)",
         )?;
-        check(a.battery_units > 0.0 && a.battery_units.is_finite(), "agents.battery_units", a.battery_units, "> 0")?;
+        check(
+            a.battery_units > 0.0 && a.battery_units.is_finite(),
+            "agents.battery_units",
+            a.battery_units,
+            "> 0",
+        )?;
         check(
             a.lander_battery_units >= 0.0 && a.lander_battery_units.is_finite(),
             "agents.lander_battery_units",
@@ -423,7 +455,12 @@ impl Config {
             a.energy_reward_per_value,
             ">= 0",
         )?;
-        check((1..=4096).contains(&a.memory_targets), "agents.memory_targets", a.memory_targets, "1..=4096")?;
+        check(
+            (1..=4096).contains(&a.memory_targets),
+            "agents.memory_targets",
+            a.memory_targets,
+            "1..=4096",
+        )?;
         check(
             (1..=4096).contains(&a.memory_evaluations),
             "agents.memory_evaluations",
@@ -511,10 +548,19 @@ mod tests {
         assert!(!c.detection.false_positives);
         c.set("world.lander_voxels=[10, 10, 0]").unwrap();
         assert_eq!(c.world.lander_voxels, [10, 10, 0]);
-        assert!(matches!(c.set("agents.nope=1"), Err(ConfigError::UnknownKey { .. })));
+        assert!(matches!(
+            c.set("agents.nope=1"),
+            Err(ConfigError::UnknownKey { .. })
+        ));
         assert!(matches!(c.set("nope"), Err(ConfigError::SetSyntax { .. })));
-        assert!(matches!(c.set("credit.mode=banana"), Err(ConfigError::BadValue { .. })));
-        assert!(matches!(c.set("agents.explorers=-3"), Err(ConfigError::BadValue { .. })));
+        assert!(matches!(
+            c.set("credit.mode=banana"),
+            Err(ConfigError::BadValue { .. })
+        ));
+        assert!(matches!(
+            c.set("agents.explorers=-3"),
+            Err(ConfigError::BadValue { .. })
+        ));
         c.set("heuristic.fov_voxels=7").unwrap();
         let err = c.validate().unwrap_err();
         assert!(err.to_string().contains("heuristic.fov_voxels"), "{err}");

@@ -71,13 +71,19 @@ pub const GROUP_TYPES: [GroupType; 27] = [
 /// Looks a group type up by name (case-insensitive).
 #[must_use]
 pub fn group_type(name: &str) -> Option<&'static GroupType> {
-    GROUP_TYPES.iter().find(|g| g.name.eq_ignore_ascii_case(name))
+    GROUP_TYPES
+        .iter()
+        .find(|g| g.name.eq_ignore_ascii_case(name))
 }
 
 /// Names of all group types, for error messages.
 #[must_use]
 pub fn group_names() -> String {
-    GROUP_TYPES.iter().map(|g| g.name).collect::<Vec<_>>().join(", ")
+    GROUP_TYPES
+        .iter()
+        .map(|g| g.name)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 impl GroupType {

@@ -78,7 +78,10 @@ mod tests {
             }
             for k in 0..4 {
                 let f = f64::from(counts[k]) / 100_000.0;
-                assert!((f - expect[k]).abs() < 0.01, "agent {agent} activity {k}: {f}");
+                assert!(
+                    (f - expect[k]).abs() < 0.01,
+                    "agent {agent} activity {k}: {f}"
+                );
             }
         }
     }

@@ -19,6 +19,7 @@ pub mod commands;
 pub mod config;
 pub mod groups;
 pub mod heuristic;
+pub mod memory;
 pub mod record;
 pub mod rng;
 pub mod sim;

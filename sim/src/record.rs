@@ -69,7 +69,12 @@ impl EpochRecorder {
     }
 
     /// Writes `/world` for a new epoch; returns its first global iteration.
-    pub fn begin_epoch(&mut self, w: &mut RunWriter, sim: &Simulation, id: EpochId) -> Result<u64, WriteError> {
+    pub fn begin_epoch(
+        &mut self,
+        w: &mut RunWriter,
+        sim: &Simulation,
+        id: EpochId,
+    ) -> Result<u64, WriteError> {
         let world = &sim.world;
         let lander = sim.lander();
         let msg = proto::World {
@@ -98,7 +103,12 @@ impl EpochRecorder {
     }
 
     /// Records what happened in the iteration just simulated (events, and the frame if due).
-    pub fn after_step(&mut self, w: &mut RunWriter, sim: &mut Simulation, id: EpochId) -> Result<(), WriteError> {
+    pub fn after_step(
+        &mut self,
+        w: &mut RunWriter,
+        sim: &mut Simulation,
+        id: EpochId,
+    ) -> Result<(), WriteError> {
         let iteration = sim.iteration() - 1;
         let global = self.next_global_iteration + u64::from(iteration);
         if self.wants_events() {
@@ -130,16 +140,25 @@ impl EpochRecorder {
             f.z_voxels.push(u32::from(p[2]));
         }
         f.activity.clear();
-        f.activity.extend(sim.activities().iter().map(|&a| a as i32));
+        f.activity
+            .extend(sim.activities().iter().map(|&a| a as i32));
         f.energy_deciunits.clear();
-        f.energy_deciunits
-            .extend(sim.energies().iter().map(|&e| (e * 10.0).round().max(0.0) as u32));
+        f.energy_deciunits.extend(
+            sim.energies()
+                .iter()
+                .map(|&e| (e * 10.0).round().max(0.0) as u32),
+        );
         f.fov_voxels.clear();
         f.fov_voxels.extend(sim.fov_voxels());
     }
 
     /// Writes `/epochs` for the finished epoch and advances the simulated clock.
-    pub fn end_epoch(&mut self, w: &mut RunWriter, sim: &Simulation, id: EpochId) -> Result<(), WriteError> {
+    pub fn end_epoch(
+        &mut self,
+        w: &mut RunWriter,
+        sim: &Simulation,
+        id: EpochId,
+    ) -> Result<(), WriteError> {
         let iterations = sim.iteration();
         let last = self.next_global_iteration + u64::from(iterations.saturating_sub(1));
         w.write_epoch(last, &summary_proto(sim, id))?;
@@ -152,7 +171,8 @@ impl EpochRecorder {
 #[must_use]
 pub fn summary_proto(sim: &Simulation, id: EpochId) -> proto::EpochSummary {
     let stats = sim.stats();
-    let col = |f: &dyn Fn(&crate::sim::AgentStats) -> u32| stats.iter().map(f).collect::<Vec<u32>>();
+    let col =
+        |f: &dyn Fn(&crate::sim::AgentStats) -> u32| stats.iter().map(f).collect::<Vec<u32>>();
     proto::EpochSummary {
         generation: id.generation,
         epoch: id.epoch,
@@ -265,11 +285,22 @@ impl HeuristicRun {
 
     /// Simulates and records to `out` (via `out.partial`). `progress` is called with the
     /// iteration count as the run proceeds.
-    pub fn execute(&self, out: &Path, mut progress: impl FnMut(u32)) -> Result<RunOutcome, WriteError> {
+    pub fn execute(
+        &self,
+        out: &Path,
+        mut progress: impl FnMut(u32),
+    ) -> Result<RunOutcome, WriteError> {
         let cfg = &self.config;
         let types = self.group.assign(cfg.agents.explorers);
         let mut controller = Heuristic::new(&cfg.heuristic, &types);
-        let mut sim = Simulation::new(cfg, self.structure, self.seed, 0, 0, cfg.heuristic.fov_voxels);
+        let mut sim = Simulation::new(
+            cfg,
+            self.structure,
+            self.seed,
+            0,
+            0,
+            cfg.heuristic.fov_voxels,
+        );
         let mut writer = RunWriter::create(out)?;
         writer.write_run(&self.run_info(&types))?;
         let mut rec = EpochRecorder::new(self.record, self.frame_stride);
@@ -292,6 +323,10 @@ impl HeuristicRun {
         let rrvg = sim.rrvg();
         let path = writer.finish()?;
         progress(iterations);
-        Ok(RunOutcome { path, rrvg, iterations })
+        Ok(RunOutcome {
+            path,
+            rrvg,
+            iterations,
+        })
     }
 }

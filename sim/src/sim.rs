@@ -4,6 +4,7 @@
 use rand::{Rng, RngExt};
 
 use crate::config::{Config, CreditMode, FOV_SIZES, fov_index};
+use crate::memory::{Target, TargetMemory};
 use crate::rng::{SimRng, rng_for, stream};
 use crate::spatial::{Grid, Occupancy};
 use crate::world::{DELIVERED, EVALUATED, VALUED, World};
@@ -27,7 +28,12 @@ pub enum Activity {
 }
 
 /// Activities a controller can choose.
-pub const CHOICES: [Activity; 4] = [Activity::Detect, Activity::Evaluate, Activity::Move, Activity::Communicate];
+pub const CHOICES: [Activity; 4] = [
+    Activity::Detect,
+    Activity::Evaluate,
+    Activity::Move,
+    Activity::Communicate,
+];
 
 /// Explorer status.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,15 +70,6 @@ pub struct Decision {
 pub trait Controller {
     /// The decision of `agent` this iteration.
     fn decide(&mut self, agent: u32, obs: &Observation, rng: &mut SimRng) -> Decision;
-}
-
-/// A known target: a rock believed valued.
-#[derive(Debug, Clone, Copy)]
-struct Target {
-    cell: u32,
-    detector: u32,
-    /// Already broadcast (or received, when targets are not relayed).
-    shared: bool,
 }
 
 /// Evaluation data awaiting delivery.
@@ -184,7 +181,8 @@ pub struct Simulation {
     status: Vec<Status>,
     fov: Vec<u8>,
     last_eval: Vec<f32>,
-    targets: Vec<Vec<Target>>,
+    targets: TargetMemory,
+    sent_targets: Vec<Target>,
     pending: Vec<Vec<Pending>>,
     credit_since_recharge: Vec<f64>,
     stats: Vec<AgentStats>,
@@ -211,12 +209,26 @@ impl Simulation {
     /// Sets up epoch (`generation`, `epoch`) of run `seed` on a world of `structure`.
     /// `initial_fov` is each agent's FOV in voxels (1, 9, 25 or 49).
     #[must_use]
-    pub fn new(cfg: &Config, structure: u32, seed: u64, generation: u64, epoch: u64, initial_fov: u32) -> Self {
+    pub fn new(
+        cfg: &Config,
+        structure: u32,
+        seed: u64,
+        generation: u64,
+        epoch: u64,
+        initial_fov: u32,
+    ) -> Self {
         let a = &cfg.agents;
         let n = a.explorers as usize;
         let size = cfg.world.size_voxels;
-        let world = World::generate(&cfg.world, structure, &mut rng_for(seed, generation, epoch, stream::WORLD));
-        let pods_u32 = cfg.detection.pods.map(|p| (p * 4_294_967_296.0).round() as u64);
+        let world = World::generate(
+            &cfg.world,
+            structure,
+            &mut rng_for(seed, generation, epoch, stream::WORLD),
+        );
+        let pods_u32 = cfg
+            .detection
+            .pods
+            .map(|p| (p * 4_294_967_296.0).round() as u64);
         let p = Params {
             size: size as u16,
             max_move: a.max_move_voxels,
@@ -236,7 +248,9 @@ impl Simulation {
             credit: cfg.credit.mode,
         };
         let lander = cfg.world.lander_voxels.map(|c| c as u16);
-        let mut rngs: Vec<SimRng> = (0..n as u64).map(|i| rng_for(seed, generation, epoch, i)).collect();
+        let mut rngs: Vec<SimRng> = (0..n as u64)
+            .map(|i| rng_for(seed, generation, epoch, i))
+            .collect();
         let mut occupancy = Occupancy::new(size);
         let mut grid = Grid::new(size, a.comm_range_voxels, n);
         let mut pos = Vec::with_capacity(n);
@@ -268,7 +282,8 @@ impl Simulation {
             status: vec![Status::Active; n],
             fov: vec![fov; n],
             last_eval: vec![0.0; n],
-            targets: (0..n).map(|_| Vec::with_capacity(p.mem_targets)).collect(),
+            targets: TargetMemory::new(n, p.mem_targets),
+            sent_targets: Vec::new(),
             pending: vec![Vec::new(); n],
             credit_since_recharge: vec![0.0; n],
             stats: vec![AgentStats::default(); n],
@@ -457,8 +472,7 @@ impl Simulation {
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let scale = (self.p.max_move / len).min(1.0);
         let step = step_vector(d, scale, self.p.max_move);
-        self.try_move(i, from, step)
-            .is_some_and(|to| to == goal)
+        self.try_move(i, from, step).is_some_and(|to| to == goal)
     }
 
     /// Tries the full step, then shorter ones along it, into a voxel with room.
@@ -519,36 +533,18 @@ impl Simulation {
         }
     }
 
-    /// Adds a target to `i`'s memory unless known; when full, the farthest of the old
-    /// targets and the new one is forgotten. Returns true if the target was added.
+    /// Adds a target to `i`'s memory (see [`TargetMemory::learn`]).
     fn learn_target(&mut self, i: u32, cell: u32, detector: u32, shared: bool) -> bool {
-        let iu = i as usize;
-        let mem = &self.targets[iu];
-        if mem.iter().any(|t| t.cell == cell) {
-            return false;
-        }
-        let t = Target { cell, detector, shared };
-        if mem.len() < self.p.mem_targets {
-            self.targets[iu].push(t);
-            return true;
-        }
-        let here = self.pos[iu];
         let size = u32::from(self.p.size);
-        let d = |c: u32| {
-            let (tx, ty) = (c % size, c / size);
-            dist2(here, [tx as u16, ty as u16, 0])
+        let t = Target {
+            cell,
+            x: (cell % size) as i32,
+            y: (cell / size) as i32,
+            detector,
+            shared,
         };
-        let (far_k, far_d) = mem
-            .iter()
-            .enumerate()
-            .map(|(k, t)| (k, d(t.cell)))
-            .fold((0, f64::NEG_INFINITY), |acc, x| if x.1 > acc.1 { x } else { acc });
-        if d(cell) < far_d {
-            self.targets[iu][far_k] = t;
-            true
-        } else {
-            false
-        }
+        let [px, py, _] = self.pos[i as usize];
+        self.targets.learn(i, t, i32::from(px), i32::from(py))
     }
 
     fn cell_voxel(&self, cell: u32) -> [u16; 3] {
@@ -558,23 +554,15 @@ impl Simulation {
 
     fn evaluate(&mut self, i: u32) {
         let iu = i as usize;
-        let here = self.pos[iu];
-        let Some((k, _)) = self.targets[iu]
-            .iter()
-            .enumerate()
-            .map(|(k, t)| (k, dist2(here, self.cell_voxel(t.cell))))
-            .fold(None, |best: Option<(usize, f64)>, x| match best {
-                Some(b) if b.1 <= x.1 => Some(b),
-                _ => Some(x),
-            })
-        else {
+        let [px, py, _] = self.pos[iu];
+        let Some(k) = self.targets.nearest(i, i32::from(px), i32::from(py)) else {
             return;
         };
-        let target = self.targets[iu][k];
+        let target = self.targets.get(i, k);
         if !self.move_toward(i, self.cell_voxel(target.cell)) {
             return;
         }
-        self.targets[iu].swap_remove(k);
+        self.targets.remove(i, k);
         let flags = self.world.rocks[target.cell as usize];
         if flags & EVALUATED != 0 {
             // Someone else evaluated it first; the contact sensor tells.
@@ -643,7 +631,9 @@ impl Simulation {
         if self.p.deliver_on_dock {
             self.deliver(i);
         }
-        let reward = (self.credit_since_recharge[iu] * self.p.reward).min(self.lander_battery).max(0.0);
+        let reward = (self.credit_since_recharge[iu] * self.p.reward)
+            .min(self.lander_battery)
+            .max(0.0);
         self.credit_since_recharge[iu] = 0.0;
         self.lander_battery -= reward;
         self.lander_given += reward;
@@ -709,7 +699,7 @@ impl Simulation {
         if dist2(here, self.lander) <= self.p.range2 {
             self.deliver(i);
         }
-        let has_targets = self.targets[iu].iter().any(|t| !t.shared);
+        let has_targets = self.targets.has_unshared(i);
         let has_data = self.pending[iu].iter().any(|d| !d.forwarded);
         if !has_targets && !has_data {
             return;
@@ -725,7 +715,11 @@ impl Simulation {
             });
         if !neighbours.is_empty() {
             if has_data {
-                let sent: Vec<Pending> = self.pending[iu].iter().filter(|d| !d.forwarded).cloned().collect();
+                let sent: Vec<Pending> = self.pending[iu]
+                    .iter()
+                    .filter(|d| !d.forwarded)
+                    .cloned()
+                    .collect();
                 for d in &mut self.pending[iu] {
                     d.forwarded = true;
                 }
@@ -736,16 +730,15 @@ impl Simulation {
                 }
             }
             if has_targets {
-                let sent: Vec<Target> = self.targets[iu].iter().filter(|t| !t.shared).copied().collect();
-                for t in &mut self.targets[iu] {
-                    t.shared = true;
-                }
+                let mut sent = std::mem::take(&mut self.sent_targets);
+                self.targets.take_unshared(i, &mut sent);
                 let shared = !self.p.relay_targets;
                 for &j in &neighbours {
-                    for t in &sent {
-                        self.learn_target(j, t.cell, t.detector, shared);
-                    }
+                    let [px, py, _] = self.pos[j as usize];
+                    self.targets
+                        .learn_all(j, &sent, shared, i32::from(px), i32::from(py));
                 }
+                self.sent_targets = sent;
             }
         }
         self.scratch = neighbours;
@@ -754,8 +747,8 @@ impl Simulation {
     fn receive_data(&mut self, from: u32, j: u32, item: &Pending) {
         let ju = j as usize;
         // Evaluation data also tells the receiver the rock is taken.
-        if let Some(k) = self.targets[ju].iter().position(|t| t.cell == item.cell) {
-            self.targets[ju].swap_remove(k);
+        if let Some(k) = self.targets.position(j, item.cell) {
+            self.targets.remove(j, k);
         }
         let mem = &mut self.pending[ju];
         if mem.iter().any(|d| d.cell == item.cell) || mem.len() >= self.p.mem_evals {
@@ -830,7 +823,10 @@ mod tests {
                 // Every non-idle iteration costs exactly the action cost.
                 assert!((s.energy_spent_units - f64::from(active) * 0.5).abs() < 1e-9);
                 let expect = 1000.0 - s.energy_spent_units + s.energy_received_units;
-                assert!((sim.energies()[k] - expect).abs() < 1e-6, "{mode} agent {k}");
+                assert!(
+                    (sim.energies()[k] - expect).abs() < 1e-6,
+                    "{mode} agent {k}"
+                );
                 assert_eq!(s.iterations.iter().sum::<u32>(), 2500);
                 received += s.energy_received_units;
             }
@@ -852,7 +848,10 @@ mod tests {
         };
         let (c, rrvg, _) = total("chain");
         assert!(rrvg > 0);
-        assert!((c - f64::from(rrvg)).abs() < 1e-6, "chain: credit {c} = rrvg {rrvg}");
+        assert!(
+            (c - f64::from(rrvg)).abs() < 1e-6,
+            "chain: credit {c} = rrvg {rrvg}"
+        );
         let (c, _, evaluated) = total("evaluator");
         assert!((c - f64::from(evaluated)).abs() < 1e-9);
         let (c, rrvg, _) = total("group");
@@ -887,13 +886,27 @@ mod tests {
         });
         sim.communicate(0);
         assert_eq!(sim.rrvg(), 0, "lander out of range of agent 0");
-        assert_eq!(sim.pending[1].len(), 1, "agent 1 in range received the data");
+        assert_eq!(
+            sim.pending[1].len(),
+            1,
+            "agent 1 in range received the data"
+        );
         assert!(sim.pending[2].is_empty(), "agent 2 out of range");
         sim.communicate(1);
         assert_eq!(sim.rrvg(), 1, "agent 1 is within 100 of the lander");
-        let deliveries: Vec<_> = sim.drain_events().filter(|e| e.kind == EventKind::Delivery).collect();
+        let deliveries: Vec<_> = sim
+            .drain_events()
+            .filter(|e| e.kind == EventKind::Delivery)
+            .collect();
         assert_eq!(deliveries.len(), 1);
-        assert_eq!((deliveries[0].agent, deliveries[0].evaluator, deliveries[0].detector), (1, 0, 2));
+        assert_eq!(
+            (
+                deliveries[0].agent,
+                deliveries[0].evaluator,
+                deliveries[0].detector
+            ),
+            (1, 0, 2)
+        );
         assert!(deliveries[0].relays.is_empty());
         // Chain credit: detector 2, evaluator 0, deliverer 1 each a third.
         for a in 0..3 {
@@ -917,7 +930,9 @@ mod tests {
             sim.step(&mut h);
             let mut counts = std::collections::HashMap::new();
             for (k, p) in sim.positions().iter().enumerate() {
-                if *p != sim.lander() && matches!(sim.statuses()[k], Status::Active | Status::Returning) {
+                if *p != sim.lander()
+                    && matches!(sim.statuses()[k], Status::Active | Status::Returning)
+                {
                     *counts.entry(*p).or_insert(0) += 1;
                 }
             }
@@ -927,7 +942,12 @@ mod tests {
 
     #[test]
     fn step_vectors_stay_within_max_move() {
-        for d in [[1.0, 1.0, 1.0], [3.0, 0.2, 0.1], [-0.5, 0.7, -0.5], [0.0, 0.0, 1.0]] {
+        for d in [
+            [1.0, 1.0, 1.0],
+            [3.0, 0.2, 0.1],
+            [-0.5, 0.7, -0.5],
+            [0.0, 0.0, 1.0],
+        ] {
             let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64;
             let s = step_vector(d, 3.0 / n.sqrt(), 3.0);
             let len2 = s.iter().map(|c| c * c).sum::<i32>();

@@ -66,10 +66,21 @@ impl Grid {
 
     /// Calls `f` for every agent (other than `except`) within `range_voxels` of `p`.
     /// Agents are visited in grid order; callers that need an order-independent result sort.
-    pub fn for_each_within(&self, p: [u16; 3], range_voxels: f64, positions: &[[u16; 3]], except: u32, mut f: impl FnMut(u32)) {
+    pub fn for_each_within(
+        &self,
+        p: [u16; 3],
+        range_voxels: f64,
+        positions: &[[u16; 3]],
+        except: u32,
+        mut f: impl FnMut(u32),
+    ) {
         let r2 = range_voxels * range_voxels;
         let reach = (range_voxels / self.cell_voxels).ceil() as isize;
-        let c = [self.axis(p[0]) as isize, self.axis(p[1]) as isize, self.axis(p[2]) as isize];
+        let c = [
+            self.axis(p[0]) as isize,
+            self.axis(p[1]) as isize,
+            self.axis(p[2]) as isize,
+        ];
         let dims = self.dims as isize;
         let lo = |a: isize| (a - reach).max(0);
         let hi = |a: isize| (a + reach).min(dims - 1);
@@ -190,7 +201,13 @@ mod tests {
     #[test]
     fn grid_query_matches_brute_force() {
         let positions: Vec<[u16; 3]> = (0..300u32)
-            .map(|i| [(i * 37 % 200) as u16, (i * 91 % 200) as u16, (i * 53 % 200) as u16])
+            .map(|i| {
+                [
+                    (i * 37 % 200) as u16,
+                    (i * 91 % 200) as u16,
+                    (i * 53 % 200) as u16,
+                ]
+            })
             .collect();
         let mut grid = Grid::new(200, 40.0, positions.len());
         for (i, p) in positions.iter().enumerate() {
@@ -212,7 +229,9 @@ mod tests {
         }
         grid.remove(5);
         let mut seen = false;
-        grid.for_each_within(positions[5], 1000.0, &positions, u32::MAX, |a| seen |= a == 5);
+        grid.for_each_within(positions[5], 1000.0, &positions, u32::MAX, |a| {
+            seen |= a == 5
+        });
         assert!(!seen);
     }
 

@@ -54,7 +54,11 @@ impl World {
         // Weighted sampling without replacement (Efraimidis-Spirakis): keep the k largest
         // keys ln(u)/w. Uniform structure is the case of equal weights.
         let mut keys: Vec<(f64, u32)> = Vec::with_capacity(cells);
-        let inv_two_var = if sigma > 0.0 { 1.0 / (2.0 * sigma * sigma) } else { 0.0 };
+        let inv_two_var = if sigma > 0.0 {
+            1.0 / (2.0 * sigma * sigma)
+        } else {
+            0.0
+        };
         for y in 0..n {
             for x in 0..n {
                 let w = if sigma > 0.0 {
@@ -71,7 +75,11 @@ impl World {
                 };
                 // u in (0, 1]; a zero weight (far underflow) never wins over positive ones.
                 let u = 1.0 - rng.random::<f64>();
-                let key = if w > 0.0 { u.ln() / w } else { f64::NEG_INFINITY };
+                let key = if w > 0.0 {
+                    u.ln() / w
+                } else {
+                    f64::NEG_INFINITY
+                };
                 keys.push((key, (x + y * n) as u32));
             }
         }
@@ -118,7 +126,11 @@ mod tests {
                 let (x, y) = w.cell_xy(c);
                 w.centroids
                     .iter()
-                    .map(|k| ((f64::from(x) + 0.5 - k.x_voxels).powi(2) + (f64::from(y) + 0.5 - k.y_voxels).powi(2)).sqrt())
+                    .map(|k| {
+                        ((f64::from(x) + 0.5 - k.x_voxels).powi(2)
+                            + (f64::from(y) + 0.5 - k.y_voxels).powi(2))
+                        .sqrt()
+                    })
                     .fold(f64::INFINITY, f64::min)
             })
             .sum();
@@ -146,7 +158,11 @@ mod tests {
         assert_eq!(uniform.valued_cells().len(), 10_000);
         assert_eq!(clustered.valued_cells().len(), 10_000);
         // Uniform: each 50x50 block holds 625 +- a few sd (binomial sd ~ 22).
-        assert!(block_spread(&uniform) < 1.4, "uniform spread {}", block_spread(&uniform));
+        assert!(
+            block_spread(&uniform) < 1.4,
+            "uniform spread {}",
+            block_spread(&uniform)
+        );
         // s = 9 (sigma 6): rocks sit within a few sigma of a centroid; with 10 000 rocks
         // and 4 clusters of ~1/4 of the base each, the clusters saturate to radius ~28.
         let d9 = mean_nearest_centroid_distance(&clustered);
@@ -154,7 +170,8 @@ mod tests {
         assert!(d9 < 30.0, "s=9 mean distance {d9}");
         assert!(d0 > 2.0 * d9, "s=0 {d0} vs s=9 {d9}");
         // Monotone in structure on the same centroids.
-        let d5 = mean_nearest_centroid_distance(&World::generate(&cfg, 5, &mut rng_for(7, 0, 0, 0)));
+        let d5 =
+            mean_nearest_centroid_distance(&World::generate(&cfg, 5, &mut rng_for(7, 0, 0, 0)));
         assert!(d0 > d5 && d5 > d9, "{d0} {d5} {d9}");
     }
 

@@ -31,7 +31,10 @@ pub fn run(args: &GroupsArgs) -> anyhow::Result<ExitCode> {
     for g in &GROUP_TYPES {
         let [d, e, c] = g.counts(args.agents.max(1));
         let den = g.detectors.1 * g.evaluators.1;
-        let cp = (den - g.detectors.0 * g.evaluators.1 - g.evaluators.0 * g.detectors.1, den);
+        let cp = (
+            den - g.detectors.0 * g.evaluators.1 - g.evaluators.0 * g.detectors.1,
+            den,
+        );
         let reduce = |(n, d): (u32, u32)| {
             let g = gcd(n, d).max(1);
             (n / g, d / g)

@@ -60,10 +60,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             .map_err(|e| UsageError(format!("--iterations {n}: {e}")))?;
     }
     let Some(group) = group_type(&args.group) else {
-        return Err(UsageError(format!("--group {}: unknown group type; valid: {}", args.group, group_names())).into());
+        return Err(UsageError(format!(
+            "--group {}: unknown group type; valid: {}",
+            args.group,
+            group_names()
+        ))
+        .into());
     };
     if args.structure > 9 {
-        return Err(UsageError(format!("--structure {}: out of range; valid: 0..=9", args.structure)).into());
+        return Err(UsageError(format!(
+            "--structure {}: out of range; valid: 0..=9",
+            args.structure
+        ))
+        .into());
     }
     let Method::Heuristic = args.method;
     check_writable(&args.out)?;
@@ -77,9 +86,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     };
     let iterations = run.config.simulation.iterations;
     let bar = ProgressBar::new(u64::from(iterations)).with_style(
-        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} iterations, ETA {eta}")
-            .expect("static template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{spinner} {msg} [{bar:40}] {pos}/{len} iterations, ETA {eta}",
+        )
+        .expect("static template")
+        .progress_chars("=> "),
     );
     bar.set_message(format!("group {} structure {}", group.name, args.structure));
     let started = Instant::now();
@@ -101,7 +112,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
 fn check_writable(out: &std::path::Path) -> Result<(), UsageError> {
     let partial = redrock_schemas::partial_path(out);
     if out.is_dir() {
-        return Err(UsageError(format!("--out {}: is a directory; give a file name", out.display())));
+        return Err(UsageError(format!(
+            "--out {}: is a directory; give a file name",
+            out.display()
+        )));
     }
     std::fs::File::create(&partial)
         .and_then(|_| std::fs::remove_file(&partial))
