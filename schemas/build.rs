@@ -1,5 +1,5 @@
 //! Compiles the protobuf schema with protox (no system `protoc`) and prost-build, and keeps
-//! the FileDescriptorSet so every MCAP channel can embed its schema.
+//! the `FileDescriptorSet` so every MCAP channel can embed its schema.
 
 use std::path::PathBuf;
 

@@ -313,15 +313,10 @@ fn same_seed_same_bytes_other_seed_other_run() {
     let a = dir.path().join("a.mcap");
     let b = dir.path().join("b.mcap");
     let c = dir.path().join("c.mcap");
-    let args = |out: &std::path::Path, seed: &'static str| {
-        let mut v = run_args(s(out), &["--iterations", "200"]);
-        v[8] = seed;
-        v.into_iter().map(str::to_owned).collect::<Vec<_>>()
-    };
     for (out, seed) in [(&a, "5"), (&b, "5"), (&c, "6")] {
-        let argv = args(out, seed);
-        let refs: Vec<&str> = argv.iter().map(String::as_str).collect();
-        assert!(sim(&refs).status.success());
+        let mut argv = run_args(s(out), &["--iterations", "200"]);
+        argv[8] = seed;
+        assert!(sim(&argv).status.success());
     }
     assert_eq!(
         std::fs::read(&a).unwrap(),

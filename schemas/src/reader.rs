@@ -235,18 +235,18 @@ impl RunReader {
         self.messages_read
     }
 
-    fn truncated(&mut self, detail: impl Into<String>) -> Option<Result<LogMessage, ReadError>> {
+    fn truncated(&mut self, detail: impl Into<String>) -> Result<LogMessage, ReadError> {
         self.done = true;
-        Some(Err(ReadError::Truncated {
+        Err(ReadError::Truncated {
             path: self.path.clone(),
             messages_read: self.messages_read,
             detail: detail.into(),
-        }))
+        })
     }
 
-    fn fail(&mut self, err: ReadError) -> Option<Result<LogMessage, ReadError>> {
+    fn fail(&mut self, err: ReadError) -> Result<LogMessage, ReadError> {
         self.done = true;
-        Some(Err(err))
+        Err(err)
     }
 }
 
@@ -291,7 +291,7 @@ impl Iterator for RunReader {
                     self.done = true;
                     return None;
                 }
-                Some(Err(e)) => return self.truncated(e.to_string()),
+                Some(Err(e)) => return Some(self.truncated(e.to_string())),
                 Some(Ok(event)) => event,
             };
             match event {
@@ -304,25 +304,25 @@ impl Iterator for RunReader {
                         }
                         Err(source) => {
                             let path = self.path.clone();
-                            return self.fail(ReadError::Io { path, source });
+                            return Some(self.fail(ReadError::Io { path, source }));
                         }
                     }
                 }
                 LinearReadEvent::Record { data, opcode } => {
                     let record = match mcap::parse_record(opcode, data) {
                         Ok(r) => r,
-                        Err(e) => return self.truncated(e.to_string()),
+                        Err(e) => return Some(self.truncated(e.to_string())),
                     };
                     self.saw_any_record = true;
                     match record {
                         McapRecord::Schema { header, .. } => {
                             if let Err(found) = check_schema_name(&header.name) {
                                 let path = self.path.clone();
-                                return self.fail(ReadError::UnsupportedSchema {
+                                return Some(self.fail(ReadError::UnsupportedSchema {
                                     path,
                                     found,
                                     supported: SCHEMA_VERSION.major,
-                                });
+                                }));
                             }
                         }
                         McapRecord::Channel(channel) => {
@@ -351,18 +351,18 @@ impl Iterator for RunReader {
                                         sequence: header.sequence,
                                         source,
                                     };
-                                    return self.fail(err);
+                                    return Some(self.fail(err));
                                 }
                             };
                             if let Record::Run(run) = &record {
                                 let version = run.schema_version.unwrap_or_default();
                                 if version.major != SCHEMA_VERSION.major {
                                     let path = self.path.clone();
-                                    return self.fail(ReadError::UnsupportedSchema {
+                                    return Some(self.fail(ReadError::UnsupportedSchema {
                                         path,
                                         found: format!("{}.{}", version.major, version.minor),
                                         supported: SCHEMA_VERSION.major,
-                                    });
+                                    }));
                                 }
                             }
                             return Some(Ok(LogMessage {

@@ -1,1 +1,87 @@
-fn main() {}
+//! Simulator benchmarks: agent-steps per second of a heuristic run at each recording level,
+//! and per-step cost at 100, 1 000 and 10 000 agents (world scaled to constant density).
+//! Run with `cargo bench -p redrock-sim --bench sim`; results in BENCHMARKS.md.
+
+use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use redrock_sim::config::Config;
+use redrock_sim::groups::group_type;
+use redrock_sim::heuristic::Heuristic;
+use redrock_sim::record::{HeuristicRun, RecordLevel};
+use redrock_sim::sim::Simulation;
+
+fn recorded_run(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut group = c.benchmark_group("heuristic_100_agents_2500_iterations");
+    group.sample_size(20);
+    group.throughput(Throughput::Elements(100 * 2500));
+    for level in [
+        RecordLevel::Summary,
+        RecordLevel::Events,
+        RecordLevel::Frames,
+    ] {
+        let run = HeuristicRun {
+            config: Config::default(),
+            group: group_type("Q").expect("Q exists"),
+            structure: 7,
+            seed: 1,
+            record: level,
+            frame_stride: 1,
+        };
+        let out = dir.path().join(format!("{level:?}.mcap"));
+        run.execute(&out, |_| {}).expect("run records");
+        let bytes = std::fs::metadata(&out).expect("written").len();
+        eprintln!(
+            "{level:?}: {bytes} bytes on disk, {:.3} bytes per agent-iteration",
+            bytes as f64 / 250_000.0
+        );
+        group.bench_function(
+            BenchmarkId::new("record", format!("{level:?}").to_lowercase()),
+            |b| {
+                b.iter(|| run.execute(&out, |_| {}).expect("run records"));
+            },
+        );
+    }
+    group.finish();
+}
+
+fn scaled_config(agents: u32) -> Config {
+    let mut cfg = Config::default();
+    let scale = f64::from(agents) / 100.0;
+    let size = (200.0 * scale.cbrt()).round() as u32;
+    cfg.agents.explorers = agents;
+    cfg.world.size_voxels = size;
+    cfg.world.valued_rocks = (10_000.0 * (f64::from(size) / 200.0).powi(2)).round() as u32;
+    cfg.world.lander_voxels = [size / 2, size / 2, 0];
+    cfg
+}
+
+const ITERATIONS: u32 = 500;
+
+fn step_cost(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step_cost_constant_density");
+    group.sample_size(10);
+    for agents in [100u32, 1_000, 10_000] {
+        let cfg = scaled_config(agents);
+        let types = group_type("Q").expect("Q exists").assign(agents);
+        group.throughput(Throughput::Elements(
+            u64::from(agents) * u64::from(ITERATIONS),
+        ));
+        group.bench_function(BenchmarkId::from_parameter(agents), |b| {
+            b.iter_batched(
+                || {
+                    let sim = Simulation::new(&cfg, 7, 1, 0, 0, 9);
+                    (sim, Heuristic::new(&cfg.heuristic, &types))
+                },
+                |(mut sim, mut h)| {
+                    sim.run(&mut h, ITERATIONS);
+                    sim.rrvg()
+                },
+                BatchSize::LargeInput,
+            );
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, recorded_run, step_cost);
+criterion_main!(benches);

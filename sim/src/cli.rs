@@ -47,7 +47,7 @@ pub fn run(command: SimCommand) -> anyhow::Result<ExitCode> {
 #[must_use]
 pub fn report_error(err: &anyhow::Error) -> ExitCode {
     eprintln!("error: {err:#}");
-    if err.chain().any(|e| e.is::<UsageError>()) {
+    if err.downcast_ref::<UsageError>().is_some() {
         ExitCode::from(EXIT_USAGE)
     } else {
         ExitCode::FAILURE

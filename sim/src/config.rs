@@ -73,7 +73,7 @@ pub enum CreditMode {
 }
 
 /// The whole configuration.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
     /// World and rocks.
@@ -255,19 +255,6 @@ impl Default for CreditConfig {
 impl Default for SimulationConfig {
     fn default() -> Self {
         Self { iterations: 2500 }
-    }
-}
-
-impl Default for Config {
-    fn default() -> Self {
-        Self {
-            world: WorldConfig::default(),
-            agents: AgentConfig::default(),
-            detection: DetectionConfig::default(),
-            heuristic: HeuristicConfig::default(),
-            credit: CreditConfig::default(),
-            simulation: SimulationConfig::default(),
-        }
     }
 }
 

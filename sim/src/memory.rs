@@ -93,6 +93,10 @@ impl TargetMemory {
 
     /// Whether `agent` knows `cell` (branch-free scan).
     #[must_use]
+    #[allow(
+        clippy::needless_bitwise_bool,
+        reason = "branch-free so the scan vectorizes"
+    )]
     pub fn contains(&self, agent: u32, cell: u32) -> bool {
         self.cell[self.range(agent)]
             .iter()

@@ -117,7 +117,7 @@ impl EpochRecorder {
                 w.write_event(global, &event_proto(&e, id, size))?;
             }
         }
-        if self.level >= RecordLevel::Frames && iteration % self.frame_stride == 0 {
+        if self.level >= RecordLevel::Frames && iteration.is_multiple_of(self.frame_stride) {
             self.fill_frame(sim, id, iteration);
             w.write_frame(global, &self.frame)?;
         }
@@ -315,7 +315,7 @@ impl HeuristicRun {
         while sim.iteration() < iterations {
             sim.step(&mut controller);
             rec.after_step(&mut writer, &mut sim, id)?;
-            if sim.iteration() % 64 == 0 {
+            if sim.iteration().is_multiple_of(64) {
                 progress(sim.iteration());
             }
         }

@@ -16,7 +16,7 @@ pub mod stream {
     pub const SCHEDULE: u64 = (1 << 40) + 1;
 }
 
-/// SplitMix64 finaliser: a bijective 64-bit mix.
+/// `SplitMix64` finaliser: a bijective 64-bit mix.
 #[must_use]
 pub fn mix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);

@@ -948,7 +948,7 @@ mod tests {
             [-0.5, 0.7, -0.5],
             [0.0, 0.0, 1.0],
         ] {
-            let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) as f64;
+            let n = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
             let s = step_vector(d, 3.0 / n.sqrt(), 3.0);
             let len2 = s.iter().map(|c| c * c).sum::<i32>();
             assert!(len2 <= 9 && len2 > 0, "{d:?} -> {s:?}");

@@ -230,7 +230,7 @@ mod tests {
         grid.remove(5);
         let mut seen = false;
         grid.for_each_within(positions[5], 1000.0, &positions, u32::MAX, |a| {
-            seen |= a == 5
+            seen |= a == 5;
         });
         assert!(!seen);
     }
