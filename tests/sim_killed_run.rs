@@ -33,7 +33,7 @@ fn killed_run_leaves_readable_partial() {
     // Wait until several compressed chunks are on disk.
     while std::fs::metadata(&partial).map_or(0, |m| m.len()) < 2_000_000 {
         assert!(
-            started.elapsed() < Duration::from_secs(120),
+            started.elapsed() < Duration::from_mins(2),
             "run made no progress"
         );
         assert!(child.try_wait().unwrap().is_none(), "run ended early");
