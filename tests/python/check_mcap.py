@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""Independent check of redrock MCAP files with the official Python readers.
+
+Decodes every message of every file with `mcap` + `mcap-protobuf-support`, using only the
+schemas embedded in the file (no redrock code), and checks the topic contract and a few
+cross-channel invariants. Exit code 0 if every file passes, 1 otherwise.
+
+Usage: check_mcap.py FILE.mcap [FILE.mcap ...]
+"""
+
+import sys
+from collections import Counter
+
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+TOPICS = {
+    "/run": "redrock.v1.RunInfo",
+    "/world": "redrock.v1.World",
+    "/frames": "redrock.v1.Frame",
+    "/epochs": "redrock.v1.EpochSummary",
+    "/events": "redrock.v1.Event",
+}
+# RecordLevel enum: 1 summary, 2 events, 3 frames.
+REQUIRED = {1: {"/run", "/world", "/epochs"}, 2: {"/run", "/world", "/epochs", "/events"}}
+REQUIRED[3] = REQUIRED[2] | {"/frames"}
+
+
+def check(path: str) -> list[str]:
+    problems = []
+    counts = Counter()
+    run = None
+    last_log_time = -1
+    last_frame_rrvg = None
+    epochs = []
+    deliveries = 0
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        header = reader.get_header()
+        if header.profile != "redrock":
+            problems.append(f"header profile {header.profile!r}, expected 'redrock'")
+        for schema, channel, message, decoded in reader.iter_decoded_messages(log_time_order=False):
+            counts[channel.topic] += 1
+            if channel.topic not in TOPICS:
+                problems.append(f"unexpected topic {channel.topic}")
+                continue
+            if schema.name != TOPICS[channel.topic] or schema.encoding != "protobuf":
+                problems.append(f"{channel.topic}: schema {schema.name} ({schema.encoding})")
+            if message.log_time < last_log_time:
+                problems.append(f"log_time decreases at sequence {message.sequence}")
+            last_log_time = message.log_time
+            if channel.topic == "/run":
+                run = decoded
+            elif channel.topic == "/frames":
+                n = run.agent_count
+                for field in ("x_voxels", "y_voxels", "z_voxels", "activity", "energy_deciunits", "fov_voxels"):
+                    if len(getattr(decoded, field)) != n:
+                        problems.append(f"frame {decoded.iteration}: {field} has {len(getattr(decoded, field))} != {n}")
+                last_frame_rrvg = decoded.rrvg
+            elif channel.topic == "/epochs":
+                epochs.append(decoded)
+            elif channel.topic == "/events":
+                if decoded.kind == 2:  # EVENT_KIND_DELIVERY
+                    deliveries += 1
+        attachments = [a.name for a in reader.iter_attachments()]
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    if run is None:
+        return problems + ["no /run message"]
+    if run.schema_version.major != 1:
+        problems.append(f"schema major {run.schema_version.major}")
+    missing = REQUIRED[run.record_level] - set(counts)
+    if missing:
+        problems.append(f"record level {run.record_level} but no messages on {sorted(missing)}")
+    if "config.toml" not in attachments:
+        problems.append("no config.toml attachment")
+    if metadata.get("redrock.run", {}).get("config_toml") != run.config_toml:
+        problems.append("metadata config differs from /run config")
+    for e in epochs:
+        total = [sum(x) for x in zip(e.iterations_detect, e.iterations_evaluate, e.iterations_move,
+                                     e.iterations_communicate, e.iterations_recharge, e.iterations_idle)]
+        if any(t != e.iterations for t in total):
+            problems.append(f"epoch {e.generation}/{e.epoch}: activity iterations do not sum to {e.iterations}")
+    if run.record_level >= 2 and epochs and deliveries != sum(e.rrvg for e in epochs):
+        problems.append(f"{deliveries} delivery events but RRVG {sum(e.rrvg for e in epochs)}")
+    if last_frame_rrvg is not None and epochs and last_frame_rrvg != epochs[-1].rrvg:
+        problems.append(f"last frame rrvg {last_frame_rrvg} != epoch rrvg {epochs[-1].rrvg}")
+    print(f"{path}: {sum(counts.values())} messages decoded " + ", ".join(f"{t}={c}" for t, c in sorted(counts.items())))
+    return problems
+
+
+def main() -> int:
+    if len(sys.argv) < 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    failed = 0
+    for path in sys.argv[1:]:
+        problems = check(path)
+        for p in problems:
+            print(f"{path}: FAIL {p}", file=sys.stderr)
+        failed += bool(problems)
+    print(f"{len(sys.argv) - 1 - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
