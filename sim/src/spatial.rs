@@ -109,7 +109,7 @@ fn sq(a: u16, b: u16) -> f64 {
     d * d
 }
 
-/// Explorers per voxel: dense bytes for worlds up to 2^27 voxels, a hash map beyond.
+/// Explorers per voxel: dense bytes for worlds up to 2^24 voxels (256^3; L2-friendly), a hash map beyond.
 #[derive(Debug, Clone)]
 pub enum Occupancy {
     /// One byte per voxel.
@@ -134,7 +134,7 @@ impl Occupancy {
     pub fn new(size_voxels: u32) -> Self {
         let size = u64::from(size_voxels);
         let volume = size * size * size;
-        if volume <= 1 << 27 {
+        if volume <= 1 << 24 {
             Self::Dense {
                 size,
                 counts: vec![0; volume as usize],
