@@ -348,10 +348,10 @@ impl Config {
         }
         let w = &self.world;
         check(
-            (8..=65_535).contains(&w.size_voxels),
+            (8..=4096).contains(&w.size_voxels),
             "world.size_voxels",
             w.size_voxels,
-            "8..=65535",
+            "8..=4096",
         )?;
         let base = u64::from(w.size_voxels).pow(2);
         check(
@@ -447,6 +447,12 @@ impl Config {
             "agents.memory_targets",
             a.memory_targets,
             "1..=4096",
+        )?;
+        check(
+            u64::from(a.explorers) * u64::from(a.memory_targets) <= 1 << 27,
+            "agents.memory_targets",
+            a.memory_targets,
+            "at most 2^27 / agents.explorers (the target memory of all explorers)",
         )?;
         check(
             (1..=4096).contains(&a.memory_evaluations),

@@ -109,16 +109,28 @@ impl TargetMemory {
         self.cell[self.range(agent)].iter().position(|&c| c == cell)
     }
 
+    /// Recomputes the cached farthest distance of a full memory from `(px, py)`.
+    fn refresh_far(&mut self, agent: u32, px: i32, py: i32) {
+        let a = agent as usize;
+        let r = self.range(agent);
+        let far = self.x[r.clone()]
+            .iter()
+            .zip(&self.y[r])
+            .map(|(&x, &y)| (x - px) * (x - px) + (y - py) * (y - py))
+            .fold(0, i32::max);
+        self.far_dist[a] = (far as f32).sqrt();
+        self.far_at[a] = [px, py];
+        self.far_valid[a] = true;
+    }
+
     /// Adds `t` unless known; when full, the farthest (in the base plane, from `(px, py)`)
     /// of the old targets and the new one is forgotten. Returns true if `t` was added.
     pub fn learn(&mut self, agent: u32, t: Target, px: i32, py: i32) -> bool {
         let a = agent as usize;
         let r = self.range(agent);
-        // Altitude adds the same to every distance, so the plane decides.
-        let d2 = |x: i32, y: i32| {
-            let (dx, dy) = (i64::from(x - px), i64::from(y - py));
-            dx * dx + dy * dy
-        };
+        // Altitude adds the same to every distance, so the plane decides. Worlds are at most
+        // 4096 voxels wide (config validation), so squared distances fit i32.
+        let d2 = |x: i32, y: i32| (x - px) * (x - px) + (y - py) * (y - py);
         let full = r.len() >= self.capacity;
         if full && self.far_valid[a] {
             // Triangle inequality: every known target is within far_dist + moved of here.
@@ -141,7 +153,7 @@ impl TargetMemory {
             .iter()
             .zip(&self.y[r.clone()])
             .map(|(&x, &y)| d2(x, y))
-            .fold(i64::MIN, i64::max);
+            .fold(i32::MIN, i32::max);
         if d2(t.x, t.y) >= far {
             self.far_dist[a] = (far as f32).sqrt();
             self.far_at[a] = [px, py];
@@ -158,43 +170,71 @@ impl TargetMemory {
         true
     }
 
-    /// Offers every target of a broadcast to `agent` (at plane position `(px, py)`); the
+    /// Offers every target of a broadcast to `agent` (at plane position `(px, py)`).
+    /// `bbox` = `[min_x, min_y, max_x, max_y]` of the targets: a full memory whose farthest
+    /// target is nearer than the whole box rejects the broadcast in O(1), and otherwise the
     /// farthest-target bound is computed once per broadcast, not per target.
-    pub fn learn_all(&mut self, agent: u32, targets: &[Target], shared: bool, px: i32, py: i32) {
+    pub fn learn_all(
+        &mut self,
+        agent: u32,
+        targets: &[Target],
+        bbox: [i32; 4],
+        shared: bool,
+        px: i32,
+        py: i32,
+    ) {
         let a = agent as usize;
-        let d2 = |x: i32, y: i32| {
-            let (dx, dy) = (i64::from(x - px), i64::from(y - py));
-            (dx * dx + dy * dy) as f32
-        };
+        let d2 = |x: i32, y: i32| ((x - px) * (x - px) + (y - py) * (y - py)) as f32;
+        if self.len(agent) >= self.capacity && !self.far_valid[a] {
+            self.refresh_far(agent, px, py);
+        }
         let mut bound2 = f32::INFINITY;
-        for t in targets {
+        for (k, t) in targets.iter().enumerate() {
             if !self.far_valid[a] || self.len(agent) < self.capacity {
                 bound2 = f32::INFINITY;
             } else if bound2.is_infinite() {
                 let [fx, fy] = self.far_at[a];
                 let b = self.far_dist[a] + d2(fx, fy).sqrt() + 1e-3;
                 bound2 = b * b;
+                if k == 0 {
+                    // Nearest point of the box to the receiver.
+                    let nx = px.clamp(bbox[0], bbox[2]);
+                    let ny = py.clamp(bbox[1], bbox[3]);
+                    if d2(nx, ny) > bound2 {
+                        return;
+                    }
+                }
             }
             if d2(t.x, t.y) > bound2 {
                 continue;
             }
-            self.learn(agent, Target { shared, ..*t }, px, py);
+            if self.learn(agent, Target { shared, ..*t }, px, py) {
+                // The farthest target changed: recompute the bound.
+                bound2 = f32::INFINITY;
+            }
         }
+    }
+
+    /// `[min_x, min_y, max_x, max_y]` of `targets` (for [`Self::learn_all`]).
+    #[must_use]
+    pub fn bbox(targets: &[Target]) -> [i32; 4] {
+        targets
+            .iter()
+            .fold([i32::MAX, i32::MAX, i32::MIN, i32::MIN], |b, t| {
+                [b[0].min(t.x), b[1].min(t.y), b[2].max(t.x), b[3].max(t.y)]
+            })
     }
 
     /// Index of the target nearest to `(px, py)` in the base plane (ties: lowest index).
     #[must_use]
     pub fn nearest(&self, agent: u32, px: i32, py: i32) -> Option<usize> {
         let r = self.range(agent);
-        let d2 = |x: i32, y: i32| {
-            let (dx, dy) = (i64::from(x - px), i64::from(y - py));
-            dx * dx + dy * dy
-        };
+        let d2 = |x: i32, y: i32| (x - px) * (x - px) + (y - py) * (y - py);
         let near = self.x[r.clone()]
             .iter()
             .zip(&self.y[r.clone()])
             .map(|(&x, &y)| d2(x, y))
-            .fold(i64::MAX, i64::min);
+            .fold(i32::MAX, i32::min);
         self.x[r.clone()]
             .iter()
             .zip(&self.y[r])
@@ -277,9 +317,21 @@ mod tests {
         m.remove(1, k);
         assert_eq!(m.len(1), 2);
         assert!(!m.contains(1, 1));
+        // A broadcast entirely beyond the (cached) farthest target is rejected whole.
+        m.learn(1, t(8, 100, 0), 0, 0);
+        assert!(
+            !m.learn(1, t(13, 150, 0), 0, 0),
+            "caches the farthest (100)"
+        );
+        let far = [t(9, 110, 0), t(10, 120, 0)];
+        m.learn_all(1, &far, TargetMemory::bbox(&far), false, 0, 0);
+        assert!(!m.contains(1, 9) && !m.contains(1, 10));
+        let mixed = [t(11, 110, 0), t(12, 1, 0)];
+        m.learn_all(1, &mixed, TargetMemory::bbox(&mixed), false, 0, 0);
+        assert!(m.contains(1, 12) && !m.contains(1, 11));
         let mut out = Vec::new();
         m.take_unshared(1, &mut out);
-        assert_eq!(out.len(), 2);
+        assert_eq!(out.len(), 3);
         assert!(!m.has_unshared(1));
     }
 }

@@ -733,10 +733,11 @@ impl Simulation {
                 let mut sent = std::mem::take(&mut self.sent_targets);
                 self.targets.take_unshared(i, &mut sent);
                 let shared = !self.p.relay_targets;
+                let bbox = TargetMemory::bbox(&sent);
                 for &j in &neighbours {
                     let [px, py, _] = self.pos[j as usize];
                     self.targets
-                        .learn_all(j, &sent, shared, i32::from(px), i32::from(py));
+                        .learn_all(j, &sent, bbox, shared, i32::from(px), i32::from(py));
                 }
                 self.sent_targets = sent;
             }

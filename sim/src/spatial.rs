@@ -17,7 +17,8 @@ impl Grid {
     /// A grid for a cubic world of `size_voxels` with query radius `range_voxels`.
     #[must_use]
     pub fn new(size_voxels: u32, range_voxels: f64, agents: usize) -> Self {
-        let cell = range_voxels.max(1.0);
+        // At most 64 cells per axis: a tiny range must not allocate a cell per voxel.
+        let cell = range_voxels.max(f64::from(size_voxels) / 64.0).max(1.0);
         let dims = ((f64::from(size_voxels) / cell).ceil() as usize).max(1);
         Self {
             cell_voxels: cell,
