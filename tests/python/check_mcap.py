@@ -31,7 +31,7 @@ def check(path: str) -> list[str]:
     counts = Counter()
     run = None
     last_log_time = -1
-    last_frame_rrvg = None
+    last_frame = None
     epochs = []
     deliveries = 0
     with open(path, "rb") as f:
@@ -56,7 +56,7 @@ def check(path: str) -> list[str]:
                 for field in ("x_voxels", "y_voxels", "z_voxels", "activity", "energy_deciunits", "fov_voxels"):
                     if len(getattr(decoded, field)) != n:
                         problems.append(f"frame {decoded.iteration}: {field} has {len(getattr(decoded, field))} != {n}")
-                last_frame_rrvg = decoded.rrvg
+                last_frame = decoded
             elif channel.topic == "/epochs":
                 epochs.append(decoded)
             elif channel.topic == "/events":
@@ -82,8 +82,10 @@ def check(path: str) -> list[str]:
             problems.append(f"epoch {e.generation}/{e.epoch}: activity iterations do not sum to {e.iterations}")
     if run.record_level >= 2 and epochs and deliveries != sum(e.rrvg for e in epochs):
         problems.append(f"{deliveries} delivery events but RRVG {sum(e.rrvg for e in epochs)}")
-    if last_frame_rrvg is not None and epochs and last_frame_rrvg != epochs[-1].rrvg:
-        problems.append(f"last frame rrvg {last_frame_rrvg} != epoch rrvg {epochs[-1].rrvg}")
+    # The frame of an epoch's last iteration shows its final RRVG (strides may skip it).
+    if last_frame is not None and epochs and last_frame.iteration == epochs[-1].iterations - 1 \
+            and last_frame.rrvg != epochs[-1].rrvg:
+        problems.append(f"last frame rrvg {last_frame.rrvg} != epoch rrvg {epochs[-1].rrvg}")
     print(f"{path}: {sum(counts.values())} messages decoded " + ", ".join(f"{t}={c}" for t, c in sorted(counts.items())))
     return problems
 
