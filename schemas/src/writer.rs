@@ -32,6 +32,10 @@ pub enum WriteError {
     },
 }
 
+/// zstd level of the chunks: level 1 keeps recording cheap next to simulation (frames of
+/// 100 agents compress to under 3 bytes per agent-iteration, see BENCHMARKS.md).
+pub const ZSTD_LEVEL: u32 = 1;
+
 /// `<out>.partial`: where a run is written until it finishes.
 #[must_use]
 pub fn partial_path(out: &Path) -> PathBuf {
@@ -78,6 +82,10 @@ impl RunWriter {
         };
         let mut inner = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
+            // Single-threaded compression: output bytes must not depend on the machine's core
+            // count, and experiments already run one file per core.
+            .compression_threads(0)
+            .compression_level(ZSTD_LEVEL)
             .chunk_size(Some(chunk_size_bytes))
             .profile(crate::MCAP_PROFILE)
             .library(concat!("redrock-schemas ", env!("CARGO_PKG_VERSION")))
