@@ -23,6 +23,7 @@
 //! assert_eq!(first.topic(), topics::RUN);
 //! ```
 
+mod fast;
 mod reader;
 mod writer;
 

@@ -60,6 +60,7 @@ pub struct RunWriter {
     channels: Channels,
     sequence: u32,
     buf: Vec<u8>,
+    scratch: Vec<u8>,
 }
 
 impl RunWriter {
@@ -113,6 +114,7 @@ impl RunWriter {
             channels,
             sequence: 0,
             buf: Vec::with_capacity(1 << 12),
+            scratch: Vec::new(),
         })
     }
 
@@ -133,6 +135,11 @@ impl RunWriter {
         // Encoding into a Vec cannot fail: it grows as needed.
         msg.encode(&mut self.buf)
             .expect("Vec<u8> has unbounded capacity");
+        self.write_encoded(channel_id, global_iteration)
+    }
+
+    /// Writes the message already encoded in `self.buf`.
+    fn write_encoded(&mut self, channel_id: u16, global_iteration: u64) -> Result<(), WriteError> {
         let log_time = global_iteration * LOG_TIME_NANOS_PER_ITERATION;
         let header = MessageHeader {
             channel_id,
@@ -193,7 +200,9 @@ impl RunWriter {
         global_iteration: u64,
         frame: &proto::Frame,
     ) -> Result<(), WriteError> {
-        self.write(self.channels.frames, global_iteration, frame)
+        self.buf.clear();
+        crate::fast::encode_frame(frame, &mut self.buf, &mut self.scratch);
+        self.write_encoded(self.channels.frames, global_iteration)
     }
 
     /// Writes an `/epochs` record.
