@@ -243,13 +243,13 @@ fn config_is_attached_and_in_metadata() {
     );
     let m = metadata.expect("run metadata");
     assert_eq!(m.name, "redrock.run");
-    assert_eq!(m.metadata["schema_version"], "1.0");
+    assert_eq!(m.metadata["schema_version"], "1.1");
     assert_eq!(m.metadata["group_type"], "Q");
     // Channels embed protobuf schemas.
     let summary = mcap::Summary::read(&bytes)
         .unwrap()
         .expect("summary section");
-    assert_eq!(summary.channels.len(), 5);
+    assert_eq!(summary.channels.len(), 7);
     for ch in summary.channels.values() {
         let schema = ch.schema.as_ref().expect("schema");
         assert_eq!(schema.encoding, "protobuf");

@@ -41,7 +41,7 @@ pub const FILE_DESCRIPTOR_SET: &[u8] =
     include_bytes!(concat!(env!("OUT_DIR"), "/redrock_descriptor.bin"));
 
 /// Schema version written into `/run`. Readers refuse files of another major version.
-pub const SCHEMA_VERSION: proto::SchemaVersion = proto::SchemaVersion { major: 1, minor: 0 };
+pub const SCHEMA_VERSION: proto::SchemaVersion = proto::SchemaVersion { major: 1, minor: 1 };
 
 /// MCAP profile string in the file header.
 pub const MCAP_PROFILE: &str = "redrock";
@@ -61,6 +61,10 @@ pub mod topics {
     pub const EPOCHS: &str = "/epochs";
     /// Rock and agent events ([`crate::proto::Event`]).
     pub const EVENTS: &str = "/events";
+    /// Per-generation records of neuro-evolution runs ([`crate::proto::GenerationSummary`]).
+    pub const GENERATIONS: &str = "/generations";
+    /// Genotype checkpoints of neuro-evolution runs ([`crate::proto::Checkpoint`]).
+    pub const GENOMES: &str = "/genomes";
 }
 
 /// Fully qualified protobuf message names, as MCAP schema names.
@@ -75,6 +79,10 @@ pub mod schema_names {
     pub const EPOCH_SUMMARY: &str = "redrock.v1.EpochSummary";
     /// `/events`.
     pub const EVENT: &str = "redrock.v1.Event";
+    /// `/generations`.
+    pub const GENERATION: &str = "redrock.v1.GenerationSummary";
+    /// `/genomes`.
+    pub const CHECKPOINT: &str = "redrock.v1.Checkpoint";
 }
 
 /// Name of the attachment holding the effective configuration.

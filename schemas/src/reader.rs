@@ -83,6 +83,10 @@ pub struct TopicSet {
     pub epochs: bool,
     /// `/events`.
     pub events: bool,
+    /// `/generations`.
+    pub generations: bool,
+    /// `/genomes`.
+    pub genomes: bool,
 }
 
 impl TopicSet {
@@ -93,6 +97,8 @@ impl TopicSet {
         frames: true,
         epochs: true,
         events: true,
+        generations: true,
+        genomes: true,
     };
     /// Only `/run`.
     pub const RUN: Self = Self {
@@ -101,14 +107,18 @@ impl TopicSet {
         frames: false,
         epochs: false,
         events: false,
+        generations: false,
+        genomes: false,
     };
-    /// Everything but `/frames`: what summary-level questions need.
+    /// Everything but `/frames` and `/genomes`: what summary-level questions need.
     pub const SUMMARIES: Self = Self {
         run: true,
         world: true,
         frames: false,
         epochs: true,
         events: true,
+        generations: true,
+        genomes: false,
     };
 
     fn kind(self, topic: &str) -> Option<TopicKind> {
@@ -118,6 +128,8 @@ impl TopicSet {
             topics::FRAMES => (TopicKind::Frames, self.frames),
             topics::EPOCHS => (TopicKind::Epochs, self.epochs),
             topics::EVENTS => (TopicKind::Events, self.events),
+            topics::GENERATIONS => (TopicKind::Generations, self.generations),
+            topics::GENOMES => (TopicKind::Genomes, self.genomes),
             _ => return None,
         };
         wanted.then_some(kind)
@@ -131,6 +143,8 @@ enum TopicKind {
     Frames,
     Epochs,
     Events,
+    Generations,
+    Genomes,
 }
 
 /// A decoded message.
@@ -146,6 +160,10 @@ pub enum Record {
     Epoch(proto::EpochSummary),
     /// `/events`.
     Event(proto::Event),
+    /// `/generations`.
+    Generation(proto::GenerationSummary),
+    /// `/genomes`.
+    Checkpoint(proto::Checkpoint),
 }
 
 /// A decoded message with its MCAP envelope.
@@ -169,6 +187,8 @@ impl LogMessage {
             Record::Frame(_) => topics::FRAMES,
             Record::Epoch(_) => topics::EPOCHS,
             Record::Event(_) => topics::EVENTS,
+            Record::Generation(_) => topics::GENERATIONS,
+            Record::Checkpoint(_) => topics::GENOMES,
         }
     }
 }
@@ -386,6 +406,8 @@ fn decode(kind: TopicKind, data: &[u8]) -> Result<Record, prost::DecodeError> {
         TopicKind::Frames => Record::Frame(proto::Frame::decode(data)?),
         TopicKind::Epochs => Record::Epoch(proto::EpochSummary::decode(data)?),
         TopicKind::Events => Record::Event(proto::Event::decode(data)?),
+        TopicKind::Generations => Record::Generation(proto::GenerationSummary::decode(data)?),
+        TopicKind::Genomes => Record::Checkpoint(proto::Checkpoint::decode(data)?),
     })
 }
 

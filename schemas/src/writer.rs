@@ -50,6 +50,8 @@ struct Channels {
     frames: u16,
     epochs: u16,
     events: u16,
+    generations: u16,
+    genomes: u16,
 }
 
 /// Writes one run's MCAP file (zstd chunks, schemas embedded, summary and indexes).
@@ -106,6 +108,8 @@ impl RunWriter {
             frames: channel(topics::FRAMES, schema_names::FRAME)?,
             epochs: channel(topics::EPOCHS, schema_names::EPOCH_SUMMARY)?,
             events: channel(topics::EVENTS, schema_names::EVENT)?,
+            generations: channel(topics::GENERATIONS, schema_names::GENERATION)?,
+            genomes: channel(topics::GENOMES, schema_names::CHECKPOINT)?,
         };
         Ok(Self {
             out: out.to_path_buf(),
@@ -221,6 +225,26 @@ impl RunWriter {
         event: &proto::Event,
     ) -> Result<(), WriteError> {
         self.write(self.channels.events, global_iteration, event)
+    }
+
+    /// Writes a `/generations` record.
+    pub fn write_generation(
+        &mut self,
+        global_iteration: u64,
+        g: &proto::GenerationSummary,
+    ) -> Result<(), WriteError> {
+        self.write(self.channels.generations, global_iteration, g)
+    }
+
+    /// Writes a `/genomes` checkpoint and finishes the chunk, so that a run killed later
+    /// can resume from it.
+    pub fn write_checkpoint(
+        &mut self,
+        global_iteration: u64,
+        c: &proto::Checkpoint,
+    ) -> Result<(), WriteError> {
+        self.write(self.channels.genomes, global_iteration, c)?;
+        self.inner.flush().map_err(|e| self.mcap_err(e))
     }
 
     /// Completes the file (summary, indexes, footer), flushes it and renames it from

@@ -88,6 +88,63 @@ pub struct Config {
     pub credit: CreditConfig,
     /// Simulation length.
     pub simulation: SimulationConfig,
+    /// Neuro-evolution (Table 1).
+    pub evolution: EvolutionConfig,
+}
+
+/// Neuro-evolution parameters (Table 1, sections 2-5).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvolutionConfig {
+    /// Generations (500).
+    pub generations: u32,
+    /// Epochs per lifetime (50).
+    pub epochs: u32,
+    /// Iterations per epoch (1000).
+    pub epoch_iterations: u32,
+    /// Genotypes per (sub-)population (100).
+    pub population: u32,
+    /// Fittest share that breeds (0.2).
+    pub elite_fraction: f64,
+    /// Children per breeding pair (5).
+    pub children_per_pair: u32,
+    /// Per-gene mutation probability (0.05).
+    pub mutation_probability: f64,
+    /// Mutation offsets are clipped to [-range, range] (1.0).
+    pub mutation_range: f64,
+    /// Scale of the Cauchy burst before clipping (most changes small, some large).
+    pub cauchy_scale: f64,
+    /// Weights are clamped to [-limit, limit] (10).
+    pub weight_limit: f64,
+    /// Initial weights are uniform in [-limit, limit].
+    pub initial_weight_limit: f64,
+    /// Initial FOV of neural controllers (9: Table 1's genotype length 18).
+    pub initial_fov_voxels: u32,
+    /// Write a `/genomes` checkpoint every this many generations (and at the end).
+    pub checkpoint_every: u32,
+    /// CONE: keep the elite neurons of each slot in the next generation.
+    pub cone_elitism: bool,
+}
+
+impl Default for EvolutionConfig {
+    fn default() -> Self {
+        Self {
+            generations: 500,
+            epochs: 50,
+            epoch_iterations: 1000,
+            population: 100,
+            elite_fraction: 0.2,
+            children_per_pair: 5,
+            mutation_probability: 0.05,
+            mutation_range: 1.0,
+            cauchy_scale: 0.1,
+            weight_limit: 10.0,
+            initial_weight_limit: 10.0,
+            initial_fov_voxels: 9,
+            checkpoint_every: 25,
+            cone_elitism: false,
+        }
+    }
 }
 
 /// World parameters (section 6).
@@ -497,6 +554,69 @@ impl Config {
             "simulation.iterations",
             self.simulation.iterations,
             "1..=10000000",
+        )?;
+        let e = &self.evolution;
+        check(
+            (1..=100_000).contains(&e.generations),
+            "evolution.generations",
+            e.generations,
+            "1..=100000",
+        )?;
+        check(
+            (1..=100_000).contains(&e.epochs),
+            "evolution.epochs",
+            e.epochs,
+            "1..=100000",
+        )?;
+        check(
+            (1..=10_000_000).contains(&e.epoch_iterations),
+            "evolution.epoch_iterations",
+            e.epoch_iterations,
+            "1..=10000000",
+        )?;
+        check(
+            (10..=100_000).contains(&e.population) && e.population % 10 == 0,
+            "evolution.population",
+            e.population,
+            "a multiple of 10 (the hidden slots) in 10..=100000",
+        )?;
+        check(
+            e.elite_fraction > 0.0 && e.elite_fraction <= 1.0,
+            "evolution.elite_fraction",
+            e.elite_fraction,
+            "(0, 1]",
+        )?;
+        check(
+            (1..=1000).contains(&e.children_per_pair),
+            "evolution.children_per_pair",
+            e.children_per_pair,
+            "1..=1000",
+        )?;
+        check(
+            (0.0..=1.0).contains(&e.mutation_probability),
+            "evolution.mutation_probability",
+            e.mutation_probability,
+            "0..=1",
+        )?;
+        for (field, v) in [
+            ("evolution.mutation_range", e.mutation_range),
+            ("evolution.cauchy_scale", e.cauchy_scale),
+            ("evolution.weight_limit", e.weight_limit),
+            ("evolution.initial_weight_limit", e.initial_weight_limit),
+        ] {
+            check(v > 0.0 && v.is_finite() && v <= 1e6, field, v, "(0, 1e6]")?;
+        }
+        check(
+            fov_index(e.initial_fov_voxels).is_some(),
+            "evolution.initial_fov_voxels",
+            e.initial_fov_voxels,
+            "one of 1, 9, 25, 49",
+        )?;
+        check(
+            e.checkpoint_every >= 1,
+            "evolution.checkpoint_every",
+            e.checkpoint_every,
+            ">= 1",
         )?;
         Ok(())
     }

@@ -43,7 +43,7 @@ impl Heuristic {
 }
 
 impl Controller for Heuristic {
-    fn decide(&mut self, agent: u32, _obs: &Observation, rng: &mut SimRng) -> Decision {
+    fn decide(&mut self, agent: u32, _obs: &Observation<'_>, rng: &mut SimRng) -> Decision {
         let draw = u64::from(rng.next_u32());
         let t = &self.thresholds[agent as usize];
         let k = t.iter().position(|&c| draw < c).unwrap_or(3);
@@ -68,6 +68,7 @@ mod tests {
         let obs = Observation {
             last_evaluation_value: 0.0,
             fov_index: 1,
+            view: &[],
         };
         for (agent, expect) in [(0u32, cfg.detector), (1, cfg.communicator)] {
             let mut counts = [0u32; 4];

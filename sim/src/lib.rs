@@ -17,9 +17,11 @@
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod evolution;
 pub mod groups;
 pub mod heuristic;
 pub mod memory;
+pub mod neural;
 pub mod record;
 pub mod rng;
 pub mod sim;

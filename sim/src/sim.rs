@@ -50,11 +50,15 @@ pub enum Status {
 
 /// What a controller sees when it chooses.
 #[derive(Debug, Clone, Copy)]
-pub struct Observation {
+pub struct Observation<'a> {
     /// Value of the last rock this agent evaluated (0 or 1).
     pub last_evaluation_value: f32,
     /// Current FOV index (0..4 for 1, 9, 25, 49 voxels).
     pub fov_index: usize,
+    /// The detection sensor's view, one entry per FOV voxel in row-major k x k order
+    /// (1 where a rock is classified valued, 0 elsewhere and off the base); empty unless
+    /// the controller asks for it ([`Controller::wants_view`]).
+    pub view: &'a [f32],
 }
 
 /// A controller's decision.
@@ -69,7 +73,13 @@ pub struct Decision {
 /// Chooses each explorer's activity.
 pub trait Controller {
     /// The decision of `agent` this iteration.
-    fn decide(&mut self, agent: u32, obs: &Observation, rng: &mut SimRng) -> Decision;
+    fn decide(&mut self, agent: u32, obs: &Observation<'_>, rng: &mut SimRng) -> Decision;
+
+    /// Whether decisions need the sensor view. The view is sampled once per iteration and
+    /// a detect in the same iteration uses that same sample, so seeing costs nothing extra.
+    fn wants_view(&self) -> bool {
+        false
+    }
 }
 
 /// Evaluation data awaiting delivery.
@@ -198,6 +208,11 @@ pub struct Simulation {
     record_events: bool,
     events: Vec<Event>,
     scratch: Vec<u32>,
+    /// The last sensor sample: view per FOV voxel, cells seen valued, and whose it is
+    /// (valid for the current action only).
+    view: Vec<f32>,
+    view_cells: Vec<u32>,
+    view_of: u32,
 }
 
 fn dist2(a: [u16; 3], b: [u16; 3]) -> f64 {
@@ -299,6 +314,9 @@ impl Simulation {
             record_events: false,
             events: Vec::new(),
             scratch: Vec::new(),
+            view: Vec::with_capacity(49),
+            view_cells: Vec::with_capacity(49),
+            view_of: u32::MAX,
             p,
         }
     }
@@ -417,9 +435,17 @@ impl Simulation {
                 Activity::Recharge
             }
             Status::Active => {
+                let view_len = if controller.wants_view() {
+                    self.sample_view(i);
+                    self.view.len()
+                } else {
+                    self.view_of = u32::MAX;
+                    0
+                };
                 let obs = Observation {
                     last_evaluation_value: self.last_eval[iu],
                     fov_index: self.fov[iu] as usize,
+                    view: &self.view[..view_len],
                 };
                 let d = controller.decide(i, &obs, &mut self.rngs[iu]);
                 if let Some(f) = d.fov_index {
@@ -443,6 +469,8 @@ impl Simulation {
             Activity::Recharge => self.fly_home(i),
             Activity::Idle => {}
         }
+        // A sensor sample is valid for the action it was taken for only.
+        self.view_of = u32::MAX;
         if self.energy[iu] <= 0.0 && matches!(self.status[iu], Status::Active | Status::Returning) {
             self.energy[iu] = 0.0;
             self.retire(i, Status::Depleted);
@@ -506,31 +534,53 @@ impl Simulation {
         None
     }
 
-    fn detect(&mut self, i: u32) {
+    /// Samples `i`'s detection sensor: every not-yet-evaluated rock in the k x k patch is
+    /// classified (valued with probability PODS; see `detection.false_positives`).
+    fn sample_view(&mut self, i: u32) {
         let iu = i as usize;
         let [x, y, _] = self.pos[iu];
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
         let size = i32::from(self.p.size);
         let pods = self.p.pods_u32[fov];
-        for yy in (i32::from(y) - half).max(0)..=(i32::from(y) + half).min(size - 1) {
-            for xx in (i32::from(x) - half).max(0)..=(i32::from(x) + half).min(size - 1) {
-                let cell = (xx + yy * size) as u32;
-                let flags = self.world.rocks[cell as usize];
-                if flags & EVALUATED != 0 {
+        self.view.clear();
+        self.view_cells.clear();
+        for yy in i32::from(y) - half..=i32::from(y) + half {
+            for xx in i32::from(x) - half..=i32::from(x) + half {
+                if xx < 0 || yy < 0 || xx >= size || yy >= size {
+                    self.view.push(0.0);
                     continue;
                 }
-                let draw = u64::from(self.rngs[iu].next_u32());
-                let seen_valued = if flags & VALUED != 0 {
-                    draw < pods
-                } else {
-                    self.p.false_positives && draw >= pods
+                let cell = (xx + yy * size) as u32;
+                let flags = self.world.rocks[cell as usize];
+                let seen_valued = flags & EVALUATED == 0 && {
+                    let draw = u64::from(self.rngs[iu].next_u32());
+                    if flags & VALUED != 0 {
+                        draw < pods
+                    } else {
+                        self.p.false_positives && draw >= pods
+                    }
                 };
-                if seen_valued && self.learn_target(i, cell, i, false) {
-                    self.stats[iu].rocks_detected += 1;
+                self.view.push(if seen_valued { 1.0 } else { 0.0 });
+                if seen_valued {
+                    self.view_cells.push(cell);
                 }
             }
         }
+        self.view_of = i;
+    }
+
+    fn detect(&mut self, i: u32) {
+        if self.view_of != i {
+            self.sample_view(i);
+        }
+        let cells = std::mem::take(&mut self.view_cells);
+        for &cell in &cells {
+            if self.learn_target(i, cell, i, false) {
+                self.stats[i as usize].rocks_detected += 1;
+            }
+        }
+        self.view_cells = cells;
     }
 
     /// Adds a target to `i`'s memory (see [`TargetMemory::learn`]).

@@ -20,6 +20,8 @@ TOPICS = {
     "/frames": "redrock.v1.Frame",
     "/epochs": "redrock.v1.EpochSummary",
     "/events": "redrock.v1.Event",
+    "/generations": "redrock.v1.GenerationSummary",
+    "/genomes": "redrock.v1.Checkpoint",
 }
 # RecordLevel enum: 1 summary, 2 events, 3 frames.
 REQUIRED = {1: {"/run", "/world", "/epochs"}, 2: {"/run", "/world", "/epochs", "/events"}}

@@ -1,0 +1,247 @@
+//! Genetic operators of sections 4.1 and 7.2: single-point crossover applied separately to a
+//! neuron's input part and output part, Cauchy burst mutation clipped to the mutation range,
+//! weights clamped to the weight range, and breeding from the fittest share in pairs.
+
+use rand::RngExt;
+use rand_distr::{Cauchy, Distribution};
+
+use crate::config::EvolutionConfig;
+use crate::neural::{GENES, INPUTS, Neuron, OUTPUTS};
+use crate::rng::SimRng;
+
+/// Mutation and crossover with the configured parameters.
+#[derive(Debug, Clone)]
+pub struct Operators {
+    mutation_probability: f64,
+    mutation_range: f64,
+    weight_limit: f32,
+    cauchy: Cauchy<f64>,
+}
+
+impl Operators {
+    /// Operators from the evolution config (validated: positive scale and limits).
+    #[must_use]
+    pub fn new(cfg: &EvolutionConfig) -> Self {
+        Self {
+            mutation_probability: cfg.mutation_probability,
+            mutation_range: cfg.mutation_range,
+            weight_limit: cfg.weight_limit as f32,
+            cauchy: Cauchy::new(0.0, cfg.cauchy_scale).expect("validated positive scale"),
+        }
+    }
+
+    /// Each gene with probability p gets a Cauchy offset clipped to [-range, range], then the
+    /// weight is clamped to [-limit, limit]. Returns how many genes mutated.
+    pub fn mutate(&self, n: &mut Neuron, rng: &mut SimRng) -> usize {
+        let mut count = 0;
+        for g in n.iter_mut() {
+            if rng.random_bool(self.mutation_probability) {
+                let offset = self
+                    .cauchy
+                    .sample(rng)
+                    .clamp(-self.mutation_range, self.mutation_range);
+                *g = (*g + offset as f32).clamp(-self.weight_limit, self.weight_limit);
+                count += 1;
+            }
+        }
+        count
+    }
+}
+
+/// A uniform random neuron with weights in [-limit, limit] (Table 1: initial weights random).
+#[must_use]
+pub fn random_neuron(rng: &mut SimRng, limit: f64) -> Neuron {
+    std::array::from_fn(|_| rng.random_range(-limit..=limit) as f32)
+}
+
+/// Cut points of a crossover: inside the input part (1..INPUTS) and inside the output
+/// part (1..OUTPUTS), so each part mixes both parents and the parts never mix each other.
+#[must_use]
+pub fn cut_points(rng: &mut SimRng) -> (usize, usize) {
+    (rng.random_range(1..INPUTS), rng.random_range(1..OUTPUTS))
+}
+
+/// Single-point crossover of the input part and, separately, of the output part:
+/// the child has `a` before each cut and `b` from it on.
+#[must_use]
+pub fn crossover_at(a: &Neuron, b: &Neuron, cut_in: usize, cut_out: usize) -> Neuron {
+    std::array::from_fn(|k| {
+        let from_a = if k < INPUTS {
+            k < cut_in
+        } else {
+            k - INPUTS < cut_out
+        };
+        if from_a { a[k] } else { b[k] }
+    })
+}
+
+/// [`crossover_at`] at random cut points.
+#[must_use]
+pub fn crossover(a: &Neuron, b: &Neuron, rng: &mut SimRng) -> Neuron {
+    let (i, o) = cut_points(rng);
+    crossover_at(a, b, i, o)
+}
+
+/// Indices of the fittest `fraction` (at least one, at least two where possible), best
+/// first; ties go to the lower index so the order is deterministic.
+#[must_use]
+pub fn elite(fitness: &[f64], fraction: f64) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..fitness.len()).collect();
+    order.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
+    let n = ((fitness.len() as f64 * fraction).round() as usize)
+        .clamp(2.min(fitness.len()), fitness.len());
+    order.truncate(n.max(1));
+    order
+}
+
+/// The next generation of `parents`: pairs of two different elite members drawn at random
+/// make `children_per_pair` children each until `size` children exist. With `keep_elite`,
+/// the elite themselves come first (elitism).
+pub fn breed<G: Clone>(
+    parents: &[G],
+    elite: &[usize],
+    children_per_pair: usize,
+    size: usize,
+    keep_elite: bool,
+    rng: &mut SimRng,
+    mut child: impl FnMut(&G, &G, &mut SimRng) -> G,
+) -> Vec<G> {
+    let mut next = Vec::with_capacity(size);
+    if keep_elite {
+        next.extend(elite.iter().take(size).map(|&i| parents[i].clone()));
+    }
+    while next.len() < size {
+        let a = elite[rng.random_range(0..elite.len())];
+        let b = if elite.len() > 1 {
+            // A different partner: draw from the others.
+            let k = rng.random_range(0..elite.len() - 1);
+            let idx = elite.iter().position(|&e| e == a).expect("a is elite");
+            elite[if k >= idx { k + 1 } else { k }]
+        } else {
+            a
+        };
+        for _ in 0..children_per_pair {
+            if next.len() == size {
+                break;
+            }
+            next.push(child(&parents[a], &parents[b], rng));
+        }
+    }
+    next
+}
+
+/// Flattens neurons into genes.
+#[must_use]
+pub fn flatten(neurons: &[Neuron]) -> Vec<f32> {
+    neurons.iter().flatten().copied().collect()
+}
+
+/// Splits genes into neurons; `None` if the length is not a multiple of [`GENES`].
+#[must_use]
+pub fn unflatten(genes: &[f32]) -> Option<Vec<Neuron>> {
+    if !genes.len().is_multiple_of(GENES) {
+        return None;
+    }
+    Some(
+        genes
+            .chunks_exact(GENES)
+            .map(|c| c.try_into().expect("chunk of GENES"))
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_for;
+
+    #[test]
+    fn crossover_cuts_inside_each_part() {
+        let a = [1.0f32; GENES];
+        let b = [2.0f32; GENES];
+        let mut rng = rng_for(1, 0, 0, 0);
+        for _ in 0..2000 {
+            let (i, o) = cut_points(&mut rng);
+            assert!((1..INPUTS).contains(&i) && (1..OUTPUTS).contains(&o));
+            let c = crossover_at(&a, &b, i, o);
+            // Each part starts with a and ends with b: both parents contribute to both parts.
+            assert_eq!((c[0], c[INPUTS - 1]), (1.0, 2.0));
+            assert_eq!((c[INPUTS], c[GENES - 1]), (1.0, 2.0));
+            assert_eq!(c.iter().filter(|&&g| g == 1.0).count(), i + o);
+        }
+        let c = crossover_at(&a, &b, 10, 2);
+        assert!(c[..10].iter().all(|&g| g == 1.0) && c[10..INPUTS].iter().all(|&g| g == 2.0));
+        assert!(
+            c[INPUTS..INPUTS + 2].iter().all(|&g| g == 1.0)
+                && c[INPUTS + 2..].iter().all(|&g| g == 2.0)
+        );
+    }
+
+    #[test]
+    fn mutation_rate_clip_and_clamp() {
+        let cfg = EvolutionConfig::default();
+        let ops = Operators::new(&cfg);
+        let mut rng = rng_for(2, 0, 0, 0);
+        let mut mutated = 0usize;
+        let trials = 4000;
+        for _ in 0..trials {
+            let before = [0.0f32; GENES];
+            let mut n = before;
+            mutated += ops.mutate(&mut n, &mut rng);
+            for (x, y) in n.iter().zip(&before) {
+                assert!(
+                    (x - y).abs() <= 1.0 + 1e-6,
+                    "offset clipped to the mutation range"
+                );
+            }
+        }
+        let rate = mutated as f64 / (trials * GENES) as f64;
+        assert!((rate - 0.05).abs() < 0.005, "mutation rate {rate}");
+        // Clamped at the weight limit.
+        let mut hot = Operators::new(&EvolutionConfig {
+            mutation_probability: 1.0,
+            ..cfg
+        });
+        hot.mutation_range = 1.0;
+        let mut n = [9.9f32; GENES];
+        for _ in 0..100 {
+            hot.mutate(&mut n, &mut rng);
+        }
+        assert!(n.iter().all(|g| (-10.0..=10.0).contains(g)));
+        assert!(
+            n.iter().any(|&g| g == 10.0 || g < 9.9),
+            "offsets of both signs occur"
+        );
+    }
+
+    #[test]
+    fn elite_and_breeding() {
+        let fitness = [0.1, 5.0, 3.0, 5.0, -1.0, 0.0, 2.0, 1.0, 4.0, 0.5];
+        assert_eq!(elite(&fitness, 0.2), vec![1, 3]);
+        assert_eq!(elite(&fitness, 0.01), vec![1, 3], "at least a pair");
+        let parents: Vec<u32> = (0..10).collect();
+        let mut rng = rng_for(3, 0, 0, 0);
+        let mut pairs = Vec::new();
+        let next = breed(&parents, &[1, 3], 5, 10, false, &mut rng, |a, b, _| {
+            pairs.push((*a, *b));
+            a * 100 + b
+        });
+        assert_eq!(next.len(), 10);
+        assert!(
+            pairs
+                .iter()
+                .all(|&(a, b)| a != b && [1, 3].contains(&a) && [1, 3].contains(&b))
+        );
+        let kept = breed(&parents, &[1, 3], 5, 10, true, &mut rng, |a, _, _| a + 1000);
+        assert_eq!(&kept[..2], &[1, 3]);
+    }
+
+    #[test]
+    fn flatten_round_trips() {
+        let mut rng = rng_for(4, 0, 0, 0);
+        let ns: Vec<Neuron> = (0..3).map(|_| random_neuron(&mut rng, 10.0)).collect();
+        assert_eq!(unflatten(&flatten(&ns)).unwrap(), ns);
+        assert!(unflatten(&[0.0; 57]).is_none());
+        assert!(ns.iter().flatten().all(|g| (-10.0..=10.0).contains(g)));
+    }
+}

@@ -1,0 +1,212 @@
+//! The adaptive-topology feed-forward controller of section 7.2 and Table 2.
+//!
+//! Inputs: SI0..SI3 the previous motor outputs, SI4 the last evaluated rock's value, SI5..
+//! one per FOV voxel (1 where a rock is classified valued). 10 hidden and 4 output sigmoid
+//! neurons. A genotype is one hidden neuron: 5 + 49 input weights and 4 output weights
+//! (58 floats); at FOV f only the first 5 + f input weights are expressed, so the expressed
+//! length is 10, 18, 34 or 58. The winning output is the action; when MO0 (detect) wins,
+//! its value sets the FOV for the next iterations.
+
+use crate::config::FOV_SIZES;
+use crate::rng::SimRng;
+use crate::sim::{CHOICES, Controller, Decision, Observation};
+
+/// Non-visual inputs (SI0..SI4).
+pub const NON_VISUAL: usize = 5;
+/// Visual inputs at the largest FOV (SI5..SI53).
+pub const MAX_VISUAL: usize = 49;
+/// Input weights per neuron.
+pub const INPUTS: usize = NON_VISUAL + MAX_VISUAL;
+/// Motor outputs (MO0..MO3).
+pub const OUTPUTS: usize = 4;
+/// Genes per neuron: 54 input weights then 4 output weights.
+pub const GENES: usize = INPUTS + OUTPUTS;
+/// Hidden neurons per controller (Table 1).
+pub const HIDDEN: usize = 10;
+/// Weight bound (Table 1: [-10, 10]).
+pub const WEIGHT_LIMIT: f32 = 10.0;
+
+/// One hidden neuron's genes.
+pub type Neuron = [f32; GENES];
+
+/// Expressed genotype length at FOV index `fov` (Table 2: 10, 18, 34, 58).
+#[must_use]
+pub fn expressed_length(fov_index: usize) -> usize {
+    NON_VISUAL + FOV_SIZES[fov_index] as usize + OUTPUTS
+}
+
+/// FOV index set by MO0's value when MO0 wins (Table 2):
+/// (0, 0.25] -> FOV 1, (0.25, 0.5] -> 9, (0.5, 0.75] -> 25, (0.75, 1] -> 49.
+#[must_use]
+pub fn fov_from_output(mo0: f32) -> usize {
+    if mo0 <= 0.25 {
+        0
+    } else if mo0 <= 0.5 {
+        1
+    } else if mo0 <= 0.75 {
+        2
+    } else {
+        3
+    }
+}
+
+fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// A controller's weights: `HIDDEN` neurons, contiguous.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Network {
+    /// Neuron `h` occupies `weights[h * GENES..(h + 1) * GENES]`.
+    pub weights: Vec<f32>,
+}
+
+impl Network {
+    /// A network from its hidden neurons in slot order.
+    #[must_use]
+    pub fn from_neurons(neurons: &[Neuron]) -> Self {
+        assert_eq!(
+            neurons.len(),
+            HIDDEN,
+            "a controller has {HIDDEN} hidden neurons"
+        );
+        Self {
+            weights: neurons.iter().flatten().copied().collect(),
+        }
+    }
+
+    /// Motor outputs for `inputs` (the first `5 + FOV` entries are used). No allocation.
+    #[must_use]
+    pub fn forward(&self, inputs: &[f32]) -> [f32; OUTPUTS] {
+        let n_in = inputs.len().min(INPUTS);
+        let inputs = &inputs[..n_in];
+        let mut sums = [0.0f32; OUTPUTS];
+        for neuron in self.weights.chunks_exact(GENES) {
+            let activation: f32 = neuron[..n_in].iter().zip(inputs).map(|(w, x)| w * x).sum();
+            let hidden = sigmoid(activation);
+            for (s, w) in sums.iter_mut().zip(&neuron[INPUTS..]) {
+                *s += w * hidden;
+            }
+        }
+        sums.map(sigmoid)
+    }
+}
+
+/// Index of the largest output (ties: the lowest index).
+#[must_use]
+pub fn winner(outputs: &[f32; OUTPUTS]) -> usize {
+    let mut best = 0;
+    for k in 1..OUTPUTS {
+        if outputs[k] > outputs[best] {
+            best = k;
+        }
+    }
+    best
+}
+
+/// Neural controllers for a team: one network per agent, with each agent's previous motor
+/// outputs as teaching inputs.
+#[derive(Debug, Clone)]
+pub struct NeuralTeam {
+    networks: Vec<Network>,
+    previous: Vec<[f32; OUTPUTS]>,
+    inputs: Vec<f32>,
+}
+
+impl NeuralTeam {
+    /// A team from one network per agent.
+    #[must_use]
+    pub fn new(networks: Vec<Network>) -> Self {
+        let n = networks.len();
+        Self {
+            networks,
+            previous: vec![[0.0; OUTPUTS]; n],
+            inputs: Vec::with_capacity(INPUTS),
+        }
+    }
+}
+
+impl Controller for NeuralTeam {
+    fn decide(&mut self, agent: u32, obs: &Observation<'_>, _rng: &mut SimRng) -> Decision {
+        let a = agent as usize;
+        self.inputs.clear();
+        self.inputs.extend_from_slice(&self.previous[a]);
+        self.inputs.push(obs.last_evaluation_value);
+        self.inputs.extend_from_slice(obs.view);
+        let out = self.networks[a].forward(&self.inputs);
+        self.previous[a] = out;
+        let k = winner(&out);
+        Decision {
+            activity: CHOICES[k],
+            fov_index: (k == 0).then(|| fov_from_output(out[0])),
+        }
+    }
+
+    fn wants_view(&self) -> bool {
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expressed_lengths_match_table_2() {
+        assert_eq!([0, 1, 2, 3].map(expressed_length), [10, 18, 34, 58]);
+    }
+
+    #[test]
+    fn fov_switching_thresholds() {
+        assert_eq!(fov_from_output(0.01), 0);
+        assert_eq!(fov_from_output(0.25), 0);
+        assert_eq!(fov_from_output(0.2501), 1);
+        assert_eq!(fov_from_output(0.5), 1);
+        assert_eq!(fov_from_output(0.75), 2);
+        assert_eq!(fov_from_output(0.76), 3);
+        assert_eq!(fov_from_output(1.0), 3);
+    }
+
+    #[test]
+    fn forward_matches_a_hand_computation_and_ignores_unexpressed_weights() {
+        let mut neurons = [[0.0f32; GENES]; HIDDEN];
+        // Neuron 0: weight 1 on SI4 and 2 on the first visual input; output weight 3 on MO1.
+        neurons[0][4] = 1.0;
+        neurons[0][5] = 2.0;
+        neurons[0][INPUTS + 1] = 3.0;
+        // A weight on visual input 10 is unexpressed at FOV 9 (inputs 5..14).
+        neurons[0][5 + 10] = 100.0;
+        let net = Network::from_neurons(&neurons);
+        let mut inputs = vec![0.0; NON_VISUAL + 9];
+        inputs[4] = 1.0;
+        inputs[5] = 1.0;
+        let out = net.forward(&inputs);
+        let h0 = sigmoid(3.0);
+        // Other neurons have zero weights: sigmoid(0) = 0.5 each, times output weight 0.
+        assert!((out[1] - sigmoid(3.0 * h0)).abs() < 1e-6);
+        assert!((out[0] - 0.5).abs() < 1e-6);
+        assert_eq!(winner(&out), 1);
+    }
+
+    #[test]
+    fn team_sets_fov_when_detect_wins() {
+        let mut neurons = [[0.0f32; GENES]; HIDDEN];
+        for n in &mut neurons {
+            n[INPUTS] = 5.0; // strong MO0
+        }
+        let mut team = NeuralTeam::new(vec![Network::from_neurons(&neurons)]);
+        let view = [0.0; 9];
+        let obs = Observation {
+            last_evaluation_value: 0.0,
+            fov_index: 1,
+            view: &view,
+        };
+        let d = team.decide(0, &obs, &mut crate::rng::rng_for(1, 0, 0, 0));
+        assert_eq!(d.activity, crate::sim::Activity::Detect);
+        assert_eq!(
+            d.fov_index,
+            Some(3),
+            "MO0 = sigmoid(25) > 0.75 selects FOV 49"
+        );
+    }
+}
