@@ -74,7 +74,16 @@ impl RunWriter {
     /// Creates `<out>.partial`; `chunk_size_bytes` bounds the uncompressed chunk size and so
     /// how much a killed run can lose.
     pub fn create_with_chunk_size(out: &Path, chunk_size_bytes: u64) -> Result<Self, WriteError> {
-        let partial = partial_path(out);
+        Self::create_at(out, &partial_path(out), chunk_size_bytes)
+    }
+
+    /// Creates the file at `partial`, to be renamed to `out` on [`Self::finish`].
+    pub fn create_at(
+        out: &Path,
+        partial: &Path,
+        chunk_size_bytes: u64,
+    ) -> Result<Self, WriteError> {
+        let partial = partial.to_path_buf();
         let file = File::create(&partial).map_err(|source| WriteError::Io {
             path: partial.clone(),
             source,
@@ -266,6 +275,30 @@ impl RunWriter {
             source,
         })?;
         Ok(self.out)
+    }
+
+    /// Renames the file being written (it stays open), e.g. once a resumed copy has caught up.
+    pub fn rename_partial(&mut self, to: &Path) -> Result<(), WriteError> {
+        std::fs::rename(&self.partial, to).map_err(|source| WriteError::Io {
+            path: to.to_path_buf(),
+            source,
+        })?;
+        self.partial = to.to_path_buf();
+        Ok(())
+    }
+
+    /// Copies a message read from another run file, with its log time.
+    pub fn copy(&mut self, msg: &crate::LogMessage) -> Result<(), WriteError> {
+        let at = msg.log_time_nanos / LOG_TIME_NANOS_PER_ITERATION;
+        match &msg.record {
+            crate::Record::Run(r) => self.write_run(r),
+            crate::Record::World(m) => self.write_world(m),
+            crate::Record::Frame(m) => self.write_frame(at, m),
+            crate::Record::Epoch(m) => self.write_epoch(at, m),
+            crate::Record::Event(m) => self.write_event(at, m),
+            crate::Record::Generation(m) => self.write_generation(at, m),
+            crate::Record::Checkpoint(m) => self.write_checkpoint(at, m),
+        }
     }
 
     /// Path being written (`<out>.partial`).

@@ -22,7 +22,7 @@ pub enum RecordLevel {
 }
 
 impl RecordLevel {
-    fn proto(self) -> proto::RecordLevel {
+    pub(crate) fn proto(self) -> proto::RecordLevel {
         match self {
             Self::Summary => proto::RecordLevel::Summary,
             Self::Events => proto::RecordLevel::Events,
@@ -45,6 +45,7 @@ pub struct EpochId {
 /// Writes the messages of simulated epochs into a [`RunWriter`].
 pub struct EpochRecorder {
     level: RecordLevel,
+    frames_on: bool,
     frame_stride: u32,
     frame: proto::Frame,
     next_global_iteration: u64,
@@ -56,10 +57,27 @@ impl EpochRecorder {
     pub fn new(level: RecordLevel, frame_stride: u32) -> Self {
         Self {
             level,
+            frames_on: true,
             frame_stride: frame_stride.max(1),
             frame: proto::Frame::default(),
             next_global_iteration: 0,
         }
+    }
+
+    /// Turns frame recording on or off for the next epochs (within the record level).
+    pub fn set_frames(&mut self, on: bool) {
+        self.frames_on = on;
+    }
+
+    /// Global iteration the next epoch starts at.
+    #[must_use]
+    pub fn next_global_iteration(&self) -> u64 {
+        self.next_global_iteration
+    }
+
+    /// Continues the simulated clock at `global_iteration` (resuming a run).
+    pub fn set_next_global_iteration(&mut self, global_iteration: u64) {
+        self.next_global_iteration = global_iteration;
     }
 
     /// Whether the simulation should collect events.
@@ -117,7 +135,10 @@ impl EpochRecorder {
                 w.write_event(global, &event_proto(&e, id, size))?;
             }
         }
-        if self.level >= RecordLevel::Frames && iteration.is_multiple_of(self.frame_stride) {
+        if self.frames_on
+            && self.level >= RecordLevel::Frames
+            && iteration.is_multiple_of(self.frame_stride)
+        {
             self.fill_frame(sim, id, iteration);
             w.write_frame(global, &self.frame)?;
         }
@@ -280,6 +301,7 @@ impl HeuristicRun {
             iterations_per_epoch: self.config.simulation.iterations,
             log_time_nanos_per_iteration: redrock_schemas::LOG_TIME_NANOS_PER_ITERATION,
             agent_types: types.iter().map(|&t| agent_type_proto(t)).collect(),
+            frame_generations: 0,
         }
     }
 

@@ -14,6 +14,16 @@ pub mod stream {
     pub const WORLD: u64 = 1 << 40;
     /// Per-iteration agent update order.
     pub const SCHEDULE: u64 = (1 << 40) + 1;
+    /// Initial neuro-evolution population.
+    pub const INIT: u64 = (1 << 40) + 2;
+    /// Selection, crossover and mutation of a generation.
+    pub const EVOLUTION: u64 = (1 << 40) + 3;
+    /// Which genotypes form the controllers of an epoch (conventional NE).
+    pub const TEAM: u64 = (1 << 40) + 4;
+    /// Deployed-team draws of a generation.
+    pub const DEPLOY: u64 = (1 << 40) + 5;
+    /// CONE neuron schedule of sub-population `i` is stream `CONE_SCHEDULE + i`.
+    pub const CONE_SCHEDULE: u64 = 1 << 41;
 }
 
 /// `SplitMix64` finaliser: a bijective 64-bit mix.

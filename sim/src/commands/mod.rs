@@ -2,6 +2,7 @@
 
 pub mod config;
 pub mod groups;
+pub mod resume;
 pub mod run;
 
 use std::path::PathBuf;

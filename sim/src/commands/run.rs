@@ -1,6 +1,6 @@
-//! `redrock-sim run`: one simulation, recorded to MCAP.
+//! `redrock-sim run`: one simulation or neuro-evolution run, recorded to MCAP.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -9,95 +9,257 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use super::ConfigSource;
 use crate::cli::UsageError;
+use crate::config::Config;
 use crate::groups::{group_names, group_type};
-use crate::record::{HeuristicRun, RecordLevel};
+use crate::ne::{NeMethod, NeRun};
+use crate::presets::Preset;
+use crate::record::{HeuristicRun, RecordLevel, RunOutcome};
 
 /// Control method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum Method {
     /// Hand-made castes (Tables 3-5).
     Heuristic,
+    /// Conventional neuro-evolution (section 3).
+    Conventional,
+    /// Collective neuro-evolution (sections 2, 5).
+    Cone,
 }
 
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// Control method.
-    #[arg(long, value_enum, default_value_t = Method::Heuristic)]
+    #[arg(long, value_enum, default_value_t = Method::Heuristic, required_unless_present = "resume")]
     method: Method,
     /// Heuristic group type: A..U or V..ZA (see `redrock-sim groups`).
-    #[arg(long)]
-    group: String,
+    #[arg(long, required_if_eq("method", "heuristic"))]
+    group: Option<String>,
     /// Degree of structure of the rock distribution, 0 (uniform) ..= 9 (clustered).
-    #[arg(long)]
-    structure: u32,
+    #[arg(long, required_unless_present = "resume")]
+    structure: Option<u32>,
     /// Run seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Output MCAP file (written as `<out>.partial` until the run finishes).
-    #[arg(long)]
-    out: PathBuf,
-    /// Iterations (default: `simulation.iterations`, 2500 as in Table 6).
+    #[arg(long, required_unless_present = "resume")]
+    out: Option<PathBuf>,
+    /// Continue a killed neuro-evolution run from its last checkpoint.
+    #[arg(long, value_name = "RUN.mcap.partial", conflicts_with_all = ["group", "structure", "out", "preset"])]
+    resume: Option<PathBuf>,
+    /// Iterations of the heuristic run or NE test simulation (default: 2500, Table 6).
     #[arg(long)]
     iterations: Option<u32>,
+    /// Generations (NE).
+    #[arg(long)]
+    generations: Option<u32>,
+    /// Epochs per lifetime (NE).
+    #[arg(long)]
+    epochs: Option<u32>,
+    /// Iterations per epoch (NE).
+    #[arg(long)]
+    epoch_iterations: Option<u32>,
+    /// Evolution lengths of a preset (flags above override it).
+    #[arg(long, value_enum)]
+    preset: Option<Preset>,
     /// What to record.
     #[arg(long, value_enum, default_value_t = RecordLevel::Frames)]
     record: RecordLevel,
     /// Record every N-th iteration's frame.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     frame_stride: u32,
+    /// NE: record frames of every N-th generation and the last (default: first and last).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    frame_generations: Option<u32>,
     #[command(flatten)]
     source: ConfigSource,
 }
 
-/// Runs the simulation and prints `file rrvg iterations wall time` on stdout.
-pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
-    let mut config = args.source.load()?;
-    if let Some(n) = args.iterations {
+fn set(config: &mut Config, flag: &str, key: &str, value: Option<u32>) -> Result<(), UsageError> {
+    if let Some(v) = value {
         config
-            .set(&format!("simulation.iterations={n}"))
+            .set(&format!("{key}={v}"))
             .and_then(|()| config.validate())
-            .map_err(|e| UsageError(format!("--iterations {n}: {e}")))?;
+            .map_err(|e| UsageError(format!("{flag} {v}: {e}")))?;
     }
-    let Some(group) = group_type(&args.group) else {
-        return Err(UsageError(format!(
-            "--group {}: unknown group type; valid: {}",
-            args.group,
-            group_names()
-        ))
-        .into());
-    };
-    if args.structure > 9 {
-        return Err(UsageError(format!(
-            "--structure {}: out of range; valid: 0..=9",
-            args.structure
-        ))
-        .into());
+    Ok(())
+}
+
+/// One fully specified run, as `run` and `experiment` build it.
+#[derive(Debug, Clone)]
+pub enum RunSpec {
+    /// A heuristic run.
+    Heuristic(HeuristicRun),
+    /// A neuro-evolution run.
+    Ne(NeRun),
+}
+
+impl RunSpec {
+    /// Builds and validates a run; every failure is a usage error.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        method: Method,
+        group: Option<&str>,
+        structure: u32,
+        seed: u64,
+        config: Config,
+        record: RecordLevel,
+        frame_stride: u32,
+        frame_generations: Option<u32>,
+    ) -> Result<Self, UsageError> {
+        if structure > 9 {
+            return Err(UsageError(format!(
+                "--structure {structure}: out of range; valid: 0..=9"
+            )));
+        }
+        let ne = |m| {
+            if m == NeMethod::Cone {
+                let slot = config.evolution.population / crate::neural::HIDDEN as u32;
+                if config.evolution.epochs < slot {
+                    return Err(UsageError(format!(
+                        "evolution.epochs = {}: CONE needs at least population / 10 = {slot} epochs so every neuron is tested",
+                        config.evolution.epochs
+                    )));
+                }
+            }
+            Ok(Self::Ne(NeRun {
+                config: config.clone(),
+                method: m,
+                structure,
+                seed,
+                record,
+                frame_stride,
+                frame_generations,
+            }))
+        };
+        match method {
+            Method::Heuristic => {
+                let name = group.unwrap_or_default();
+                let Some(group) = group_type(name) else {
+                    return Err(UsageError(format!(
+                        "--group {name}: unknown group type; valid: {}",
+                        group_names()
+                    )));
+                };
+                Ok(Self::Heuristic(HeuristicRun {
+                    config,
+                    group,
+                    structure,
+                    seed,
+                    record,
+                    frame_stride,
+                }))
+            }
+            Method::Conventional => ne(NeMethod::Conventional),
+            Method::Cone => ne(NeMethod::Cone),
+        }
     }
-    let Method::Heuristic = args.method;
-    check_writable(&args.out)?;
-    let run = HeuristicRun {
-        config,
-        group,
-        structure: args.structure,
-        seed: args.seed,
-        record: args.record,
-        frame_stride: args.frame_stride,
-    };
-    let iterations = run.config.simulation.iterations;
-    let bar = ProgressBar::new(u64::from(iterations)).with_style(
-        ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:40}] {pos}/{len} iterations, ETA {eta}",
-        )
-        .expect("static template")
-        .progress_chars("=> "),
+
+    /// Total agent-iterations (for progress).
+    #[must_use]
+    pub fn total_work(&self) -> u64 {
+        match self {
+            Self::Heuristic(h) => {
+                u64::from(h.config.agents.explorers) * u64::from(h.config.simulation.iterations)
+            }
+            Self::Ne(n) => n.total_work(),
+        }
+    }
+
+    /// Runs it, reporting progress in agent-iterations.
+    pub fn execute(
+        &self,
+        out: &Path,
+        progress: &mut dyn FnMut(u64, u64),
+    ) -> Result<RunOutcome, redrock_schemas::WriteError> {
+        match self {
+            Self::Heuristic(h) => {
+                let n = u64::from(h.config.agents.explorers);
+                let total = self.total_work();
+                h.execute(out, |i| progress(n * u64::from(i), total))
+            }
+            Self::Ne(n) => n.execute(out, None, progress),
+        }
+    }
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+#[must_use]
+pub fn progress_bar(total: u64, message: String) -> ProgressBar {
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% ETA {eta}")
+            .expect("static template")
+            .progress_chars("=> "),
     );
-    bar.set_message(format!("group {} structure {}", group.name, args.structure));
+    bar.set_message(message);
+    bar
+}
+
+/// Runs and prints `file rrvg iterations wall time` on stdout.
+pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    if let Some(partial) = &args.resume {
+        return super::resume::run(partial);
+    }
+    let mut config = args.source.load()?;
+    if let Some(p) = args.preset {
+        p.apply(&mut config);
+    }
+    set(
+        &mut config,
+        "--iterations",
+        "simulation.iterations",
+        args.iterations,
+    )?;
+    set(
+        &mut config,
+        "--generations",
+        "evolution.generations",
+        args.generations,
+    )?;
+    set(&mut config, "--epochs", "evolution.epochs", args.epochs)?;
+    set(
+        &mut config,
+        "--epoch-iterations",
+        "evolution.epoch_iterations",
+        args.epoch_iterations,
+    )?;
+    let structure = args
+        .structure
+        .expect("clap requires --structure without --resume");
+    let out = args
+        .out
+        .clone()
+        .expect("clap requires --out without --resume");
+    let spec = RunSpec::new(
+        args.method,
+        args.group.as_deref(),
+        structure,
+        args.seed,
+        config,
+        args.record,
+        args.frame_stride,
+        args.frame_generations,
+    )?;
+    check_writable(&out)?;
+    let label = match &spec {
+        RunSpec::Heuristic(h) => format!("group {} structure {structure}", h.group.name),
+        RunSpec::Ne(n) => format!("{:?} structure {structure}", n.method),
+    };
+    let bar = progress_bar(spec.total_work(), label);
     let started = Instant::now();
-    let outcome = run
-        .execute(&args.out, |i| bar.set_position(u64::from(i)))
-        .with_context(|| format!("recording {}", args.out.display()))?;
+    let outcome = spec
+        .execute(&out, &mut |done, _| bar.set_position(done))
+        .with_context(|| format!("recording {}", out.display()))?;
     bar.finish_and_clear();
+    print_outcome(&outcome, started);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The one line `run` prints.
+pub fn print_outcome(outcome: &RunOutcome, started: Instant) {
     println!(
         "{} rrvg={} iterations={} wall={:.3}s",
         outcome.path.display(),
@@ -105,11 +267,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         outcome.iterations,
         started.elapsed().as_secs_f64()
     );
-    Ok(ExitCode::SUCCESS)
 }
 
 /// Fails early (usage error, nothing left behind) if `<out>.partial` cannot be created.
-fn check_writable(out: &std::path::Path) -> Result<(), UsageError> {
+pub fn check_writable(out: &Path) -> Result<(), UsageError> {
     let partial = redrock_schemas::partial_path(out);
     if out.is_dir() {
         return Err(UsageError(format!(

@@ -1,0 +1,183 @@
+//! `redrock-sim run --resume RUN.mcap.partial`: continues a killed neuro-evolution run from
+//! its last checkpoint. The messages up to the checkpoint are copied into a fresh file and
+//! evolution continues; randomness is a function of (seed, generation, ...), so the result
+//! is the one an uninterrupted run gives. The `.partial` is replaced only once the copy is
+//! complete; on any error it is left as it was.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Context;
+use redrock_schemas::{ReadError, Record, RunReader, RunWriter, TopicSet, proto};
+
+use crate::cli::UsageError;
+use crate::config::Config;
+use crate::ne::{NeMethod, NeRun, ResumePoint};
+use crate::record::RecordLevel;
+
+/// What a partial file says about the run it holds.
+struct Found {
+    run: proto::RunInfo,
+    checkpoint: proto::Checkpoint,
+    checkpoint_sequence: u32,
+}
+
+fn usage(path: &Path, what: impl std::fmt::Display) -> UsageError {
+    UsageError(format!("--resume {}: {what}", path.display()))
+}
+
+fn scan(partial: &Path) -> Result<Found, UsageError> {
+    let filter = TopicSet {
+        genomes: true,
+        ..TopicSet::RUN
+    };
+    let reader = RunReader::open(partial, filter).map_err(|e| usage(partial, e))?;
+    let mut run = None;
+    let mut best: Option<(proto::Checkpoint, u32)> = None;
+    for msg in reader {
+        match msg {
+            Ok(m) => match m.record {
+                Record::Run(r) => run = Some(r),
+                Record::Checkpoint(c) => best = Some((c, m.sequence)),
+                _ => {}
+            },
+            // The tail of a killed run is expected to be cut; what came before counts.
+            Err(ReadError::Truncated { .. }) => break,
+            Err(e) => return Err(usage(partial, e)),
+        }
+    }
+    let run = run.ok_or_else(|| usage(partial, "no /run record: not a redrock run"))?;
+    let (checkpoint, checkpoint_sequence) = best.ok_or_else(|| {
+        usage(
+            partial,
+            "no complete /genomes checkpoint to resume from; start the run again",
+        )
+    })?;
+    Ok(Found {
+        run,
+        checkpoint,
+        checkpoint_sequence,
+    })
+}
+
+/// Rebuilds the run from the file's own `/run` record and checks the checkpoint fits it.
+fn rebuild(partial: &Path, found: &Found) -> Result<NeRun, UsageError> {
+    let run = &found.run;
+    let method = match run.method() {
+        proto::Method::Conventional => NeMethod::Conventional,
+        proto::Method::Cone => NeMethod::Cone,
+        other => {
+            return Err(usage(
+                partial,
+                format!(
+                    "is a {} run; only conventional and CONE runs resume (rerun it instead)",
+                    other.as_str_name()
+                ),
+            ));
+        }
+    };
+    let config: Config = toml::from_str(&run.config_toml)
+        .map_err(|e| usage(partial, format!("config in /run: {e}")))?;
+    config.validate().map_err(|e| usage(partial, e))?;
+    let c = &found.checkpoint;
+    if c.method != run.method || c.seed != run.seed {
+        return Err(usage(
+            partial,
+            "checkpoint belongs to another method or seed than /run",
+        ));
+    }
+    if c.last {
+        return Err(usage(
+            partial,
+            "evolution already finished; only the test simulation is missing: rerun it",
+        ));
+    }
+    let record = match run.record_level() {
+        proto::RecordLevel::Summary => RecordLevel::Summary,
+        proto::RecordLevel::Events => RecordLevel::Events,
+        _ => RecordLevel::Frames,
+    };
+    let ne = NeRun {
+        config,
+        method,
+        structure: run.structure,
+        seed: run.seed,
+        record,
+        frame_stride: run.frame_stride.max(1),
+        frame_generations: (run.frame_generations > 0).then_some(run.frame_generations),
+    };
+    if !ne.checkpoint_fits(c) {
+        return Err(usage(
+            partial,
+            "checkpoint is corrupt (genes do not match the population shape)",
+        ));
+    }
+    Ok(ne)
+}
+
+fn out_of(partial: &Path) -> Result<PathBuf, UsageError> {
+    let name = partial.to_string_lossy();
+    name.strip_suffix(".partial")
+        .map(PathBuf::from)
+        .ok_or_else(|| usage(partial, "expected a file ending in .partial (a killed run)"))
+}
+
+/// Resumes `partial`; prints the same line as `run`.
+pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    let out = out_of(partial)?;
+    let found = scan(partial)?;
+    let ne = rebuild(partial, &found)?;
+    let mut resuming = partial.as_os_str().to_owned();
+    resuming.push(".resuming");
+    let resuming = PathBuf::from(resuming);
+    let writer =
+        copy_prefix(partial, &out, &resuming, found.checkpoint_sequence).inspect_err(|_| {
+            let _ = std::fs::remove_file(&resuming);
+        })?;
+    let mut writer = writer;
+    writer
+        .rename_partial(partial)
+        .context("replacing the partial file")?;
+    let bar = super::run::progress_bar(
+        ne.total_work(),
+        format!(
+            "resuming {:?} at generation {}",
+            ne.method, found.checkpoint.generation
+        ),
+    );
+    let point = ResumePoint {
+        checkpoint: found.checkpoint,
+    };
+    let outcome = ne
+        .execute(&out, Some((writer, point)), &mut |done, _| {
+            bar.set_position(done)
+        })
+        .with_context(|| format!("recording {}", out.display()))?;
+    bar.finish_and_clear();
+    super::run::print_outcome(&outcome, started);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Copies every message up to and including `last_sequence` into a new file.
+fn copy_prefix(
+    partial: &Path,
+    out: &Path,
+    resuming: &Path,
+    last_sequence: u32,
+) -> anyhow::Result<RunWriter> {
+    let mut writer = RunWriter::create_at(out, resuming, 1 << 20).map_err(|e| usage(partial, e))?;
+    for msg in RunReader::open(partial, TopicSet::ALL)? {
+        let msg = match msg {
+            Ok(m) => m,
+            Err(ReadError::Truncated { .. }) => break,
+            Err(e) => return Err(e.into()),
+        };
+        if msg.sequence > last_sequence {
+            break;
+        }
+        writer.copy(&msg)?;
+    }
+    Ok(writer)
+}

@@ -1,0 +1,649 @@
+//! Conventional neuro-evolution (section 3) and CONE (sections 2 and 5), run end to end and
+//! recorded: every epoch's summary, a `/generations` record per generation, `/genomes`
+//! checkpoints, frames of chosen generations, and the final test simulation.
+
+use std::path::Path;
+
+use rand::RngExt;
+use rand::seq::SliceRandom;
+use redrock_schemas::{RunWriter, WriteError, proto};
+
+use crate::config::{Config, fov_index};
+use crate::evolution::{Operators, breed, crossover, elite, flatten, random_neuron, unflatten};
+use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
+use crate::record::{EpochId, EpochRecorder, RecordLevel, RunOutcome, summary_proto};
+use crate::rng::{rng_for, stream};
+use crate::sim::{Activity, AgentStats, Simulation};
+
+/// Which neuro-evolution method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NeMethod {
+    /// One population of whole controllers.
+    Conventional,
+    /// One sub-population of neurons per agent.
+    Cone,
+}
+
+impl NeMethod {
+    fn proto(self) -> proto::Method {
+        match self {
+            Self::Conventional => proto::Method::Conventional,
+            Self::Cone => proto::Method::Cone,
+        }
+    }
+}
+
+/// The genotypes of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Population {
+    /// `genomes[g]` is controller g's hidden neurons (population x HIDDEN).
+    Conventional(Vec<Vec<Neuron>>),
+    /// `subpops[i]` holds agent i's neurons; neuron k sits in slot `k / (m / HIDDEN)`.
+    Cone(Vec<Vec<Neuron>>),
+}
+
+impl Population {
+    /// A random initial population.
+    #[must_use]
+    pub fn random(method: NeMethod, cfg: &Config, seed: u64) -> Self {
+        let mut rng = rng_for(seed, 0, 0, stream::INIT);
+        let m = cfg.evolution.population as usize;
+        let limit = cfg.evolution.initial_weight_limit;
+        match method {
+            NeMethod::Conventional => Self::Conventional(
+                (0..m)
+                    .map(|_| {
+                        (0..HIDDEN)
+                            .map(|_| random_neuron(&mut rng, limit))
+                            .collect()
+                    })
+                    .collect(),
+            ),
+            // The random ranking of section 5 is the initial order: neuron k's rank is k.
+            NeMethod::Cone => Self::Cone(
+                (0..cfg.agents.explorers)
+                    .map(|_| (0..m).map(|_| random_neuron(&mut rng, limit)).collect())
+                    .collect(),
+            ),
+        }
+    }
+
+    fn shape_and_genes(&self) -> (Vec<u32>, Vec<f32>) {
+        let (Self::Conventional(groups) | Self::Cone(groups)) = self;
+        let inner = groups.first().map_or(0, Vec::len);
+        let genes = groups.iter().flat_map(|g| flatten(g)).collect();
+        (vec![groups.len() as u32, inner as u32, GENES as u32], genes)
+    }
+
+    fn from_checkpoint(method: NeMethod, c: &proto::Checkpoint) -> Option<Self> {
+        let [outer, inner, genes] = <[u32; 3]>::try_from(c.shape.as_slice()).ok()?;
+        if genes as usize != GENES || c.genes.len() != (outer * inner * genes) as usize {
+            return None;
+        }
+        let neurons = unflatten(&c.genes)?;
+        let groups: Vec<Vec<Neuron>> = neurons
+            .chunks(inner as usize)
+            .map(<[Neuron]>::to_vec)
+            .collect();
+        Some(match method {
+            NeMethod::Conventional => Self::Conventional(groups),
+            NeMethod::Cone => Self::Cone(groups),
+        })
+    }
+}
+
+/// Everything that defines one neuro-evolution run.
+#[derive(Debug, Clone)]
+pub struct NeRun {
+    /// Effective configuration.
+    pub config: Config,
+    /// Method.
+    pub method: NeMethod,
+    /// Degree of structure 0..9.
+    pub structure: u32,
+    /// Run seed.
+    pub seed: u64,
+    /// Recording level.
+    pub record: RecordLevel,
+    /// Frame stride within a recorded epoch.
+    pub frame_stride: u32,
+    /// Record frames of every N-th generation (and the last); `None`: first and last only.
+    pub frame_generations: Option<u32>,
+}
+
+/// Where a resumed run continues.
+#[derive(Debug, Clone)]
+pub struct ResumePoint {
+    /// The population of generation `checkpoint.generation`.
+    pub checkpoint: proto::Checkpoint,
+}
+
+/// Progress callback payload: (work done, total work) in agent-iterations.
+pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
+
+fn role_counts(stats: &[AgentStats]) -> [u32; 5] {
+    // detectors, evaluators, communicators, unspecialized, inactive
+    let mut c = [0u32; 5];
+    for s in stats {
+        let it = &s.iterations;
+        let lifetime: u32 = it[..5].iter().sum();
+        if lifetime == 0 {
+            c[4] += 1;
+            continue;
+        }
+        let share = |a: Activity| 2 * it[a as usize] > lifetime;
+        if share(Activity::Detect) {
+            c[0] += 1;
+        } else if share(Activity::Evaluate) {
+            c[1] += 1;
+        } else if share(Activity::Communicate) {
+            c[2] += 1;
+        } else {
+            c[3] += 1;
+        }
+    }
+    c
+}
+
+fn stats_of(values: &[f64]) -> (f64, f64, f64, f64) {
+    let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+    if finite.is_empty() {
+        return (0.0, 0.0, 0.0, 0.0);
+    }
+    let n = finite.len() as f64;
+    let mean = finite.iter().sum::<f64>() / n;
+    let var = finite.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+    let max = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let min = finite.iter().copied().fold(f64::INFINITY, f64::min);
+    (mean, max, min, var.sqrt())
+}
+
+impl NeRun {
+    fn slot_size(&self) -> usize {
+        self.config.evolution.population as usize / HIDDEN
+    }
+
+    fn records_frames(&self, generation: u32) -> bool {
+        let last = self.config.evolution.generations - 1;
+        generation == last
+            || match self.frame_generations {
+                None => generation == 0,
+                Some(n) => generation.is_multiple_of(n.max(1)),
+            }
+    }
+
+    /// Whether a checkpoint's population has this run's shape.
+    #[must_use]
+    pub fn checkpoint_fits(&self, c: &proto::Checkpoint) -> bool {
+        let m = self.config.evolution.population;
+        let expect = match self.method {
+            NeMethod::Conventional => [m, HIDDEN as u32, GENES as u32],
+            NeMethod::Cone => [self.config.agents.explorers, m, GENES as u32],
+        };
+        c.shape == expect
+            && Population::from_checkpoint(self.method, c).is_some()
+            && c.generation < self.config.evolution.generations
+            && (c.team_genes.is_empty()
+                || c.team_genes.len() == (self.config.agents.explorers as usize) * HIDDEN * GENES)
+    }
+
+    /// The `/run` message.
+    #[must_use]
+    pub fn run_info(&self) -> proto::RunInfo {
+        let cfg = &self.config;
+        proto::RunInfo {
+            schema_version: Some(redrock_schemas::SCHEMA_VERSION),
+            redrock_version: env!("CARGO_PKG_VERSION").to_owned(),
+            method: self.method.proto() as i32,
+            group_type: String::new(),
+            structure: self.structure,
+            seed: self.seed,
+            config_toml: cfg.to_toml(),
+            record_level: self.record.proto() as i32,
+            frame_stride: self.frame_stride,
+            agent_count: cfg.agents.explorers,
+            world_size_voxels: cfg.world.size_voxels,
+            iterations_per_epoch: cfg.evolution.epoch_iterations,
+            log_time_nanos_per_iteration: redrock_schemas::LOG_TIME_NANOS_PER_ITERATION,
+            agent_types: vec![proto::AgentType::Neural as i32; cfg.agents.explorers as usize],
+            frame_generations: self.frame_generations.unwrap_or(0),
+        }
+    }
+
+    /// Total agent-iterations of the run (for progress and ETA).
+    #[must_use]
+    pub fn total_work(&self) -> u64 {
+        let e = &self.config.evolution;
+        let n = u64::from(self.config.agents.explorers);
+        n * (u64::from(e.generations) * u64::from(e.epochs + 1) * u64::from(e.epoch_iterations)
+            + u64::from(self.config.simulation.iterations))
+    }
+
+    /// Runs one epoch of `team` and records it; returns per-agent stats and RRVG.
+    #[allow(clippy::too_many_arguments)]
+    fn epoch(
+        &self,
+        w: &mut RunWriter,
+        rec: &mut EpochRecorder,
+        team: Vec<Network>,
+        id: EpochId,
+        world_generation: u64,
+        world_epoch: u64,
+        iterations: u32,
+    ) -> Result<(Vec<AgentStats>, u32, Vec<u32>), WriteError> {
+        let fov = self.config.evolution.initial_fov_voxels;
+        let mut sim = Simulation::new(
+            &self.config,
+            self.structure,
+            self.seed,
+            world_generation,
+            world_epoch,
+            fov,
+        );
+        sim.set_record_events(rec.wants_events());
+        let mut controller = NeuralTeam::new(team);
+        rec.begin_epoch(w, &sim, id)?;
+        while sim.iteration() < iterations {
+            sim.step(&mut controller);
+            rec.after_step(w, &mut sim, id)?;
+        }
+        rec.end_epoch(w, &sim, id)?;
+        let summary = summary_proto(&sim, id);
+        Ok((sim.stats().to_vec(), sim.rrvg(), summary.fov_final_voxels))
+    }
+
+    /// Controllers of the epoch's team and, for each agent, which genotypes it used.
+    fn lifetime_team(
+        &self,
+        pop: &Population,
+        generation: u32,
+        epoch: u32,
+    ) -> (Vec<Network>, Vec<Vec<usize>>) {
+        let n = self.config.agents.explorers as usize;
+        match pop {
+            Population::Conventional(genomes) => {
+                let mut order: Vec<usize> = (0..genomes.len()).collect();
+                let mut rng = rng_for(
+                    self.seed,
+                    u64::from(generation),
+                    u64::from(epoch),
+                    stream::TEAM,
+                );
+                order.shuffle(&mut rng);
+                let used: Vec<Vec<usize>> = (0..n).map(|a| vec![order[a % order.len()]]).collect();
+                let team = used
+                    .iter()
+                    .map(|u| Network::from_neurons(&genomes[u[0]]))
+                    .collect();
+                (team, used)
+            }
+            Population::Cone(subpops) => {
+                let slot = self.slot_size();
+                let cycle = epoch as usize / slot;
+                let pos = epoch as usize % slot;
+                let mut team = Vec::with_capacity(n);
+                let mut used = Vec::with_capacity(n);
+                for (i, sub) in subpops.iter().enumerate() {
+                    // Each slot's neurons are used in a fresh random order every `slot`
+                    // epochs, so every neuron is tested at least once per lifetime.
+                    let mut rng = rng_for(
+                        self.seed,
+                        u64::from(generation),
+                        cycle as u64,
+                        stream::CONE_SCHEDULE + i as u64,
+                    );
+                    let picks: Vec<usize> = (0..HIDDEN)
+                        .map(|k| {
+                            let mut perm: Vec<usize> = (0..slot).collect();
+                            perm.shuffle(&mut rng);
+                            k * slot + perm[pos]
+                        })
+                        .collect();
+                    let neurons: Vec<Neuron> = picks.iter().map(|&p| sub[p]).collect();
+                    team.push(Network::from_neurons(&neurons));
+                    used.push(picks);
+                }
+                (team, used)
+            }
+        }
+    }
+
+    /// Simulates and records to `out` (via `out.partial`), from scratch or from a checkpoint.
+    pub fn execute(
+        &self,
+        out: &Path,
+        resume: Option<(RunWriter, ResumePoint)>,
+        progress: Progress<'_>,
+    ) -> Result<RunOutcome, WriteError> {
+        let cfg = &self.config;
+        let e = &cfg.evolution;
+        let ops = Operators::new(e);
+        let n = cfg.agents.explorers as usize;
+        let mut rec = EpochRecorder::new(self.record, self.frame_stride);
+        let (mut w, mut pop, start, mut deployed) = match resume {
+            Some((w, point)) => {
+                let c = point.checkpoint;
+                let pop = Population::from_checkpoint(self.method, &c)
+                    .expect("checkpoint validated by the caller");
+                rec.set_next_global_iteration(c.next_global_iteration);
+                let team = unflatten(&c.team_genes).unwrap_or_default();
+                let deployed: Vec<Network> = team
+                    .chunks(HIDDEN)
+                    .filter(|c| c.len() == HIDDEN)
+                    .map(Network::from_neurons)
+                    .collect();
+                (w, pop, c.generation, deployed)
+            }
+            None => {
+                let mut w = RunWriter::create(out)?;
+                w.write_run(&self.run_info())?;
+                (
+                    w,
+                    Population::random(self.method, cfg, self.seed),
+                    0,
+                    Vec::new(),
+                )
+            }
+        };
+        let total = self.total_work();
+        let epoch_work = n as u64 * u64::from(e.epoch_iterations);
+        let mut done = u64::from(start) * u64::from(e.epochs + 1) * epoch_work;
+        for g in start..e.generations {
+            rec.set_frames(self.records_frames(g));
+            let slots = match &pop {
+                Population::Conventional(genomes) => genomes.len(),
+                Population::Cone(subpops) => subpops.len() * subpops[0].len(),
+            };
+            let mut sum = vec![0.0f64; slots];
+            let mut count = vec![0u32; slots];
+            let mut rrvg_sum = 0u64;
+            for epoch in 0..e.epochs {
+                let (team, used) = self.lifetime_team(&pop, g, epoch);
+                let id = EpochId {
+                    generation: g,
+                    epoch,
+                    test: false,
+                };
+                let (stats, rrvg, _) = self.epoch(
+                    &mut w,
+                    &mut rec,
+                    team,
+                    id,
+                    u64::from(g),
+                    u64::from(epoch),
+                    e.epoch_iterations,
+                )?;
+                rrvg_sum += u64::from(rrvg);
+                let m = e.population as usize;
+                for (a, u) in used.iter().enumerate() {
+                    let credit = stats[a].credit;
+                    match &pop {
+                        Population::Conventional(_) => {
+                            sum[u[0]] += credit;
+                            count[u[0]] += 1;
+                        }
+                        Population::Cone(_) => {
+                            // Fitness sharing (4.2): each of the p neurons gets credit / p.
+                            for &k in u {
+                                sum[a * m + k] += credit / HIDDEN as f64;
+                                count[a * m + k] += 1;
+                            }
+                        }
+                    }
+                }
+                done += epoch_work;
+                progress(done, total);
+            }
+            let fitness: Vec<f64> = sum
+                .iter()
+                .zip(&count)
+                .map(|(s, &c)| {
+                    if c == 0 {
+                        f64::NEG_INFINITY
+                    } else {
+                        s / f64::from(c)
+                    }
+                })
+                .collect();
+            // Selection and the deployed team.
+            let mut evo_rng = rng_for(self.seed, u64::from(g), 0, stream::EVOLUTION);
+            let mut deploy_rng = rng_for(self.seed, u64::from(g), 0, stream::DEPLOY);
+            let per_pair = e.children_per_pair as usize;
+            let mut sub_mean = Vec::new();
+            let mut sub_max = Vec::new();
+            let (next, team) = match &pop {
+                Population::Conventional(genomes) => {
+                    let best = elite(&fitness, e.elite_fraction);
+                    let next = breed(
+                        genomes,
+                        &best,
+                        per_pair,
+                        genomes.len(),
+                        false,
+                        &mut evo_rng,
+                        |a, b, rng| {
+                            a.iter()
+                                .zip(b)
+                                .map(|(x, y)| {
+                                    let mut c = crossover(x, y, rng);
+                                    ops.mutate(&mut c, rng);
+                                    c
+                                })
+                                .collect()
+                        },
+                    );
+                    let team: Vec<Network> = (0..n)
+                        .map(|_| {
+                            Network::from_neurons(
+                                &genomes[best[deploy_rng.random_range(0..best.len())]],
+                            )
+                        })
+                        .collect();
+                    (Population::Conventional(next), team)
+                }
+                Population::Cone(subpops) => {
+                    let m = e.population as usize;
+                    let slot = self.slot_size();
+                    let mut next_subs = Vec::with_capacity(subpops.len());
+                    let mut team = Vec::with_capacity(subpops.len());
+                    for (i, sub) in subpops.iter().enumerate() {
+                        let f = &fitness[i * m..(i + 1) * m];
+                        let (mean, max, _, _) = stats_of(f);
+                        sub_mean.push(mean);
+                        sub_max.push(max);
+                        let mut next_sub = Vec::with_capacity(m);
+                        let mut neurons = Vec::with_capacity(HIDDEN);
+                        // Selection inside each slot portion, so slots keep their function.
+                        for k in 0..HIDDEN {
+                            let portion = &sub[k * slot..(k + 1) * slot];
+                            let best = elite(&f[k * slot..(k + 1) * slot], e.elite_fraction);
+                            next_sub.extend(breed(
+                                portion,
+                                &best,
+                                per_pair,
+                                slot,
+                                e.cone_elitism,
+                                &mut evo_rng,
+                                |a, b, rng| {
+                                    let mut c = crossover(a, b, rng);
+                                    ops.mutate(&mut c, rng);
+                                    c
+                                },
+                            ));
+                            neurons.push(portion[best[deploy_rng.random_range(0..best.len())]]);
+                        }
+                        next_subs.push(next_sub);
+                        team.push(Network::from_neurons(&neurons));
+                    }
+                    (Population::Cone(next_subs), team)
+                }
+            };
+            pop = next;
+            deployed = team;
+            rec.set_frames(self.records_frames(g));
+            let id = EpochId {
+                generation: g,
+                epoch: e.epochs,
+                test: false,
+            };
+            let (stats, deployed_rrvg, fovs) = self.epoch(
+                &mut w,
+                &mut rec,
+                deployed.clone(),
+                id,
+                u64::from(g),
+                u64::from(e.epochs),
+                e.epoch_iterations,
+            )?;
+            done += epoch_work;
+            progress(done, total);
+            let (mean, max, min, sd) = stats_of(&fitness);
+            let roles = role_counts(&stats);
+            let mut fov_counts = vec![0u32; 4];
+            for f in fovs {
+                if let Some(k) = fov_index(f) {
+                    fov_counts[k] += 1;
+                }
+            }
+            let clock = rec.next_global_iteration().saturating_sub(1);
+            w.write_generation(
+                clock,
+                &proto::GenerationSummary {
+                    generation: g,
+                    method: self.method.proto() as i32,
+                    fitness_mean: mean,
+                    fitness_max: max,
+                    fitness_min: min,
+                    fitness_sd: sd,
+                    subpopulation_fitness_mean: sub_mean,
+                    subpopulation_fitness_max: sub_max,
+                    lifetime_rrvg_mean: rrvg_sum as f64 / f64::from(e.epochs),
+                    deployed_rrvg,
+                    deployed_fov_counts: fov_counts,
+                    deployed_detectors: roles[0],
+                    deployed_evaluators: roles[1],
+                    deployed_communicators: roles[2],
+                    deployed_unspecialized: roles[3],
+                    deployed_inactive: roles[4],
+                },
+            )?;
+            let last = g + 1 == e.generations;
+            if last || (g + 1).is_multiple_of(e.checkpoint_every) {
+                self.checkpoint(&mut w, &rec, &pop, &deployed, g + 1, last)?;
+            }
+        }
+        // The result: the final deployed team on a fresh world of the same structure.
+        rec.set_frames(true);
+        let id = EpochId {
+            generation: e.generations,
+            epoch: 0,
+            test: true,
+        };
+        let (_, rrvg, _) = self.epoch(
+            &mut w,
+            &mut rec,
+            deployed,
+            id,
+            u64::from(e.generations),
+            0,
+            cfg.simulation.iterations,
+        )?;
+        progress(total, total);
+        let path = w.finish()?;
+        Ok(RunOutcome {
+            path,
+            rrvg,
+            iterations: cfg.simulation.iterations,
+        })
+    }
+
+    fn checkpoint(
+        &self,
+        w: &mut RunWriter,
+        rec: &EpochRecorder,
+        pop: &Population,
+        team: &[Network],
+        generation: u32,
+        last: bool,
+    ) -> Result<(), WriteError> {
+        let (shape, genes) = pop.shape_and_genes();
+        let team_genes = team
+            .iter()
+            .flat_map(|t| t.weights.iter().copied())
+            .collect();
+        let clock = rec.next_global_iteration().saturating_sub(1);
+        w.write_checkpoint(
+            clock,
+            &proto::Checkpoint {
+                generation,
+                method: self.method.proto() as i32,
+                seed: self.seed,
+                genes_per_neuron: GENES as u32,
+                hidden_neurons: HIDDEN as u32,
+                shape,
+                genes,
+                team_genes,
+                next_global_iteration: rec.next_global_iteration(),
+                last,
+            },
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn smoke(method: NeMethod) -> NeRun {
+        let mut config = Config::default();
+        config.evolution.generations = 3;
+        config.evolution.epochs = 10;
+        config.evolution.epoch_iterations = 60;
+        config.simulation.iterations = 100;
+        NeRun {
+            config,
+            method,
+            structure: 5,
+            seed: 9,
+            record: RecordLevel::Summary,
+            frame_stride: 1,
+            frame_generations: None,
+        }
+    }
+
+    #[test]
+    fn every_cone_neuron_is_tested_each_lifetime() {
+        let run = smoke(NeMethod::Cone);
+        let pop = Population::random(NeMethod::Cone, &run.config, 1);
+        let m = run.config.evolution.population as usize;
+        let mut seen = vec![0u32; 100 * m];
+        for epoch in 0..run.config.evolution.epochs {
+            let (_, used) = run.lifetime_team(&pop, 0, epoch);
+            for (a, u) in used.iter().enumerate() {
+                // One neuron per slot, from that slot's portion.
+                for (k, &p) in u.iter().enumerate() {
+                    assert_eq!(p / run.slot_size(), k, "neuron in its fixed slot");
+                    seen[a * m + p] += 1;
+                }
+            }
+        }
+        assert!(
+            seen.iter().all(|&c| c == 1),
+            "10 epochs of 10-neuron portions test each neuron exactly once"
+        );
+    }
+
+    #[test]
+    fn role_counts_follow_the_majority_rule() {
+        let mut s = AgentStats::default();
+        s.iterations = [51, 49, 0, 0, 0, 10];
+        let mut t = AgentStats::default();
+        t.iterations = [50, 50, 0, 0, 0, 0];
+        let idle = AgentStats {
+            iterations: [0, 0, 0, 0, 0, 100],
+            ..AgentStats::default()
+        };
+        // Exactly 50% is not a majority.
+        assert_eq!(role_counts(&[s, t, idle]), [1, 0, 0, 1, 1]);
+    }
+}
