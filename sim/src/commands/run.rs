@@ -33,7 +33,7 @@ pub enum Method {
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// Control method.
-    #[arg(long, value_enum, default_value_t = Method::Heuristic, required_unless_present = "resume")]
+    #[arg(long, value_enum, default_value_t = Method::Heuristic)]
     method: Method,
     /// Heuristic group type: A..U or V..ZA (see `redrock-sim groups`).
     #[arg(long, required_if_eq("method", "heuristic"))]
