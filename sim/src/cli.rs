@@ -26,8 +26,10 @@ pub struct Cli {
 /// Subcommands of `redrock-sim`.
 #[derive(Debug, Subcommand)]
 pub enum SimCommand {
-    /// Run one simulation and record it.
+    /// Run one simulation or neuro-evolution run and record it.
     Run(commands::run::RunArgs),
+    /// Run the paper's experiment grid (or a shard of it), one MCAP per run.
+    Experiment(commands::experiment::ExperimentArgs),
     /// Print the effective configuration as TOML.
     Config(commands::config::ConfigArgs),
     /// List the 27 heuristic group types with their shares.
@@ -38,6 +40,7 @@ pub enum SimCommand {
 pub fn run(command: SimCommand) -> anyhow::Result<ExitCode> {
     match command {
         SimCommand::Run(args) => commands::run::run(&args),
+        SimCommand::Experiment(args) => commands::experiment::run(&args),
         SimCommand::Config(args) => commands::config::run(&args),
         SimCommand::Groups(args) => commands::groups::run(&args),
     }

@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod config;
+pub mod experiment;
 pub mod groups;
 pub mod resume;
 pub mod run;

@@ -126,6 +126,18 @@ fn out_of(partial: &Path) -> Result<PathBuf, UsageError> {
 /// Resumes `partial`; prints the same line as `run`.
 pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
+    let bar = super::run::progress_bar(0, format!("resuming {}", partial.display()));
+    let outcome = resume_quiet(partial, &mut |done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    })?;
+    bar.finish_and_clear();
+    super::run::print_outcome(&outcome, started);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Resumes `partial`, reporting progress; returns the finished run.
+pub fn resume_quiet(partial: &Path, progress: &mut dyn FnMut(u64, u64)) -> anyhow::Result<crate::record::RunOutcome> {
     let out = out_of(partial)?;
     let found = scan(partial)?;
     let ne = rebuild(partial, &found)?;
@@ -140,24 +152,11 @@ pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
     writer
         .rename_partial(partial)
         .context("replacing the partial file")?;
-    let bar = super::run::progress_bar(
-        ne.total_work(),
-        format!(
-            "resuming {:?} at generation {}",
-            ne.method, found.checkpoint.generation
-        ),
-    );
     let point = ResumePoint {
         checkpoint: found.checkpoint,
     };
-    let outcome = ne
-        .execute(&out, Some((writer, point)), &mut |done, _| {
-            bar.set_position(done)
-        })
-        .with_context(|| format!("recording {}", out.display()))?;
-    bar.finish_and_clear();
-    super::run::print_outcome(&outcome, started);
-    Ok(ExitCode::SUCCESS)
+    ne.execute(&out, Some((writer, point)), progress)
+        .with_context(|| format!("recording {}", out.display()))
 }
 
 /// Copies every message up to and including `last_sequence` into a new file.
