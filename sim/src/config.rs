@@ -575,7 +575,7 @@ impl Config {
             "1..=10000000",
         )?;
         check(
-            (10..=100_000).contains(&e.population) && e.population % 10 == 0,
+            (10..=100_000).contains(&e.population) && e.population.is_multiple_of(10),
             "evolution.population",
             e.population,
             "a multiple of 10 (the hidden slots) in 10..=100000",

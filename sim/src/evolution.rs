@@ -151,6 +151,10 @@ pub fn unflatten(genes: &[f32]) -> Option<Vec<Neuron>> {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::float_cmp,
+    reason = "genes are copied, not computed: exact equality is the claim"
+)]
 mod tests {
     use super::*;
     use crate::rng::rng_for;

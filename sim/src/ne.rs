@@ -635,10 +635,14 @@ mod tests {
 
     #[test]
     fn role_counts_follow_the_majority_rule() {
-        let mut s = AgentStats::default();
-        s.iterations = [51, 49, 0, 0, 0, 10];
-        let mut t = AgentStats::default();
-        t.iterations = [50, 50, 0, 0, 0, 0];
+        let s = AgentStats {
+            iterations: [51, 49, 0, 0, 0, 10],
+            ..AgentStats::default()
+        };
+        let t = AgentStats {
+            iterations: [50, 50, 0, 0, 0, 0],
+            ..AgentStats::default()
+        };
         let idle = AgentStats {
             iterations: [0, 0, 0, 0, 0, 100],
             ..AgentStats::default()

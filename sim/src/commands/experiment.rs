@@ -102,11 +102,18 @@ pub struct ExperimentFile {
 }
 
 fn parse_structures(s: &str) -> Result<Vec<u32>, UsageError> {
-    let bad = || UsageError(format!("--structures {s}: expected a list of 0..=9 and ranges, e.g. 0-9 or 0,4,7-9"));
+    let bad = || {
+        UsageError(format!(
+            "--structures {s}: expected a list of 0..=9 and ranges, e.g. 0-9 or 0,4,7-9"
+        ))
+    };
     let mut out = Vec::new();
     for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
         let (a, b) = part.split_once('-').unwrap_or((part, part));
-        let (a, b): (u32, u32) = (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?);
+        let (a, b): (u32, u32) = (
+            a.trim().parse().map_err(|_| bad())?,
+            b.trim().parse().map_err(|_| bad())?,
+        );
         if a > b || b > 9 {
             return Err(bad());
         }
@@ -121,7 +128,11 @@ fn parse_structures(s: &str) -> Result<Vec<u32>, UsageError> {
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), UsageError> {
-    let bad = |why: &str| UsageError(format!("--shard {s}: {why}; expected I/N with 1 <= I <= N (Slurm: --array=1-N)"));
+    let bad = |why: &str| {
+        UsageError(format!(
+            "--shard {s}: {why}; expected I/N with 1 <= I <= N (Slurm: --array=1-N)"
+        ))
+    };
     let (i, n) = s.split_once('/').ok_or_else(|| bad("no '/'"))?;
     let i: usize = i.trim().parse().map_err(|_| bad("I is not a number"))?;
     let n: usize = n.trim().parse().map_err(|_| bad("N is not a number"))?;
@@ -181,22 +192,35 @@ fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), 
             match theirs {
                 Ok(t) if t == *manifest => Ok(()),
                 Ok(t) => {
-                    let what = if t.config == manifest.config { "grid or seeds" } else { "config" };
+                    let what = if t.config == manifest.config {
+                        "grid or seeds"
+                    } else {
+                        "config"
+                    };
                     Err(UsageError(format!(
                         "{}: this directory holds another experiment (its {what} differs from this command's); use a new --out or the same settings",
                         path.display()
                     )))
                 }
-                Err(e) => Err(UsageError(format!("{}: unreadable experiment file: {e}", path.display()))),
+                Err(e) => Err(UsageError(format!(
+                    "{}: unreadable experiment file: {e}",
+                    path.display()
+                ))),
             }
         }
         Err(_) => {
-            std::fs::create_dir_all(dir).map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
+            std::fs::create_dir_all(dir)
+                .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
             // Atomic: shards starting together must not see a half-written file.
             let tmp = dir.join(format!(".experiment.toml.{}", std::process::id()));
             std::fs::write(&tmp, &text)
                 .and_then(|()| std::fs::rename(&tmp, &path))
-                .map_err(|e| UsageError(format!("--out {}: cannot write experiment.toml: {e}", dir.display())))
+                .map_err(|e| {
+                    UsageError(format!(
+                        "--out {}: cannot write experiment.toml: {e}",
+                        dir.display()
+                    ))
+                })
         }
     }
 }
@@ -229,9 +253,22 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         .enumerate()
         .filter(|(k, _)| k % shards == shard)
         .map(|(_, r)| {
-            let record = if r.method == Method::Heuristic { args.heuristic_record } else { args.record };
+            let record = if r.method == Method::Heuristic {
+                args.heuristic_record
+            } else {
+                args.record
+            };
             let group = (r.method == Method::Heuristic).then_some(r.group.as_str());
-            let spec = RunSpec::new(r.method, group, r.structure, r.seed, config.clone(), record, 1, None)?;
+            let spec = RunSpec::new(
+                r.method,
+                group,
+                r.structure,
+                r.seed,
+                config.clone(),
+                record,
+                1,
+                None,
+            )?;
             Ok((r, spec))
         })
         .collect::<Result<_, UsageError>>()?;
@@ -245,7 +282,11 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
             if !args.resume {
                 return Err(UsageError(format!(
                     "{} already exists; add --resume to continue this experiment",
-                    if out.exists() { out.display() } else { partial.display() }
+                    if out.exists() {
+                        out.display()
+                    } else {
+                        partial.display()
+                    }
                 ))
                 .into());
             }
@@ -258,7 +299,10 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     }
     let jobs = args
         .jobs
-        .map_or_else(|| std::thread::available_parallelism().map_or(1, std::num::NonZero::get), |j| j as usize)
+        .map_or_else(
+            || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
+            |j| j as usize,
+        )
         .min(todo.len().max(1));
     let total: u64 = todo.iter().map(|(_, s, _)| s.total_work()).sum();
     eprintln!(
@@ -278,7 +322,9 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
             scope.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some((r, spec, out)) = todo.get(k) else { break };
+                    let Some((r, spec, out)) = todo.get(k) else {
+                        break;
+                    };
                     let run_started = Instant::now();
                     let mut last = 0u64;
                     let result = execute_one(spec, out, args.resume, &mut |d, _| {
@@ -296,7 +342,10 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                             o.iterations,
                             run_started.elapsed().as_secs_f64()
                         )),
-                        Err(e) => failures.lock().expect("no poisoning").push(format!("{}: {e:#}", r.file)),
+                        Err(e) => failures
+                            .lock()
+                            .expect("no poisoning")
+                            .push(format!("{}: {e:#}", r.file)),
                     }
                 }
             });
@@ -314,21 +363,29 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         failures.len(),
         started.elapsed().as_secs_f64()
     );
-    Ok(if failures.is_empty() { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+    Ok(if failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }
 
-fn execute_one(spec: &RunSpec, out: &Path, resume: bool, progress: &mut dyn FnMut(u64, u64)) -> anyhow::Result<crate::record::RunOutcome> {
+fn execute_one(
+    spec: &RunSpec,
+    out: &Path,
+    resume: bool,
+    progress: &mut dyn FnMut(u64, u64),
+) -> anyhow::Result<crate::record::RunOutcome> {
     let partial = redrock_schemas::partial_path(out);
-    if resume && partial.exists() {
-        if let RunSpec::Ne(_) = spec {
-            match super::resume::resume_quiet(&partial, progress) {
-                Ok(o) => return Ok(o),
-                // No usable checkpoint: start the run again below.
-                Err(e) => eprintln!("note: restarting {}: {e:#}", out.display()),
-            }
+    if resume && partial.exists() && matches!(spec, RunSpec::Ne(_)) {
+        match super::resume::resume_quiet(&partial, progress) {
+            Ok(o) => return Ok(o),
+            // No usable checkpoint: start the run again below.
+            Err(e) => eprintln!("note: restarting {}: {e:#}", out.display()),
         }
     }
-    Ok(spec.execute(out, progress).with_context(|| format!("recording {}", out.display()))?)
+    spec.execute(out, progress)
+        .with_context(|| format!("recording {}", out.display()))
 }
 
 /// Counts of runs per method in a grid (for messages).
@@ -336,7 +393,8 @@ fn execute_one(spec: &RunSpec, out: &Path, resume: bool, progress: &mut dyn FnMu
 pub fn counts(grid: &[GridRun]) -> BTreeMap<String, usize> {
     let mut c = BTreeMap::new();
     for r in grid {
-        *c.entry(format!("{:?}", r.method).to_lowercase()).or_default() += 1;
+        *c.entry(format!("{:?}", r.method).to_lowercase())
+            .or_default() += 1;
     }
     c
 }
@@ -347,12 +405,23 @@ mod tests {
 
     #[test]
     fn grid_shards_and_parsing() {
-        let g = grid(&[Method::Heuristic, Method::Conventional, Method::Cone], &[0, 1], 2, 7);
+        let g = grid(
+            &[Method::Heuristic, Method::Conventional, Method::Cone],
+            &[0, 1],
+            2,
+            7,
+        );
         assert_eq!(g.len(), (27 + 2) * 2 * 2);
         assert_eq!(counts(&g)["heuristic"], 27 * 4);
         // Same (structure, run): same seed for every method and group.
-        let q = g.iter().find(|r| r.group == "Q" && r.structure == 1 && r.run == 1).unwrap();
-        let c = g.iter().find(|r| r.method == Method::Cone && r.structure == 1 && r.run == 1).unwrap();
+        let q = g
+            .iter()
+            .find(|r| r.group == "Q" && r.structure == 1 && r.run == 1)
+            .unwrap();
+        let c = g
+            .iter()
+            .find(|r| r.method == Method::Cone && r.structure == 1 && r.run == 1)
+            .unwrap();
         assert_eq!(q.seed, c.seed);
         assert_eq!(c.file, "cone-s1-r01.mcap");
         let mut names: Vec<_> = g.iter().map(|r| r.file.clone()).collect();

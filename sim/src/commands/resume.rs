@@ -48,6 +48,18 @@ fn scan(partial: &Path) -> Result<Found, UsageError> {
         }
     }
     let run = run.ok_or_else(|| usage(partial, "no /run record: not a redrock run"))?;
+    if !matches!(
+        run.method(),
+        proto::Method::Conventional | proto::Method::Cone
+    ) {
+        return Err(usage(
+            partial,
+            format!(
+                "is a {} run; only conventional and CONE runs resume (rerun it instead)",
+                run.method().as_str_name()
+            ),
+        ));
+    }
     let (checkpoint, checkpoint_sequence) = best.ok_or_else(|| {
         usage(
             partial,
@@ -137,7 +149,10 @@ pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
 }
 
 /// Resumes `partial`, reporting progress; returns the finished run.
-pub fn resume_quiet(partial: &Path, progress: &mut dyn FnMut(u64, u64)) -> anyhow::Result<crate::record::RunOutcome> {
+pub fn resume_quiet(
+    partial: &Path,
+    progress: &mut dyn FnMut(u64, u64),
+) -> anyhow::Result<crate::record::RunOutcome> {
     let out = out_of(partial)?;
     let found = scan(partial)?;
     let ne = rebuild(partial, &found)?;

@@ -1,0 +1,366 @@
+//! Neuro-evolution through the real binary: CONE improves at smoke scale, experiments are
+//! byte-identical for any `--jobs`, killed runs resume to the uninterrupted result, and bad
+//! input is refused with exit code 2.
+
+mod common;
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use common::{redrock, s, sim, tmp};
+use redrock_schemas::{Record, RunReader, TopicSet, proto};
+
+fn generations(path: &Path) -> Vec<proto::GenerationSummary> {
+    RunReader::open(path, TopicSet::ALL)
+        .unwrap()
+        .filter_map(|m| match m.unwrap().record {
+            Record::Generation(g) => Some(g),
+            _ => None,
+        })
+        .collect()
+}
+
+fn last_checkpoint(path: &Path) -> proto::Checkpoint {
+    RunReader::open(path, TopicSet::ALL)
+        .unwrap()
+        .filter_map(|m| match m.unwrap().record {
+            Record::Checkpoint(c) => Some(c),
+            _ => None,
+        })
+        .last()
+        .expect("a checkpoint")
+}
+
+#[test]
+fn cone_smoke_run_improves_on_its_first_generation() {
+    let dir = tmp();
+    let out = dir.path().join("cone.mcap");
+    let o = sim(&[
+        "run",
+        "--method",
+        "cone",
+        "--structure",
+        "0",
+        "--seed",
+        "1",
+        "--preset",
+        "smoke",
+        "--record",
+        "summary",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let g = generations(&out);
+    assert_eq!(g.len(), 3);
+    // Asserted on this seed (1): selection raises neuron fitness and the deployed team's RRVG.
+    assert!(g[2].fitness_mean > g[0].fitness_mean, "{g:?}");
+    assert!(g[2].deployed_rrvg > g[0].deployed_rrvg, "{g:?}");
+    assert_eq!(g[0].subpopulation_fitness_mean.len(), 100);
+    for gen_ in &g {
+        let roles = gen_.deployed_detectors
+            + gen_.deployed_evaluators
+            + gen_.deployed_communicators
+            + gen_.deployed_unspecialized
+            + gen_.deployed_inactive;
+        assert_eq!(roles, 100);
+        assert_eq!(gen_.deployed_fov_counts.iter().sum::<u32>(), 100);
+    }
+    let c = last_checkpoint(&out);
+    assert!(c.last);
+    assert_eq!(c.shape, vec![100, 100, 58]);
+    assert_eq!(c.genes.len(), 100 * 100 * 58);
+    assert_eq!(c.team_genes.len(), 100 * 10 * 58);
+    assert!(c.genes.iter().all(|w| (-10.0..=10.0).contains(w)));
+    // The test simulation closes the file.
+    let tests: Vec<proto::EpochSummary> = RunReader::open(&out, TopicSet::ALL)
+        .unwrap()
+        .filter_map(|m| match m.unwrap().record {
+            Record::Epoch(e) if e.test => Some(e),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(tests.len(), 1);
+    assert_eq!(tests[0].iterations, 500);
+}
+
+#[test]
+fn experiment_is_byte_identical_for_any_jobs() {
+    let dir = tmp();
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    for (out, jobs) in [(&a, "1"), (&b, "2")] {
+        let o = sim(&[
+            "experiment",
+            "--preset",
+            "smoke",
+            "--out",
+            s(out),
+            "--structures",
+            "2,8",
+            "--methods",
+            "heuristic,conventional,cone",
+            "--jobs",
+            jobs,
+            "--set",
+            "simulation.iterations=200",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let files = common::files(&a);
+    assert_eq!(
+        files.len(),
+        1 + (27 + 2) * 2,
+        "experiment.toml and one file per run"
+    );
+    for f in files {
+        let other = b.join(f.file_name().unwrap());
+        assert_eq!(
+            std::fs::read(&f).unwrap(),
+            std::fs::read(&other).unwrap(),
+            "{}",
+            f.display()
+        );
+    }
+    // Resume skips finished runs; sharding covers disjoint slices.
+    let o = sim(&[
+        "experiment",
+        "--preset",
+        "smoke",
+        "--out",
+        s(&a),
+        "--structures",
+        "2,8",
+        "--resume",
+        "--set",
+        "simulation.iterations=200",
+    ]);
+    assert!(o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("58 already finished"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Another config in the same directory is refused, nothing overwritten.
+    let before = std::fs::read(a.join("experiment.toml")).unwrap();
+    let o = sim(&[
+        "experiment",
+        "--preset",
+        "smoke",
+        "--out",
+        s(&a),
+        "--structures",
+        "2,8",
+        "--resume",
+        "--set",
+        "agents.comm_range_voxels=50",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("config differs"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read(a.join("experiment.toml")).unwrap(), before);
+}
+
+#[test]
+fn shards_split_the_grid() {
+    let dir = tmp();
+    let out = dir.path().join("x");
+    for shard in ["1/2", "2/2"] {
+        let o = sim(&[
+            "experiment",
+            "--preset",
+            "smoke",
+            "--out",
+            s(&out),
+            "--structures",
+            "4",
+            "--methods",
+            "heuristic",
+            "--shard",
+            shard,
+            "--set",
+            "simulation.iterations=100",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(common::files(&out).len(), 1 + 27);
+}
+
+fn ne_args<'a>(out: &'a str, generations: &'a str) -> Vec<&'a str> {
+    vec![
+        "run",
+        "--method",
+        "conventional",
+        "--structure",
+        "6",
+        "--seed",
+        "4",
+        "--preset",
+        "smoke",
+        "--generations",
+        generations,
+        "--record",
+        "summary",
+        "--out",
+        out,
+    ]
+}
+
+#[test]
+fn killed_and_resumed_run_matches_the_uninterrupted_one() {
+    let dir = tmp();
+    let whole = dir.path().join("whole.mcap");
+    assert!(sim(&ne_args(s(&whole), "12")).status.success());
+
+    let killed = dir.path().join("killed.mcap");
+    let partial = redrock_schemas::partial_path(&killed);
+    let mut child = redrock()
+        .arg("sim")
+        .args(ne_args(s(&killed), "12"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    // Kill once at least two checkpoints are on disk (the reader reads a file being written).
+    loop {
+        let checkpoints = RunReader::open(&partial, TopicSet::ALL).map_or(0, |r| {
+            r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
+                .count()
+        });
+        if checkpoints >= 2 {
+            break;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "run finished before it could be killed"
+        );
+        assert!(started.elapsed() < Duration::from_mins(2));
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!killed.exists());
+    let o = sim(&["run", "--resume", s(&partial)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(killed.exists() && !partial.exists());
+    let (a, b) = (last_checkpoint(&whole), last_checkpoint(&killed));
+    assert_eq!(a.genes, b.genes, "same final genomes");
+    assert_eq!(a.team_genes, b.team_genes, "same evolved team");
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let rrvg = |line: &str| {
+        line.split(" rrvg=")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .to_owned()
+    };
+    let whole_line =
+        String::from_utf8(sim(&ne_args(s(&dir.path().join("again.mcap")), "12")).stdout).unwrap();
+    assert_eq!(rrvg(&stdout), rrvg(&whole_line), "same result");
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        std::fs::read(&killed).unwrap(),
+        "byte-identical file"
+    );
+}
+
+#[test]
+fn truncated_partial_resumes_too() {
+    let dir = tmp();
+    let whole = dir.path().join("whole.mcap");
+    assert!(sim(&ne_args(s(&whole), "6")).status.success());
+    let bytes = std::fs::read(&whole).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    let partial = redrock_schemas::partial_path(&cut);
+    std::fs::write(&partial, &bytes[..bytes.len() * 3 / 5]).unwrap();
+    let o = sim(&["run", "--resume", s(&partial)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(last_checkpoint(&whole).genes, last_checkpoint(&cut).genes);
+}
+
+#[test]
+fn ne_bad_input_exits_2_and_overwrites_nothing() {
+    let dir = tmp();
+    let code = |args: &[&str]| {
+        let o = sim(args);
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let out = dir.path().join("x.mcap");
+    let (c, e) = code(&ne_args(s(&out), "0"));
+    assert_eq!(c, Some(2), "{e}");
+    assert!(e.contains("evolution.generations"), "{e}");
+    let (c, e) = code(&[
+        "experiment",
+        "--preset",
+        "smoke",
+        "--out",
+        s(&dir.path().join("e")),
+        "--shard",
+        "3/2",
+    ]);
+    assert_eq!(c, Some(2));
+    assert!(e.contains("--shard 3/2"), "{e}");
+    let (c, e) = code(&[
+        "run",
+        "--method",
+        "cone",
+        "--structure",
+        "1",
+        "--epochs",
+        "5",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(c, Some(2));
+    assert!(e.contains("CONE needs at least"), "{e}");
+    // Resume of a heuristic run.
+    let h = dir.path().join("h.mcap");
+    assert!(
+        sim(&[
+            "run",
+            "--group",
+            "Q",
+            "--structure",
+            "1",
+            "--iterations",
+            "50",
+            "--out",
+            s(&h)
+        ])
+        .status
+        .success()
+    );
+    let hp = redrock_schemas::partial_path(&h);
+    std::fs::rename(&h, &hp).unwrap();
+    let (c, e) = code(&["run", "--resume", s(&hp)]);
+    assert_eq!(c, Some(2));
+    assert!(e.contains("METHOD_HEURISTIC run"), "{e}");
+    // A partial with no complete checkpoint: refused, left as it was.
+    let whole = dir.path().join("w.mcap");
+    assert!(sim(&ne_args(s(&whole), "2")).status.success());
+    let bytes = std::fs::read(&whole).unwrap();
+    let bad = dir.path().join("bad.mcap.partial");
+    std::fs::write(&bad, &bytes[..4096]).unwrap();
+    let (c, e) = code(&["run", "--resume", s(&bad)]);
+    assert_eq!(c, Some(2), "{e}");
+    assert!(e.contains("no complete /genomes checkpoint"), "{e}");
+    assert_eq!(
+        std::fs::read(&bad).unwrap(),
+        &bytes[..4096],
+        "nothing overwritten"
+    );
+    let junk = dir.path().join("junk.mcap.partial");
+    std::fs::write(&junk, b"not an mcap").unwrap();
+    let (c, e) = code(&["run", "--resume", s(&junk)]);
+    assert_eq!(c, Some(2));
+    assert!(e.contains("not an MCAP file"), "{e}");
+}
