@@ -4,9 +4,12 @@
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use redrock_sim::config::Config;
+use redrock_sim::evolution::random_neuron;
 use redrock_sim::groups::group_type;
 use redrock_sim::heuristic::Heuristic;
+use redrock_sim::neural::{HIDDEN, INPUTS, Network, NeuralTeam};
 use redrock_sim::record::{HeuristicRun, RecordLevel};
+use redrock_sim::rng::rng_for;
 use redrock_sim::sim::Simulation;
 
 fn recorded_run(c: &mut Criterion) {
@@ -83,5 +86,65 @@ fn step_cost(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, recorded_run, step_cost);
+fn random_team(seed: u64) -> Vec<Network> {
+    let mut rng = rng_for(seed, 0, 0, 0);
+    (0..100)
+        .map(|_| {
+            let neurons: Vec<_> = (0..HIDDEN).map(|_| random_neuron(&mut rng, 10.0)).collect();
+            Network::from_neurons(&neurons)
+        })
+        .collect()
+}
+
+/// An evolution epoch (1000 iterations, 100 neural agents, no recording) at a fixed FOV.
+fn neural_epoch(c: &mut Criterion) {
+    let mut group = c.benchmark_group("neural_epoch_1000_iterations");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(100 * 1000));
+    let cfg = Config::default();
+    for fov in [1u32, 9, 25, 49] {
+        group.bench_function(BenchmarkId::new("fov", fov), |b| {
+            b.iter_batched(
+                || {
+                    (
+                        Simulation::new(&cfg, 7, 1, 0, 0, fov),
+                        NeuralTeam::new(random_team(3)).with_fixed_fov(),
+                    )
+                },
+                |(mut sim, mut team)| {
+                    sim.run(&mut team, 1000);
+                    sim.rrvg()
+                },
+                BatchSize::LargeInput,
+            );
+        });
+    }
+    group.finish();
+}
+
+/// The forward pass alone, per FOV (inputs 5 + FOV).
+fn forward_pass(c: &mut Criterion) {
+    let mut group = c.benchmark_group("forward_pass");
+    let team = random_team(5);
+    let mut rng = rng_for(6, 0, 0, 0);
+    let inputs: Vec<f32> = (0..INPUTS)
+        .map(|_| f32::from(u8::from(rand::RngExt::random_bool(&mut rng, 0.3))))
+        .collect();
+    group.throughput(Throughput::Elements(100));
+    for fov in [1usize, 9, 25, 49] {
+        let x = &inputs[..5 + fov];
+        group.bench_function(BenchmarkId::new("fov", fov), |b| {
+            b.iter(|| {
+                let mut acc = 0.0f32;
+                for net in &team {
+                    acc += net.forward(std::hint::black_box(x))[0];
+                }
+                acc
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, recorded_run, step_cost, neural_epoch, forward_pass);
 criterion_main!(benches);

@@ -54,11 +54,16 @@ fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
 }
 
-/// A controller's weights: `HIDDEN` neurons, contiguous.
+/// A controller's weights: `HIDDEN` neurons.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Network {
-    /// Neuron `h` occupies `weights[h * GENES..(h + 1) * GENES]`.
+    /// The genes, neuron by neuron: neuron `h` is `weights[h * GENES..(h + 1) * GENES]`.
     pub weights: Vec<f32>,
+    /// Input weights transposed, input-major (`w_in[k * HIDDEN + h]`), so the forward pass
+    /// updates all hidden sums per input: ten independent accumulators instead of one chain.
+    w_in: Vec<f32>,
+    /// Output weights, `w_out[h * OUTPUTS + j]`.
+    w_out: [f32; HIDDEN * OUTPUTS],
 }
 
 impl Network {
@@ -70,22 +75,44 @@ impl Network {
             HIDDEN,
             "a controller has {HIDDEN} hidden neurons"
         );
+        let mut w_in = vec![0.0; INPUTS * HIDDEN];
+        let mut w_out = [0.0; HIDDEN * OUTPUTS];
+        for (h, n) in neurons.iter().enumerate() {
+            for k in 0..INPUTS {
+                w_in[k * HIDDEN + h] = n[k];
+            }
+            w_out[h * OUTPUTS..(h + 1) * OUTPUTS].copy_from_slice(&n[INPUTS..]);
+        }
         Self {
             weights: neurons.iter().flatten().copied().collect(),
+            w_in,
+            w_out,
         }
     }
 
     /// Motor outputs for `inputs` (the first `5 + FOV` entries are used). No allocation.
+    /// Inputs that are exactly 0 (most visual inputs) are skipped: they add nothing.
     #[must_use]
     pub fn forward(&self, inputs: &[f32]) -> [f32; OUTPUTS] {
         let n_in = inputs.len().min(INPUTS);
-        let inputs = &inputs[..n_in];
+        let mut hidden = [0.0f32; HIDDEN];
+        for (k, &x) in inputs[..n_in].iter().enumerate() {
+            if x == 0.0 {
+                continue;
+            }
+            let w = &self.w_in[k * HIDDEN..(k + 1) * HIDDEN];
+            for (acc, &wk) in hidden.iter_mut().zip(w) {
+                *acc += wk * x;
+            }
+        }
         let mut sums = [0.0f32; OUTPUTS];
-        for neuron in self.weights.chunks_exact(GENES) {
-            let activation: f32 = neuron[..n_in].iter().zip(inputs).map(|(w, x)| w * x).sum();
-            let hidden = sigmoid(activation);
-            for (s, w) in sums.iter_mut().zip(&neuron[INPUTS..]) {
-                *s += w * hidden;
+        for (h, a) in hidden.iter().enumerate() {
+            let act = sigmoid(*a);
+            for (s, w) in sums
+                .iter_mut()
+                .zip(&self.w_out[h * OUTPUTS..(h + 1) * OUTPUTS])
+            {
+                *s += w * act;
             }
         }
         sums.map(sigmoid)
@@ -111,6 +138,7 @@ pub struct NeuralTeam {
     networks: Vec<Network>,
     previous: Vec<[f32; OUTPUTS]>,
     inputs: Vec<f32>,
+    adaptive_fov: bool,
 }
 
 impl NeuralTeam {
@@ -122,7 +150,16 @@ impl NeuralTeam {
             networks,
             previous: vec![[0.0; OUTPUTS]; n],
             inputs: Vec::with_capacity(INPUTS),
+            adaptive_fov: true,
         }
+    }
+
+    /// Keeps every agent at its initial FOV (an ablation of the adaptive topology, and what
+    /// the benchmarks use to measure each FOV).
+    #[must_use]
+    pub fn with_fixed_fov(mut self) -> Self {
+        self.adaptive_fov = false;
+        self
     }
 }
 
@@ -138,7 +175,7 @@ impl Controller for NeuralTeam {
         let k = winner(&out);
         Decision {
             activity: CHOICES[k],
-            fov_index: (k == 0).then(|| fov_from_output(out[0])),
+            fov_index: (self.adaptive_fov && k == 0).then(|| fov_from_output(out[0])),
         }
     }
 
