@@ -107,7 +107,8 @@ pub struct NeRun {
     pub record: RecordLevel,
     /// Frame stride within a recorded epoch.
     pub frame_stride: u32,
-    /// Record frames of every N-th generation (and the last); `None`: first and last only.
+    /// Record frames and events of every N-th generation (and the last); `None`: first and
+    /// last only. The test simulation always has them; epoch summaries are always written.
     pub frame_generations: Option<u32>,
 }
 
@@ -349,7 +350,7 @@ impl NeRun {
         let epoch_work = n as u64 * u64::from(e.epoch_iterations);
         let mut done = u64::from(start) * u64::from(e.epochs + 1) * epoch_work;
         for g in start..e.generations {
-            rec.set_frames(self.records_frames(g));
+            rec.set_detail(self.records_frames(g));
             let slots = match &pop {
                 Population::Conventional(genomes) => genomes.len(),
                 Population::Cone(subpops) => subpops.len() * subpops[0].len(),
@@ -480,7 +481,7 @@ impl NeRun {
             };
             pop = next;
             deployed = team;
-            rec.set_frames(self.records_frames(g));
+            rec.set_detail(self.records_frames(g));
             let id = EpochId {
                 generation: g,
                 epoch: e.epochs,
@@ -533,7 +534,7 @@ impl NeRun {
             }
         }
         // The result: the final deployed team on a fresh world of the same structure.
-        rec.set_frames(true);
+        rec.set_detail(true);
         let id = EpochId {
             generation: e.generations,
             epoch: 0,

@@ -46,6 +46,6 @@ impl Preset {
 }
 
 /// Generations of the `quick` preset (sized to fit 15 minutes on 2 cores; see BENCHMARKS.md).
-pub const QUICK_GENERATIONS: u32 = 40;
+pub const QUICK_GENERATIONS: u32 = 30;
 /// Epoch length of the `quick` preset.
 pub const QUICK_EPOCH_ITERATIONS: u32 = 500;

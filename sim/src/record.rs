@@ -45,7 +45,7 @@ pub struct EpochId {
 /// Writes the messages of simulated epochs into a [`RunWriter`].
 pub struct EpochRecorder {
     level: RecordLevel,
-    frames_on: bool,
+    detail_on: bool,
     frame_stride: u32,
     frame: proto::Frame,
     next_global_iteration: u64,
@@ -57,16 +57,17 @@ impl EpochRecorder {
     pub fn new(level: RecordLevel, frame_stride: u32) -> Self {
         Self {
             level,
-            frames_on: true,
+            detail_on: true,
             frame_stride: frame_stride.max(1),
             frame: proto::Frame::default(),
             next_global_iteration: 0,
         }
     }
 
-    /// Turns frame recording on or off for the next epochs (within the record level).
-    pub fn set_frames(&mut self, on: bool) {
-        self.frames_on = on;
+    /// Turns detail (frames and events, within the record level) on or off for the next
+    /// epochs; epoch summaries are always recorded.
+    pub fn set_detail(&mut self, on: bool) {
+        self.detail_on = on;
     }
 
     /// Global iteration the next epoch starts at.
@@ -83,7 +84,7 @@ impl EpochRecorder {
     /// Whether the simulation should collect events.
     #[must_use]
     pub fn wants_events(&self) -> bool {
-        self.level >= RecordLevel::Events
+        self.detail_on && self.level >= RecordLevel::Events
     }
 
     /// Writes `/world` for a new epoch; returns its first global iteration.
@@ -135,7 +136,7 @@ impl EpochRecorder {
                 w.write_event(global, &event_proto(&e, id, size))?;
             }
         }
-        if self.frames_on
+        if self.detail_on
             && self.level >= RecordLevel::Frames
             && iteration.is_multiple_of(self.frame_stride)
         {

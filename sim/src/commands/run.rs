@@ -71,7 +71,8 @@ pub struct RunArgs {
     /// Record every N-th iteration's frame.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     frame_stride: u32,
-    /// NE: record frames of every N-th generation and the last (default: first and last).
+    /// NE: record frames and events of every N-th generation and the last (default: first
+    /// and last); the test simulation always has them.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     frame_generations: Option<u32>,
     #[command(flatten)]
