@@ -146,6 +146,34 @@ fn role_counts(stats: &[AgentStats]) -> [u32; 5] {
     c
 }
 
+/// Adds one epoch's credits to the genotypes that earned them. Conventional: controller
+/// genotype `used[a][0]` gets agent a's credit. CONE (fitness sharing, 4.2): each of the
+/// `HIDDEN` neurons of agent a's controller gets credit / `HIDDEN`.
+fn accumulate_fitness(
+    pop: &Population,
+    m: usize,
+    used: &[Vec<usize>],
+    credits: &[f64],
+    sum: &mut [f64],
+    count: &mut [u32],
+) {
+    for (a, u) in used.iter().enumerate() {
+        let credit = credits[a];
+        match pop {
+            Population::Conventional(_) => {
+                sum[u[0]] += credit;
+                count[u[0]] += 1;
+            }
+            Population::Cone(_) => {
+                for &k in u {
+                    sum[a * m + k] += credit / HIDDEN as f64;
+                    count[a * m + k] += 1;
+                }
+            }
+        }
+    }
+}
+
 fn stats_of(values: &[f64]) -> (f64, f64, f64, f64) {
     let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
     if finite.is_empty() {
@@ -375,23 +403,15 @@ impl NeRun {
                     e.epoch_iterations,
                 )?;
                 rrvg_sum += u64::from(rrvg);
-                let m = e.population as usize;
-                for (a, u) in used.iter().enumerate() {
-                    let credit = stats[a].credit;
-                    match &pop {
-                        Population::Conventional(_) => {
-                            sum[u[0]] += credit;
-                            count[u[0]] += 1;
-                        }
-                        Population::Cone(_) => {
-                            // Fitness sharing (4.2): each of the p neurons gets credit / p.
-                            for &k in u {
-                                sum[a * m + k] += credit / HIDDEN as f64;
-                                count[a * m + k] += 1;
-                            }
-                        }
-                    }
-                }
+                let credits: Vec<f64> = stats.iter().map(|s| s.credit).collect();
+                accumulate_fitness(
+                    &pop,
+                    e.population as usize,
+                    &used,
+                    &credits,
+                    &mut sum,
+                    &mut count,
+                );
                 done += epoch_work;
                 progress(done, total);
             }
@@ -632,6 +652,40 @@ mod tests {
             seen.iter().all(|&c| c == 1),
             "10 epochs of 10-neuron portions test each neuron exactly once"
         );
+    }
+
+    #[test]
+    fn fitness_sharing_gives_each_neuron_credit_over_slots() {
+        let cfg = Config::default();
+        let pop = Population::random(NeMethod::Cone, &cfg, 1);
+        let m = 100;
+        let mut sum = vec![0.0; 100 * m];
+        let mut count = vec![0; 100 * m];
+        // Agent 0 used neurons 0, 10, ..., 90 in two epochs, earning 2.0 and 4.0 credit.
+        let mut used = vec![vec![0usize; HIDDEN]; 100];
+        used[0] = (0..HIDDEN).map(|k| k * 10).collect();
+        for credit in [2.0, 4.0] {
+            let mut credits = vec![0.0; 100];
+            credits[0] = credit;
+            accumulate_fitness(&pop, m, &used, &credits, &mut sum, &mut count);
+        }
+        for k in 0..HIDDEN {
+            let i = k * 10;
+            assert_eq!(count[i], 2);
+            assert!(
+                (sum[i] / f64::from(count[i]) - 0.3).abs() < 1e-12,
+                "mean of 0.2 and 0.4"
+            );
+        }
+        // Conventional: the whole credit goes to the controller genotype.
+        let conv = Population::random(NeMethod::Conventional, &cfg, 1);
+        let mut sum = vec![0.0; m];
+        let mut count = vec![0; m];
+        let used: Vec<Vec<usize>> = (0..100).map(|a| vec![99 - a]).collect();
+        let credits: Vec<f64> = (0..100).map(f64::from).collect();
+        accumulate_fitness(&conv, m, &used, &credits, &mut sum, &mut count);
+        assert!((sum[99] - 0.0).abs() < 1e-12 && (sum[0] - 99.0).abs() < 1e-12);
+        assert!(count.iter().all(|&c| c == 1));
     }
 
     #[test]

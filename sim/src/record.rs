@@ -95,6 +95,8 @@ impl EpochRecorder {
         id: EpochId,
     ) -> Result<u64, WriteError> {
         let world = &sim.world;
+        let valued = world.valued_cells();
+        let valued_rock_count = valued.len() as u32;
         let lander = sim.lander();
         let msg = proto::World {
             generation: id.generation,
@@ -114,8 +116,11 @@ impl EpochRecorder {
                 })
                 .collect(),
             rock_count: world.rocks.len() as u32,
-            valued_rock_cells: world.valued_cells(),
+            // 10 000 cells are ~26 KB per world: kept only where frames or events are.
+            valued_rock_cells: if self.detail_on { valued } else { Vec::new() },
             first_global_iteration: self.next_global_iteration,
+            valued_rocks_omitted: !self.detail_on,
+            valued_rock_count,
         };
         w.write_world(&msg)?;
         Ok(self.next_global_iteration)

@@ -82,8 +82,14 @@ def check(path: str) -> list[str]:
                                      e.iterations_communicate, e.iterations_recharge, e.iterations_idle)]
         if any(t != e.iterations for t in total):
             problems.append(f"epoch {e.generation}/{e.epoch}: activity iterations do not sum to {e.iterations}")
-    if run.record_level >= 2 and epochs and deliveries != sum(e.rrvg for e in epochs):
+    # Events cover the heuristic run, and for NE runs the detail generations and the test.
+    if run.record_level >= 2 and run.method == 1 and epochs and deliveries != sum(e.rrvg for e in epochs):
         problems.append(f"{deliveries} delivery events but RRVG {sum(e.rrvg for e in epochs)}")
+    if run.method in (2, 3):
+        if counts["/generations"] == 0 or counts["/genomes"] == 0:
+            problems.append("NE run without /generations or /genomes")
+        if sum(1 for e in epochs if e.test) != 1:
+            problems.append("NE run without exactly one test simulation")
     # The frame of an epoch's last iteration shows its final RRVG (strides may skip it).
     if last_frame is not None and epochs and last_frame.iteration == epochs[-1].iterations - 1 \
             and last_frame.rrvg != epochs[-1].rrvg:

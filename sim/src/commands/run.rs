@@ -202,6 +202,13 @@ pub fn progress_bar(total: u64, message: String) -> ProgressBar {
 /// Runs and prints `file rrvg iterations wall time` on stdout.
 pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     if let Some(partial) = &args.resume {
+        if args.source.config.is_some() || !args.source.set.is_empty() {
+            return Err(UsageError(format!(
+                "--resume {}: a resumed run keeps the config recorded in the file; drop --config and --set",
+                partial.display()
+            ))
+            .into());
+        }
         return super::resume::run(partial);
     }
     let mut config = args.source.load()?;
