@@ -165,6 +165,53 @@ fn experiment_is_byte_identical_for_any_jobs() {
 }
 
 #[test]
+fn experiment_resume_resumes_a_killed_ne_run() {
+    let dir = tmp();
+    let out = dir.path().join("e");
+    let args = [
+        "experiment",
+        "--preset",
+        "smoke",
+        "--out",
+        s(&out),
+        "--structures",
+        "5",
+        "--methods",
+        "conventional,heuristic",
+        "--set",
+        "simulation.iterations=100",
+    ];
+    assert!(sim(&args).status.success());
+    let file = out.join("conventional-s5-r00.mcap");
+    let whole = std::fs::read(&file).unwrap();
+    // As if killed after its second checkpoint: a truncated .partial, no final file.
+    std::fs::remove_file(&file).unwrap();
+    std::fs::write(
+        redrock_schemas::partial_path(&file),
+        &whole[..whole.len() * 3 / 4],
+    )
+    .unwrap();
+    let heuristic = out.join("heuristic-A-s5-r00.mcap");
+    std::fs::remove_file(&heuristic).unwrap();
+    let mut again: Vec<&str> = args.to_vec();
+    again.push("--resume");
+    let o = sim(&again);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("26 already finished"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read(&file).unwrap(),
+        whole,
+        "resumed NE run is byte-identical"
+    );
+    assert!(heuristic.exists(), "missing heuristic run was rerun");
+    assert!(!redrock_schemas::partial_path(&file).exists());
+}
+
+#[test]
 fn shards_split_the_grid() {
     let dir = tmp();
     let out = dir.path().join("x");
