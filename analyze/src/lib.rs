@@ -1,0 +1,16 @@
+//! Analysis of stored redrock logs. This first part holds the statistics of section 10 and
+//! the report (KS normality, Student's and Welch's t-tests, Mann-Whitney U, Hedges' g),
+//! checked against scipy; reading logs into polars tables and the `redrock-analyze`
+//! commands build on it.
+//!
+//! ```
+//! use redrock_analyze::stats;
+//!
+//! // Table 8 (specialized heuristic) vs Table 9 (conventional NE), per-structure means.
+//! let specialized = [2846.0, 2923.0, 3178.0, 3197.0, 3313.0, 3218.0, 3507.0, 3636.0, 3412.0, 3313.0];
+//! let conventional = [2874.0, 3338.0, 3218.0, 3040.0, 3988.0, 3956.0, 3633.0, 3466.0, 3525.0, 2971.0];
+//! let t = stats::student_t(&specialized, &conventional).unwrap();
+//! assert!((t.statistic - -1.013).abs() < 1e-3 && (t.p_value - 0.324).abs() < 1e-3);
+//! ```
+
+pub mod stats;
