@@ -17,14 +17,18 @@ enum Command {
     /// Simulate and record (same as `redrock-sim`).
     #[command(subcommand)]
     Sim(redrock_sim::cli::SimCommand),
-}
-
-fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    match cli.command {
-        Command::Sim(cmd) => redrock_sim::cli::run(cmd),
-    }
+    /// Analyze stored logs (same as `redrock-analyze`).
+    #[command(subcommand)]
+    Analyze(redrock_analyze::cli::AnalyzeCommand),
 }
 
 fn main() -> ExitCode {
-    run(Cli::parse()).unwrap_or_else(|e| redrock_sim::cli::report_error(&e))
+    // Each crate maps its own errors to exit codes (2 usage, 3 partly readable input).
+    match Cli::parse().command {
+        Command::Sim(cmd) => {
+            redrock_sim::cli::run(cmd).unwrap_or_else(|e| redrock_sim::cli::report_error(&e))
+        }
+        Command::Analyze(cmd) => redrock_analyze::cli::run(cmd)
+            .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e)),
+    }
 }

@@ -1,7 +1,7 @@
-//! Analysis of stored redrock logs. This first part holds the statistics of section 10 and
-//! the report (KS normality, Student's and Welch's t-tests, Mann-Whitney U, Hedges' g),
-//! checked against scipy; reading logs into polars tables and the `redrock-analyze`
-//! commands build on it.
+//! Analysis of stored redrock logs, only from the logs (never the simulator): role time
+//! fractions, roles and castes (`roles`), one row per run (`summary`, a polars `DataFrame`),
+//! and the statistics of section 10 and the report (KS normality, Student's and Welch's
+//! t-tests, Mann-Whitney U, Hedges' g), checked against scipy.
 //!
 //! ```
 //! use redrock_analyze::stats;
@@ -13,4 +13,8 @@
 //! assert!((t.statistic - -1.013).abs() < 1e-3 && (t.p_value - 0.324).abs() < 1e-3);
 //! ```
 
+pub mod cli;
+pub mod commands;
+pub mod ingest;
+pub mod roles;
 pub mod stats;

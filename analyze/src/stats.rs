@@ -359,7 +359,10 @@ pub fn hedges_g(a: &[f64], b: &[f64]) -> Result<EffectSize, StatsError> {
 }
 
 #[cfg(test)]
-#[allow(clippy::float_cmp, reason = "ranks and counts are exact small integers and halves")]
+#[allow(
+    clippy::float_cmp,
+    reason = "ranks and counts are exact small integers and halves"
+)]
 mod tests {
     use super::*;
 

@@ -1,0 +1,67 @@
+//! The `redrock-analyze` command line (also mounted as `redrock analyze`).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::commands;
+
+/// Exit code for usage errors.
+pub const EXIT_USAGE: u8 = 2;
+/// Exit code when some input was only partly readable (what was read is reported).
+pub const EXIT_PARTIAL: u8 = 3;
+
+/// A usage error (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Analyze stored redrock logs.
+#[derive(Debug, Parser)]
+#[command(name = "redrock-analyze", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: AnalyzeCommand,
+}
+
+/// Output formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Aligned text.
+    Table,
+    /// CSV with a header (written by polars).
+    Csv,
+    /// JSON.
+    Json,
+}
+
+/// Subcommands of `redrock-analyze`.
+#[derive(Debug, Subcommand)]
+pub enum AnalyzeCommand {
+    /// Role time fractions of every agent of one epoch, and the group's composition.
+    Roles(commands::roles::RolesArgs),
+    /// One row per run: method, group, structure, seed, test RRVG, composition, caste.
+    Summary(commands::summary::SummaryArgs),
+}
+
+/// Runs a parsed command.
+pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
+    match command {
+        AnalyzeCommand::Roles(args) => commands::roles::run(&args),
+        AnalyzeCommand::Summary(args) => commands::summary::run(&args),
+    }
+}
+
+/// Prints an error and maps it to its exit code.
+#[must_use]
+pub fn report_error(err: &anyhow::Error) -> ExitCode {
+    eprintln!("error: {err:#}");
+    if err.downcast_ref::<UsageError>().is_some()
+        || err.downcast_ref::<crate::ingest::IngestError>().is_some()
+    {
+        ExitCode::from(EXIT_USAGE)
+    } else {
+        ExitCode::FAILURE
+    }
+}

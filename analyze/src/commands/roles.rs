@@ -1,0 +1,204 @@
+//! `redrock-analyze roles RUN.mcap`: role time fractions of one epoch.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use polars::prelude::{Column, DataFrame};
+
+use crate::cli::{EXIT_PARTIAL, Format, UsageError};
+use crate::ingest::{EpochKey, key_of, read_run};
+use crate::roles::{AgentRoles, agent_roles, composition, iterations_of};
+
+/// Arguments of `roles`.
+#[derive(Debug, clap::Args)]
+pub struct RolesArgs {
+    /// The run file.
+    file: PathBuf,
+    /// Epoch to analyze (with `--generation` for NE runs; default generation 0).
+    #[arg(long, conflicts_with = "test")]
+    epoch: Option<u32>,
+    /// Generation of `--epoch`.
+    #[arg(long, requires = "epoch")]
+    generation: Option<u32>,
+    /// The test simulation (the default when the file has one).
+    #[arg(long)]
+    test: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+}
+
+fn table(agents: &[AgentRoles]) -> DataFrame {
+    let col_f = |name: &str, f: fn(&AgentRoles) -> f64| {
+        Column::new(name.into(), agents.iter().map(f).collect::<Vec<_>>())
+    };
+    DataFrame::new(
+        agents.len(),
+        vec![
+            Column::new(
+                "agent".into(),
+                agents.iter().map(|a| a.agent).collect::<Vec<_>>(),
+            ),
+            col_f("detect", |a| a.detect),
+            col_f("evaluate", |a| a.evaluate),
+            col_f("move", |a| a.r#move),
+            col_f("communicate", |a| a.communicate),
+            col_f("idle", |a| a.idle),
+            Column::new(
+                "role".into(),
+                agents.iter().map(|a| role_name(a.role)).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "specialized".into(),
+                agents.iter().map(|a| a.specialized).collect::<Vec<_>>(),
+            ),
+        ],
+    )
+    .expect("columns of equal length")
+}
+
+fn role_name(r: crate::roles::Role) -> &'static str {
+    match r {
+        crate::roles::Role::Detector => "detector",
+        crate::roles::Role::Evaluator => "evaluator",
+        crate::roles::Role::Communicator => "communicator",
+        crate::roles::Role::Unspecialized => "unspecialized",
+        crate::roles::Role::None => "none",
+    }
+}
+
+/// Prints the roles of the selected epoch.
+pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
+    // First pass: which epoch; second: its frames, for the integrity check.
+    let data = read_run(&args.file, None)?;
+    let key = match args.epoch {
+        Some(epoch) => EpochKey {
+            generation: args.generation.unwrap_or(0),
+            epoch,
+            test: false,
+        },
+        None => match data.test().or(data.epochs.first()) {
+            Some(e) if args.test && !e.test => {
+                return Err(UsageError(format!(
+                    "{}: no test simulation; epochs: {}",
+                    args.file.display(),
+                    data.available()
+                ))
+                .into());
+            }
+            Some(e) => key_of(e),
+            None => {
+                return Err(UsageError(format!(
+                    "{}: no /epochs record{}",
+                    args.file.display(),
+                    if data.lost.is_some() {
+                        " (the file ends before its first epoch finished)"
+                    } else {
+                        ""
+                    }
+                ))
+                .into());
+            }
+        },
+    };
+    // A heuristic run's only epoch is its test; --epoch 0 finds it too.
+    let key = if data.epoch(key).is_none()
+        && !key.test
+        && data.epoch(EpochKey { test: true, ..key }).is_some()
+    {
+        EpochKey { test: true, ..key }
+    } else {
+        key
+    };
+    let Some(summary) = data.epoch(key) else {
+        return Err(UsageError(format!(
+            "{}: no {key} in the file; epochs: {}",
+            args.file.display(),
+            data.available()
+        ))
+        .into());
+    };
+    let iterations = iterations_of(summary);
+    let agents: Vec<AgentRoles> = iterations
+        .iter()
+        .enumerate()
+        .map(|(a, it)| agent_roles(a as u32, it))
+        .collect();
+    let group = composition(&agents);
+    let mut code = ExitCode::SUCCESS;
+    if let Some(lost) = &data.lost {
+        eprintln!(
+            "warning: {lost}; analyzed the {} epochs before it",
+            data.epochs.len()
+        );
+        code = ExitCode::from(EXIT_PARTIAL);
+    }
+    // Frames, when present for this epoch at stride 1, must agree with the summary.
+    if data.run.record_level() == redrock_schemas::proto::RecordLevel::Frames {
+        let with_frames = read_run(&args.file, Some(key))?;
+        if let Some((counts, seen)) = &with_frames.frame_counts
+            && *seen == summary.iterations
+        {
+            let mismatched: Vec<usize> = (0..iterations.len())
+                .filter(|&a| counts.get(a) != Some(&iterations[a]))
+                .collect();
+            if !mismatched.is_empty() {
+                eprintln!(
+                    "error: log integrity: {}: /frames and /epochs disagree on the activities of {} agents (first: agent {}) in {key}",
+                    args.file.display(),
+                    mismatched.len(),
+                    mismatched[0]
+                );
+                code = ExitCode::from(EXIT_PARTIAL);
+            }
+        }
+    }
+    match args.format {
+        Format::Json => {
+            let out = serde_json::json!({
+                "file": args.file,
+                "epoch": {"generation": key.generation, "epoch": key.epoch, "test": key.test},
+                "agents": agents,
+                "group": {
+                    "detectors": group.detectors,
+                    "evaluators": group.evaluators,
+                    "communicators": group.communicators,
+                    "unspecialized": group.unspecialized,
+                    "inactive": group.inactive,
+                    "caste": group.caste.map(role_name),
+                },
+            });
+            println!("{}", serde_json::to_string_pretty(&out)?);
+        }
+        Format::Csv => super::print_csv(&mut table(&agents))?,
+        Format::Table => {
+            println!("{}: {key}", args.file.display());
+            println!(
+                "{:>5} {:>7} {:>8} {:>7} {:>11} {:>7}  role",
+                "agent", "detect", "evaluate", "move", "communicate", "idle"
+            );
+            for a in &agents {
+                println!(
+                    "{:>5} {:>7.3} {:>8.3} {:>7.3} {:>11.3} {:>7.3}  {}",
+                    a.agent,
+                    a.detect,
+                    a.evaluate,
+                    a.r#move,
+                    a.communicate,
+                    a.idle,
+                    role_name(a.role)
+                );
+            }
+            println!(
+                "group: detectors {:.2}, evaluators {:.2}, communicators {:.2}, unspecialized {:.2}, inactive {}; caste: {}",
+                group.detectors,
+                group.evaluators,
+                group.communicators,
+                group.unspecialized,
+                group.inactive,
+                group.caste.map_or("none", role_name)
+            );
+        }
+    }
+    Ok(code)
+}

@@ -1,0 +1,265 @@
+//! `redrock-analyze summary DIR_OR_FILES...`: one row per run.
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use polars::prelude::{Column, DataFrame};
+use redrock_schemas::proto;
+use serde::Serialize;
+
+use crate::cli::{EXIT_PARTIAL, Format, UsageError};
+use crate::ingest::{collect_inputs, read_run};
+use crate::roles::{agent_roles, composition, iterations_of};
+
+/// Arguments of `summary`.
+#[derive(Debug, clap::Args)]
+pub struct SummaryArgs {
+    /// Run files or directories of them.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Files read in parallel (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    jobs: Option<u32>,
+}
+
+/// One run's row.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// File.
+    pub file: String,
+    /// Experiment: a short hash of the run's config, so mixed folders can be told apart.
+    pub experiment: String,
+    /// heuristic, conventional or cone.
+    pub method: String,
+    /// Heuristic group type.
+    pub group: String,
+    /// Degree of structure.
+    pub structure: u32,
+    /// Run seed.
+    pub seed: u64,
+    /// RRVG of the test simulation (heuristic: the run).
+    pub rrvg: Option<u32>,
+    /// Composition of the test simulation.
+    pub detectors: Option<f64>,
+    /// Share of evaluators.
+    pub evaluators: Option<f64>,
+    /// Share of communicators.
+    pub communicators: Option<f64>,
+    /// Share of unspecialized agents.
+    pub unspecialized: Option<f64>,
+    /// Caste, if any.
+    pub caste: Option<String>,
+    /// Whether the file is complete.
+    pub complete: bool,
+}
+
+fn method_name(m: proto::Method) -> &'static str {
+    match m {
+        proto::Method::Heuristic => "heuristic",
+        proto::Method::Conventional => "conventional",
+        proto::Method::Cone => "cone",
+        proto::Method::Unspecified => "unknown",
+    }
+}
+
+/// FNV-1a, hex: a stable short id of a config text.
+fn config_id(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{:08x}", h >> 32)
+}
+
+/// A run's row and a warning about it, or why it could not be read.
+type RowResult = Result<(Row, Option<String>), String>;
+
+fn row(path: &std::path::Path) -> RowResult {
+    let data = read_run(path, None).map_err(|e| e.to_string())?;
+    let test = data.test();
+    let comp = test.map(|e| {
+        let agents: Vec<_> = iterations_of(e)
+            .iter()
+            .enumerate()
+            .map(|(a, it)| agent_roles(a as u32, it))
+            .collect();
+        composition(&agents)
+    });
+    let complete = data.lost.is_none() && !path.to_string_lossy().ends_with(".partial");
+    let warning = match (&data.lost, test) {
+        (Some(lost), _) => Some(lost.clone()),
+        (None, None) => Some(format!(
+            "{}: no test simulation (unfinished run)",
+            path.display()
+        )),
+        (None, Some(_)) if !complete => Some(format!("{}: a .partial file", path.display())),
+        _ => None,
+    };
+    Ok((
+        Row {
+            file: path.display().to_string(),
+            experiment: config_id(&data.run.config_toml),
+            method: method_name(data.run.method()).to_owned(),
+            group: data.run.group_type.clone(),
+            structure: data.run.structure,
+            seed: data.run.seed,
+            rrvg: test.map(|e| e.rrvg),
+            detectors: comp.map(|c| c.detectors),
+            evaluators: comp.map(|c| c.evaluators),
+            communicators: comp.map(|c| c.communicators),
+            unspecialized: comp.map(|c| c.unspecialized),
+            caste: comp
+                .and_then(|c| c.caste)
+                .map(|r| format!("{r:?}").to_lowercase()),
+            complete,
+        },
+        warning,
+    ))
+}
+
+/// Rows as a polars `DataFrame` (long format, one row per run).
+#[must_use]
+pub fn frame(rows: &[Row]) -> DataFrame {
+    let s = |name: &str, f: fn(&Row) -> String| {
+        Column::new(name.into(), rows.iter().map(f).collect::<Vec<_>>())
+    };
+    let o = |name: &str, f: fn(&Row) -> Option<f64>| {
+        Column::new(name.into(), rows.iter().map(f).collect::<Vec<_>>())
+    };
+    DataFrame::new(
+        rows.len(),
+        vec![
+            s("file", |r| r.file.clone()),
+            s("experiment", |r| r.experiment.clone()),
+            s("method", |r| r.method.clone()),
+            s("group", |r| r.group.clone()),
+            Column::new(
+                "structure".into(),
+                rows.iter().map(|r| r.structure).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "seed".into(),
+                rows.iter().map(|r| r.seed).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "rrvg".into(),
+                rows.iter().map(|r| r.rrvg).collect::<Vec<_>>(),
+            ),
+            o("detectors", |r| r.detectors),
+            o("evaluators", |r| r.evaluators),
+            o("communicators", |r| r.communicators),
+            o("unspecialized", |r| r.unspecialized),
+            Column::new(
+                "caste".into(),
+                rows.iter().map(|r| r.caste.clone()).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "complete".into(),
+                rows.iter().map(|r| r.complete).collect::<Vec<_>>(),
+            ),
+        ],
+    )
+    .expect("columns of equal length")
+}
+
+/// Prints one row per run.
+pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
+    for p in &args.inputs {
+        if !p.exists() {
+            return Err(UsageError(format!("{}: no such file or directory", p.display())).into());
+        }
+    }
+    let files = collect_inputs(&args.inputs)?;
+    if files.is_empty() {
+        return Err(UsageError("no .mcap files in the given inputs".to_owned()).into());
+    }
+    let jobs = args
+        .jobs
+        .map_or_else(
+            || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
+            |j| j as usize,
+        )
+        .min(files.len());
+    // Files are independent: read them in parallel, keep the input order.
+    let mut results: Vec<Option<RowResult>> = vec![None; files.len()];
+    std::thread::scope(|scope| {
+        for (chunk, out) in files
+            .chunks(files.len().div_ceil(jobs))
+            .zip(results.chunks_mut(files.len().div_ceil(jobs)))
+        {
+            scope.spawn(move || {
+                for (f, slot) in chunk.iter().zip(out) {
+                    *slot = Some(row(f));
+                }
+            });
+        }
+    });
+    let mut rows = Vec::new();
+    let mut problems = 0usize;
+    for r in results.into_iter().flatten() {
+        match r {
+            Ok((row, warning)) => {
+                if let Some(w) = warning {
+                    eprintln!("warning: {w}");
+                    problems += 1;
+                }
+                rows.push(row);
+            }
+            Err(e) => {
+                eprintln!("warning: skipped: {e}");
+                problems += 1;
+            }
+        }
+    }
+    let experiments: BTreeSet<&str> = rows.iter().map(|r| r.experiment.as_str()).collect();
+    if experiments.len() > 1 {
+        eprintln!(
+            "note: these runs come from {} different configs (column `experiment`: {}); compare within one",
+            experiments.len(),
+            experiments.iter().copied().collect::<Vec<_>>().join(", ")
+        );
+    }
+    match args.format {
+        Format::Json => println!("{}", serde_json::to_string_pretty(&rows)?),
+        Format::Csv => super::print_csv(&mut frame(&rows))?,
+        Format::Table => {
+            println!(
+                "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>5} {:>5} {:>5} {:>5}  caste",
+                "file", "exp", "method", "group", "s", "rrvg", "det", "eval", "comm", "unsp"
+            );
+            let f = |v: Option<f64>| v.map_or("-".to_owned(), |x| format!("{x:.2}"));
+            for r in &rows {
+                let name = std::path::Path::new(&r.file)
+                    .file_name()
+                    .map_or(r.file.clone(), |n| n.to_string_lossy().into_owned());
+                println!(
+                    "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>5} {:>5} {:>5} {:>5}  {}",
+                    name,
+                    r.experiment,
+                    r.method,
+                    r.group,
+                    r.structure,
+                    r.rrvg.map_or("-".to_owned(), |v| v.to_string()),
+                    f(r.detectors),
+                    f(r.evaluators),
+                    f(r.communicators),
+                    f(r.unspecialized),
+                    r.caste.as_deref().unwrap_or("-")
+                );
+            }
+        }
+    }
+    if problems > 0 {
+        eprintln!(
+            "warning: {problems} of {} files were incomplete or unreadable (see above)",
+            files.len()
+        );
+        return Ok(ExitCode::from(EXIT_PARTIAL));
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,200 @@
+//! Role time fractions, roles and castes (definitions in `docs/model.md`, sections 1.2, 9.2
+//! of the paper), computed from `/epochs` summaries.
+
+use redrock_schemas::proto;
+use serde::Serialize;
+
+/// An agent's role.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    /// More than 50% of its lifetime detecting.
+    Detector,
+    /// More than 50% evaluating.
+    Evaluator,
+    /// More than 50% communicating.
+    Communicator,
+    /// Active, but no activity above 50% (moving does not make a role).
+    Unspecialized,
+    /// Never active: no role.
+    None,
+}
+
+impl Role {
+    /// Whether the role is a specialization.
+    #[must_use]
+    pub fn specialized(self) -> bool {
+        matches!(self, Self::Detector | Self::Evaluator | Self::Communicator)
+    }
+}
+
+/// One agent's time fractions. Detect, evaluate, move (recharge flights included) and
+/// communicate are shares of its lifetime (active iterations) and sum to 1; idle is the
+/// share of all iterations it was inactive.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AgentRoles {
+    /// Agent id.
+    pub agent: u32,
+    /// Detect share of lifetime.
+    pub detect: f64,
+    /// Evaluate share of lifetime.
+    pub evaluate: f64,
+    /// Move share of lifetime (exploration and recharge flights).
+    pub r#move: f64,
+    /// Communicate share of lifetime.
+    pub communicate: f64,
+    /// Inactive share of all iterations.
+    pub idle: f64,
+    /// Role by the > 50% rule.
+    pub role: Role,
+    /// Whether the role is a specialization.
+    pub specialized: bool,
+}
+
+/// A group's composition: shares of the active agents in each role, and the caste.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Composition {
+    /// Share of detectors.
+    pub detectors: f64,
+    /// Share of evaluators.
+    pub evaluators: f64,
+    /// Share of communicators.
+    pub communicators: f64,
+    /// Share of unspecialized agents.
+    pub unspecialized: f64,
+    /// Agents never active (not in the shares).
+    pub inactive: u32,
+    /// The role more than 50% of the active agents hold, if any.
+    pub caste: Option<Role>,
+}
+
+/// Iterations per activity of one agent: detect, evaluate, move, communicate, recharge, idle.
+pub type Iterations = [u32; 6];
+
+/// Per-agent iteration counts of an epoch summary.
+#[must_use]
+pub fn iterations_of(e: &proto::EpochSummary) -> Vec<Iterations> {
+    let n = e.iterations_detect.len();
+    let get = |v: &[u32], a: usize| v.get(a).copied().unwrap_or(0);
+    (0..n)
+        .map(|a| {
+            [
+                get(&e.iterations_detect, a),
+                get(&e.iterations_evaluate, a),
+                get(&e.iterations_move, a),
+                get(&e.iterations_communicate, a),
+                get(&e.iterations_recharge, a),
+                get(&e.iterations_idle, a),
+            ]
+        })
+        .collect()
+}
+
+/// Fractions and role of one agent.
+#[must_use]
+pub fn agent_roles(agent: u32, it: &Iterations) -> AgentRoles {
+    let lifetime: u32 = it[..5].iter().sum();
+    let total = lifetime + it[5];
+    let share = |x: u32| {
+        if lifetime == 0 {
+            0.0
+        } else {
+            f64::from(x) / f64::from(lifetime)
+        }
+    };
+    // Strictly more than half: exactly 50% is not a majority.
+    let majority = |x: u32| 2 * x > lifetime;
+    let role = if lifetime == 0 {
+        Role::None
+    } else if majority(it[0]) {
+        Role::Detector
+    } else if majority(it[1]) {
+        Role::Evaluator
+    } else if majority(it[3]) {
+        Role::Communicator
+    } else {
+        Role::Unspecialized
+    };
+    AgentRoles {
+        agent,
+        detect: share(it[0]),
+        evaluate: share(it[1]),
+        r#move: share(it[2] + it[4]),
+        communicate: share(it[3]),
+        idle: if total == 0 {
+            0.0
+        } else {
+            f64::from(it[5]) / f64::from(total)
+        },
+        role,
+        specialized: role.specialized(),
+    }
+}
+
+/// Group composition and caste of a set of agents.
+#[must_use]
+pub fn composition(agents: &[AgentRoles]) -> Composition {
+    let count = |r: Role| agents.iter().filter(|a| a.role == r).count() as u32;
+    let inactive = count(Role::None);
+    let active = agents.len() as u32 - inactive;
+    let share = |r: Role| {
+        if active == 0 {
+            0.0
+        } else {
+            f64::from(count(r)) / f64::from(active)
+        }
+    };
+    let caste = [Role::Detector, Role::Evaluator, Role::Communicator]
+        .into_iter()
+        .find(|&r| 2 * count(r) > active);
+    Composition {
+        detectors: share(Role::Detector),
+        evaluators: share(Role::Evaluator),
+        communicators: share(Role::Communicator),
+        unspecialized: share(Role::Unspecialized),
+        inactive,
+        caste,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exactly_half_is_not_a_majority() {
+        let a = agent_roles(0, &[50, 30, 10, 10, 0, 0]);
+        assert_eq!(a.role, Role::Unspecialized);
+        let b = agent_roles(1, &[51, 29, 10, 10, 0, 900]);
+        assert_eq!(b.role, Role::Detector);
+        assert!((b.idle - 0.9).abs() < 1e-12, "idle over all iterations");
+        assert!((b.detect - 0.51).abs() < 1e-12, "fractions over lifetime");
+        let sum = b.detect + b.evaluate + b.r#move + b.communicate;
+        assert!((sum - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn recharge_counts_as_move_and_move_is_no_role() {
+        let a = agent_roles(0, &[10, 10, 20, 10, 50, 0]);
+        assert!((a.r#move - 0.7).abs() < 1e-12);
+        assert_eq!(a.role, Role::Unspecialized);
+        assert_eq!(agent_roles(1, &[0, 0, 0, 0, 0, 100]).role, Role::None);
+        assert_eq!(
+            agent_roles(2, &[0, 0, 0, 61, 0, 39]).role,
+            Role::Communicator
+        );
+    }
+
+    #[test]
+    fn caste_needs_a_strict_majority_of_active_agents() {
+        let det = agent_roles(0, &[60, 0, 40, 0, 0, 0]);
+        let ev = agent_roles(1, &[0, 60, 40, 0, 0, 0]);
+        let none = agent_roles(2, &[0, 0, 0, 0, 0, 10]);
+        let c = composition(&[det, det, ev, ev]);
+        assert_eq!(c.caste, None, "2 of 4 is not a majority");
+        let c = composition(&[det, det, ev, none]);
+        assert_eq!(c.caste, Some(Role::Detector), "2 of 3 active");
+        assert_eq!(c.inactive, 1);
+        assert!((c.detectors - 2.0 / 3.0).abs() < 1e-12);
+    }
+}

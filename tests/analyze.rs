@@ -1,0 +1,202 @@
+//! End-to-end: `redrock analyze` on logs recorded by `redrock sim`, through the real binary.
+
+mod common;
+
+use common::{redrock, s, sim, tmp};
+
+fn analyze(args: &[&str]) -> std::process::Output {
+    redrock()
+        .arg("analyze")
+        .args(args)
+        .output()
+        .expect("redrock runs")
+}
+
+fn record(dir: &std::path::Path, group: &str, extra: &[&str]) -> std::path::PathBuf {
+    let out = dir.join(format!("{group}.mcap"));
+    let mut args = vec![
+        "run",
+        "--group",
+        group,
+        "--structure",
+        "4",
+        "--seed",
+        "2",
+        "--iterations",
+        "600",
+        "--out",
+        s(&out),
+    ];
+    args.extend_from_slice(extra);
+    assert!(sim(&args).status.success());
+    out
+}
+
+#[test]
+fn hand_made_castes_are_recognised() {
+    let dir = tmp();
+    for (group, caste) in [("U", "detector"), ("F", "evaluator"), ("A", "communicator")] {
+        let file = record(dir.path(), group, &[]);
+        let o = analyze(&["roles", s(&file), "--format", "json"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let agents = v["agents"].as_array().unwrap();
+        assert_eq!(agents.len(), 100);
+        for a in agents {
+            let sum: f64 = ["detect", "evaluate", "move", "communicate"]
+                .iter()
+                .map(|k| a[*k].as_f64().unwrap())
+                .sum();
+            let idle = a["idle"].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&idle));
+            if a["role"] != "none" {
+                assert!((sum - 1.0).abs() < 1e-9, "lifetime fractions sum to 1: {a}");
+            }
+        }
+        assert_eq!(v["group"]["caste"], caste, "group {group}: {}", v["group"]);
+    }
+}
+
+#[test]
+fn roles_agree_with_frames_and_formats() {
+    let dir = tmp();
+    let file = record(dir.path(), "Q", &[]);
+    let csv = analyze(&["roles", s(&file), "--format", "csv"]);
+    assert!(
+        csv.status.success(),
+        "frames and summaries agree: {}",
+        String::from_utf8_lossy(&csv.stderr)
+    );
+    let text = String::from_utf8(csv.stdout).unwrap();
+    assert!(
+        text.starts_with("agent,detect,evaluate,move,communicate,idle,role,specialized"),
+        "{text}"
+    );
+    assert_eq!(text.lines().count(), 101);
+    let table = analyze(&["roles", s(&file)]);
+    assert!(String::from_utf8(table.stdout).unwrap().contains("caste:"));
+    let missing = analyze(&["roles", s(&file), "--epoch", "5", "--generation", "2"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&missing.stderr).contains("epochs: test"),
+        "{}",
+        String::from_utf8_lossy(&missing.stderr)
+    );
+}
+
+#[test]
+fn summary_rows_and_bad_input() {
+    let dir = tmp();
+    record(dir.path(), "Q", &["--record", "summary"]);
+    record(
+        dir.path(),
+        "U",
+        &[
+            "--record",
+            "summary",
+            "--set",
+            "agents.comm_range_voxels=50",
+        ],
+    );
+    let o = analyze(&["summary", s(dir.path()), "--format", "json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 2);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("2 different configs"),
+        "mixed configs are named"
+    );
+    let csv = analyze(&["summary", s(dir.path()), "--format", "csv"]);
+    assert!(
+        String::from_utf8(csv.stdout)
+            .unwrap()
+            .starts_with("file,experiment,method,group,structure,seed,rrvg")
+    );
+
+    // A truncated file (a killed run) and a file that is not MCAP: what can be read is,
+    // with a warning, and exit code 3.
+    let q = dir.path().join("Q.mcap");
+    let bytes = std::fs::read(&q).unwrap();
+    std::fs::write(
+        dir.path().join("cut.mcap.partial"),
+        &bytes[..bytes.len() / 2],
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("junk.mcap"), b"definitely not mcap").unwrap();
+    let o = analyze(&["summary", s(dir.path()), "--format", "json"]);
+    assert_eq!(o.status.code(), Some(3));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("junk.mcap is not an MCAP file"), "{err}");
+    assert!(err.contains("cut.mcap.partial"), "{err}");
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(rows.as_array().unwrap().len() >= 2);
+
+    let o = analyze(&["roles", s(&dir.path().join("junk.mcap"))]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = analyze(&["summary", "/nonexistent/dir"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn frames_disagreeing_with_summaries_are_an_integrity_error() {
+    use redrock_schemas::{RunWriter, SCHEMA_VERSION, proto};
+    let dir = tmp();
+    let path = dir.path().join("forged.mcap");
+    let mut w = RunWriter::create(&path).unwrap();
+    w.write_run(&proto::RunInfo {
+        schema_version: Some(SCHEMA_VERSION),
+        method: proto::Method::Heuristic as i32,
+        record_level: proto::RecordLevel::Frames as i32,
+        agent_count: 2,
+        ..Default::default()
+    })
+    .unwrap();
+    // Two agents, 4 iterations: agent 0 detected 4 times, agent 1 communicated 4 times.
+    for i in 0..4u32 {
+        let frame = proto::Frame {
+            test: true,
+            iteration: i,
+            x_voxels: vec![0, 0],
+            y_voxels: vec![0, 0],
+            z_voxels: vec![0, 0],
+            // The frames say agent 1 detected in iteration 3: the summary says otherwise.
+            activity: vec![0, if i == 3 { 0 } else { 3 }],
+            energy_deciunits: vec![0, 0],
+            fov_voxels: vec![9, 9],
+            rrvg: 0,
+            ..Default::default()
+        };
+        w.write_frame(u64::from(i), &frame).unwrap();
+    }
+    w.write_epoch(
+        3,
+        &proto::EpochSummary {
+            test: true,
+            iterations: 4,
+            iterations_detect: vec![4, 0],
+            iterations_evaluate: vec![0, 0],
+            iterations_move: vec![0, 0],
+            iterations_communicate: vec![0, 4],
+            iterations_recharge: vec![0, 0],
+            iterations_idle: vec![0, 0],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    w.finish().unwrap();
+    let o = analyze(&["roles", s(&path), "--format", "json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("log integrity") && err.contains("agent 1"),
+        "{err}"
+    );
+    // The analysis is still printed, from the summaries.
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["agents"][1]["role"], "communicator");
+}
