@@ -200,3 +200,43 @@ fn frames_disagreeing_with_summaries_are_an_integrity_error() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["agents"][1]["role"], "communicator");
 }
+
+#[test]
+fn report_tables_and_claims_from_an_experiment() {
+    let dir = tmp();
+    let exp = dir.path().join("exp");
+    let o = sim(&[
+        "experiment",
+        "--preset",
+        "smoke",
+        "--out",
+        s(&exp),
+        "--structures",
+        "1,6",
+        "--set",
+        "simulation.iterations=300",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.path().join("report");
+    let o = analyze(&["report", s(&exp), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for table in ["Table 7", "Tables 8 and 9", "Table 10", "paper: CONE"] {
+        assert!(md.contains(table), "{table} in report");
+    }
+    let claims: Vec<&str> = md.lines().filter(|l| l.starts_with("- **C")).collect();
+    assert_eq!(claims.len(), 7, "{md}");
+    for c in &claims {
+        assert!(
+            c.contains(": holds.")
+                || c.contains(": does not hold.")
+                || c.contains(": not enough runs."),
+            "plain verdict: {c}"
+        );
+    }
+    assert!(md.contains("Student t ="), "statistics are reported: {md}");
+    let parquet = std::fs::read(out.join("tables/runs.parquet")).unwrap();
+    assert_eq!(&parquet[..4], b"PAR1");
+    let csv = std::fs::read_to_string(out.join("tables/runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + (27 + 2) * 2);
+}

@@ -43,6 +43,8 @@ pub enum AnalyzeCommand {
     Roles(commands::roles::RolesArgs),
     /// One row per run: method, group, structure, seed, test RRVG, composition, caste.
     Summary(commands::summary::SummaryArgs),
+    /// The paper's Tables 7-10 and claims C1-C7 on these runs (report.md, tables/).
+    Report(commands::report::ReportArgs),
 }
 
 /// Runs a parsed command.
@@ -50,6 +52,7 @@ pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
     match command {
         AnalyzeCommand::Roles(args) => commands::roles::run(&args),
         AnalyzeCommand::Summary(args) => commands::summary::run(&args),
+        AnalyzeCommand::Report(args) => commands::report::run(&args),
     }
 }
 

@@ -16,5 +16,6 @@
 pub mod cli;
 pub mod commands;
 pub mod ingest;
+pub mod report;
 pub mod roles;
 pub mod stats;

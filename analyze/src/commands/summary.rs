@@ -53,6 +53,9 @@ pub struct Row {
     pub unspecialized: Option<f64>,
     /// Caste, if any.
     pub caste: Option<String>,
+    /// Heuristic runs: whether one hand-made agent type is a strict majority of the group
+    /// (the > 50% rule, from the agent types in `/run`).
+    pub specialized_group: Option<bool>,
     /// Whether the file is complete.
     pub complete: bool,
 }
@@ -64,6 +67,23 @@ fn method_name(m: proto::Method) -> &'static str {
         proto::Method::Cone => "cone",
         proto::Method::Unspecified => "unknown",
     }
+}
+
+fn specialized_group(run: &proto::RunInfo) -> Option<bool> {
+    if run.method() != proto::Method::Heuristic || run.agent_types.is_empty() {
+        return None;
+    }
+    let n = run.agent_types.len();
+    let count = |t: proto::AgentType| run.agent_types.iter().filter(|&&x| x == t as i32).count();
+    Some(
+        [
+            proto::AgentType::Detector,
+            proto::AgentType::Evaluator,
+            proto::AgentType::Communicator,
+        ]
+        .into_iter()
+        .any(|t| 2 * count(t) > n),
+    )
 }
 
 /// FNV-1a, hex: a stable short id of a config text.
@@ -116,6 +136,7 @@ fn row(path: &std::path::Path) -> RowResult {
             caste: comp
                 .and_then(|c| c.caste)
                 .map(|r| format!("{r:?}").to_lowercase()),
+            specialized_group: specialized_group(&data.run),
             complete,
         },
         warning,
@@ -167,19 +188,19 @@ pub fn frame(rows: &[Row]) -> DataFrame {
     .expect("columns of equal length")
 }
 
-/// Prints one row per run.
-pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
-    for p in &args.inputs {
+/// Reads every run of `inputs` in parallel, in input order; prints a warning for each
+/// incomplete or unreadable file and returns the rows and how many files had problems.
+pub fn read_rows(inputs: &[PathBuf], jobs: Option<u32>) -> anyhow::Result<(Vec<Row>, usize)> {
+    for p in inputs {
         if !p.exists() {
             return Err(UsageError(format!("{}: no such file or directory", p.display())).into());
         }
     }
-    let files = collect_inputs(&args.inputs)?;
+    let files = collect_inputs(inputs)?;
     if files.is_empty() {
         return Err(UsageError("no .mcap files in the given inputs".to_owned()).into());
     }
-    let jobs = args
-        .jobs
+    let jobs = jobs
         .map_or_else(
             || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
             |j| j as usize,
@@ -187,11 +208,9 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
         .min(files.len());
     // Files are independent: read them in parallel, keep the input order.
     let mut results: Vec<Option<RowResult>> = vec![None; files.len()];
+    let per = files.len().div_ceil(jobs);
     std::thread::scope(|scope| {
-        for (chunk, out) in files
-            .chunks(files.len().div_ceil(jobs))
-            .zip(results.chunks_mut(files.len().div_ceil(jobs)))
-        {
+        for (chunk, out) in files.chunks(per).zip(results.chunks_mut(per)) {
             scope.spawn(move || {
                 for (f, slot) in chunk.iter().zip(out) {
                     *slot = Some(row(f));
@@ -224,6 +243,18 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
             experiments.iter().copied().collect::<Vec<_>>().join(", ")
         );
     }
+    if problems > 0 {
+        eprintln!(
+            "warning: {problems} of {} files were incomplete or unreadable (see above)",
+            files.len()
+        );
+    }
+    Ok((rows, problems))
+}
+
+/// Prints one row per run.
+pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
+    let (rows, problems) = read_rows(&args.inputs, args.jobs)?;
     match args.format {
         Format::Json => println!("{}", serde_json::to_string_pretty(&rows)?),
         Format::Csv => super::print_csv(&mut frame(&rows))?,
@@ -254,12 +285,9 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
             }
         }
     }
-    if problems > 0 {
-        eprintln!(
-            "warning: {problems} of {} files were incomplete or unreadable (see above)",
-            files.len()
-        );
-        return Ok(ExitCode::from(EXIT_PARTIAL));
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(if problems > 0 {
+        ExitCode::from(EXIT_PARTIAL)
+    } else {
+        ExitCode::SUCCESS
+    })
 }

@@ -1,0 +1,67 @@
+//! `redrock-analyze report DIR_OR_FILES... --out REPORT_DIR`: the paper's tables and claims.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use polars::prelude::{ParquetWriter, SerWriter};
+
+use super::summary::{Row, frame, read_rows};
+use crate::cli::{EXIT_PARTIAL, UsageError};
+
+/// Arguments of `report`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Run files or directories of them.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Directory for report.md and tables/.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn write_report(dir: &Path, rows: &[Row]) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir.join("tables"))
+        .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
+    let (md, _) = crate::report::render(rows);
+    std::fs::write(dir.join("report.md"), md)?;
+    let mut df = frame(rows);
+    let mut csv = std::fs::File::create(dir.join("tables/runs.csv"))?;
+    polars::prelude::CsvWriter::new(&mut csv)
+        .include_header(true)
+        .finish(&mut df)?;
+    ParquetWriter::new(std::fs::File::create(dir.join("tables/runs.parquet"))?).finish(&mut df)?;
+    Ok(())
+}
+
+/// Writes one report per experiment found in the inputs.
+pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
+    let (rows, problems) = read_rows(&args.inputs, None)?;
+    let mut by_experiment: BTreeMap<String, Vec<Row>> = BTreeMap::new();
+    for r in rows {
+        by_experiment
+            .entry(r.experiment.clone())
+            .or_default()
+            .push(r);
+    }
+    if by_experiment.len() == 1 {
+        let rows = by_experiment.into_values().next().expect("one");
+        write_report(&args.out, &rows)?;
+        println!("{}", args.out.join("report.md").display());
+    } else {
+        eprintln!(
+            "note: {} experiments (different configs) in the inputs: one report each, never averaged together",
+            by_experiment.len()
+        );
+        for (id, rows) in &by_experiment {
+            let dir = args.out.join(format!("experiment-{id}"));
+            write_report(&dir, rows)?;
+            println!("{}", dir.join("report.md").display());
+        }
+    }
+    Ok(if problems > 0 {
+        ExitCode::from(EXIT_PARTIAL)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
