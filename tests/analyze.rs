@@ -235,6 +235,21 @@ fn report_tables_and_claims_from_an_experiment() {
         );
     }
     assert!(md.contains("Student t ="), "statistics are reported: {md}");
+    for plot in [
+        "rrvg_by_structure",
+        "evolution_deployed_rrvg",
+        "evolution_fitness",
+    ] {
+        let svg = std::fs::read_to_string(out.join(format!("plots/{plot}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("<polyline"),
+            "{plot} is an SVG with lines"
+        );
+        assert!(
+            md.contains(&format!("plots/{plot}.svg")),
+            "report links {plot}"
+        );
+    }
     let parquet = std::fs::read(out.join("tables/runs.parquet")).unwrap();
     assert_eq!(&parquet[..4], b"PAR1");
     let csv = std::fs::read_to_string(out.join("tables/runs.csv")).unwrap();

@@ -57,6 +57,8 @@ pub struct RunData {
     pub run: proto::RunInfo,
     /// Every epoch summary, in file order.
     pub epochs: Vec<proto::EpochSummary>,
+    /// Every generation record (NE runs), in file order.
+    pub generations: Vec<proto::GenerationSummary>,
     /// Per-agent activity counts computed from `/frames` for `frames_for`, if frames were
     /// read, with the number of frames seen.
     pub frame_counts: Option<(Vec<Iterations>, u32)>,
@@ -112,11 +114,12 @@ pub fn read_run(path: &Path, frames_for: Option<EpochKey>) -> Result<RunData, In
         frames: frames_for.is_some(),
         epochs: true,
         events: false,
-        generations: false,
+        generations: true,
         genomes: false,
     };
     let mut run = None;
     let mut epochs = Vec::new();
+    let mut generations = Vec::new();
     let mut counts: BTreeMap<u32, Iterations> = BTreeMap::new();
     let mut frames_seen = 0u32;
     let mut lost = None;
@@ -125,6 +128,7 @@ pub fn read_run(path: &Path, frames_for: Option<EpochKey>) -> Result<RunData, In
             Ok(m) => match m.record {
                 Record::Run(r) => run = Some(r),
                 Record::Epoch(e) => epochs.push(e),
+                Record::Generation(g) => generations.push(g),
                 Record::Frame(f) => {
                     let key = EpochKey {
                         generation: f.generation,
@@ -160,6 +164,7 @@ pub fn read_run(path: &Path, frames_for: Option<EpochKey>) -> Result<RunData, In
         path: path.to_path_buf(),
         run,
         epochs,
+        generations,
         frame_counts,
         lost,
     })

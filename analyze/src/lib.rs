@@ -16,6 +16,7 @@
 pub mod cli;
 pub mod commands;
 pub mod ingest;
+pub mod plots;
 pub mod report;
 pub mod roles;
 pub mod stats;

@@ -64,6 +64,100 @@ fn fmt_paper(p: Option<&(Option<f64>, Option<f64>, String)>) -> String {
     }
 }
 
+/// A predicate selecting rows of one result set.
+type RowFilter = dyn Fn(&Row) -> bool;
+
+/// Writes the report's SVG plots into `dir`.
+pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
+    use crate::plots::{Series, mean_sd_chart};
+    let done: Vec<&Row> = rows.iter().filter(|r| r.rrvg.is_some()).collect();
+    let classes: [(&str, &RowFilter); 4] = [
+        ("specialized heuristic", &|r| {
+            r.method == "heuristic" && r.specialized_group == Some(true)
+        }),
+        ("non-specialized heuristic", &|r| {
+            r.method == "heuristic" && r.specialized_group == Some(false)
+        }),
+        ("conventional NE", &|r| r.method == "conventional"),
+        ("CONE", &|r| r.method == "cone"),
+    ];
+    let mut by_structure = Vec::new();
+    for (name, pred) in classes {
+        let mut points = Vec::new();
+        for s in 0..10u32 {
+            let v: Vec<f64> = done
+                .iter()
+                .filter(|r| r.structure == s && pred(r))
+                .map(|r| f64::from(r.rrvg.unwrap_or(0)))
+                .collect();
+            if !v.is_empty() {
+                let (m, sd) = mean_sd(&v);
+                points.push((f64::from(s), m, sd));
+            }
+        }
+        if !points.is_empty() {
+            by_structure.push(Series {
+                name: name.to_owned(),
+                points,
+            });
+        }
+    }
+    mean_sd_chart(
+        &dir.join("rrvg_by_structure.svg"),
+        "Test-simulation RRVG by degree of structure (mean +- sd over runs)",
+        "degree of structure",
+        "RRVG",
+        &by_structure,
+        true,
+    )?;
+    for (file, title, y, pick) in [
+        (
+            "evolution_deployed_rrvg.svg",
+            "Deployed team's RRVG per generation (mean, band +- sd over runs)",
+            "RRVG in one epoch",
+            0,
+        ),
+        (
+            "evolution_fitness.svg",
+            "Mean fitness per generation (mean, band +- sd over runs)",
+            "fitness",
+            1,
+        ),
+    ] {
+        let mut series = Vec::new();
+        for (name, method) in [("conventional NE", "conventional"), ("CONE", "cone")] {
+            let runs: Vec<&Vec<f64>> = rows
+                .iter()
+                .filter(|r| r.method == method)
+                .map(|r| {
+                    if pick == 0 {
+                        &r.deployed_rrvg
+                    } else {
+                        &r.fitness_mean
+                    }
+                })
+                .filter(|v| !v.is_empty())
+                .collect();
+            let generations = runs.iter().map(|v| v.len()).min().unwrap_or(0);
+            let points: Vec<(f64, f64, f64)> = (0..generations)
+                .map(|g| {
+                    let v: Vec<f64> = runs.iter().map(|r| r[g]).collect();
+                    let (m, sd) = mean_sd(&v);
+                    (g as f64, m, sd)
+                })
+                .collect();
+            if !points.is_empty() {
+                series.push(Series {
+                    name: name.to_owned(),
+                    points,
+                });
+            }
+        }
+        mean_sd_chart(&dir.join(file), title, "generation", y, &series, false)?;
+    }
+    Ok(())
+}
+
 /// One claim's evaluation.
 #[derive(Debug, Clone)]
 pub struct Verdict {
@@ -301,6 +395,12 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
         ks.iter()
             .all(Option::is_some)
             .then(|| ks.iter().flatten().all(|&p| p > 0.05)),
+    );
+    let _ = writeln!(
+        md,
+        "\n## Plots\n\n![RRVG by structure](plots/rrvg_by_structure.svg)\n\n\
+         ![Deployed RRVG per generation](plots/evolution_deployed_rrvg.svg)\n\n\
+         ![Fitness per generation](plots/evolution_fitness.svg)"
     );
     let _ = writeln!(
         md,

@@ -31,6 +31,8 @@ fn write_report(dir: &Path, rows: &[Row]) -> anyhow::Result<()> {
         .include_header(true)
         .finish(&mut df)?;
     ParquetWriter::new(std::fs::File::create(dir.join("tables/runs.parquet"))?).finish(&mut df)?;
+    std::fs::create_dir_all(dir.join("plots"))?;
+    crate::report::plots(&dir.join("plots"), rows)?;
     Ok(())
 }
 

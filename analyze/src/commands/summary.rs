@@ -58,6 +58,12 @@ pub struct Row {
     pub specialized_group: Option<bool>,
     /// Whether the file is complete.
     pub complete: bool,
+    /// NE runs: the deployed team's RRVG per generation (for the evolution plots).
+    #[serde(skip)]
+    pub deployed_rrvg: Vec<f64>,
+    /// NE runs: mean fitness per generation.
+    #[serde(skip)]
+    pub fitness_mean: Vec<f64>,
 }
 
 fn method_name(m: proto::Method) -> &'static str {
@@ -138,6 +144,12 @@ fn row(path: &std::path::Path) -> RowResult {
                 .map(|r| format!("{r:?}").to_lowercase()),
             specialized_group: specialized_group(&data.run),
             complete,
+            deployed_rrvg: data
+                .generations
+                .iter()
+                .map(|g| f64::from(g.deployed_rrvg))
+                .collect(),
+            fitness_mean: data.generations.iter().map(|g| g.fitness_mean).collect(),
         },
         warning,
     ))
