@@ -128,7 +128,12 @@ pub fn mean_sd_chart(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        // Shares (y up to 1.1) leave the top free; counts like RRVG leave the bottom free.
+        .position(if y_max <= 1.5 {
+            SeriesLabelPosition::UpperRight
+        } else {
+            SeriesLabelPosition::LowerRight
+        })
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()

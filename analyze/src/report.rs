@@ -155,6 +155,67 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
         }
         mean_sd_chart(&dir.join(file), title, "generation", y, &series, false)?;
     }
+    // Composition over generations, per method: roles and FOV of the deployed team.
+    for (method, label) in [("conventional", "conventional NE"), ("cone", "CONE")] {
+        let runs: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.method == method && !r.deployed_roles.is_empty())
+            .collect();
+        let generations = runs
+            .iter()
+            .map(|r| r.deployed_roles.len())
+            .min()
+            .unwrap_or(0);
+        for (file, title, names, pick) in [
+            (
+                format!("roles_{method}.svg"),
+                format!(
+                    "{label}: deployed team's roles per generation (share of active agents, mean over runs)"
+                ),
+                ["detectors", "evaluators", "communicators", "unspecialized"],
+                0,
+            ),
+            (
+                format!("fov_{method}.svg"),
+                format!(
+                    "{label}: deployed team's FOV per generation (share of agents, mean over runs)"
+                ),
+                ["FOV 1", "FOV 9", "FOV 25", "FOV 49"],
+                1,
+            ),
+        ] {
+            let series: Vec<Series> = (0..4)
+                .map(|k| Series {
+                    name: names[k].to_owned(),
+                    points: (0..generations)
+                        .map(|g| {
+                            let v: Vec<f64> = runs
+                                .iter()
+                                .map(|r| {
+                                    if pick == 0 {
+                                        r.deployed_roles[g][k]
+                                    } else {
+                                        r.deployed_fov[g][k]
+                                    }
+                                })
+                                .collect();
+                            (g as f64, stats::mean(&v), f64::NAN)
+                        })
+                        .collect(),
+                })
+                .collect();
+            if generations > 0 {
+                mean_sd_chart(
+                    &dir.join(file),
+                    &title,
+                    "generation",
+                    "share",
+                    &series,
+                    false,
+                )?;
+            }
+        }
+    }
     Ok(())
 }
 
@@ -400,7 +461,9 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
         md,
         "\n## Plots\n\n![RRVG by structure](plots/rrvg_by_structure.svg)\n\n\
          ![Deployed RRVG per generation](plots/evolution_deployed_rrvg.svg)\n\n\
-         ![Fitness per generation](plots/evolution_fitness.svg)"
+         ![Fitness per generation](plots/evolution_fitness.svg)\n\n\
+         ![CONE roles](plots/roles_cone.svg)\n\n![Conventional NE roles](plots/roles_conventional.svg)\n\n\
+         ![CONE FOV](plots/fov_cone.svg)\n\n![Conventional NE FOV](plots/fov_conventional.svg)"
     );
     let _ = writeln!(
         md,

@@ -64,6 +64,13 @@ pub struct Row {
     /// NE runs: mean fitness per generation.
     #[serde(skip)]
     pub fitness_mean: Vec<f64>,
+    /// NE runs: deployed team's shares of detectors, evaluators, communicators and
+    /// unspecialized agents (of the active ones) per generation.
+    #[serde(skip)]
+    pub deployed_roles: Vec<[f64; 4]>,
+    /// NE runs: deployed team's shares at FOV 1, 9, 25, 49 per generation.
+    #[serde(skip)]
+    pub deployed_fov: Vec<[f64; 4]>,
 }
 
 fn method_name(m: proto::Method) -> &'static str {
@@ -73,6 +80,23 @@ fn method_name(m: proto::Method) -> &'static str {
         proto::Method::Cone => "cone",
         proto::Method::Unspecified => "unknown",
     }
+}
+
+fn role_shares(g: &proto::GenerationSummary) -> [f64; 4] {
+    let c = [
+        g.deployed_detectors,
+        g.deployed_evaluators,
+        g.deployed_communicators,
+        g.deployed_unspecialized,
+    ];
+    let active: u32 = c.iter().sum();
+    c.map(|x| {
+        if active == 0 {
+            0.0
+        } else {
+            f64::from(x) / f64::from(active)
+        }
+    })
 }
 
 fn specialized_group(run: &proto::RunInfo) -> Option<bool> {
@@ -150,6 +174,22 @@ fn row(path: &std::path::Path) -> RowResult {
                 .map(|g| f64::from(g.deployed_rrvg))
                 .collect(),
             fitness_mean: data.generations.iter().map(|g| g.fitness_mean).collect(),
+            deployed_roles: data.generations.iter().map(role_shares).collect(),
+            deployed_fov: data
+                .generations
+                .iter()
+                .map(|g| {
+                    let total: u32 = g.deployed_fov_counts.iter().sum();
+                    std::array::from_fn(|k| {
+                        let c = g.deployed_fov_counts.get(k).copied().unwrap_or(0);
+                        if total == 0 {
+                            0.0
+                        } else {
+                            f64::from(c) / f64::from(total)
+                        }
+                    })
+                })
+                .collect(),
         },
         warning,
     ))
