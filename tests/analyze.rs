@@ -235,6 +235,14 @@ fn report_tables_and_claims_from_an_experiment() {
         );
     }
     assert!(md.contains("Student t ="), "statistics are reported: {md}");
+    // The smoke preset and the --set both differ from the paper's defaults, and say so.
+    assert!(md.contains("Credit mode: `chain`"), "{md}");
+    for row in [
+        "| `simulation.iterations` | `300` | `2500` |",
+        "| `evolution.generations` | `3` | `500` |",
+    ] {
+        assert!(md.contains(row), "{row} in the configuration section");
+    }
     for plot in [
         "rrvg_by_structure",
         "evolution_deployed_rrvg",
@@ -254,4 +262,19 @@ fn report_tables_and_claims_from_an_experiment() {
     assert_eq!(&parquet[..4], b"PAR1");
     let csv = std::fs::read_to_string(out.join("tables/runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + (27 + 2) * 2);
+}
+
+#[test]
+fn analyzer_paper_defaults_match_the_simulator() {
+    // The analyzer carries the simulator's defaults as data (it never links the simulator);
+    // this is what keeps that copy true.
+    let o = sim(&["config"]);
+    assert!(o.status.success());
+    let from_sim: toml::Value = toml::from_str(&String::from_utf8(o.stdout).unwrap()).unwrap();
+    let carried: toml::Value =
+        toml::from_str(redrock_analyze::config_diff::PAPER_DEFAULTS_TOML).unwrap();
+    assert_eq!(
+        from_sim, carried,
+        "analyze/data/paper-defaults.toml is stale: regenerate it with `redrock-sim config`"
+    );
 }

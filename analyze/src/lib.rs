@@ -15,6 +15,7 @@
 
 pub mod cli;
 pub mod commands;
+pub mod config_diff;
 pub mod ingest;
 pub mod plots;
 pub mod report;

@@ -241,6 +241,60 @@ fn compare(a: &[f64], b: &[f64]) -> Option<String> {
     ))
 }
 
+/// The configuration section: the credit mode and every setting that differs from the
+/// paper's defaults. All rows of one experiment share one configuration (that is what the
+/// experiment id hashes), so the first row speaks for all.
+fn config_section(rows: &[Row]) -> String {
+    let mut md = String::from("## Configuration
+
+");
+    let Some(first) = rows.first() else {
+        md.push_str("No runs.
+
+");
+        return md;
+    };
+    let text = &first.config_toml;
+    let mode = crate::config_diff::credit_mode(text).unwrap_or_else(|| "not recorded".into());
+    let _ = writeln!(
+        md,
+        "Experiment `{}`. Credit mode: `{mode}` (how a delivered rock's value is credited \
+         to the agents that found, evaluated and carried it; see docs/model.md).\n",
+        first.experiment
+    );
+    match crate::config_diff::differences(text) {
+        Err(e) => {
+            let _ = writeln!(md, "The configuration could not be compared: {e}.\n");
+        }
+        Ok(diffs) if diffs.is_empty() => {
+            md.push_str("Every setting is the paper's default.\n\n");
+        }
+        Ok(diffs) => {
+            let _ = writeln!(
+                md,
+                "{} settings differ from the paper's defaults (`redrock-sim config`):\n\n\
+                 | setting | this experiment | paper default |\n|---|---|---|",
+                diffs.len()
+            );
+            let show = |v: &Option<String>| {
+                v.as_deref()
+                    .map_or_else(|| "(not set)".to_owned(), |v| format!("`{v}`"))
+            };
+            for d in &diffs {
+                let _ = writeln!(
+                    md,
+                    "| `{}` | {} | {} |",
+                    d.key,
+                    show(&d.value),
+                    show(&d.paper_default)
+                );
+            }
+            md.push('\n');
+        }
+    }
+    md
+}
+
 /// Builds `report.md` from the rows of one experiment.
 #[must_use]
 pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
@@ -276,6 +330,7 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
          the agent types each run records in `/run`: that calls group I (1/5, 2/5, 2/5) \
          non-specialized, where the paper lists it as specialized; all other labels agree.\n"
     );
+    md.push_str(&config_section(rows));
     // Table 7.
     let _ = writeln!(
         md,

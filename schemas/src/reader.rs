@@ -1,14 +1,22 @@
 //! Streaming, channel-filtered typed reader. Memory is bounded by one chunk, not the file.
-//! A truncated file (a killed run's `.partial`) is read as far as it goes; the reader then
-//! yields one [`ReadError::Truncated`] saying how much it read.
+//!
+//! A complete file is read through its summary section: the chunk indexes say which chunks
+//! hold a wanted channel, and the others (frame-only chunks, for a summaries question) are
+//! never read or decompressed. A file without a usable summary (a killed run's `.partial`)
+//! is read linearly, as far as it goes; the reader then yields one [`ReadError::Truncated`]
+//! saying how much it read.
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::io::Read;
+use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use mcap::records::Record as McapRecord;
+use mcap::sans_io::indexed_reader::{
+    IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
+};
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
+use mcap::sans_io::summary_reader::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
 use prost::Message;
 
 use crate::{SCHEMA_VERSION, proto, topics};
@@ -121,6 +129,21 @@ impl TopicSet {
         genomes: false,
     };
 
+    fn topic_names(self) -> Vec<&'static str> {
+        [
+            (topics::RUN, self.run),
+            (topics::WORLD, self.world),
+            (topics::FRAMES, self.frames),
+            (topics::EPOCHS, self.epochs),
+            (topics::EVENTS, self.events),
+            (topics::GENERATIONS, self.generations),
+            (topics::GENOMES, self.genomes),
+        ]
+        .into_iter()
+        .filter_map(|(t, wanted)| wanted.then_some(t))
+        .collect()
+    }
+
     fn kind(self, topic: &str) -> Option<TopicKind> {
         let (kind, wanted) = match topic {
             topics::RUN => (TopicKind::Run, self.run),
@@ -198,76 +221,322 @@ struct ChannelInfo {
     kind: Option<TopicKind>,
 }
 
+/// How the file is being read.
+enum Source {
+    /// Record by record from the start: files without a usable summary (killed runs).
+    Linear(Box<LinearReader>),
+    /// Through the chunk indexes: only chunks holding a wanted channel are read.
+    Indexed {
+        reader: Box<IndexedReader>,
+        /// Compressed bytes of the chunk being loaded (reused).
+        buf: Vec<u8>,
+    },
+}
+
 /// Streams the messages of one run file, in file order.
 pub struct RunReader {
-    path: PathBuf,
     file: File,
-    linear: LinearReader,
-    channels: HashMap<u16, ChannelInfo>,
-    /// Schema names seen, by schema id, to refuse foreign major versions early.
-    filter: TopicSet,
-    messages_read: u64,
+    source: Source,
+    state: State,
     done: bool,
-    saw_any_record: bool,
+}
+
+/// What decoding needs, apart from the source (so both can be borrowed at once).
+struct State {
+    path: PathBuf,
+    channels: HashMap<u16, ChannelInfo>,
+    filter: TopicSet,
+    log_time_nanos: Option<std::ops::Range<u64>>,
+    messages_read: u64,
+    chunks_loaded: u64,
+    chunks_total: u64,
 }
 
 impl RunReader {
     /// Opens `path`, decoding only the topics in `filter`.
     pub fn open(path: &Path, filter: TopicSet) -> Result<Self, ReadError> {
-        let mut file = File::open(path).map_err(|source| ReadError::Io {
+        Self::open_range(path, filter, None)
+    }
+
+    /// Opens `path`, decoding only the topics in `filter` and, with `log_time_nanos`, only
+    /// messages whose `log_time` is in that range. A complete file then loads only the chunks
+    /// overlapping the range, so one epoch of a multi-gigabyte file is read in
+    /// proportion to the epoch, not the file.
+    pub fn open_range(
+        path: &Path,
+        filter: TopicSet,
+        log_time_nanos: Option<std::ops::Range<u64>>,
+    ) -> Result<Self, ReadError> {
+        let io_err = |source| ReadError::Io {
             path: path.to_path_buf(),
             source,
-        })?;
+        };
+        let mut file = File::open(path).map_err(io_err)?;
         let mut magic = [0u8; 8];
-        let n = read_full(&mut file, &mut magic).map_err(|source| ReadError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let n = read_full(&mut file, &mut magic).map_err(io_err)?;
         if n < magic.len() || magic != *mcap::MAGIC {
             return Err(ReadError::NotMcap {
                 path: path.to_path_buf(),
             });
         }
-        let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
-            .with_skip_start_magic(true)
-            .with_record_length_limit(1 << 30);
+        let mut channels = HashMap::new();
+        let mut chunks_total = 0;
+        let source = match read_summary(&mut file) {
+            Some(summary) if !summary.chunk_indexes.is_empty() => {
+                chunks_total = summary.chunk_indexes.len() as u64;
+                for schema in summary.schemas.values() {
+                    check_schema_name(&schema.name).map_err(|found| {
+                        ReadError::UnsupportedSchema {
+                            path: path.to_path_buf(),
+                            found,
+                            supported: SCHEMA_VERSION.major,
+                        }
+                    })?;
+                }
+                for (&id, channel) in &summary.channels {
+                    let info = ChannelInfo {
+                        topic: channel.topic.clone(),
+                        kind: filter.kind(&channel.topic),
+                    };
+                    channels.insert(id, info);
+                }
+                let mut options = IndexedReaderOptions::new()
+                    .with_order(ReadOrder::File)
+                    .include_topics(filter.topic_names())
+                    .with_record_length_limit(RECORD_LENGTH_LIMIT);
+                if let Some(range) = &log_time_nanos {
+                    options = options.starting_at(range.start).ending_before(range.end);
+                }
+                match IndexedReader::new_with_options(&summary, options) {
+                    Ok(reader) => Source::Indexed {
+                        reader: Box::new(reader),
+                        buf: Vec::new(),
+                    },
+                    Err(_) => linear_source(&mut file).map_err(io_err)?,
+                }
+            }
+            _ => linear_source(&mut file).map_err(io_err)?,
+        };
         Ok(Self {
-            path: path.to_path_buf(),
             file,
-            linear: LinearReader::new_with_options(options),
-            channels: HashMap::new(),
-            filter,
-            messages_read: 0,
+            source,
+            state: State {
+                path: path.to_path_buf(),
+                channels,
+                filter,
+                log_time_nanos,
+                messages_read: 0,
+                chunks_loaded: 0,
+                chunks_total,
+            },
             done: false,
-            saw_any_record: false,
         })
+    }
+
+    /// Chunks read and decompressed so far, and the file's chunk count (indexed reads only;
+    /// `(0, 0)` when reading linearly). Chunks holding no wanted topic are never loaded.
+    #[must_use]
+    pub fn chunks_loaded(&self) -> (u64, u64) {
+        (self.state.chunks_loaded, self.state.chunks_total)
+    }
+
+    /// True when the file is read through its chunk indexes (a complete file); false when it
+    /// is read linearly (no usable summary, e.g. a killed run's `.partial`).
+    #[must_use]
+    pub fn is_indexed(&self) -> bool {
+        matches!(self.source, Source::Indexed { .. })
     }
 
     /// The file being read.
     #[must_use]
     pub fn path(&self) -> &Path {
-        &self.path
+        &self.state.path
     }
 
-    /// Messages read so far (all topics).
+    /// Messages read so far: of every topic when reading linearly, of the wanted topics
+    /// when reading through the indexes (other chunks are never opened).
     #[must_use]
     pub fn messages_read(&self) -> u64 {
-        self.messages_read
+        self.state.messages_read
     }
+}
 
-    fn truncated(&mut self, detail: impl Into<String>) -> Result<LogMessage, ReadError> {
-        self.done = true;
-        Err(ReadError::Truncated {
+impl State {
+    fn truncated(&self, detail: impl Into<String>) -> ReadError {
+        ReadError::Truncated {
             path: self.path.clone(),
             messages_read: self.messages_read,
             detail: detail.into(),
-        })
+        }
     }
 
-    fn fail(&mut self, err: ReadError) -> Result<LogMessage, ReadError> {
-        self.done = true;
-        Err(err)
+    fn unsupported(&self, found: String) -> ReadError {
+        ReadError::UnsupportedSchema {
+            path: self.path.clone(),
+            found,
+            supported: SCHEMA_VERSION.major,
+        }
     }
+
+    /// Decodes one message if its topic is wanted; `None` to skip it.
+    fn message(
+        &mut self,
+        header: &mcap::records::MessageHeader,
+        data: &[u8],
+    ) -> Option<Result<LogMessage, ReadError>> {
+        self.messages_read += 1;
+        if let Some(range) = &self.log_time_nanos
+            && !range.contains(&header.log_time)
+        {
+            return None;
+        }
+        let info = self.channels.get(&header.channel_id)?;
+        let kind = info.kind?;
+        let record = match decode(kind, data) {
+            Ok(r) => r,
+            Err(source) => {
+                return Some(Err(ReadError::Decode {
+                    path: self.path.clone(),
+                    topic: info.topic.clone(),
+                    sequence: header.sequence,
+                    source,
+                }));
+            }
+        };
+        if let Record::Run(run) = &record {
+            let version = run.schema_version.unwrap_or_default();
+            if version.major != SCHEMA_VERSION.major {
+                return Some(Err(
+                    self.unsupported(format!("{}.{}", version.major, version.minor))
+                ));
+            }
+        }
+        Some(Ok(LogMessage {
+            log_time_nanos: header.log_time,
+            sequence: header.sequence,
+            record,
+        }))
+    }
+
+    fn next_linear(
+        &mut self,
+        linear: &mut LinearReader,
+        file: &mut File,
+    ) -> Option<Result<LogMessage, ReadError>> {
+        loop {
+            let event = match linear.next_event()? {
+                Err(e) => return Some(Err(self.truncated(e.to_string()))),
+                Ok(event) => event,
+            };
+            match event {
+                LinearReadEvent::ReadRequest(need) => {
+                    let buf = linear.insert(need);
+                    match file.read(buf) {
+                        Ok(n) => linear.notify_read(n),
+                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
+                            linear.notify_read(0);
+                        }
+                        Err(source) => {
+                            let path = self.path.clone();
+                            return Some(Err(ReadError::Io { path, source }));
+                        }
+                    }
+                }
+                LinearReadEvent::Record { data, opcode } => {
+                    let record = match mcap::parse_record(opcode, data) {
+                        Ok(r) => r,
+                        Err(e) => return Some(Err(self.truncated(e.to_string()))),
+                    };
+                    match record {
+                        McapRecord::Schema { header, .. } => {
+                            if let Err(found) = check_schema_name(&header.name) {
+                                return Some(Err(self.unsupported(found)));
+                            }
+                        }
+                        McapRecord::Channel(channel) => {
+                            let kind = self.filter.kind(&channel.topic);
+                            let info = ChannelInfo {
+                                topic: channel.topic,
+                                kind,
+                            };
+                            self.channels.insert(channel.id, info);
+                        }
+                        McapRecord::Message { header, data } => {
+                            if let Some(item) = self.message(&header, &data) {
+                                return Some(item);
+                            }
+                        }
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+
+    fn next_indexed(
+        &mut self,
+        reader: &mut IndexedReader,
+        buf: &mut Vec<u8>,
+        file: &mut File,
+    ) -> Option<Result<LogMessage, ReadError>> {
+        loop {
+            let (offset, length) = match reader.next_event()? {
+                Err(e) => return Some(Err(self.truncated(e.to_string()))),
+                Ok(IndexedReadEvent::Message { header, data }) => {
+                    if let Some(item) = self.message(&header, data) {
+                        return Some(item);
+                    }
+                    continue;
+                }
+                Ok(IndexedReadEvent::ReadChunkRequest { offset, length }) => (offset, length),
+            };
+            self.chunks_loaded += 1;
+            buf.resize(length, 0);
+            let read = file
+                .seek(SeekFrom::Start(offset))
+                .and_then(|_| file.read_exact(buf));
+            if let Err(e) = read {
+                return Some(Err(self.truncated(format!("chunk at byte {offset}: {e}"))));
+            }
+            if let Err(e) = reader.insert_chunk_record_data(offset, buf) {
+                return Some(Err(self.truncated(format!("chunk at byte {offset}: {e}"))));
+            }
+        }
+    }
+}
+
+/// Largest record the reader accepts: a corrupt length field must not allocate gigabytes.
+const RECORD_LENGTH_LIMIT: usize = 1 << 30;
+
+fn linear_source(file: &mut File) -> std::io::Result<Source> {
+    file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64))?;
+    let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
+        .with_skip_start_magic(true)
+        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+    Ok(Source::Linear(Box::new(LinearReader::new_with_options(options))))
+}
+
+/// The summary section of a complete file; `None` when there is none or it is damaged
+/// (the caller then reads linearly, which finds and reports any damage itself).
+fn read_summary(file: &mut File) -> Option<mcap::Summary> {
+    let size = file.metadata().ok()?.len();
+    let options = SummaryReaderOptions::default()
+        .with_file_size(size)
+        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+    let mut reader = SummaryReader::new_with_options(options);
+    while let Some(event) = reader.next_event() {
+        match event.ok()? {
+            SummaryReadEvent::ReadRequest(need) => {
+                let n = file.read(reader.insert(need)).ok()?;
+                reader.notify_read(n);
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                let pos = file.seek(to).ok()?;
+                reader.notify_seeked(pos);
+            }
+        }
+    }
+    reader.finish()
 }
 
 fn read_full(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
@@ -305,97 +574,17 @@ impl Iterator for RunReader {
         if self.done {
             return None;
         }
-        loop {
-            let event = match self.linear.next_event() {
-                None => {
-                    self.done = true;
-                    return None;
-                }
-                Some(Err(e)) => return Some(self.truncated(e.to_string())),
-                Some(Ok(event)) => event,
-            };
-            match event {
-                LinearReadEvent::ReadRequest(need) => {
-                    let buf = self.linear.insert(need);
-                    match self.file.read(buf) {
-                        Ok(n) => self.linear.notify_read(n),
-                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
-                            self.linear.notify_read(0);
-                        }
-                        Err(source) => {
-                            let path = self.path.clone();
-                            return Some(self.fail(ReadError::Io { path, source }));
-                        }
-                    }
-                }
-                LinearReadEvent::Record { data, opcode } => {
-                    let record = match mcap::parse_record(opcode, data) {
-                        Ok(r) => r,
-                        Err(e) => return Some(self.truncated(e.to_string())),
-                    };
-                    self.saw_any_record = true;
-                    match record {
-                        McapRecord::Schema { header, .. } => {
-                            if let Err(found) = check_schema_name(&header.name) {
-                                let path = self.path.clone();
-                                return Some(self.fail(ReadError::UnsupportedSchema {
-                                    path,
-                                    found,
-                                    supported: SCHEMA_VERSION.major,
-                                }));
-                            }
-                        }
-                        McapRecord::Channel(channel) => {
-                            let kind = self.filter.kind(&channel.topic);
-                            self.channels.insert(
-                                channel.id,
-                                ChannelInfo {
-                                    topic: channel.topic,
-                                    kind,
-                                },
-                            );
-                        }
-                        McapRecord::Message { header, data } => {
-                            self.messages_read += 1;
-                            let Some(info) = self.channels.get(&header.channel_id) else {
-                                continue;
-                            };
-                            let Some(kind) = info.kind else { continue };
-                            let decoded = decode(kind, &data);
-                            let record = match decoded {
-                                Ok(r) => r,
-                                Err(source) => {
-                                    let err = ReadError::Decode {
-                                        path: self.path.clone(),
-                                        topic: info.topic.clone(),
-                                        sequence: header.sequence,
-                                        source,
-                                    };
-                                    return Some(self.fail(err));
-                                }
-                            };
-                            if let Record::Run(run) = &record {
-                                let version = run.schema_version.unwrap_or_default();
-                                if version.major != SCHEMA_VERSION.major {
-                                    let path = self.path.clone();
-                                    return Some(self.fail(ReadError::UnsupportedSchema {
-                                        path,
-                                        found: format!("{}.{}", version.major, version.minor),
-                                        supported: SCHEMA_VERSION.major,
-                                    }));
-                                }
-                            }
-                            return Some(Ok(LogMessage {
-                                log_time_nanos: header.log_time,
-                                sequence: header.sequence,
-                                record,
-                            }));
-                        }
-                        _ => {}
-                    }
-                }
+        let item = match &mut self.source {
+            Source::Linear(linear) => self.state.next_linear(linear, &mut self.file),
+            Source::Indexed { reader, buf } => {
+                self.state.next_indexed(reader, buf, &mut self.file)
             }
+        };
+        // The stream ends at its end or at its first error.
+        if !matches!(item, Some(Ok(_))) {
+            self.done = true;
         }
+        item
     }
 }
 
@@ -481,6 +670,63 @@ mod tests {
         assert!(matches!(&summaries[1].record, Record::Epoch(e) if e.rrvg == 5));
         let times: Vec<u64> = all.iter().map(|m| m.log_time_nanos).collect();
         assert!(times.windows(2).all(|w| w[0] <= w[1]));
+    }
+
+    #[test]
+    fn summaries_skip_frame_only_chunks() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.mcap");
+        sample(&path, 4000);
+        let mut all = RunReader::open(&path, TopicSet::ALL).unwrap();
+        assert!(all.is_indexed());
+        assert_eq!(all.by_ref().count(), 4002);
+        let (loaded_all, total) = all.chunks_loaded();
+        assert_eq!(loaded_all, total);
+        assert!(total > 10, "{total} chunks");
+        let mut summaries = RunReader::open(&path, TopicSet::SUMMARIES).unwrap();
+        let records: Vec<_> = summaries.by_ref().map(Result::unwrap).collect();
+        assert_eq!(records.len(), 2);
+        let (loaded, _) = summaries.chunks_loaded();
+        // /run and /epochs are in the first and last chunks; the frame chunks between are
+        // skipped.
+        assert!(loaded <= 3, "{loaded} of {total} chunks loaded");
+        // The linear path (what a .partial gets) yields the same records.
+        let partial = dir.path().join("a.mcap.partial");
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&partial, &bytes[..bytes.len() - 40]).unwrap();
+        let linear = RunReader::open(&partial, TopicSet::SUMMARIES).unwrap();
+        assert!(!linear.is_indexed());
+        let again: Vec<_> = linear.filter_map(Result::ok).collect();
+        assert_eq!(again, records);
+    }
+
+    #[test]
+    fn log_time_range_loads_only_overlapping_chunks() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("a.mcap");
+        sample(&path, 4000);
+        let nanos = crate::LOG_TIME_NANOS_PER_ITERATION;
+        let range = 1000 * nanos..1010 * nanos;
+        let mut reader = RunReader::open_range(&path, TopicSet::ALL, Some(range.clone())).unwrap();
+        let got: Vec<u32> = reader
+            .by_ref()
+            .map(|m| match m.unwrap().record {
+                Record::Frame(f) => f.iteration,
+                other => panic!("unexpected {other:?}"),
+            })
+            .collect();
+        assert_eq!(got, (1000..1010).collect::<Vec<_>>());
+        let (loaded, total) = reader.chunks_loaded();
+        assert!(loaded <= 2 && total > 10, "{loaded} of {total}");
+        // The linear path filters the same way.
+        let partial = dir.path().join("a.mcap.partial");
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&partial, &bytes[..bytes.len() - 40]).unwrap();
+        let n = RunReader::open_range(&partial, TopicSet::ALL, Some(range))
+            .unwrap()
+            .filter_map(Result::ok)
+            .count();
+        assert_eq!(n, 10);
     }
 
     #[test]

@@ -58,6 +58,9 @@ pub struct Row {
     pub specialized_group: Option<bool>,
     /// Whether the file is complete.
     pub complete: bool,
+    /// The run's effective configuration (TOML), for the report's configuration section.
+    #[serde(skip)]
+    pub config_toml: String,
     /// NE runs: the deployed team's RRVG per generation (for the evolution plots).
     #[serde(skip)]
     pub deployed_rrvg: Vec<f64>,
@@ -168,6 +171,7 @@ fn row(path: &std::path::Path) -> RowResult {
                 .map(|r| format!("{r:?}").to_lowercase()),
             specialized_group: specialized_group(&data.run),
             complete,
+            config_toml: data.run.config_toml.clone(),
             deployed_rrvg: data
                 .generations
                 .iter()

@@ -227,9 +227,7 @@ fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), 
 
 /// Runs the experiment (or this shard of it).
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
-    let mut config = args.source.load()?;
-    args.preset.apply(&mut config);
-    config.validate().map_err(|e| UsageError(e.to_string()))?;
+    let config = args.source.load_with_preset(Some(args.preset))?;
     let structures = parse_structures(&args.structures)?;
     let (shard, shards) = match &args.shard {
         Some(s) => parse_shard(s)?,

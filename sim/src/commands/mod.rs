@@ -25,10 +25,22 @@ pub struct ConfigSource {
 impl ConfigSource {
     /// Loads, overrides and validates; every failure is a usage error.
     pub fn load(&self) -> Result<Config, UsageError> {
+        self.load_with_preset(None)
+    }
+
+    /// The config with `preset` applied between the base (defaults or `--config`) and the
+    /// `--set` overrides: the most explicit setting wins.
+    pub fn load_with_preset(
+        &self,
+        preset: Option<crate::presets::Preset>,
+    ) -> Result<Config, UsageError> {
         let mut cfg = match &self.config {
             Some(path) => Config::from_file(path).map_err(|e| UsageError(e.to_string()))?,
             None => Config::default(),
         };
+        if let Some(preset) = preset {
+            preset.apply(&mut cfg);
+        }
         for arg in &self.set {
             cfg.set(arg).map_err(|e| UsageError(e.to_string()))?;
         }

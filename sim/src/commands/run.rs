@@ -211,10 +211,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         return super::resume::run(partial);
     }
-    let mut config = args.source.load()?;
-    if let Some(p) = args.preset {
-        p.apply(&mut config);
-    }
+    let mut config = args.source.load_with_preset(args.preset)?;
     set(
         &mut config,
         "--iterations",

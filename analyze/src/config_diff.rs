@@ -1,0 +1,138 @@
+//! How a run's configuration differs from the paper's defaults.
+//!
+//! The analyzer never links the simulator, so the defaults travel as data:
+//! `data/paper-defaults.toml` is `redrock-sim config` with no options (the paper's values and
+//! the documented interpretations of `docs/model.md`). An integration test in `tests/` checks
+//! it against the simulator's own output, so the two cannot drift apart silently.
+
+use std::collections::BTreeMap;
+
+/// The simulator's default configuration (the paper's values), as TOML.
+pub const PAPER_DEFAULTS_TOML: &str = include_str!("../data/paper-defaults.toml");
+
+/// One setting whose value differs from the paper's default.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Difference {
+    /// Dotted key, e.g. `evolution.generations`.
+    pub key: String,
+    /// Value in this run's configuration (`None`: the run does not set it, an older build).
+    pub value: Option<String>,
+    /// The paper's default (`None`: the setting is not in the defaults, a newer build).
+    pub paper_default: Option<String>,
+}
+
+/// Errors of [`differences`].
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigDiffError {
+    /// A configuration text is not TOML.
+    #[error("{which} configuration is not valid TOML: {source}")]
+    Parse {
+        /// `run` or `paper default`.
+        which: &'static str,
+        /// The TOML error.
+        source: toml::de::Error,
+    },
+}
+
+fn flatten(prefix: &str, value: &toml::Value, out: &mut BTreeMap<String, String>) {
+    match value {
+        toml::Value::Table(table) => {
+            for (k, v) in table {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, out);
+            }
+        }
+        other => {
+            out.insert(prefix.to_owned(), other.to_string());
+        }
+    }
+}
+
+fn parse(which: &'static str, text: &str) -> Result<BTreeMap<String, String>, ConfigDiffError> {
+    let value: toml::Value =
+        toml::from_str(text).map_err(|source| ConfigDiffError::Parse { which, source })?;
+    let mut out = BTreeMap::new();
+    flatten("", &value, &mut out);
+    Ok(out)
+}
+
+/// Every setting of `config_toml` that differs from [`PAPER_DEFAULTS_TOML`], by key.
+pub fn differences(config_toml: &str) -> Result<Vec<Difference>, ConfigDiffError> {
+    differences_from(config_toml, PAPER_DEFAULTS_TOML)
+}
+
+/// Every setting of `config_toml` that differs from `defaults_toml`, by key.
+pub fn differences_from(
+    config_toml: &str,
+    defaults_toml: &str,
+) -> Result<Vec<Difference>, ConfigDiffError> {
+    let run = parse("run", config_toml)?;
+    let defaults = parse("paper default", defaults_toml)?;
+    let mut keys: Vec<&String> = run.keys().chain(defaults.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    Ok(keys
+        .into_iter()
+        .filter(|k| run.get(*k) != defaults.get(*k))
+        .map(|k| Difference {
+            key: k.clone(),
+            value: run.get(k).cloned(),
+            paper_default: defaults.get(k).cloned(),
+        })
+        .collect())
+}
+
+/// The credit mode a configuration names (`credit.mode`), if any.
+#[must_use]
+pub fn credit_mode(config_toml: &str) -> Option<String> {
+    let value: toml::Value = toml::from_str(config_toml).ok()?;
+    Some(value.get("credit")?.get("mode")?.as_str()?.to_owned())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_do_not_differ_from_themselves() {
+        assert!(differences(PAPER_DEFAULTS_TOML).unwrap().is_empty());
+        assert_eq!(credit_mode(PAPER_DEFAULTS_TOML).as_deref(), Some("chain"));
+    }
+
+    #[test]
+    fn changed_added_and_missing_keys() {
+        let defaults = "[evolution]\ngenerations = 500\nepochs = 50\n[credit]\nmode = \"chain\"\n";
+        let run = "[evolution]\ngenerations = 30\n[credit]\nmode = \"chain\"\n[new]\nx = [1, 2]\n";
+        let d = differences_from(run, defaults).unwrap();
+        assert_eq!(
+            d,
+            vec![
+                Difference {
+                    key: "evolution.epochs".into(),
+                    value: None,
+                    paper_default: Some("50".into()),
+                },
+                Difference {
+                    key: "evolution.generations".into(),
+                    value: Some("30".into()),
+                    paper_default: Some("500".into()),
+                },
+                Difference {
+                    key: "new.x".into(),
+                    value: Some("[1, 2]".into()),
+                    paper_default: None,
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn bad_toml_is_an_error_naming_which() {
+        let err = differences("[[[").unwrap_err();
+        assert!(err.to_string().starts_with("run configuration"), "{err}");
+    }
+}
