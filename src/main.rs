@@ -20,6 +20,8 @@ enum Command {
     /// Analyze stored logs (same as `redrock-analyze`).
     #[command(subcommand)]
     Analyze(redrock_analyze::cli::AnalyzeCommand),
+    /// Replay a recorded run as a rerun recording (same as `redrock-replay`).
+    Replay(redrock_replay::cli::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -30,5 +32,7 @@ fn main() -> ExitCode {
         }
         Command::Analyze(cmd) => redrock_analyze::cli::run(cmd)
             .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e)),
+        Command::Replay(args) => redrock_replay::cli::run(&args)
+            .unwrap_or_else(|e| redrock_replay::cli::report_error(&e)),
     }
 }

@@ -1,0 +1,247 @@
+//! What a run file holds, from one cheap pass over its small topics (`/run`, `/world`,
+//! `/epochs`, `/generations`; never `/frames`), and the choice of the epoch to replay.
+
+use std::path::{Path, PathBuf};
+
+use redrock_schemas::{
+    LOG_TIME_NANOS_PER_ITERATION, ReadError, Record, RunReader, TopicSet, proto,
+};
+
+/// Errors of reading the catalog and selecting an epoch.
+#[derive(Debug, thiserror::Error)]
+pub enum CatalogError {
+    /// The file cannot be read at all.
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    /// The file has no `/run` record.
+    #[error("{path}: no /run record; not a redrock run")]
+    NoRun {
+        /// File concerned.
+        path: PathBuf,
+    },
+    /// The run was recorded without frames.
+    #[error(
+        "{path}: recorded with --record {level}, which has no /frames; replay needs a run \
+         recorded with `--record frames` (the default of `redrock-sim run`)"
+    )]
+    NoFrames {
+        /// File concerned.
+        path: PathBuf,
+        /// The level it was recorded at.
+        level: &'static str,
+    },
+    /// The selection is not in the file.
+    #[error("{path}: {wanted} is not in the file; epochs with frames: {available}")]
+    NotInFile {
+        /// File concerned.
+        path: PathBuf,
+        /// What was asked for.
+        wanted: String,
+        /// What the file has.
+        available: String,
+    },
+}
+
+/// Which epoch to replay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    /// The test simulation if the file has one, else the first epoch with frames.
+    Default,
+    /// The test simulation.
+    Test,
+    /// One lifetime or deployed-team epoch of an evolution run.
+    Epoch {
+        /// Generation.
+        generation: u32,
+        /// Epoch within the generation.
+        epoch: u32,
+    },
+}
+
+/// One simulated epoch of the file.
+#[derive(Debug, Clone)]
+pub struct EpochEntry {
+    /// Its world (lander, valued rocks, first global iteration).
+    pub world: proto::World,
+    /// Its summary, if the epoch finished before the file ended.
+    pub summary: Option<proto::EpochSummary>,
+}
+
+impl EpochEntry {
+    /// Whether frames were recorded for this epoch: worlds keep their rocks exactly where
+    /// frames and events were recorded.
+    #[must_use]
+    pub fn has_frames(&self, run: &proto::RunInfo) -> bool {
+        run.record_level() == proto::RecordLevel::Frames && !self.world.valued_rocks_omitted
+    }
+
+    /// `log_time` range of iterations `first..end` of this epoch.
+    #[must_use]
+    pub fn log_time_range(&self, first: u32, end: u32) -> std::ops::Range<u64> {
+        let base = self.world.first_global_iteration;
+        (base + u64::from(first)) * LOG_TIME_NANOS_PER_ITERATION
+            ..(base + u64::from(end)) * LOG_TIME_NANOS_PER_ITERATION
+    }
+
+    /// Iterations of the epoch: from its summary, else the run's configured length.
+    #[must_use]
+    pub fn iterations(&self, run: &proto::RunInfo) -> u32 {
+        self.summary
+            .as_ref()
+            .map_or(run.iterations_per_epoch, |s| s.iterations)
+    }
+
+    /// Human name, e.g. `test simulation` or `generation 3 epoch 10`.
+    #[must_use]
+    pub fn name(&self) -> String {
+        let w = &self.world;
+        if w.test {
+            "the test simulation".to_owned()
+        } else {
+            format!("generation {} epoch {}", w.generation, w.epoch)
+        }
+    }
+}
+
+/// What a run file holds.
+#[derive(Debug, Clone)]
+pub struct Catalog {
+    /// The file.
+    pub path: PathBuf,
+    /// Its `/run` record.
+    pub run: proto::RunInfo,
+    /// Every epoch, in file order.
+    pub epochs: Vec<EpochEntry>,
+    /// Generation records of evolution runs.
+    pub generations: Vec<proto::GenerationSummary>,
+    /// Set if the file ended early: what the reader said.
+    pub lost: Option<String>,
+}
+
+/// Name of a record level as the `--record` flag spells it.
+#[must_use]
+pub fn record_level_name(level: proto::RecordLevel) -> &'static str {
+    match level {
+        proto::RecordLevel::Summary => "summary",
+        proto::RecordLevel::Events => "events",
+        proto::RecordLevel::Frames => "frames",
+        proto::RecordLevel::Unspecified => "unspecified",
+    }
+}
+
+impl Catalog {
+    /// Reads the catalog of `path`.
+    pub fn read(path: &Path) -> Result<Self, CatalogError> {
+        let filter = TopicSet {
+            run: true,
+            world: true,
+            frames: false,
+            epochs: true,
+            events: false,
+            generations: true,
+            genomes: false,
+        };
+        let mut run = None;
+        let mut epochs: Vec<EpochEntry> = Vec::new();
+        let mut generations = Vec::new();
+        let mut lost = None;
+        for msg in RunReader::open(path, filter)? {
+            match msg {
+                Ok(m) => match m.record {
+                    Record::Run(r) => run = Some(r),
+                    Record::World(world) => epochs.push(EpochEntry {
+                        world,
+                        summary: None,
+                    }),
+                    Record::Epoch(e) => {
+                        if let Some(entry) = epochs.iter_mut().rev().find(|x| {
+                            x.world.generation == e.generation
+                                && x.world.epoch == e.epoch
+                                && x.world.test == e.test
+                        }) {
+                            entry.summary = Some(e);
+                        }
+                    }
+                    Record::Generation(g) => generations.push(g),
+                    _ => {}
+                },
+                Err(e @ ReadError::Truncated { .. }) => {
+                    lost = Some(e.to_string());
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            }
+        }
+        let run = run.ok_or_else(|| CatalogError::NoRun {
+            path: path.to_path_buf(),
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            run,
+            epochs,
+            generations,
+            lost,
+        })
+    }
+
+    /// The epochs that have frames, for messages.
+    #[must_use]
+    pub fn available(&self) -> String {
+        let names: Vec<String> = self
+            .epochs
+            .iter()
+            .filter(|e| e.has_frames(&self.run))
+            .map(EpochEntry::name)
+            .collect();
+        match names.len() {
+            0 => "none".to_owned(),
+            n if n <= 8 => names.join(", "),
+            n => format!(
+                "{}, ..., {} ({n} epochs)",
+                names[..4].join(", "),
+                names[n - 1]
+            ),
+        }
+    }
+
+    /// The epoch `selection` names.
+    pub fn select(&self, selection: Selection) -> Result<&EpochEntry, CatalogError> {
+        let level = self.run.record_level();
+        if level != proto::RecordLevel::Frames {
+            return Err(CatalogError::NoFrames {
+                path: self.path.clone(),
+                level: record_level_name(level),
+            });
+        }
+        let with_frames = |e: &&EpochEntry| e.has_frames(&self.run);
+        let found = match selection {
+            Selection::Default => self
+                .epochs
+                .iter()
+                .filter(with_frames)
+                .find(|e| e.world.test)
+                .or_else(|| self.epochs.iter().find(with_frames)),
+            Selection::Test => self
+                .epochs
+                .iter()
+                .filter(with_frames)
+                .find(|e| e.world.test),
+            Selection::Epoch { generation, epoch } => {
+                self.epochs.iter().filter(with_frames).find(|e| {
+                    !e.world.test && e.world.generation == generation && e.world.epoch == epoch
+                })
+            }
+        };
+        found.ok_or_else(|| CatalogError::NotInFile {
+            path: self.path.clone(),
+            wanted: match selection {
+                Selection::Default => "an epoch with frames".to_owned(),
+                Selection::Test => "the test simulation".to_owned(),
+                Selection::Epoch { generation, epoch } => {
+                    format!("generation {generation} epoch {epoch}")
+                }
+            },
+            available: self.available(),
+        })
+    }
+}

@@ -1,0 +1,216 @@
+//! One replay: read the catalog, select the epoch, stream its frames and events into a
+//! rerun recording.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use redrock_schemas::{ReadError, Record, RunReader, TopicSet, proto};
+
+use crate::catalog::{Catalog, EpochEntry, Selection};
+use crate::cli::{IterRange, RERUN_VERSION, ReplayArgs, UsageError, default_output};
+use crate::scene::{Logged, Scene, SceneOptions};
+
+/// Where the recording goes.
+enum Sink {
+    File { out: PathBuf, partial: PathBuf },
+    Spawn,
+    Connect(String),
+}
+
+fn which(program: &str) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join(program))
+        .find(|p| p.is_file())
+}
+
+/// What a replay did.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The `.rrd` written, if any.
+    pub out: Option<PathBuf>,
+    /// What was logged.
+    pub logged: Logged,
+    /// Set if the input ended early: what was lost.
+    pub lost: Option<String>,
+}
+
+fn markdown(catalog: &Catalog, entry: &EpochEntry, range: (u32, u32)) -> String {
+    let run = &catalog.run;
+    let method = match run.method() {
+        proto::Method::Heuristic => format!("heuristic, group type {}", run.group_type),
+        proto::Method::Conventional => "conventional neuro-evolution".to_owned(),
+        proto::Method::Cone => "CONE (collective neuro-evolution)".to_owned(),
+        proto::Method::Unspecified => "unknown method".to_owned(),
+    };
+    let mut md = format!(
+        "# {}\n\n- method: {method}\n- degree of structure: {}\n- seed: {}\n- agents: {}\n\
+         - replayed: {}, iterations {}..{}\n",
+        catalog.path.display(),
+        run.structure,
+        run.seed,
+        run.agent_count,
+        entry.name(),
+        range.0,
+        range.1,
+    );
+    if let Some(s) = &entry.summary {
+        let mut counts = std::collections::BTreeMap::new();
+        for a in 0..s.iterations_detect.len() {
+            *counts.entry(crate::scene::role_of(s, a)).or_insert(0u32) += 1;
+        }
+        let roles: Vec<String> = counts.iter().map(|(r, n)| format!("{n} {r}")).collect();
+        let _ = write!(
+            md,
+            "- RRVG of this epoch: {}
+- roles (> 50% of lifetime): {}
+",
+            s.rrvg,
+            roles.join(", ")
+        );
+    }
+    md.push_str(
+        "\nColours: agents by activity, rocks red (valued), yellow (evaluated), green \
+         (delivered); white lines are delivery chains (evaluator, relays, deliverer, lander).\n",
+    );
+    md
+}
+
+/// Replays `args`; the library entry point behind the binary.
+pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
+    let catalog = Catalog::read(&args.file)?;
+    let selection = match (args.test, args.generation, args.epoch) {
+        (true, _, _) => Selection::Test,
+        (false, Some(generation), Some(epoch)) => Selection::Epoch { generation, epoch },
+        _ => Selection::Default,
+    };
+    let entry = catalog.select(selection)?.clone();
+    let total = entry.iterations(&catalog.run);
+    let range = args.iterations.unwrap_or(IterRange {
+        start: None,
+        end: None,
+    });
+    let first = range.start.unwrap_or(0);
+    let end = range.end.unwrap_or(total).min(total);
+    if first >= end {
+        return Err(UsageError(format!(
+            "--iterations: {} has iterations 0..{total}; {first}.. is past its end",
+            entry.name()
+        ))
+        .into());
+    }
+    let sink = if args.spawn {
+        if which("rerun").is_none() {
+            return Err(UsageError(format!(
+                "--spawn: no `rerun` viewer on PATH; install it with \
+                 `pip install rerun-sdk=={RERUN_VERSION}`, or write a file with -o and open it later"
+            ))
+            .into());
+        }
+        Sink::Spawn
+    } else if let Some(url) = &args.connect {
+        Sink::Connect(url.clone())
+    } else {
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| default_output(&args.file));
+        let partial = PathBuf::from(format!("{}.partial", out.display()));
+        Sink::File { out, partial }
+    };
+    let evolution = catalog.run.method() != proto::Method::Heuristic;
+    let stem = args
+        .file
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let builder = rerun::RecordingStreamBuilder::new("redrock")
+        // Deterministic id: replaying the same selection again replaces it in a viewer.
+        .recording_id(format!(
+            "{stem}:g{}:e{}:{}",
+            entry.world.generation,
+            entry.world.epoch,
+            if entry.world.test { "test" } else { "epoch" }
+        ))
+        .with_blueprint(crate::blueprint::default_blueprint(evolution));
+    let rec = match &sink {
+        Sink::File { partial, out } => builder
+            .save(partial)
+            .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?,
+        Sink::Spawn => builder.spawn()?,
+        Sink::Connect(url) => builder.connect_grpc_opts(url.clone())?,
+    };
+    rec.set_log_time_enabled(false);
+    crate::scene::log_description(&rec, markdown(&catalog, &entry, (first, end)))?;
+    crate::scene::log_generations(&rec, &catalog.generations)?;
+    let options = SceneOptions {
+        fov_footprint: args.fov,
+        stride: args.stride,
+    };
+    let mut scene = Scene::new(
+        &rec,
+        &catalog.run,
+        &entry.world,
+        entry.summary.as_ref(),
+        first,
+        options,
+    )?;
+    let bar = progress(u64::from(end - first));
+    let filter = TopicSet {
+        run: false,
+        world: false,
+        frames: true,
+        epochs: false,
+        events: true,
+        generations: false,
+        genomes: false,
+    };
+    let mut lost = catalog.lost.clone();
+    let key = (entry.world.generation, entry.world.epoch, entry.world.test);
+    let reader = RunReader::open_range(&args.file, filter, Some(entry.log_time_range(0, end)))?;
+    for msg in reader {
+        match msg {
+            Ok(m) => match m.record {
+                Record::Frame(f) if (f.generation, f.epoch, f.test) == key => {
+                    if f.iteration >= end {
+                        break;
+                    }
+                    scene.push_frame(&f)?;
+                    bar.set_position(u64::from(f.iteration.saturating_sub(first)));
+                }
+                Record::Event(e) if (e.generation, e.epoch, e.test) == key => {
+                    scene.push_event(e);
+                }
+                _ => {}
+            },
+            Err(e @ ReadError::Truncated { .. }) => {
+                lost = Some(e.to_string());
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    bar.finish_and_clear();
+    let logged = scene.finish()?;
+    rec.flush_blocking()?;
+    drop(rec);
+    let out = match sink {
+        Sink::File { out, partial } => {
+            std::fs::rename(&partial, &out)
+                .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?;
+            Some(out)
+        }
+        Sink::Spawn | Sink::Connect(_) => None,
+    };
+    Ok(Outcome { out, logged, lost })
+}
+
+fn progress(len: u64) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template("replay [{bar:40}] {pos}/{len} iterations, ETA {eta}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}

@@ -1,0 +1,728 @@
+//! What the recording shows, and how it is logged: static world geometry once, then frames
+//! in batches through `send_columns` (one arrow chunk per entity per batch), so memory holds
+//! one batch of frames, never the file.
+
+use std::collections::HashMap;
+
+use redrock_schemas::proto;
+use rerun::{
+    AnnotationContext, Boxes3D, LineStrips3D, Points3D, RecordingStream, Rgba32, Scalars,
+    SeriesLines, TextDocument, TextLog, TimeColumn, ViewCoordinates,
+};
+
+/// Frames per `send_columns` batch: bounds memory (about 100 agents x 256 frames x 30 bytes)
+/// and keeps chunks near rerun's preferred size.
+pub const FRAMES_PER_BATCH: usize = 256;
+
+/// Timeline of iterations within the replayed epoch.
+pub const TIMELINE_ITERATION: &str = "iteration";
+/// Timeline of generations (evolution runs).
+pub const TIMELINE_GENERATION: &str = "generation";
+/// Timeline of epochs within a generation (evolution runs).
+pub const TIMELINE_EPOCH: &str = "epoch";
+
+/// Entity paths: a public contract, like MCAP topics (users' blueprints name them).
+pub mod paths {
+    /// 3D world root (Z up).
+    pub const WORLD: &str = "world";
+    /// World bounds (wireframe box).
+    pub const BOUNDS: &str = "world/bounds";
+    /// The base plane.
+    pub const BASE: &str = "world/base";
+    /// The lander.
+    pub const LANDER: &str = "world/lander";
+    /// Explorers (one instance per agent id).
+    pub const AGENTS: &str = "world/agents";
+    /// FOV footprints on the base (optional).
+    pub const FOV: &str = "world/fov";
+    /// Delivery chains (evaluator, relays, deliverer, lander).
+    pub const LINKS: &str = "world/links";
+    /// Valued rocks, in tiles of 10 x 10 base cells.
+    pub const ROCKS: &str = "world/rocks";
+    /// Cumulative red rock value gathered.
+    pub const RRVG: &str = "stats/rrvg";
+    /// Energy statistics (`mean`, `min`).
+    pub const ENERGY: &str = "stats/energy";
+    /// Share of agents in each activity.
+    pub const ACTIVITY: &str = "stats/activity";
+    /// Group composition by role per generation (evolution runs).
+    pub const COMPOSITION: &str = "evolution/composition";
+    /// Deployed-team RRVG and mean fitness per generation (evolution runs).
+    pub const EVOLUTION: &str = "evolution/performance";
+    /// Event log.
+    pub const EVENTS: &str = "events";
+    /// Run description (markdown).
+    pub const RUN: &str = "run";
+}
+
+/// Activities as the annotation context names and colours them; class id = `Activity` value.
+pub const ACTIVITIES: [(&str, [u8; 3]); 6] = [
+    ("detect", [66, 135, 245]),
+    ("evaluate", [245, 166, 35]),
+    ("move", [160, 160, 160]),
+    ("communicate", [171, 71, 188]),
+    ("recharge", [38, 198, 218]),
+    ("idle", [70, 70, 70]),
+];
+
+/// Rock states as the rocks' annotation context names and colours them.
+pub const ROCK_STATES: [(&str, [u8; 3]); 3] = [
+    ("valued rock", [150, 30, 30]),
+    ("evaluated", [255, 200, 0]),
+    ("delivered", [60, 220, 90]),
+];
+
+/// Side of a rock tile in base cells: a tile holds at most 100 rocks, so a colour change
+/// re-logs at most 200 bytes of class ids however clustered the rocks are.
+const TILE_CELLS: u32 = 10;
+
+/// Errors of logging.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// rerun refused the data.
+    #[error("rerun: {0}")]
+    Rerun(#[from] rerun::RecordingStreamError),
+    /// rerun could not serialize a column.
+    #[error("rerun serialization: {0}")]
+    Serialize(#[from] rerun::SerializationError),
+}
+
+struct RockTile {
+    path: String,
+    cells: Vec<u32>,
+    states: Vec<u16>,
+    dirty: bool,
+}
+
+/// An agent's role in the replayed epoch by the > 50% rule of `docs/model.md` (the rule of
+/// `redrock-analyze roles`; an end-to-end test checks the two agree).
+#[must_use]
+pub fn role_of(summary: &proto::EpochSummary, agent: usize) -> &'static str {
+    let get = |v: &[u32]| v.get(agent).copied().unwrap_or(0);
+    let detect = get(&summary.iterations_detect);
+    let evaluate = get(&summary.iterations_evaluate);
+    let communicate = get(&summary.iterations_communicate);
+    let lifetime = detect
+        + evaluate
+        + get(&summary.iterations_move)
+        + communicate
+        + get(&summary.iterations_recharge);
+    if lifetime == 0 {
+        "inactive"
+    } else if 2 * detect > lifetime {
+        "detector"
+    } else if 2 * evaluate > lifetime {
+        "evaluator"
+    } else if 2 * communicate > lifetime {
+        "communicator"
+    } else {
+        "unspecialized"
+    }
+}
+
+/// Options of what to draw.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SceneOptions {
+    /// Draw each agent's field-of-view footprint on the base.
+    pub fov_footprint: bool,
+    /// Log every N-th frame (1: all).
+    pub stride: u32,
+}
+
+/// Counts of what was logged, for tests and the closing message.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Logged {
+    /// Frames logged.
+    pub frames: u64,
+    /// Events logged.
+    pub events: u64,
+    /// Delivery chains drawn.
+    pub links: u64,
+}
+
+/// The recording of one epoch.
+pub struct Scene<'a> {
+    rec: &'a RecordingStream,
+    options: SceneOptions,
+    /// Constant `generation` and `epoch` times of evolution epochs.
+    ne_times: Option<(i64, i64)>,
+    size_voxels: f32,
+    lander: [f32; 3],
+    tiles: Vec<RockTile>,
+    /// Base cell -> (tile, index in tile).
+    rock_index: HashMap<u32, (usize, usize)>,
+    /// Latest positions of every agent (from the latest frame read, logged or not).
+    positions: Vec<[f32; 3]>,
+    /// Events not yet logged, with their iteration.
+    pending_events: Vec<proto::Event>,
+    /// Whether links are currently drawn (so they are cleared once).
+    links_shown: bool,
+    /// Delivery chains of frames off the stride, drawn at the next logged frame.
+    deferred_links: Vec<Vec<[f32; 3]>>,
+    batch: Batch,
+    logged: Logged,
+    first_iteration: u32,
+}
+
+#[derive(Default)]
+struct Batch {
+    iterations: Vec<i64>,
+    positions: Vec<[f32; 3]>,
+    class_ids: Vec<u16>,
+    fov_centers: Vec<[f32; 3]>,
+    fov_half_sizes: Vec<[f32; 3]>,
+    rrvg: Vec<f64>,
+    energy_mean: Vec<f64>,
+    energy_min: Vec<f64>,
+    activity_share: [Vec<f64>; 6],
+    agents_per_frame: Vec<usize>,
+    event_iterations: Vec<i64>,
+    event_texts: Vec<String>,
+    event_levels: Vec<&'static str>,
+}
+
+fn rgb(c: [u8; 3]) -> Rgba32 {
+    Rgba32::from_rgb(c[0], c[1], c[2])
+}
+
+fn voxel_center(x: u32, y: u32, z: u32) -> [f32; 3] {
+    [x as f32 + 0.5, y as f32 + 0.5, z as f32 + 0.5]
+}
+
+impl<'a> Scene<'a> {
+    /// Logs the static world of `world` and the run description; frames follow.
+    pub fn new(
+        rec: &'a RecordingStream,
+        run: &proto::RunInfo,
+        world: &proto::World,
+        summary: Option<&proto::EpochSummary>,
+        first_iteration: u32,
+        options: SceneOptions,
+    ) -> Result<Self, SceneError> {
+        let size = world.size_voxels.max(1) as f32;
+        let lander = voxel_center(
+            world.lander_x_voxels,
+            world.lander_y_voxels,
+            world.lander_z_voxels,
+        );
+        rec.log_static(paths::WORLD, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        let half = size / 2.0;
+        rec.log_static(
+            paths::BOUNDS,
+            &Boxes3D::from_centers_and_half_sizes([[half, half, half]], [[half, half, half]])
+                .with_colors([Rgba32::from_rgb(90, 90, 90)]),
+        )?;
+        rec.log_static(
+            paths::BASE,
+            &Boxes3D::from_centers_and_half_sizes([[half, half, -0.3]], [[half, half, 0.25]])
+                .with_colors([Rgba32::from_rgb(92, 64, 51)])
+                .with_fill_mode(rerun::components::FillMode::Solid),
+        )?;
+        rec.log_static(
+            paths::LANDER,
+            &Boxes3D::from_centers_and_half_sizes([lander], [[2.5, 2.5, 1.5]])
+                .with_colors([Rgba32::from_rgb(240, 240, 240)])
+                .with_fill_mode(rerun::components::FillMode::Solid)
+                .with_labels(["lander"]),
+        )?;
+        let activities = AnnotationContext::new(
+            ACTIVITIES
+                .iter()
+                .enumerate()
+                .map(|(i, (name, c))| (i as u16, *name, rgb(*c))),
+        );
+        rec.log_static(paths::AGENTS, &activities)?;
+        rec.log_static(paths::FOV, &activities)?;
+        rec.log_static(
+            paths::ROCKS,
+            &AnnotationContext::new(
+                ROCK_STATES
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (name, c))| (i as u16, *name, rgb(*c))),
+            ),
+        )?;
+        let agent_count =
+            run.agent_count
+                .max(summary.map_or(0, |s| s.iterations_detect.len() as u32)) as usize;
+        // Roles come from the epoch summary (the > 50% rule over the epoch), so labels are
+        // static: hovering an agent shows its id and role without re-logging per frame.
+        let labels: Vec<String> = (0..agent_count)
+            .map(|a| match summary {
+                Some(s) => format!("agent {a} · {}", role_of(s, a)),
+                None => format!("agent {a}"),
+            })
+            .collect();
+        rec.log_static(
+            paths::AGENTS,
+            &Points3D::update_fields()
+                .with_labels(labels)
+                .with_show_labels(false)
+                .with_radii([1.6_f32]),
+        )?;
+        let (tiles, rock_index) = Self::rock_tiles(world);
+        for tile in &tiles {
+            let positions: Vec<[f32; 3]> = tile
+                .cells
+                .iter()
+                .map(|&c| {
+                    let (x, y) = (c % world.size_voxels.max(1), c / world.size_voxels.max(1));
+                    [x as f32 + 0.5, y as f32 + 0.5, 0.2]
+                })
+                .collect();
+            rec.log_static(
+                tile.path.as_str(),
+                &Points3D::new(positions).with_radii([0.45_f32]),
+            )?;
+        }
+        let ne_times = (run.method() != proto::Method::Heuristic && !world.test)
+            .then_some((i64::from(world.generation), i64::from(world.epoch)));
+        let series = |path: String, name: &str, color: [u8; 3]| {
+            rec.log_static(
+                path,
+                &SeriesLines::new()
+                    .with_names([name])
+                    .with_colors([rgb(color)]),
+            )
+        };
+        series(paths::RRVG.to_owned(), "RRVG", [220, 40, 40])?;
+        series(
+            format!("{}/mean", paths::ENERGY),
+            "mean energy",
+            [38, 198, 218],
+        )?;
+        series(
+            format!("{}/min", paths::ENERGY),
+            "minimum energy",
+            [0, 90, 160],
+        )?;
+        for (name, c) in ACTIVITIES {
+            series(format!("{}/{name}", paths::ACTIVITY), name, c)?;
+        }
+        let mut scene = Self {
+            rec,
+            options,
+            ne_times,
+            size_voxels: size,
+            lander,
+            tiles,
+            rock_index,
+            positions: vec![lander; agent_count],
+            pending_events: Vec::new(),
+            links_shown: false,
+            deferred_links: Vec::new(),
+            batch: Batch::default(),
+            logged: Logged::default(),
+            first_iteration,
+        };
+        scene.log_rock_states(i64::from(first_iteration), true)?;
+        Ok(scene)
+    }
+
+    fn rock_tiles(world: &proto::World) -> (Vec<RockTile>, HashMap<u32, (usize, usize)>) {
+        let size = world.size_voxels.max(1);
+        let tiles_per_row = size.div_ceil(TILE_CELLS);
+        let mut by_tile = std::collections::BTreeMap::<u32, Vec<u32>>::new();
+        for &cell in &world.valued_rock_cells {
+            let (x, y) = (cell % size, cell / size);
+            let tile = (y / TILE_CELLS) * tiles_per_row + x / TILE_CELLS;
+            by_tile.entry(tile).or_default().push(cell);
+        }
+        let mut index = HashMap::new();
+        let tiles = by_tile
+            .into_iter()
+            .enumerate()
+            .map(|(t, (tile, cells))| {
+                for (i, &c) in cells.iter().enumerate() {
+                    index.insert(c, (t, i));
+                }
+                RockTile {
+                    path: format!(
+                        "{}/tile_{:02}_{:02}",
+                        paths::ROCKS,
+                        tile % tiles_per_row,
+                        tile / tiles_per_row
+                    ),
+                    states: vec![0; cells.len()],
+                    cells,
+                    dirty: false,
+                }
+            })
+            .collect();
+        (tiles, index)
+    }
+
+    fn set_times(&self, iteration: i64) {
+        self.rec.set_time_sequence(TIMELINE_ITERATION, iteration);
+        if let Some((g, e)) = self.ne_times {
+            self.rec.set_time_sequence(TIMELINE_GENERATION, g);
+            self.rec.set_time_sequence(TIMELINE_EPOCH, e);
+        }
+    }
+
+    fn log_rock_states(&mut self, iteration: i64, all: bool) -> Result<(), SceneError> {
+        if !all && !self.tiles.iter().any(|t| t.dirty) {
+            return Ok(());
+        }
+        self.set_times(iteration);
+        for tile in &mut self.tiles {
+            if all || tile.dirty {
+                self.rec.log(
+                    tile.path.as_str(),
+                    &Points3D::update_fields().with_class_ids(tile.states.clone()),
+                )?;
+                tile.dirty = false;
+            }
+        }
+        Ok(())
+    }
+
+    fn rock_event(&mut self, e: &proto::Event, state: u16) {
+        let cell = e.rock_x_voxels + e.rock_y_voxels * self.size_voxels as u32;
+        if let Some(&(t, i)) = self.rock_index.get(&cell) {
+            let tile = &mut self.tiles[t];
+            if tile.states[i] < state {
+                tile.states[i] = state;
+                tile.dirty = true;
+            }
+        }
+    }
+
+    /// Takes an event; it is logged with the next frame (whose positions draw its links).
+    pub fn push_event(&mut self, e: proto::Event) {
+        self.pending_events.push(e);
+    }
+
+    fn event_text(e: &proto::Event) -> (String, &'static str) {
+        let rock = format!("rock ({}, {})", e.rock_x_voxels, e.rock_y_voxels);
+        match e.kind() {
+            proto::EventKind::Evaluation => (
+                format!(
+                    "agent {} evaluated valued {rock} (detected by agent {})",
+                    e.agent, e.detector
+                ),
+                "DEBUG",
+            ),
+            proto::EventKind::Delivery => (
+                format!(
+                    "agent {} delivered {rock}, value {} (evaluator {}, detector {}, relays {:?})",
+                    e.agent, e.rock_value, e.evaluator, e.detector, e.relays
+                ),
+                "INFO",
+            ),
+            proto::EventKind::Recharge => (
+                format!(
+                    "agent {} recharged +{:.1} to {:.1} energy units",
+                    e.agent, e.energy_reward_units, e.energy_units
+                ),
+                "DEBUG",
+            ),
+            proto::EventKind::Docked => (
+                format!(
+                    "agent {} docked for the rest of the run at {:.1} energy units",
+                    e.agent, e.energy_units
+                ),
+                "WARN",
+            ),
+            proto::EventKind::Depleted => (
+                format!("agent {} ran out of energy away from the lander", e.agent),
+                "WARN",
+            ),
+            proto::EventKind::Unspecified => (format!("agent {}: unknown event", e.agent), "WARN"),
+        }
+    }
+
+    /// Applies the pending events (they precede the frame being taken); returns the delivery
+    /// chains to draw at that frame. `log`: also put them in the event log.
+    fn take_events(&mut self, log: bool) -> Vec<Vec<[f32; 3]>> {
+        let mut links = Vec::new();
+        let events = std::mem::take(&mut self.pending_events);
+        for e in events {
+            match e.kind() {
+                proto::EventKind::Evaluation => self.rock_event(&e, 1),
+                proto::EventKind::Delivery => {
+                    self.rock_event(&e, 2);
+                    let pos = |a: u32| self.positions.get(a as usize).copied();
+                    let chain: Vec<[f32; 3]> = std::iter::once(e.evaluator)
+                        .chain(e.relays.iter().copied())
+                        .chain(std::iter::once(e.agent))
+                        .filter_map(pos)
+                        .chain(std::iter::once(self.lander))
+                        .collect();
+                    links.push(chain);
+                }
+                _ => {}
+            }
+            if log {
+                let (text, level) = Self::event_text(&e);
+                self.batch.event_iterations.push(i64::from(e.iteration));
+                self.batch.event_texts.push(text);
+                self.batch.event_levels.push(level);
+                self.logged.events += 1;
+            }
+        }
+        links
+    }
+
+    /// Takes a frame. Frames before the selected range only update state; frames off the
+    /// stride update positions and events but are not logged.
+    pub fn push_frame(&mut self, f: &proto::Frame) -> Result<(), SceneError> {
+        let n = f.x_voxels.len().min(f.y_voxels.len()).min(f.z_voxels.len());
+        if self.positions.len() < n {
+            self.positions.resize(n, self.lander);
+        }
+        for a in 0..n {
+            self.positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
+        }
+        let in_range = f.iteration >= self.first_iteration;
+        let on_stride = (f.iteration - self.first_iteration.min(f.iteration))
+            .is_multiple_of(self.options.stride.max(1));
+        let links = self.take_events(in_range);
+        if !in_range {
+            return Ok(());
+        }
+        if !on_stride {
+            // Links and rock colours wait for the next logged frame.
+            self.deferred_links.extend(links);
+            return Ok(());
+        }
+        let mut links = links;
+        links.append(&mut self.deferred_links);
+        let it = i64::from(f.iteration);
+        self.log_rock_states(it, false)?;
+        if !links.is_empty() || self.links_shown {
+            self.set_times(it);
+            self.logged.links += links.len() as u64;
+            self.links_shown = !links.is_empty();
+            self.rec.log(
+                paths::LINKS,
+                &LineStrips3D::new(links).with_colors([Rgba32::from_rgb(255, 255, 255)]),
+            )?;
+        }
+        let b = &mut self.batch;
+        b.iterations.push(it);
+        b.agents_per_frame.push(n);
+        b.positions.extend_from_slice(&self.positions[..n]);
+        let mut counts = [0u32; 6];
+        for a in 0..n {
+            let act = f.activity.get(a).copied().unwrap_or(5).clamp(0, 5) as u16;
+            counts[usize::from(act)] += 1;
+            b.class_ids.push(act);
+        }
+        if self.options.fov_footprint {
+            for a in 0..n {
+                let fov = f.fov_voxels.get(a).copied().unwrap_or(1).max(1);
+                let half = (f64::from(fov).sqrt() as f32) / 2.0;
+                let p = self.positions[a];
+                b.fov_centers.push([p[0], p[1], 0.1]);
+                b.fov_half_sizes.push([half, half, 0.05]);
+            }
+        }
+        let energies: Vec<f64> = f
+            .energy_deciunits
+            .iter()
+            .map(|&d| f64::from(d) / 10.0)
+            .collect();
+        b.rrvg.push(f64::from(f.rrvg));
+        b.energy_mean
+            .push(energies.iter().sum::<f64>() / energies.len().max(1) as f64);
+        b.energy_min.push(
+            energies
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+                .min(1e12),
+        );
+        for (k, c) in counts.iter().enumerate() {
+            b.activity_share[k].push(f64::from(*c) / n.max(1) as f64);
+        }
+        self.logged.frames += 1;
+        if self.batch.iterations.len() >= FRAMES_PER_BATCH {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn time_columns(&self, iterations: &[i64]) -> Vec<TimeColumn> {
+        let mut cols = vec![TimeColumn::new_sequence(
+            TIMELINE_ITERATION,
+            iterations.iter().copied(),
+        )];
+        if let Some((g, e)) = self.ne_times {
+            cols.push(TimeColumn::new_sequence(
+                TIMELINE_GENERATION,
+                std::iter::repeat_n(g, iterations.len()),
+            ));
+            cols.push(TimeColumn::new_sequence(
+                TIMELINE_EPOCH,
+                std::iter::repeat_n(e, iterations.len()),
+            ));
+        }
+        cols
+    }
+
+    fn scalars(
+        &self,
+        path: String,
+        iterations: &[i64],
+        values: Vec<f64>,
+    ) -> Result<(), SceneError> {
+        self.rec.send_columns(
+            path,
+            self.time_columns(iterations),
+            Scalars::update_fields()
+                .with_scalars(values)
+                .columns_of_unit_batches()?,
+        )?;
+        Ok(())
+    }
+
+    /// Sends the buffered frames and events.
+    pub fn flush(&mut self) -> Result<(), SceneError> {
+        let b = std::mem::take(&mut self.batch);
+        if !b.iterations.is_empty() {
+            let lengths = b.agents_per_frame.clone();
+            self.rec.send_columns(
+                paths::AGENTS,
+                self.time_columns(&b.iterations),
+                Points3D::update_fields()
+                    .with_positions(b.positions)
+                    .with_class_ids(b.class_ids)
+                    .columns(lengths.iter().copied())?,
+            )?;
+            if self.options.fov_footprint {
+                self.rec.send_columns(
+                    paths::FOV,
+                    self.time_columns(&b.iterations),
+                    Boxes3D::update_fields()
+                        .with_centers(b.fov_centers)
+                        .with_half_sizes(b.fov_half_sizes)
+                        .columns(lengths.iter().copied())?,
+                )?;
+            }
+            self.scalars(paths::RRVG.to_owned(), &b.iterations, b.rrvg)?;
+            self.scalars(
+                format!("{}/mean", paths::ENERGY),
+                &b.iterations,
+                b.energy_mean,
+            )?;
+            self.scalars(
+                format!("{}/min", paths::ENERGY),
+                &b.iterations,
+                b.energy_min,
+            )?;
+            for (k, values) in b.activity_share.into_iter().enumerate() {
+                let path = format!("{}/{}", paths::ACTIVITY, ACTIVITIES[k].0);
+                self.scalars(path, &b.iterations, values)?;
+            }
+        }
+        if !b.event_iterations.is_empty() {
+            self.rec.send_columns(
+                paths::EVENTS,
+                self.time_columns(&b.event_iterations),
+                TextLog::update_fields()
+                    .with_many_text(b.event_texts)
+                    .with_many_level(b.event_levels)
+                    .columns_of_unit_batches()?,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Logs what is still pending and returns the counts.
+    pub fn finish(mut self) -> Result<Logged, SceneError> {
+        // Events after the last frame (none in files written by redrock-sim, whose events
+        // precede their iteration's frame) still reach the log and the rock colours.
+        let last = self.batch.iterations.last().copied();
+        let _undrawn_links = self.take_events(true);
+        if let Some(it) = last {
+            self.log_rock_states(it, false)?;
+        }
+        self.flush()?;
+        Ok(self.logged)
+    }
+}
+
+/// A per-generation series: name, colour, and how to read it from a generation record.
+type GenerationSeries<T> = (&'static str, [u8; 3], fn(&proto::GenerationSummary) -> T);
+
+/// Logs the per-generation records of an evolution run on the `generation` timeline: the
+/// deployed team's composition by role (how castes form) and its RRVG and mean fitness.
+pub fn log_generations(
+    rec: &RecordingStream,
+    generations: &[proto::GenerationSummary],
+) -> Result<(), SceneError> {
+    if generations.is_empty() {
+        return Ok(());
+    }
+    let times: Vec<i64> = generations
+        .iter()
+        .map(|g| i64::from(g.generation))
+        .collect();
+    let column = |values: Vec<f64>| -> Result<_, SceneError> {
+        Ok(Scalars::update_fields()
+            .with_scalars(values)
+            .columns_of_unit_batches()?)
+    };
+    let roles: [GenerationSeries<u32>; 4] = [
+        ("detectors", [66, 135, 245], |g| g.deployed_detectors),
+        ("evaluators", [245, 166, 35], |g| g.deployed_evaluators),
+        ("communicators", [171, 71, 188], |g| {
+            g.deployed_communicators
+        }),
+        ("unspecialized", [160, 160, 160], |g| {
+            g.deployed_unspecialized
+        }),
+    ];
+    for (name, color, get) in roles {
+        let path = format!("{}/{name}", paths::COMPOSITION);
+        rec.log_static(
+            path.as_str(),
+            &SeriesLines::new()
+                .with_names([name])
+                .with_colors([rgb(color)]),
+        )?;
+        let values = generations.iter().map(|g| f64::from(get(g))).collect();
+        rec.send_columns(
+            path.as_str(),
+            [TimeColumn::new_sequence(
+                TIMELINE_GENERATION,
+                times.iter().copied(),
+            )],
+            column(values)?,
+        )?;
+    }
+    let perf: [GenerationSeries<f64>; 2] = [
+        ("deployed RRVG", [220, 40, 40], |g| {
+            f64::from(g.deployed_rrvg)
+        }),
+        ("mean fitness", [40, 160, 40], |g| g.fitness_mean),
+    ];
+    for (name, color, get) in perf {
+        let path = format!("{}/{}", paths::EVOLUTION, name.replace(' ', "_"));
+        rec.log_static(
+            path.as_str(),
+            &SeriesLines::new()
+                .with_names([name])
+                .with_colors([rgb(color)]),
+        )?;
+        rec.send_columns(
+            path.as_str(),
+            [TimeColumn::new_sequence(
+                TIMELINE_GENERATION,
+                times.iter().copied(),
+            )],
+            column(generations.iter().map(get).collect())?,
+        )?;
+    }
+    Ok(())
+}
+
+/// Logs the run description as a markdown document.
+pub fn log_description(rec: &RecordingStream, markdown: String) -> Result<(), SceneError> {
+    rec.log_static(
+        paths::RUN,
+        &TextDocument::new(markdown).with_media_type(rerun::MediaType::markdown()),
+    )?;
+    Ok(())
+}

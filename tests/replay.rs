@@ -1,0 +1,295 @@
+//! `redrock replay` end to end: real MCAP runs in, real `.rrd` out, decoded with rerun's own
+//! decoder and checked against the source MCAP (entities, timelines, row counts).
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+
+use common::{s, sim, tmp};
+use redrock_schemas::{Record, RunReader, TopicSet};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+
+fn replay(args: &[&str]) -> std::process::Output {
+    common::redrock()
+        .arg("replay")
+        .args(args)
+        .output()
+        .expect("redrock runs")
+}
+
+/// Rows per (entity, timeline) of the recording store of an `.rrd` ("static" for static).
+fn rows(rrd: &Path) -> BTreeMap<(String, String), usize> {
+    let file = std::fs::File::open(rrd).unwrap();
+    let mut out = BTreeMap::new();
+    let mut recordings = 0;
+    for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
+        match msg.expect("the .rrd decodes") {
+            LogMsg::SetStoreInfo(info) => {
+                if info.info.store_id.kind() == rerun::StoreKind::Recording {
+                    recordings += 1;
+                }
+            }
+            LogMsg::ArrowMsg(store, arrow) => {
+                if store.kind() != rerun::StoreKind::Recording {
+                    continue; // the blueprint
+                }
+                let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+                let entity = chunk.entity_path().to_string();
+                if chunk.is_static() {
+                    *out.entry((entity.clone(), "static".to_owned()))
+                        .or_default() += chunk.num_rows();
+                }
+                for timeline in chunk.timelines().keys() {
+                    *out.entry((entity.clone(), timeline.as_str().to_owned()))
+                        .or_default() += chunk.num_rows();
+                }
+            }
+            LogMsg::BlueprintActivationCommand(_) => {}
+        }
+    }
+    assert_eq!(recordings, 1, "one recording in {}", rrd.display());
+    out
+}
+
+fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, timeline: &str) -> usize {
+    rows.get(&(format!("/{entity}"), timeline.to_owned()))
+        .or_else(|| rows.get(&(entity.to_owned(), timeline.to_owned())))
+        .copied()
+        .unwrap_or(0)
+}
+
+fn record(dir: &Path, extra: &[&str]) -> PathBuf {
+    let out = dir.join("q.mcap");
+    let mut args = common::run_args(s(&out), &["--iterations", "300"]);
+    args.extend_from_slice(extra);
+    let o = sim(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+fn mcap_counts(path: &Path) -> (usize, usize) {
+    let mut frames = 0;
+    let mut events = 0;
+    for m in RunReader::open(path, TopicSet::ALL).unwrap() {
+        match m.unwrap().record {
+            Record::Frame(_) => frames += 1,
+            Record::Event(_) => events += 1,
+            _ => {}
+        }
+    }
+    (frames, events)
+}
+
+#[test]
+fn heuristic_run_replays_with_every_frame_and_event() {
+    let dir = tmp();
+    let mcap = record(dir.path(), &[]);
+    let o = replay(&[s(&mcap)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rrd = dir.path().join("q.rrd");
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), s(&rrd));
+    assert!(!dir.path().join("q.rrd.partial").exists());
+    let (frames, events) = mcap_counts(&mcap);
+    assert_eq!(frames, 300);
+    assert!(events > 0, "a 300-iteration run has events");
+    let r = rows(&rrd);
+    assert_eq!(count(&r, "world/agents", "iteration"), frames, "{r:#?}");
+    assert_eq!(count(&r, "stats/rrvg", "iteration"), frames);
+    assert_eq!(count(&r, "stats/energy/min", "iteration"), frames);
+    assert_eq!(count(&r, "stats/activity/detect", "iteration"), frames);
+    assert_eq!(count(&r, "events", "iteration"), events);
+    for entity in ["world", "world/bounds", "world/lander", "world/base", "run"] {
+        assert!(
+            count(&r, entity, "static") > 0,
+            "{entity} is logged: {r:#?}"
+        );
+    }
+    // Valued rocks: static positions, and colour (class id) updates on the iteration timeline.
+    let tiles = r
+        .keys()
+        .filter(|(e, t)| e.contains("world/rocks/tile_") && t == "static")
+        .count();
+    assert!(tiles > 10, "{tiles} rock tiles");
+    // A heuristic run has no evolution timelines.
+    assert!(!r.keys().any(|(_, t)| t == "generation"));
+    assert!(
+        !r.keys().any(|(_, t)| t == "log_time"),
+        "wall-clock time is not logged"
+    );
+}
+
+#[test]
+fn iteration_range_and_stride_select_frames() {
+    let dir = tmp();
+    let mcap = record(dir.path(), &[]);
+    let rrd = dir.path().join("part.rrd");
+    let o = replay(&[
+        s(&mcap),
+        "-o",
+        s(&rrd),
+        "--iterations",
+        "100..200",
+        "--stride",
+        "10",
+        "--fov",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = rows(&rrd);
+    assert_eq!(count(&r, "world/agents", "iteration"), 10);
+    assert_eq!(count(&r, "world/fov", "iteration"), 10);
+    // Events of 100..200 only (earlier ones set the rocks' colours but are not logged).
+    let mut expected = 0;
+    for m in RunReader::open(&mcap, TopicSet::ALL).unwrap() {
+        if let Record::Event(e) = m.unwrap().record
+            && (100..200).contains(&e.iteration)
+        {
+            expected += 1;
+        }
+    }
+    assert_eq!(count(&r, "events", "iteration"), expected);
+}
+
+#[test]
+fn evolution_run_has_generation_timelines_and_composition() {
+    let dir = tmp();
+    let mcap = dir.path().join("cone.mcap");
+    let o = sim(&[
+        "run",
+        "--method",
+        "cone",
+        "--structure",
+        "3",
+        "--seed",
+        "2",
+        "--preset",
+        "smoke",
+        "--iterations",
+        "200",
+        "--out",
+        s(&mcap),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Default: the test simulation.
+    let o = replay(&[s(&mcap)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = rows(&dir.path().join("cone.rrd"));
+    assert_eq!(count(&r, "world/agents", "iteration"), 200);
+    assert_eq!(
+        count(&r, "evolution/composition/detectors", "generation"),
+        3,
+        "one row per generation of the smoke preset: {r:#?}"
+    );
+    // A lifetime epoch of generation 0 (frames are kept for the first generation).
+    let epoch_rrd = dir.path().join("g0e0.rrd");
+    let o = replay(&[
+        s(&mcap),
+        "--generation",
+        "0",
+        "--epoch",
+        "0",
+        "-o",
+        s(&epoch_rrd),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = rows(&epoch_rrd);
+    assert_eq!(
+        count(&r, "world/agents", "iteration"),
+        100,
+        "smoke epochs: 100 iterations"
+    );
+    assert_eq!(count(&r, "world/agents", "generation"), 100);
+    assert_eq!(count(&r, "world/agents", "epoch"), 100);
+    // An epoch that is not in the file lists those that are.
+    let o = replay(&[s(&mcap), "--generation", "1", "--epoch", "99"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("generation 1 epoch 99 is not in the file")
+            && err.contains("generation 0 epoch 0"),
+        "{err}"
+    );
+}
+
+#[test]
+fn roles_on_hover_follow_the_analyzers_rule() {
+    let dir = tmp();
+    let mcap = record(dir.path(), &[]);
+    for m in RunReader::open(&mcap, TopicSet::SUMMARIES).unwrap() {
+        if let Record::Epoch(e) = m.unwrap().record {
+            let its = redrock_analyze::roles::iterations_of(&e);
+            for (a, it) in its.iter().enumerate() {
+                let analyzed = redrock_analyze::roles::agent_roles(a as u32, it).role;
+                let name = match analyzed {
+                    redrock_analyze::roles::Role::None => "inactive".to_owned(),
+                    other => format!("{other:?}").to_lowercase(),
+                };
+                assert_eq!(redrock_replay::scene::role_of(&e, a), name, "agent {a}");
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_named_with_its_exit_code() {
+    let dir = tmp();
+    // Summaries only: say which --record level replay needs.
+    let summary = dir.path().join("s.mcap");
+    let o = sim(&common::run_args(
+        s(&summary),
+        &["--iterations", "50", "--record", "summary"],
+    ));
+    assert!(o.status.success());
+    let o = replay(&[s(&summary)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--record summary") && err.contains("--record frames"),
+        "{err}"
+    );
+    assert!(!dir.path().join("s.rrd").exists(), "no file left behind");
+
+    // Not an MCAP file.
+    let junk = dir.path().join("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file at all").unwrap();
+    let o = replay(&[s(&junk)]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("junk.mcap"));
+
+    // A truncated file (a killed run): replay what is readable, warn, exit 3.
+    let mcap = record(dir.path(), &[]);
+    let bytes = std::fs::read(&mcap).unwrap();
+    let cut = dir.path().join("cut.mcap.partial");
+    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    let o = replay(&[s(&cut)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("warning:") && err.contains("truncated"),
+        "{err}"
+    );
+    let r = rows(&dir.path().join("cut.rrd"));
+    let logged = count(&r, "world/agents", "iteration");
+    assert!(logged > 0 && logged < 300, "{logged} frames of a cut file");
+
+    // An unwritable output.
+    let o = replay(&[s(&mcap), "-o", "/nonexistent-dir/x.rrd"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent-dir/x.rrd"));
+
+    // Iterations past the end of the epoch.
+    let o = replay(&[s(&mcap), "--iterations", "400..500"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0..300"));
+
+    // --spawn without a viewer on PATH says how to get one.
+    let o = common::redrock()
+        .args(["replay", s(&mcap), "--spawn"])
+        .env("PATH", dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("pip install rerun-sdk=="));
+}
