@@ -245,13 +245,17 @@ fn compare(a: &[f64], b: &[f64]) -> Option<String> {
 /// paper's defaults. All rows of one experiment share one configuration (that is what the
 /// experiment id hashes), so the first row speaks for all.
 fn config_section(rows: &[Row]) -> String {
-    let mut md = String::from("## Configuration
+    let mut md = String::from(
+        "## Configuration
 
-");
+",
+    );
     let Some(first) = rows.first() else {
-        md.push_str("No runs.
+        md.push_str(
+            "No runs.
 
-");
+",
+        );
         return md;
     };
     let text = &first.config_toml;

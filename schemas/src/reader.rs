@@ -513,7 +513,9 @@ fn linear_source(file: &mut File) -> std::io::Result<Source> {
     let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
         .with_skip_start_magic(true)
         .with_record_length_limit(RECORD_LENGTH_LIMIT);
-    Ok(Source::Linear(Box::new(LinearReader::new_with_options(options))))
+    Ok(Source::Linear(Box::new(LinearReader::new_with_options(
+        options,
+    ))))
 }
 
 /// The summary section of a complete file; `None` when there is none or it is damaged
@@ -576,9 +578,7 @@ impl Iterator for RunReader {
         }
         let item = match &mut self.source {
             Source::Linear(linear) => self.state.next_linear(linear, &mut self.file),
-            Source::Indexed { reader, buf } => {
-                self.state.next_indexed(reader, buf, &mut self.file)
-            }
+            Source::Indexed { reader, buf } => self.state.next_indexed(reader, buf, &mut self.file),
         };
         // The stream ends at its end or at its first error.
         if !matches!(item, Some(Ok(_))) {
