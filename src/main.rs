@@ -4,6 +4,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod commands;
+
 /// Evolutionary swarm-robotics toolkit for the CONE survey task.
 #[derive(Debug, Parser)]
 #[command(name = "redrock", version, about)]
@@ -22,6 +24,8 @@ enum Command {
     Analyze(redrock_analyze::cli::AnalyzeCommand),
     /// Replay a recorded run as a rerun recording (same as `redrock-replay`).
     Replay(redrock_replay::cli::ReplayArgs),
+    /// Run a slice of the quick experiment, write its report and replay the best CONE run.
+    Quickstart(commands::quickstart::QuickstartArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,5 +38,9 @@ fn main() -> ExitCode {
             .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e)),
         Command::Replay(args) => redrock_replay::cli::run(&args)
             .unwrap_or_else(|e| redrock_replay::cli::report_error(&e)),
+        Command::Quickstart(args) => commands::quickstart::run(&args).unwrap_or_else(|e| {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }),
     }
 }

@@ -67,7 +67,7 @@ pub const ACTIVITIES: [(&str, [u8; 3]); 6] = [
 
 /// Rock states as the rocks' annotation context names and colours them.
 pub const ROCK_STATES: [(&str, [u8; 3]); 3] = [
-    ("valued rock", [150, 30, 30]),
+    ("valued rock", [230, 40, 40]),
     ("evaluated", [255, 200, 0]),
     ("delivered", [60, 220, 90]),
 ];
@@ -215,7 +215,7 @@ impl<'a> Scene<'a> {
         rec.log_static(
             paths::BASE,
             &Boxes3D::from_centers_and_half_sizes([[half, half, -0.3]], [[half, half, 0.25]])
-                .with_colors([Rgba32::from_rgb(92, 64, 51)])
+                .with_colors([Rgba32::from_rgb(120, 110, 100)])
                 .with_fill_mode(rerun::components::FillMode::Solid),
         )?;
         rec.log_static(
@@ -258,7 +258,7 @@ impl<'a> Scene<'a> {
             &Points3D::update_fields()
                 .with_labels(labels)
                 .with_show_labels(false)
-                .with_radii([1.6_f32]),
+                .with_radii([2.2_f32]),
         )?;
         let (tiles, rock_index) = Self::rock_tiles(world);
         for tile in &tiles {
@@ -272,7 +272,10 @@ impl<'a> Scene<'a> {
                 .collect();
             rec.log_static(
                 tile.path.as_str(),
-                &Points3D::new(positions).with_radii([0.45_f32]),
+                &Points3D::new(positions)
+                    .with_radii([0.5_f32])
+                    // Class names would otherwise be drawn on every rock.
+                    .with_show_labels(false),
             )?;
         }
         let ne_times = (run.method() != proto::Method::Heuristic && !world.test)

@@ -142,6 +142,8 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
         Sink::Connect(url) => builder.connect_grpc_opts(url.clone())?,
     };
     rec.set_log_time_enabled(false);
+    // With an explicit recording id the builder sends no properties; name it here.
+    rec.send_recording_name(format!("{stem}: {}", entry.name()))?;
     crate::scene::log_description(&rec, markdown(&catalog, &entry, (first, end)))?;
     crate::scene::log_generations(&rec, &catalog.generations)?;
     let options = SceneOptions {

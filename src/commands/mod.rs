@@ -1,0 +1,3 @@
+//! Commands of the umbrella binary that span crates.
+
+pub mod quickstart;

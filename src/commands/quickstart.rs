@@ -1,0 +1,127 @@
+//! `redrock quickstart`: a small, meaningful slice of the `quick` experiment (every
+//! heuristic group type and both neuro-evolution methods on three structures), its analysis
+//! report, and a replay of the best CONE run's test simulation.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::Parser;
+
+/// Degrees of structure of the slice: low, middle and high.
+const STRUCTURES: &str = "1,5,9";
+/// Runs per cell: enough for a mean and a standard deviation.
+const RUNS: &str = "3";
+
+/// Arguments of `quickstart`.
+#[derive(Debug, clap::Args)]
+pub struct QuickstartArgs {
+    /// Directory for the runs, the report and the replay (rerunning resumes it).
+    #[arg(long, default_value = "redrock-quickstart")]
+    out: PathBuf,
+    /// Parallel runs (default: all cores).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    jobs: Option<u32>,
+}
+
+#[derive(Parser)]
+struct Sim {
+    #[command(subcommand)]
+    command: redrock_sim::cli::SimCommand,
+}
+
+#[derive(Parser)]
+struct Analyze {
+    #[command(subcommand)]
+    command: redrock_analyze::cli::AnalyzeCommand,
+}
+
+#[derive(Parser)]
+struct Replay {
+    #[command(flatten)]
+    args: redrock_replay::cli::ReplayArgs,
+}
+
+fn s(p: &Path) -> anyhow::Result<&str> {
+    p.to_str()
+        .with_context(|| format!("{} is not valid UTF-8", p.display()))
+}
+
+/// Passes on a step's exit code (2 usage, 3 partly readable input) after its own message.
+macro_rules! step {
+    ($name:expr, $code:expr) => {
+        let code = $code;
+        if code != ExitCode::SUCCESS {
+            eprintln!("quickstart: stopped at {} (see above)", $name);
+            return Ok(code);
+        }
+    };
+}
+
+/// Runs the quickstart.
+pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
+    let runs = args.out.join("runs");
+    let report = args.out.join("report");
+    let rrd = args.out.join("best-cone.rrd");
+    let jobs = args.jobs.map(|j| j.to_string());
+    let mut sim_args = vec![
+        "redrock sim",
+        "experiment",
+        "--preset",
+        "quick",
+        "--structures",
+        STRUCTURES,
+        "--runs",
+        RUNS,
+        "--resume",
+        "--out",
+        s(&runs)?,
+    ];
+    if let Some(j) = &jobs {
+        sim_args.extend(["--jobs", j]);
+    }
+    eprintln!(
+        "quickstart: the quick preset on structures {STRUCTURES}, {RUNS} runs per cell, into {}",
+        runs.display()
+    );
+    let sim = Sim::try_parse_from(&sim_args)?;
+    let code =
+        redrock_sim::cli::run(sim.command).unwrap_or_else(|e| redrock_sim::cli::report_error(&e));
+    step!("the experiment", code);
+
+    let analyze =
+        Analyze::try_parse_from(["redrock analyze", "report", s(&runs)?, "--out", s(&report)?])?;
+    let code = redrock_analyze::cli::run(analyze.command)
+        .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e));
+    step!("the report", code);
+
+    let (rows, _) =
+        redrock_analyze::commands::summary::read_rows(std::slice::from_ref(&runs), args.jobs)?;
+    let best = rows
+        .iter()
+        .filter(|r| r.method == "cone")
+        .filter_map(|r| r.rrvg.map(|v| (v, r)))
+        .max_by_key(|(v, r)| (*v, std::cmp::Reverse(r.file.clone())))
+        .map(|(_, r)| r)
+        .context("quickstart: no finished CONE run to replay")?;
+    let replay = Replay::try_parse_from(["redrock replay", &best.file, "--test", "-o", s(&rrd)?])?;
+    let code = redrock_replay::cli::run(&replay.args)
+        .unwrap_or_else(|e| redrock_replay::cli::report_error(&e));
+    step!("the replay", code);
+
+    println!("runs:    {} ({} files)", runs.display(), rows.len());
+    println!("report:  {}", report.join("report.md").display());
+    println!(
+        "replay:  {} (best CONE run: structure {}, seed {}, test RRVG {})",
+        rrd.display(),
+        best.structure,
+        best.seed,
+        best.rrvg.unwrap_or(0)
+    );
+    println!(
+        "view it: rerun {}   (viewer: pip install rerun-sdk=={})",
+        rrd.display(),
+        redrock_replay::cli::RERUN_VERSION
+    );
+    Ok(ExitCode::SUCCESS)
+}
