@@ -293,3 +293,22 @@ fn bad_input_is_named_with_its_exit_code() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("pip install rerun-sdk=="));
 }
+
+#[test]
+fn quickstart_runs_reports_and_replays() {
+    let dir = tmp();
+    let out = dir.path().join("qs");
+    let o = common::redrock()
+        .args(["quickstart", "--out", s(&out), "--preset", "smoke"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for line in ["runs:", "report:", "replay:", "view it: rerun"] {
+        assert!(stdout.contains(line), "{line} in {stdout}");
+    }
+    assert!(out.join("report/report.md").exists());
+    let r = rows(&out.join("best-cone.rrd"));
+    assert!(count(&r, "world/agents", "iteration") > 0);
+    assert!(count(&r, "evolution/composition/evaluators", "generation") > 0);
+}

@@ -25,6 +25,7 @@
 
 mod fast;
 mod reader;
+pub mod synthetic;
 mod writer;
 
 pub use reader::{LogMessage, ReadError, Record, RunReader, TopicSet, read_run_info};

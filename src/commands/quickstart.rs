@@ -22,6 +22,9 @@ pub struct QuickstartArgs {
     /// Parallel runs (default: all cores).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     jobs: Option<u32>,
+    /// Experiment preset (tests use `smoke`).
+    #[arg(long, default_value = "quick", hide = true)]
+    preset: String,
 }
 
 #[derive(Parser)]
@@ -68,7 +71,7 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         "redrock sim",
         "experiment",
         "--preset",
-        "quick",
+        &args.preset,
         "--structures",
         STRUCTURES,
         "--runs",
@@ -81,7 +84,8 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         sim_args.extend(["--jobs", j]);
     }
     eprintln!(
-        "quickstart: the quick preset on structures {STRUCTURES}, {RUNS} runs per cell, into {}",
+        "quickstart: the {} preset on structures {STRUCTURES}, {RUNS} runs per cell, into {}",
+        args.preset,
         runs.display()
     );
     let sim = Sim::try_parse_from(&sim_args)?;

@@ -1,0 +1,45 @@
+//! Replay benchmark: frames per second written to `.rrd` for 100 agents (a 2500-iteration
+//! run with frames and two events per iteration), and `.rrd` bytes per frame.
+//! Run with `cargo bench -p redrock-replay --bench replay`; results in BENCHMARKS.md.
+
+use clap::Parser;
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use redrock_replay::commands::replay::replay;
+use redrock_schemas::synthetic::{SyntheticRun, write};
+
+#[derive(Parser)]
+struct Args {
+    #[command(flatten)]
+    args: redrock_replay::cli::ReplayArgs,
+}
+
+fn frames_to_rrd(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mcap = write(&dir.path().join("run.mcap"), &SyntheticRun::default()).expect("writes");
+    let rrd = dir.path().join("run.rrd");
+    let args = Args::parse_from([
+        "bench",
+        mcap.to_str().expect("utf-8"),
+        "-o",
+        rrd.to_str().expect("utf-8"),
+    ])
+    .args;
+    let mut group = c.benchmark_group("replay_100_agents");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(2500));
+    group.bench_function("frames_to_rrd", |b| {
+        b.iter(|| {
+            let outcome = replay(&args).expect("replays");
+            assert_eq!(outcome.logged.frames, 2500);
+        });
+    });
+    group.finish();
+    let bytes = std::fs::metadata(&rrd).expect("written").len();
+    eprintln!(
+        ".rrd: {bytes} bytes for 2500 frames = {:.0} bytes per frame",
+        bytes as f64 / 2500.0
+    );
+}
+
+criterion_group!(benches, frames_to_rrd);
+criterion_main!(benches);
