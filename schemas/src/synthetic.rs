@@ -35,7 +35,7 @@ impl Default for SyntheticRun {
     }
 }
 
-/// SplitMix64: tiny, seedable, good enough for fixtures.
+/// `SplitMix64`: tiny, seedable, good enough for fixtures.
 struct Gen(u64);
 
 impl Gen {
@@ -236,7 +236,7 @@ mod tests {
             ..SyntheticRun::default()
         };
         let path = write(&dir.path().join("s.mcap"), &spec).unwrap();
-        let mut counts = vec![[0u32; 6]; 7];
+        let mut counts = [[0u32; 6]; 7];
         let mut epochs = 0;
         for m in RunReader::open(&path, TopicSet::ALL).unwrap() {
             match m.unwrap().record {
