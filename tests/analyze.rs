@@ -135,6 +135,30 @@ fn summary_rows_and_bad_input() {
     assert_eq!(o.status.code(), Some(2));
     let o = analyze(&["summary", "/nonexistent/dir"]);
     assert_eq!(o.status.code(), Some(2));
+
+    // Missing channels say which --record level has them.
+    let o = analyze(&["roles", s(&q)]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--record summary") && err.contains("--record frames records them"),
+        "{err}"
+    );
+    let bare = dir.path().join("bare.mcap");
+    let mut w = redrock_schemas::RunWriter::create(&bare).unwrap();
+    w.write_run(&redrock_schemas::proto::RunInfo {
+        schema_version: Some(redrock_schemas::SCHEMA_VERSION),
+        ..Default::default()
+    })
+    .unwrap();
+    w.finish().unwrap();
+    let o = analyze(&["roles", s(&bare)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bare.mcap: no /epochs record") && err.contains("every --record level"),
+        "{err}"
+    );
 }
 
 #[test]

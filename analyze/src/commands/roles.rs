@@ -94,7 +94,8 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                     if data.lost.is_some() {
                         " (the file ends before its first epoch finished)"
                     } else {
-                        ""
+                        " (every --record level writes /epochs: summary, events and frames; \
+                         this file was not written by a finished redrock-sim epoch)"
                     }
                 ))
                 .into());
@@ -134,7 +135,19 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
         code = ExitCode::from(EXIT_PARTIAL);
     }
     // Frames, when present for this epoch at stride 1, must agree with the summary.
-    if data.run.record_level() == redrock_schemas::proto::RecordLevel::Frames {
+    let level = data.run.record_level();
+    if level != redrock_schemas::proto::RecordLevel::Frames {
+        eprintln!(
+            "note: {} was recorded with --record {}: no /frames to cross-check the summaries \
+             against (--record frames records them)",
+            args.file.display(),
+            match level {
+                redrock_schemas::proto::RecordLevel::Summary => "summary",
+                redrock_schemas::proto::RecordLevel::Events => "events",
+                _ => "unspecified",
+            }
+        );
+    } else {
         let with_frames = read_run(&args.file, Some(key))?;
         if let Some((counts, seen)) = &with_frames.frame_counts
             && *seen == summary.iterations
