@@ -17,9 +17,15 @@ pub fn default_blueprint(evolution: bool) -> Blueprint {
         TimeSeriesView::new("energy (units)")
             .with_origin(format!("/{}", paths::ENERGY))
             .into(),
-        TimeSeriesView::new("share of agents by activity")
-            .with_origin(format!("/{}", paths::ACTIVITY))
-            .into(),
+        Tabs::new([
+            TimeSeriesView::new("share of agents by activity")
+                .with_origin(format!("/{}", paths::ACTIVITY))
+                .into(),
+            TimeSeriesView::new("roles so far (share of active agents)")
+                .with_origin(format!("/{}", paths::ROLES))
+                .into(),
+        ])
+        .into(),
     ];
     if evolution {
         series.push(

@@ -45,6 +45,8 @@ pub mod paths {
     pub const ENERGY: &str = "stats/energy";
     /// Share of agents in each activity.
     pub const ACTIVITY: &str = "stats/activity";
+    /// Group composition by role so far in the epoch (shares of the active agents).
+    pub const ROLES: &str = "stats/roles";
     /// Group composition by role per generation (evolution runs).
     pub const COMPOSITION: &str = "evolution/composition";
     /// Deployed-team RRVG and mean fitness per generation (evolution runs).
@@ -71,6 +73,31 @@ pub const ROCK_STATES: [(&str, [u8; 3]); 3] = [
     ("evaluated", [255, 200, 0]),
     ("delivered", [60, 220, 90]),
 ];
+
+/// Roles as the composition series name and colour them (the activity colours).
+pub const ROLES: [(&str, [u8; 3]); 4] = [
+    ("detectors", [66, 135, 245]),
+    ("evaluators", [245, 166, 35]),
+    ("communicators", [171, 71, 188]),
+    ("unspecialized", [160, 160, 160]),
+];
+
+/// Role index (as in [`ROLES`]) of activity counts so far by the > 50% rule; `None` while
+/// the agent has not been active.
+fn role_index(c: &[u32; 6]) -> Option<usize> {
+    let lifetime: u32 = c[..5].iter().sum();
+    if lifetime == 0 {
+        None
+    } else if 2 * c[0] > lifetime {
+        Some(0)
+    } else if 2 * c[1] > lifetime {
+        Some(1)
+    } else if 2 * c[3] > lifetime {
+        Some(2)
+    } else {
+        Some(3)
+    }
+}
 
 /// Side of a rock tile in base cells: a tile holds at most 100 rocks, so a colour change
 /// re-logs at most 200 bytes of class ids however clustered the rocks are.
@@ -99,24 +126,20 @@ struct RockTile {
 #[must_use]
 pub fn role_of(summary: &proto::EpochSummary, agent: usize) -> &'static str {
     let get = |v: &[u32]| v.get(agent).copied().unwrap_or(0);
-    let detect = get(&summary.iterations_detect);
-    let evaluate = get(&summary.iterations_evaluate);
-    let communicate = get(&summary.iterations_communicate);
-    let lifetime = detect
-        + evaluate
-        + get(&summary.iterations_move)
-        + communicate
-        + get(&summary.iterations_recharge);
-    if lifetime == 0 {
-        "inactive"
-    } else if 2 * detect > lifetime {
-        "detector"
-    } else if 2 * evaluate > lifetime {
-        "evaluator"
-    } else if 2 * communicate > lifetime {
-        "communicator"
-    } else {
-        "unspecialized"
+    let counts = [
+        get(&summary.iterations_detect),
+        get(&summary.iterations_evaluate),
+        get(&summary.iterations_move),
+        get(&summary.iterations_communicate),
+        get(&summary.iterations_recharge),
+        get(&summary.iterations_idle),
+    ];
+    match role_index(&counts) {
+        None => "inactive",
+        Some(0) => "detector",
+        Some(1) => "evaluator",
+        Some(2) => "communicator",
+        Some(_) => "unspecialized",
     }
 }
 
@@ -153,6 +176,8 @@ pub struct Scene<'a> {
     rock_index: HashMap<u32, (usize, usize)>,
     /// Latest positions of every agent (from the latest frame read, logged or not).
     positions: Vec<[f32; 3]>,
+    /// Activity counts of every agent over the frames read so far (for the role series).
+    activity_counts: Vec<[u32; 6]>,
     /// Events not yet logged, with their iteration.
     pending_events: Vec<proto::Event>,
     /// Whether links are currently drawn (so they are cleared once).
@@ -175,6 +200,7 @@ struct Batch {
     energy_mean: Vec<f64>,
     energy_min: Vec<f64>,
     activity_share: [Vec<f64>; 6],
+    role_share: [Vec<f64>; 4],
     agents_per_frame: Vec<usize>,
     event_iterations: Vec<i64>,
     event_texts: Vec<String>,
@@ -302,6 +328,9 @@ impl<'a> Scene<'a> {
         for (name, c) in ACTIVITIES {
             series(format!("{}/{name}", paths::ACTIVITY), name, c)?;
         }
+        for (name, c) in ROLES {
+            series(format!("{}/{name}", paths::ROLES), name, c)?;
+        }
         let mut scene = Self {
             rec,
             options,
@@ -311,6 +340,7 @@ impl<'a> Scene<'a> {
             tiles,
             rock_index,
             positions: vec![lander; agent_count],
+            activity_counts: vec![[0; 6]; agent_count],
             pending_events: Vec::new(),
             links_shown: false,
             deferred_links: Vec::new(),
@@ -474,8 +504,13 @@ impl<'a> Scene<'a> {
         if self.positions.len() < n {
             self.positions.resize(n, self.lander);
         }
+        if self.activity_counts.len() < n {
+            self.activity_counts.resize(n, [0; 6]);
+        }
         for a in 0..n {
             self.positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
+            let act = f.activity.get(a).copied().unwrap_or(5).clamp(0, 5) as usize;
+            self.activity_counts[a][act] += 1;
         }
         let in_range = f.iteration >= self.first_iteration;
         let on_stride = (f.iteration - self.first_iteration.min(f.iteration))
@@ -538,6 +573,16 @@ impl<'a> Scene<'a> {
         );
         for (k, c) in counts.iter().enumerate() {
             b.activity_share[k].push(f64::from(*c) / n.max(1) as f64);
+        }
+        let mut roles = [0u32; 4];
+        for c in &self.activity_counts {
+            if let Some(r) = role_index(c) {
+                roles[r] += 1;
+            }
+        }
+        let active: u32 = roles.iter().sum();
+        for (k, r) in roles.iter().enumerate() {
+            b.role_share[k].push(f64::from(*r) / f64::from(active.max(1)));
         }
         self.logged.frames += 1;
         if self.batch.iterations.len() >= FRAMES_PER_BATCH {
@@ -616,6 +661,10 @@ impl<'a> Scene<'a> {
             )?;
             for (k, values) in b.activity_share.into_iter().enumerate() {
                 let path = format!("{}/{}", paths::ACTIVITY, ACTIVITIES[k].0);
+                self.scalars(path, &b.iterations, values)?;
+            }
+            for (k, values) in b.role_share.into_iter().enumerate() {
+                let path = format!("{}/{}", paths::ROLES, ROLES[k].0);
                 self.scalars(path, &b.iterations, values)?;
             }
         }
