@@ -27,30 +27,29 @@ pub fn default_blueprint(evolution: bool) -> Blueprint {
         ])
         .into(),
     ];
-    if evolution {
-        series.push(
-            Tabs::new([
-                TimeSeriesView::new("deployed team by role, per generation")
-                    .with_origin(format!("/{}", paths::COMPOSITION))
-                    .into(),
-                TimeSeriesView::new("deployed RRVG and mean fitness, per generation")
-                    .with_origin(format!("/{}", paths::EVOLUTION))
-                    .into(),
-            ])
+    // Per-generation series live on the `generation` timeline; they sit behind the event
+    // log so that the default `iteration` timeline shows no empty view.
+    let mut tabs: Vec<ContainerLike> = vec![
+        TextLogView::new("events")
+            .with_origin(format!("/{}", paths::EVENTS))
             .into(),
+        TextDocumentView::new("run")
+            .with_origin(format!("/{}", paths::RUN))
+            .into(),
+    ];
+    if evolution {
+        tabs.push(
+            TimeSeriesView::new("team by role per generation (timeline: generation)")
+                .with_origin(format!("/{}", paths::COMPOSITION))
+                .into(),
+        );
+        tabs.push(
+            TimeSeriesView::new("RRVG and fitness per generation (timeline: generation)")
+                .with_origin(format!("/{}", paths::EVOLUTION))
+                .into(),
         );
     }
-    series.push(
-        Tabs::new([
-            TextLogView::new("events")
-                .with_origin(format!("/{}", paths::EVENTS))
-                .into(),
-            TextDocumentView::new("run")
-                .with_origin(format!("/{}", paths::RUN))
-                .into(),
-        ])
-        .into(),
-    );
+    series.push(Tabs::new(tabs).into());
     Blueprint::new(
         Horizontal::new([
             Spatial3DView::new("swarm")
