@@ -109,9 +109,19 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         .map(|(_, r)| r)
         .context("quickstart: no finished CONE run to replay")?;
     let replay = Replay::try_parse_from(["redrock replay", &best.file, "--test", "-o", s(&rrd)?])?;
-    let code = redrock_replay::cli::run(&replay.args)
-        .unwrap_or_else(|e| redrock_replay::cli::report_error(&e));
-    step!("the replay", code);
+    // The library call, not the command: the summary below says where the file is.
+    let outcome = match redrock_replay::commands::replay::replay(&replay.args) {
+        Ok(outcome) => outcome,
+        Err(e) => {
+            let code = redrock_replay::cli::report_error(&e);
+            step!("the replay", code);
+            return Ok(code);
+        }
+    };
+    eprintln!(
+        "quickstart: replayed {} frames and {} events of the best CONE run",
+        outcome.logged.frames, outcome.logged.events
+    );
 
     println!("runs:    {} ({} files)", runs.display(), rows.len());
     println!("report:  {}", report.join("report.md").display());

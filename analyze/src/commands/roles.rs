@@ -136,18 +136,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
     }
     // Frames, when present for this epoch at stride 1, must agree with the summary.
     let level = data.run.record_level();
-    if level != redrock_schemas::proto::RecordLevel::Frames {
-        eprintln!(
-            "note: {} was recorded with --record {}: no /frames to cross-check the summaries \
-             against (--record frames records them)",
-            args.file.display(),
-            match level {
-                redrock_schemas::proto::RecordLevel::Summary => "summary",
-                redrock_schemas::proto::RecordLevel::Events => "events",
-                _ => "unspecified",
-            }
-        );
-    } else {
+    if level == redrock_schemas::proto::RecordLevel::Frames {
         let with_frames = read_run(&args.file, Some(key))?;
         if let Some((counts, seen)) = &with_frames.frame_counts
             && *seen == summary.iterations
@@ -165,6 +154,17 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                 code = ExitCode::from(EXIT_PARTIAL);
             }
         }
+    } else {
+        eprintln!(
+            "note: {} was recorded with --record {}: no /frames to cross-check the summaries \
+             against (--record frames records them)",
+            args.file.display(),
+            match level {
+                redrock_schemas::proto::RecordLevel::Summary => "summary",
+                redrock_schemas::proto::RecordLevel::Events => "events",
+                _ => "unspecified",
+            }
+        );
     }
     match args.format {
         Format::Json => {
