@@ -262,18 +262,33 @@ pub fn read_rows(inputs: &[PathBuf], jobs: Option<u32>) -> anyhow::Result<(Vec<R
             |j| j as usize,
         )
         .min(files.len());
-    // Files are independent: read them in parallel, keep the input order.
+    // Files are independent: read them in parallel from a shared queue (file sizes differ
+    // by 100x between heuristic and NE runs, so fixed slices would leave a core idle), and
+    // keep the input order.
+    let next = std::sync::atomic::AtomicUsize::new(0);
     let mut results: Vec<Option<RowResult>> = vec![None; files.len()];
-    let per = files.len().div_ceil(jobs);
-    std::thread::scope(|scope| {
-        for (chunk, out) in files.chunks(per).zip(results.chunks_mut(per)) {
-            scope.spawn(move || {
-                for (f, slot) in chunk.iter().zip(out) {
-                    *slot = Some(row(f));
-                }
-            });
-        }
+    let done: Vec<Vec<(usize, RowResult)>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..jobs)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut mine = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(f) = files.get(i) else { break };
+                        mine.push((i, row(f)));
+                    }
+                    mine
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|w| w.join().expect("reader thread does not panic"))
+            .collect()
     });
+    for (i, r) in done.into_iter().flatten() {
+        results[i] = Some(r);
+    }
     let mut rows = Vec::new();
     let mut problems = 0usize;
     for r in results.into_iter().flatten() {
