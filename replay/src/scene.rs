@@ -187,6 +187,8 @@ pub struct Scene<'a> {
     batch: Batch,
     logged: Logged,
     first_iteration: u32,
+    /// Iteration of the last frame logged.
+    last_logged: Option<i64>,
 }
 
 #[derive(Default)]
@@ -347,6 +349,7 @@ impl<'a> Scene<'a> {
             batch: Batch::default(),
             logged: Logged::default(),
             first_iteration,
+            last_logged: None,
         };
         scene.log_rock_states(i64::from(first_iteration), true)?;
         Ok(scene)
@@ -537,6 +540,7 @@ impl<'a> Scene<'a> {
                 &LineStrips3D::new(links).with_colors([Rgba32::from_rgb(255, 255, 255)]),
             )?;
         }
+        self.last_logged = Some(it);
         let b = &mut self.batch;
         b.iterations.push(it);
         b.agents_per_frame.push(n);
@@ -685,9 +689,8 @@ impl<'a> Scene<'a> {
     pub fn finish(mut self) -> Result<Logged, SceneError> {
         // Events after the last frame (none in files written by redrock-sim, whose events
         // precede their iteration's frame) still reach the log and the rock colours.
-        let last = self.batch.iterations.last().copied();
         let _undrawn_links = self.take_events(true);
-        if let Some(it) = last {
+        if let Some(it) = self.last_logged {
             self.log_rock_states(it, false)?;
         }
         self.flush()?;
