@@ -177,6 +177,7 @@ fn evolution_run_has_generation_timelines_and_composition() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r = rows(&dir.path().join("cone.rrd"));
     assert_eq!(count(&r, "world/agents", "iteration"), 200);
+    assert_eq!(count(&r, "world/agents", "generation"), 200);
     assert_eq!(
         count(&r, "evolution/composition/detectors", "generation"),
         3,

@@ -167,7 +167,7 @@ pub struct Logged {
 pub struct Scene<'a> {
     rec: &'a RecordingStream,
     options: SceneOptions,
-    /// Constant `generation` and `epoch` times of evolution epochs.
+    /// Constant `generation` and `epoch` times of evolution runs' epochs.
     ne_times: Option<(i64, i64)>,
     size_voxels: f32,
     lander: [f32; 3],
@@ -306,7 +306,10 @@ impl<'a> Scene<'a> {
                     .with_show_labels(false),
             )?;
         }
-        let ne_times = (run.method() != proto::Method::Heuristic && !world.test)
+        // Evolution runs carry their epoch's place in evolution on every row (the test
+        // simulation sits after the last generation), so the frames line up with the
+        // per-generation series on the `generation` timeline.
+        let ne_times = (run.method() != proto::Method::Heuristic)
             .then_some((i64::from(world.generation), i64::from(world.epoch)));
         let series = |path: String, name: &str, color: [u8; 3]| {
             rec.log_static(
