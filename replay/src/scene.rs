@@ -14,6 +14,9 @@ use rerun::{
 /// and keeps chunks near rerun's preferred size.
 pub const FRAMES_PER_BATCH: usize = 256;
 
+/// Batches between waits for the recording sink to drain (about 4 000 frames).
+const BATCHES_PER_SINK_FLUSH: u64 = 16;
+
 /// Timeline of iterations within the replayed epoch.
 pub const TIMELINE_ITERATION: &str = "iteration";
 /// Timeline of generations (evolution runs).
@@ -112,6 +115,9 @@ pub enum SceneError {
     /// rerun could not serialize a column.
     #[error("rerun serialization: {0}")]
     Serialize(#[from] rerun::SerializationError),
+    /// The recording sink failed (disk full, viewer gone).
+    #[error("rerun sink: {0}")]
+    Sink(#[from] rerun::sink::SinkFlushError),
 }
 
 struct RockTile {
@@ -189,6 +195,8 @@ pub struct Scene<'a> {
     first_iteration: u32,
     /// Iteration of the last frame logged.
     last_logged: Option<i64>,
+    /// Batches sent so far.
+    batches_sent: u64,
 }
 
 #[derive(Default)]
@@ -353,6 +361,7 @@ impl<'a> Scene<'a> {
             logged: Logged::default(),
             first_iteration,
             last_logged: None,
+            batches_sent: 0,
         };
         scene.log_rock_states(i64::from(first_iteration), true)?;
         Ok(scene)
@@ -594,6 +603,12 @@ impl<'a> Scene<'a> {
         self.logged.frames += 1;
         if self.batch.iterations.len() >= FRAMES_PER_BATCH {
             self.flush()?;
+            self.batches_sent += 1;
+            if self.batches_sent.is_multiple_of(BATCHES_PER_SINK_FLUSH) {
+                // Wait for the sink: its queue holds up to 1024 chunks, which a fast
+                // producer fills; draining it now and then keeps memory flat.
+                self.rec.flush_blocking()?;
+            }
         }
         Ok(())
     }
