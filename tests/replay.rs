@@ -285,6 +285,17 @@ fn bad_input_is_named_with_its_exit_code() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("0..300"));
 
+    // --connect to an address where no viewer listens fails at once instead of retrying.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let o = replay(&[s(&mcap), "--connect", &url]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no viewer is listening"));
+
     // --spawn without a viewer on PATH says how to get one.
     let o = common::redrock()
         .args(["replay", s(&mcap), "--spawn"])

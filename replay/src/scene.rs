@@ -14,6 +14,9 @@ use rerun::{
 /// and keeps chunks near rerun's preferred size.
 pub const FRAMES_PER_BATCH: usize = 256;
 
+/// Longest wait for the sink to drain: a viewer that went away must not hang the replay.
+pub const SINK_FLUSH_TIMEOUT: std::time::Duration = std::time::Duration::from_mins(2);
+
 /// Batches between waits for the recording sink to drain (about 4 000 frames).
 const BATCHES_PER_SINK_FLUSH: u64 = 16;
 
@@ -607,7 +610,7 @@ impl<'a> Scene<'a> {
             if self.batches_sent.is_multiple_of(BATCHES_PER_SINK_FLUSH) {
                 // Wait for the sink: its queue holds up to 1024 chunks, which a fast
                 // producer fills; draining it now and then keeps memory flat.
-                self.rec.flush_blocking()?;
+                self.rec.flush_with_timeout(SINK_FLUSH_TIMEOUT)?;
             }
         }
         Ok(())

@@ -18,6 +18,28 @@ enum Sink {
     Connect(String),
 }
 
+/// Refuses `--connect` to an address where nothing listens: rerun's client would retry
+/// forever in the background.
+fn check_listening(url: &str) -> Result<(), UsageError> {
+    use std::net::ToSocketAddrs as _;
+    let rest = url.split_once("://").map_or(url, |(_, r)| r);
+    let authority = rest.split('/').next().unwrap_or_default();
+    let bad = |why: String| {
+        UsageError(format!(
+            "--connect {url}: {why}; start a viewer with `rerun` (pip install \
+             rerun-sdk=={RERUN_VERSION}), or use --spawn"
+        ))
+    };
+    let addr = authority
+        .to_socket_addrs()
+        .map_err(|e| bad(format!("`{authority}` is not a host:port ({e})")))?
+        .next()
+        .ok_or_else(|| bad(format!("`{authority}` resolves to no address")))?;
+    std::net::TcpStream::connect_timeout(&addr, std::time::Duration::from_secs(3))
+        .map(drop)
+        .map_err(|e| bad(format!("no viewer is listening at {addr} ({e})")))
+}
+
 fn which(program: &str) -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
     std::env::split_paths(&path)
@@ -110,6 +132,7 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
         }
         Sink::Spawn
     } else if let Some(url) = &args.connect {
+        check_listening(url)?;
         Sink::Connect(url.clone())
     } else {
         let out = args
@@ -195,7 +218,7 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
     }
     bar.finish_and_clear();
     let logged = scene.finish()?;
-    rec.flush_blocking()?;
+    rec.flush_with_timeout(crate::scene::SINK_FLUSH_TIMEOUT)?;
     drop(rec);
     let out = match sink {
         Sink::File { out, partial } => {
