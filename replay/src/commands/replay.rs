@@ -3,6 +3,7 @@
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use redrock_schemas::{ReadError, Record, RunReader, TopicSet, proto};
@@ -161,7 +162,23 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
         Sink::File { partial, out } => builder
             .save(partial)
             .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?,
-        Sink::Spawn => builder.spawn()?,
+        Sink::Spawn => {
+            let rec = builder.spawn()?;
+            // The viewer may start and die at once (no display); rerun's client would then
+            // retry forever, so wait for it to listen.
+            let addr = rerun::SpawnOptions::default().connect_addr();
+            let started = std::time::Instant::now();
+            while std::net::TcpStream::connect_timeout(&addr, Duration::from_millis(500)).is_err() {
+                if started.elapsed() > Duration::from_secs(15) {
+                    anyhow::bail!(
+                        "--spawn: the rerun viewer did not start listening on {addr} within 15 s \
+                         (is there a display?); write a file with -o and open it where there is one"
+                    );
+                }
+                std::thread::sleep(Duration::from_millis(200));
+            }
+            rec
+        }
         Sink::Connect(url) => builder.connect_grpc_opts(url.clone())?,
     };
     rec.set_log_time_enabled(false);
