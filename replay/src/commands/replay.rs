@@ -19,6 +19,17 @@ enum Sink {
     Connect(String),
 }
 
+/// Removes a half-written `.rrd.partial` when the replay fails: no file left behind.
+struct RemoveOnDrop(Option<PathBuf>);
+
+impl Drop for RemoveOnDrop {
+    fn drop(&mut self) {
+        if let Some(path) = self.0.take() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
 /// Refuses `--connect` to an address where nothing listens: rerun's client would retry
 /// forever in the background.
 fn check_listening(url: &str) -> Result<(), UsageError> {
@@ -143,6 +154,11 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
         let partial = PathBuf::from(format!("{}.partial", out.display()));
         Sink::File { out, partial }
     };
+    // Declared before the recording so that it drops after it (the file is closed first).
+    let mut cleanup = RemoveOnDrop(match &sink {
+        Sink::File { partial, .. } => Some(partial.clone()),
+        Sink::Spawn | Sink::Connect(_) => None,
+    });
     let evolution = catalog.run.method() != proto::Method::Heuristic;
     let stem = args
         .file
@@ -241,6 +257,7 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
         Sink::File { out, partial } => {
             std::fs::rename(&partial, &out)
                 .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?;
+            cleanup.0 = None;
             Some(out)
         }
         Sink::Spawn | Sink::Connect(_) => None,
