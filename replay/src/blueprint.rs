@@ -2,7 +2,7 @@
 
 use rerun::blueprint::{
     Blueprint, ContainerLike, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView,
-    TimeSeriesView, Vertical,
+    TimePanel, TimeSeriesView, Vertical,
 };
 
 use crate::scene::paths;
@@ -59,4 +59,6 @@ pub fn default_blueprint(evolution: bool) -> Blueprint {
         ])
         .with_column_shares([0.6, 0.4]),
     )
+    // Evolution runs also have `generation` and `epoch` timelines; open on iterations.
+    .with_time_panel(TimePanel::new().with_timeline(crate::scene::TIMELINE_ITERATION))
 }
