@@ -118,17 +118,6 @@ pub struct Catalog {
     pub lost: Option<String>,
 }
 
-/// Name of a record level as the `--record` flag spells it.
-#[must_use]
-pub fn record_level_name(level: proto::RecordLevel) -> &'static str {
-    match level {
-        proto::RecordLevel::Summary => "summary",
-        proto::RecordLevel::Events => "events",
-        proto::RecordLevel::Frames => "frames",
-        proto::RecordLevel::Unspecified => "unspecified",
-    }
-}
-
 impl Catalog {
     /// Reads the catalog of `path`.
     pub fn read(path: &Path) -> Result<Self, CatalogError> {
@@ -210,7 +199,7 @@ impl Catalog {
         if level != proto::RecordLevel::Frames {
             return Err(CatalogError::NoFrames {
                 path: self.path.clone(),
-                level: record_level_name(level),
+                level: redrock_schemas::record_level_flag(level),
             });
         }
         let with_frames = |e: &&EpochEntry| e.has_frames(&self.run);

@@ -86,6 +86,18 @@ pub mod schema_names {
     pub const CHECKPOINT: &str = "redrock.v1.Checkpoint";
 }
 
+/// A record level as `redrock-sim --record` spells it, for messages that say which level
+/// would have recorded a missing channel.
+#[must_use]
+pub fn record_level_flag(level: proto::RecordLevel) -> &'static str {
+    match level {
+        proto::RecordLevel::Summary => "summary",
+        proto::RecordLevel::Events => "events",
+        proto::RecordLevel::Frames => "frames",
+        proto::RecordLevel::Unspecified => "unspecified",
+    }
+}
+
 /// Name of the attachment holding the effective configuration.
 pub const CONFIG_ATTACHMENT: &str = "config.toml";
 /// Name of the MCAP metadata record holding run facts (schema version, method, seed, config).

@@ -159,11 +159,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
             "note: {} was recorded with --record {}: no /frames to cross-check the summaries \
              against (--record frames records them)",
             args.file.display(),
-            match level {
-                redrock_schemas::proto::RecordLevel::Summary => "summary",
-                redrock_schemas::proto::RecordLevel::Events => "events",
-                _ => "unspecified",
-            }
+            redrock_schemas::record_level_flag(level)
         );
     }
     match args.format {
