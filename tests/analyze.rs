@@ -49,7 +49,7 @@ fn hand_made_castes_are_recognised() {
                 .sum();
             let idle = a["idle"].as_f64().unwrap();
             assert!((0.0..=1.0).contains(&idle));
-            if a["role"] != "none" {
+            if a["role"] != "inactive" {
                 assert!((sum - 1.0).abs() < 1e-9, "lifetime fractions sum to 1: {a}");
             }
         }
@@ -81,6 +81,35 @@ fn roles_agree_with_frames_and_formats() {
         String::from_utf8_lossy(&missing.stderr).contains("epochs: test"),
         "{}",
         String::from_utf8_lossy(&missing.stderr)
+    );
+}
+
+#[test]
+fn damaged_or_missing_frames_are_reported() {
+    let dir = tmp();
+    let file = record(dir.path(), "Q", &[]);
+    // A frame that does not decode: the summaries give the roles, the frames could not be
+    // checked, and the exit code says the file is damaged.
+    let bad = dir.path().join("bad.mcap");
+    common::with_bad_message(&file, &bad, "/frames", 300);
+    let o = analyze(&["roles", s(&bad), "--format", "json"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("does not decode") && err.contains("not cross-checked"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["agents"].as_array().unwrap().len(), 100);
+    // A frame left out of a stride-1 record is a log integrity error.
+    let short = dir.path().join("short.mcap");
+    common::without_message(&file, &short, "/frames", 10);
+    let o = analyze(&["roles", s(&short)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("log integrity") && err.contains("599 frames"),
+        "{err}"
     );
 }
 

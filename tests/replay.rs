@@ -223,11 +223,11 @@ fn roles_on_hover_follow_the_analyzers_rule() {
             let its = redrock_analyze::roles::iterations_of(&e);
             for (a, it) in its.iter().enumerate() {
                 let analyzed = redrock_analyze::roles::agent_roles(a as u32, it).role;
-                let name = match analyzed {
-                    redrock_analyze::roles::Role::None => "inactive".to_owned(),
-                    other => format!("{other:?}").to_lowercase(),
-                };
-                assert_eq!(redrock_replay::scene::role_of(&e, a), name, "agent {a}");
+                assert_eq!(
+                    redrock_replay::scene::role_of(&e, a),
+                    analyzed.name(),
+                    "agent {a}"
+                );
             }
         }
     }
@@ -274,6 +274,25 @@ fn bad_input_is_named_with_its_exit_code() {
     let r = rows(&dir.path().join("cut.rrd"));
     let logged = count(&r, "world/agents", "iteration");
     assert!(logged > 0 && logged < 300, "{logged} frames of a cut file");
+
+    // A complete file with a frame that does not decode: replay the frames before it,
+    // warn naming the damage, exit 3; the output is the finished .rrd, no .partial.
+    let bad = dir.path().join("bad.mcap");
+    common::with_bad_message(&mcap, &bad, "/frames", 150);
+    let o = replay(&[s(&bad)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("warning:") && err.contains("/frames") && err.contains("does not decode"),
+        "{err}"
+    );
+    let r = rows(&dir.path().join("bad.rrd"));
+    assert_eq!(
+        count(&r, "world/agents", "iteration"),
+        150,
+        "frames before the bad one"
+    );
+    assert!(!dir.path().join("bad.rrd.partial").exists());
 
     // An unwritable output.
     let o = replay(&[s(&mcap), "-o", "/nonexistent-dir/x.rrd"]);

@@ -1,10 +1,11 @@
 //! Ingest benchmarks: reading run files for analysis, in MB/s of file and rows/s, for a
 //! summaries read (the `/epochs` answer; frame chunks are skipped through the MCAP chunk
-//! indexes) and a frames read (activities counted from every `/frames` message).
+//! indexes) and a frames read (the summaries, then activities counted from every `/frames`
+//! message of the selected epoch, as `roles` does).
 //! Run with `cargo bench -p redrock-analyze --bench ingest`; results in BENCHMARKS.md.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use redrock_analyze::ingest::{EpochKey, read_run};
+use redrock_analyze::ingest::{EpochKey, count_frames, read_run};
 use redrock_schemas::synthetic::{SyntheticRun, write};
 
 fn ingest(c: &mut Criterion) {
@@ -32,18 +33,21 @@ fn ingest(c: &mut Criterion) {
     group.sample_size(20);
     group.throughput(Throughput::Bytes(size(&frames)));
     group.bench_function("frames_file_summaries_read", |b| {
-        b.iter(|| read_run(&frames, None).expect("reads"));
+        b.iter(|| read_run(&frames).expect("reads"));
     });
     group.bench_function("frames_file_frames_read", |b| {
         b.iter(|| {
-            let data = read_run(&frames, Some(test)).expect("reads");
-            assert_eq!(data.frame_counts.expect("frames").1, 2500);
+            // As `roles` does it: the summaries, then the selected epoch's frames.
+            let data = read_run(&frames).expect("reads");
+            let range = data.frames_log_time_nanos(test).expect("the test epoch");
+            let counts = count_frames(&frames, test, range).expect("reads");
+            assert_eq!(counts.frames, 2500);
         });
     });
     group.throughput(Throughput::Bytes(size(&summaries)));
     group.bench_function("summaries_file_300_epochs", |b| {
         b.iter(|| {
-            let data = read_run(&summaries, None).expect("reads");
+            let data = read_run(&summaries).expect("reads");
             assert_eq!(data.epochs.len(), 300);
         });
     });

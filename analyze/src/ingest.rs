@@ -2,10 +2,11 @@
 //! typed reader of `redrock-schemas`. A damaged file is read as far as it goes and says
 //! what was lost.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use redrock_schemas::{ReadError, Record, RunReader, TopicSet, proto};
+use redrock_schemas::{
+    LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunReader, TopicSet, proto,
+};
 
 use crate::roles::Iterations;
 
@@ -57,11 +58,10 @@ pub struct RunData {
     pub run: proto::RunInfo,
     /// Every epoch summary, in file order.
     pub epochs: Vec<proto::EpochSummary>,
+    /// The `log_time` of each summary (its epoch's last iteration), parallel to `epochs`.
+    pub epoch_log_time_nanos: Vec<u64>,
     /// Every generation record (NE runs), in file order.
     pub generations: Vec<proto::GenerationSummary>,
-    /// Per-agent activity counts computed from `/frames` for `frames_for`, if frames were
-    /// read, with the number of frames seen.
-    pub frame_counts: Option<(Vec<Iterations>, u32)>,
     /// Set if the file ended early: what the reader said.
     pub lost: Option<String>,
 }
@@ -71,6 +71,17 @@ impl RunData {
     #[must_use]
     pub fn epoch(&self, key: EpochKey) -> Option<&proto::EpochSummary> {
         self.epochs.iter().find(|e| key_of(e) == key)
+    }
+
+    /// The `log_time` range holding the frames of epoch `key`: a summary is logged at its
+    /// epoch's last iteration, and each iteration is one step of the simulated clock.
+    #[must_use]
+    pub fn frames_log_time_nanos(&self, key: EpochKey) -> Option<std::ops::Range<u64>> {
+        let i = self.epochs.iter().position(|e| key_of(e) == key)?;
+        let last = self.epoch_log_time_nanos[i];
+        let span =
+            u64::from(self.epochs[i].iterations.saturating_sub(1)) * LOG_TIME_NANOS_PER_ITERATION;
+        Some(last.saturating_sub(span)..last.saturating_add(1))
     }
 
     /// The test simulation's summary, if the file has one.
@@ -105,49 +116,32 @@ pub fn key_of(e: &proto::EpochSummary) -> EpochKey {
     }
 }
 
-/// Reads `/run` and `/epochs` of `path`; with `frames_for`, also counts that epoch's
-/// activities from `/frames` (decoding no other frames' payload beyond what the reader must).
-pub fn read_run(path: &Path, frames_for: Option<EpochKey>) -> Result<RunData, IngestError> {
+/// Reads `/run`, `/epochs` and `/generations` of `path`; a complete file's frame chunks are
+/// never decompressed.
+pub fn read_run(path: &Path) -> Result<RunData, IngestError> {
     let filter = TopicSet {
         run: true,
-        world: false,
-        frames: frames_for.is_some(),
         epochs: true,
-        events: false,
         generations: true,
-        genomes: false,
+        ..TopicSet::NONE
     };
     let mut run = None;
     let mut epochs = Vec::new();
+    let mut epoch_log_time_nanos = Vec::new();
     let mut generations = Vec::new();
-    let mut counts: BTreeMap<u32, Iterations> = BTreeMap::new();
-    let mut frames_seen = 0u32;
     let mut lost = None;
     for msg in RunReader::open(path, filter)? {
         match msg {
             Ok(m) => match m.record {
                 Record::Run(r) => run = Some(r),
-                Record::Epoch(e) => epochs.push(e),
-                Record::Generation(g) => generations.push(g),
-                Record::Frame(f) => {
-                    let key = EpochKey {
-                        generation: f.generation,
-                        epoch: f.epoch,
-                        test: f.test,
-                    };
-                    if Some(key) == frames_for {
-                        frames_seen += 1;
-                        for (a, &act) in f.activity.iter().enumerate() {
-                            let row = counts.entry(a as u32).or_insert([0; 6]);
-                            if let Some(slot) = usize::try_from(act).ok().filter(|&k| k < 6) {
-                                row[slot] += 1;
-                            }
-                        }
-                    }
+                Record::Epoch(e) => {
+                    epochs.push(e);
+                    epoch_log_time_nanos.push(m.log_time_nanos);
                 }
+                Record::Generation(g) => generations.push(g),
                 _ => {}
             },
-            Err(e @ ReadError::Truncated { .. }) => {
+            Err(e) if e.is_damage() => {
                 lost = Some(e.to_string());
                 break;
             }
@@ -157,17 +151,79 @@ pub fn read_run(path: &Path, frames_for: Option<EpochKey>) -> Result<RunData, In
     let run = run.ok_or_else(|| IngestError::NoRun {
         path: path.to_path_buf(),
     })?;
-    let frame_counts = frames_for
-        .filter(|_| frames_seen > 0)
-        .map(|_| (counts.into_values().collect(), frames_seen));
     Ok(RunData {
         path: path.to_path_buf(),
         run,
         epochs,
+        epoch_log_time_nanos,
         generations,
-        frame_counts,
         lost,
     })
+}
+
+/// Activity counts of one epoch computed from its `/frames`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameCounts {
+    /// Per agent (index = agent id), iterations per activity.
+    pub iterations: Vec<Iterations>,
+    /// Frames of the epoch seen.
+    pub frames: u32,
+    /// Set if the frames are damaged: what the reader said. A summaries read of a complete
+    /// file never opens the frame chunks, so this is where their damage shows.
+    pub lost: Option<String>,
+}
+
+/// Counts epoch `key`'s activities from its frames, reading only the chunks that overlap
+/// `log_time_nanos` (see [`RunData::frames_log_time_nanos`]).
+pub fn count_frames(
+    path: &Path,
+    key: EpochKey,
+    log_time_nanos: std::ops::Range<u64>,
+) -> Result<FrameCounts, IngestError> {
+    let filter = TopicSet {
+        frames: true,
+        ..TopicSet::NONE
+    };
+    let mut counts: Vec<Iterations> = Vec::new();
+    let mut frames = 0u32;
+    let mut lost = None;
+    for msg in RunReader::open_range(path, filter, Some(log_time_nanos))? {
+        match msg {
+            Ok(LogMessage {
+                record: Record::Frame(f),
+                ..
+            }) if key_of_frame(&f) == key => {
+                frames += 1;
+                if counts.len() < f.activity.len() {
+                    counts.resize(f.activity.len(), [0; 6]);
+                }
+                for (row, &act) in counts.iter_mut().zip(&f.activity) {
+                    if let Some(slot) = usize::try_from(act).ok().filter(|&k| k < 6) {
+                        row[slot] += 1;
+                    }
+                }
+            }
+            Ok(_) => {}
+            Err(e) if e.is_damage() => {
+                lost = Some(e.to_string());
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Ok(FrameCounts {
+        iterations: counts,
+        frames,
+        lost,
+    })
+}
+
+fn key_of_frame(f: &proto::Frame) -> EpochKey {
+    EpochKey {
+        generation: f.generation,
+        epoch: f.epoch,
+        test: f.test,
+    }
 }
 
 /// The MCAP files named by `inputs` (files as given; directories: their `*.mcap` and
@@ -191,4 +247,43 @@ pub fn collect_inputs(inputs: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use redrock_schemas::synthetic::{SyntheticRun, write};
+
+    use super::*;
+
+    #[test]
+    fn each_epochs_frames_are_found_in_its_log_time_range() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = write(
+            &dir.path().join("run.mcap"),
+            &SyntheticRun {
+                agents: 7,
+                iterations: 40,
+                epochs: 12,
+                frames: true,
+                seed: 3,
+            },
+        )
+        .unwrap();
+        let data = read_run(&path).unwrap();
+        assert_eq!(data.epochs.len(), 12);
+        for e in &data.epochs {
+            let key = key_of(e);
+            let range = data.frames_log_time_nanos(key).unwrap();
+            let counts = count_frames(&path, key, range).unwrap();
+            // Every frame of the epoch and none of its neighbours (an off-by-one in the range
+            // would lose the first frame or count a neighbour's).
+            assert_eq!(counts.frames, e.iterations, "{key}");
+            assert_eq!(counts.iterations, iterations_all(e), "{key}");
+            assert_eq!(counts.lost, None);
+        }
+    }
+
+    fn iterations_all(e: &proto::EpochSummary) -> Vec<Iterations> {
+        redrock_schemas::roles::all_iterations_of(e)
+    }
 }

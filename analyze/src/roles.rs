@@ -2,30 +2,19 @@
 //! of the paper), computed from `/epochs` summaries.
 
 use redrock_schemas::proto;
+use redrock_schemas::roles::activity;
+pub use redrock_schemas::roles::{ActivityIterations as Iterations, Role};
 use serde::Serialize;
 
-/// An agent's role.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Role {
-    /// More than 50% of its lifetime detecting.
-    Detector,
-    /// More than 50% evaluating.
-    Evaluator,
-    /// More than 50% communicating.
-    Communicator,
-    /// Active, but no activity above 50% (moving does not make a role).
-    Unspecialized,
-    /// Never active: no role.
-    None,
+fn serialize_caste<S: serde::Serializer>(caste: &Option<Role>, s: S) -> Result<S::Ok, S::Error> {
+    match caste {
+        Some(role) => s.serialize_str(role.name()),
+        None => s.serialize_none(),
+    }
 }
 
-impl Role {
-    /// Whether the role is a specialization.
-    #[must_use]
-    pub fn specialized(self) -> bool {
-        matches!(self, Self::Detector | Self::Evaluator | Self::Communicator)
-    }
+fn serialize_role<S: serde::Serializer>(role: &Role, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(role.name())
 }
 
 /// One agent's time fractions. Detect, evaluate, move (recharge flights included) and
@@ -46,6 +35,7 @@ pub struct AgentRoles {
     /// Inactive share of all iterations.
     pub idle: f64,
     /// Role by the > 50% rule.
+    #[serde(serialize_with = "serialize_role")]
     pub role: Role,
     /// Whether the role is a specialization.
     pub specialized: bool,
@@ -65,66 +55,44 @@ pub struct Composition {
     /// Agents never active (not in the shares).
     pub inactive: u32,
     /// The role more than 50% of the active agents hold, if any.
+    #[serde(serialize_with = "serialize_caste")]
     pub caste: Option<Role>,
 }
-
-/// Iterations per activity of one agent: detect, evaluate, move, communicate, recharge, idle.
-pub type Iterations = [u32; 6];
 
 /// Per-agent iteration counts of an epoch summary.
 #[must_use]
 pub fn iterations_of(e: &proto::EpochSummary) -> Vec<Iterations> {
-    let n = e.iterations_detect.len();
-    let get = |v: &[u32], a: usize| v.get(a).copied().unwrap_or(0);
-    (0..n)
-        .map(|a| {
-            [
-                get(&e.iterations_detect, a),
-                get(&e.iterations_evaluate, a),
-                get(&e.iterations_move, a),
-                get(&e.iterations_communicate, a),
-                get(&e.iterations_recharge, a),
-                get(&e.iterations_idle, a),
-            ]
-        })
-        .collect()
+    redrock_schemas::roles::all_iterations_of(e)
 }
 
 /// Fractions and role of one agent.
 #[must_use]
 pub fn agent_roles(agent: u32, it: &Iterations) -> AgentRoles {
-    let lifetime: u32 = it[..5].iter().sum();
-    let total = lifetime + it[5];
-    let share = |x: u32| {
-        if lifetime == 0 {
+    // u64: a sum of six u32 counts cannot overflow it (and is exact in f64 below 2^53).
+    #[allow(clippy::cast_precision_loss)]
+    let lifetime = redrock_schemas::roles::lifetime(it) as f64;
+    let total = lifetime + f64::from(it[activity::IDLE]);
+    #[allow(clippy::cast_precision_loss)]
+    let share = |x: u64| {
+        if lifetime == 0.0 {
             0.0
         } else {
-            f64::from(x) / f64::from(lifetime)
+            x as f64 / lifetime
         }
     };
-    // Strictly more than half: exactly 50% is not a majority.
-    let majority = |x: u32| 2 * x > lifetime;
-    let role = if lifetime == 0 {
-        Role::None
-    } else if majority(it[0]) {
-        Role::Detector
-    } else if majority(it[1]) {
-        Role::Evaluator
-    } else if majority(it[3]) {
-        Role::Communicator
-    } else {
-        Role::Unspecialized
-    };
+    let count = |i: usize| u64::from(it[i]);
+    // The one copy of the > 50% rule (exactly 50% is not a majority).
+    let role = Role::of(it);
     AgentRoles {
         agent,
-        detect: share(it[0]),
-        evaluate: share(it[1]),
-        r#move: share(it[2] + it[4]),
-        communicate: share(it[3]),
-        idle: if total == 0 {
+        detect: share(count(activity::DETECT)),
+        evaluate: share(count(activity::EVALUATE)),
+        r#move: share(count(activity::MOVE) + count(activity::RECHARGE)),
+        communicate: share(count(activity::COMMUNICATE)),
+        idle: if total == 0.0 {
             0.0
         } else {
-            f64::from(it[5]) / f64::from(total)
+            f64::from(it[activity::IDLE]) / total
         },
         role,
         specialized: role.specialized(),
@@ -135,7 +103,7 @@ pub fn agent_roles(agent: u32, it: &Iterations) -> AgentRoles {
 #[must_use]
 pub fn composition(agents: &[AgentRoles]) -> Composition {
     let count = |r: Role| agents.iter().filter(|a| a.role == r).count() as u32;
-    let inactive = count(Role::None);
+    let inactive = count(Role::Inactive);
     let active = agents.len() as u32 - inactive;
     let share = |r: Role| {
         if active == 0 {
@@ -144,7 +112,7 @@ pub fn composition(agents: &[AgentRoles]) -> Composition {
             f64::from(count(r)) / f64::from(active)
         }
     };
-    let caste = [Role::Detector, Role::Evaluator, Role::Communicator]
+    let caste = Role::SPECIALIZED
         .into_iter()
         .find(|&r| 2 * count(r) > active);
     Composition {
@@ -178,7 +146,7 @@ mod tests {
         let a = agent_roles(0, &[10, 10, 20, 10, 50, 0]);
         assert!((a.r#move - 0.7).abs() < 1e-12);
         assert_eq!(a.role, Role::Unspecialized);
-        assert_eq!(agent_roles(1, &[0, 0, 0, 0, 0, 100]).role, Role::None);
+        assert_eq!(agent_roles(1, &[0, 0, 0, 0, 0, 100]).role, Role::Inactive);
         assert_eq!(
             agent_roles(2, &[0, 0, 0, 61, 0, 39]).role,
             Role::Communicator

@@ -154,7 +154,7 @@ impl Catalog {
                     Record::Generation(g) => generations.push(g),
                     _ => {}
                 },
-                Err(e @ ReadError::Truncated { .. }) => {
+                Err(e) if e.is_damage() => {
                     lost = Some(e.to_string());
                     break;
                 }

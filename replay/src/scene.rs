@@ -5,6 +5,7 @@
 use std::collections::HashMap;
 
 use redrock_schemas::proto;
+use redrock_schemas::roles::{ActivityIterations, Role};
 use rerun::{
     AnnotationContext, Boxes3D, LineStrips3D, Points3D, RecordingStream, Rgba32, Scalars,
     SeriesLines, TextDocument, TextLog, TimeColumn, ViewCoordinates,
@@ -88,20 +89,15 @@ pub const ROLES: [(&str, [u8; 3]); 4] = [
     ("unspecialized", [160, 160, 160]),
 ];
 
-/// Role index (as in [`ROLES`]) of activity counts so far by the > 50% rule; `None` while
-/// the agent has not been active.
-fn role_index(c: &[u32; 6]) -> Option<usize> {
-    let lifetime: u32 = c[..5].iter().sum();
-    if lifetime == 0 {
-        None
-    } else if 2 * c[0] > lifetime {
-        Some(0)
-    } else if 2 * c[1] > lifetime {
-        Some(1)
-    } else if 2 * c[3] > lifetime {
-        Some(2)
-    } else {
-        Some(3)
+/// Role index (as in [`ROLES`]) of activity counts so far by the > 50% rule of
+/// `redrock_schemas::roles`; `None` while the agent has not been active.
+fn role_index(c: &ActivityIterations) -> Option<usize> {
+    match Role::of(c) {
+        Role::Detector => Some(0),
+        Role::Evaluator => Some(1),
+        Role::Communicator => Some(2),
+        Role::Unspecialized => Some(3),
+        Role::Inactive => None,
     }
 }
 
@@ -130,26 +126,11 @@ struct RockTile {
     dirty: bool,
 }
 
-/// An agent's role in the replayed epoch by the > 50% rule of `docs/model.md` (the rule of
-/// `redrock-analyze roles`; an end-to-end test checks the two agree).
+/// An agent's role in the replayed epoch by the > 50% rule of `docs/model.md`, from its
+/// summary (the counts `redrock-analyze roles` reads).
 #[must_use]
 pub fn role_of(summary: &proto::EpochSummary, agent: usize) -> &'static str {
-    let get = |v: &[u32]| v.get(agent).copied().unwrap_or(0);
-    let counts = [
-        get(&summary.iterations_detect),
-        get(&summary.iterations_evaluate),
-        get(&summary.iterations_move),
-        get(&summary.iterations_communicate),
-        get(&summary.iterations_recharge),
-        get(&summary.iterations_idle),
-    ];
-    match role_index(&counts) {
-        None => "inactive",
-        Some(0) => "detector",
-        Some(1) => "evaluator",
-        Some(2) => "communicator",
-        Some(_) => "unspecialized",
-    }
+    Role::of(&redrock_schemas::roles::iterations_of(summary, agent)).name()
 }
 
 /// Options of what to draw.
@@ -186,7 +167,7 @@ pub struct Scene<'a> {
     /// Latest positions of every agent (from the latest frame read, logged or not).
     positions: Vec<[f32; 3]>,
     /// Activity counts of every agent over the frames read so far (for the role series).
-    activity_counts: Vec<[u32; 6]>,
+    activity_counts: Vec<ActivityIterations>,
     /// Events not yet logged, with their iteration.
     pending_events: Vec<proto::Event>,
     /// Whether links are currently drawn (so they are cleared once).

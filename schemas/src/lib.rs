@@ -25,6 +25,7 @@
 
 mod fast;
 mod reader;
+pub mod roles;
 pub mod synthetic;
 mod writer;
 

@@ -77,6 +77,16 @@ pub enum ReadError {
     },
 }
 
+impl ReadError {
+    /// True when the file is damaged at this point (cut short, or a message that does not
+    /// decode): everything before was read and the rest is lost. Readers of damaged files
+    /// keep what they have, warn, and exit 3; other errors mean nothing could be read.
+    #[must_use]
+    pub fn is_damage(&self) -> bool {
+        matches!(self, Self::Truncated { .. } | Self::Decode { .. })
+    }
+}
+
 /// Which topics to decode. Messages of other topics are skipped without decoding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[allow(clippy::struct_excessive_bools)]
@@ -98,6 +108,16 @@ pub struct TopicSet {
 }
 
 impl TopicSet {
+    /// No topic: a start for `TopicSet { frames: true, ..TopicSet::NONE }`.
+    pub const NONE: Self = Self {
+        run: false,
+        world: false,
+        frames: false,
+        epochs: false,
+        events: false,
+        generations: false,
+        genomes: false,
+    };
     /// Every topic.
     pub const ALL: Self = Self {
         run: true,
@@ -111,12 +131,7 @@ impl TopicSet {
     /// Only `/run`.
     pub const RUN: Self = Self {
         run: true,
-        world: false,
-        frames: false,
-        epochs: false,
-        events: false,
-        generations: false,
-        genomes: false,
+        ..Self::NONE
     };
     /// Everything but `/frames` and `/genomes`: what summary-level questions need.
     pub const SUMMARIES: Self = Self {
@@ -684,6 +699,7 @@ mod tests {
         assert_eq!(loaded_all, total);
         assert!(total > 10, "{total} chunks");
         let mut summaries = RunReader::open(&path, TopicSet::SUMMARIES).unwrap();
+        assert!(summaries.is_indexed());
         let records: Vec<_> = summaries.by_ref().map(Result::unwrap).collect();
         assert_eq!(records.len(), 2);
         let (loaded, _) = summaries.chunks_loaded();

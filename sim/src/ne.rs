@@ -6,6 +6,7 @@ use std::path::Path;
 
 use rand::RngExt;
 use rand::seq::SliceRandom;
+use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
 use crate::config::{Config, fov_index};
@@ -13,7 +14,7 @@ use crate::evolution::{Operators, breed, crossover, elite, flatten, random_neuro
 use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
 use crate::record::{EpochId, EpochRecorder, RecordLevel, RunOutcome, summary_proto};
 use crate::rng::{rng_for, stream};
-use crate::sim::{Activity, AgentStats, Simulation};
+use crate::sim::{AgentStats, Simulation};
 
 /// Which neuro-evolution method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -123,25 +124,18 @@ pub struct ResumePoint {
 pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
 
 fn role_counts(stats: &[AgentStats]) -> [u32; 5] {
-    // detectors, evaluators, communicators, unspecialized, inactive
+    // detectors, evaluators, communicators, unspecialized, inactive: the rule of
+    // `redrock_schemas::roles`, the one the analyzer and the replay apply to the same counts.
     let mut c = [0u32; 5];
     for s in stats {
-        let it = &s.iterations;
-        let lifetime: u32 = it[..5].iter().sum();
-        if lifetime == 0 {
-            c[4] += 1;
-            continue;
-        }
-        let share = |a: Activity| 2 * it[a as usize] > lifetime;
-        if share(Activity::Detect) {
-            c[0] += 1;
-        } else if share(Activity::Evaluate) {
-            c[1] += 1;
-        } else if share(Activity::Communicate) {
-            c[2] += 1;
-        } else {
-            c[3] += 1;
-        }
+        let slot = match Role::of(&s.iterations) {
+            Role::Detector => 0,
+            Role::Evaluator => 1,
+            Role::Communicator => 2,
+            Role::Unspecialized => 3,
+            Role::Inactive => 4,
+        };
+        c[slot] += 1;
     }
     c
 }

@@ -852,6 +852,18 @@ fn step_vector(d: [f64; 3], scale: f64, max_len: f64) -> [i32; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn activities_index_the_schema_counts() {
+        use redrock_schemas::roles::activity;
+        // AgentStats::iterations is read by `redrock_schemas::roles` in this order.
+        assert_eq!(Activity::Detect as usize, activity::DETECT);
+        assert_eq!(Activity::Evaluate as usize, activity::EVALUATE);
+        assert_eq!(Activity::Move as usize, activity::MOVE);
+        assert_eq!(Activity::Communicate as usize, activity::COMMUNICATE);
+        assert_eq!(Activity::Recharge as usize, activity::RECHARGE);
+        assert_eq!(Activity::Idle as usize, activity::IDLE);
+    }
     use crate::heuristic::Heuristic;
 
     fn heuristic_sim(cfg: &Config, group: &str, seed: u64) -> (Simulation, Heuristic) {

@@ -57,3 +57,47 @@ pub fn files(dir: &Path) -> Vec<PathBuf> {
     v.sort();
     v
 }
+
+/// Copies the MCAP file `src` to `dst` message by message with `mcap::Writer` (zstd chunks,
+/// the same channels and schemas), replacing the payload of the `index`-th message on
+/// `topic` with bytes that are no protobuf message: a file that is well-formed MCAP but
+/// damaged in the middle, as a bad disk or a buggy writer would leave it.
+pub fn with_bad_message(src: &Path, dst: &Path, topic: &str, index: usize) {
+    // Field 1 with wire type 7: no protobuf decoder accepts it.
+    rewrite(src, dst, topic, index, Some(&[0x0f, 0xff, 0xff, 0xff]));
+}
+
+/// As [`with_bad_message`], but leaves the message out: a well-formed file missing a record.
+pub fn without_message(src: &Path, dst: &Path, topic: &str, index: usize) {
+    rewrite(src, dst, topic, index, None);
+}
+
+fn rewrite(src: &Path, dst: &Path, topic: &str, index: usize, payload: Option<&[u8]>) {
+    let bytes = std::fs::read(src).expect("source file");
+    let out = std::io::BufWriter::new(std::fs::File::create(dst).expect("destination"));
+    let mut writer = mcap::WriteOptions::new()
+        .profile("redrock")
+        .compression(Some(mcap::Compression::Zstd))
+        .create(out)
+        .expect("writer");
+    let mut seen = 0;
+    for msg in mcap::MessageStream::new(&bytes).expect("an MCAP source") {
+        let mut msg = msg.expect("the source decodes");
+        if msg.channel.topic == topic {
+            seen += 1;
+            if seen - 1 == index {
+                match payload {
+                    Some(p) => msg.data = std::borrow::Cow::Owned(p.to_vec()),
+                    None => continue,
+                }
+            }
+        }
+        writer.write(&msg).expect("writes");
+    }
+    assert!(
+        seen > index,
+        "{} has only {seen} {topic} messages",
+        src.display()
+    );
+    writer.finish().expect("finishes");
+}

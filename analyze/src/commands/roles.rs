@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use polars::prelude::{Column, DataFrame};
 
 use crate::cli::{EXIT_PARTIAL, Format, UsageError};
-use crate::ingest::{EpochKey, key_of, read_run};
+use crate::ingest::{EpochKey, count_frames, key_of, read_run};
 use crate::roles::{AgentRoles, agent_roles, composition, iterations_of};
 
 /// Arguments of `roles`.
@@ -58,19 +58,14 @@ fn table(agents: &[AgentRoles]) -> DataFrame {
 }
 
 fn role_name(r: crate::roles::Role) -> &'static str {
-    match r {
-        crate::roles::Role::Detector => "detector",
-        crate::roles::Role::Evaluator => "evaluator",
-        crate::roles::Role::Communicator => "communicator",
-        crate::roles::Role::Unspecialized => "unspecialized",
-        crate::roles::Role::None => "none",
-    }
+    r.name()
 }
 
 /// Prints the roles of the selected epoch.
 pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
-    // First pass: which epoch; second: its frames, for the integrity check.
-    let data = read_run(&args.file, None)?;
+    // First pass: the summaries, to pick the epoch; second: only that epoch's frame
+    // chunks, for the integrity check.
+    let data = read_run(&args.file)?;
     let key = match args.epoch {
         Some(epoch) => EpochKey {
             generation: args.generation.unwrap_or(0),
@@ -137,10 +132,33 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
     // Frames, when present for this epoch at stride 1, must agree with the summary.
     let level = data.run.record_level();
     if level == redrock_schemas::proto::RecordLevel::Frames {
-        let with_frames = read_run(&args.file, Some(key))?;
-        if let Some((counts, seen)) = &with_frames.frame_counts
-            && *seen == summary.iterations
+        // The epoch was found above, so the range exists; the whole clock is a safe fallback.
+        let range = data.frames_log_time_nanos(key).unwrap_or(0..u64::MAX);
+        let frames = count_frames(&args.file, key, range)?;
+        if let Some(lost) = &frames.lost {
+            eprintln!(
+                "warning: {lost}; the frames of {key} were not cross-checked against its summary"
+            );
+            code = ExitCode::from(EXIT_PARTIAL);
+        }
+        // Only a complete stride-1 record of the epoch can be compared with its summary.
+        // Epochs without frames (evolution runs record a few generations) have nothing to
+        // compare; a stride-1 record with frames missing is itself an integrity error.
+        let stride_one = data.run.frame_stride <= 1;
+        if stride_one
+            && frames.lost.is_none()
+            && frames.frames > 0
+            && frames.frames != summary.iterations
         {
+            eprintln!(
+                "error: log integrity: {}: {key} has {} frames at --frame-stride 1, its summary {} iterations",
+                args.file.display(),
+                frames.frames,
+                summary.iterations
+            );
+            code = ExitCode::from(EXIT_PARTIAL);
+        } else if frames.frames == summary.iterations {
+            let counts = &frames.iterations;
             let mismatched: Vec<usize> = (0..iterations.len())
                 .filter(|&a| counts.get(a) != Some(&iterations[a]))
                 .collect();

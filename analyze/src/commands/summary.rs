@@ -133,7 +133,7 @@ fn config_id(text: &str) -> String {
 type RowResult = Result<(Row, Option<String>), String>;
 
 fn row(path: &std::path::Path) -> RowResult {
-    let data = read_run(path, None).map_err(|e| e.to_string())?;
+    let data = read_run(path).map_err(|e| e.to_string())?;
     let test = data.test();
     let comp = test.map(|e| {
         let agents: Vec<_> = iterations_of(e)

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use redrock_schemas::{ReadError, Record, RunReader, TopicSet, proto};
+use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
 use crate::catalog::{Catalog, EpochEntry, Selection};
 use crate::cli::{IterRange, RERUN_VERSION, ReplayArgs, UsageError, default_output};
@@ -242,7 +242,7 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
                 }
                 _ => {}
             },
-            Err(e @ ReadError::Truncated { .. }) => {
+            Err(e) if e.is_damage() => {
                 lost = Some(e.to_string());
                 break;
             }
