@@ -6,6 +6,8 @@ use redrock_schemas::roles::activity;
 pub use redrock_schemas::roles::{ActivityIterations as Iterations, Role};
 use serde::Serialize;
 
+// serde's `serialize_with` fixes the signature: the field by reference.
+#[allow(clippy::ref_option, clippy::trivially_copy_pass_by_ref)]
 fn serialize_caste<S: serde::Serializer>(caste: &Option<Role>, s: S) -> Result<S::Ok, S::Error> {
     match caste {
         Some(role) => s.serialize_str(role.name()),
@@ -13,6 +15,7 @@ fn serialize_caste<S: serde::Serializer>(caste: &Option<Role>, s: S) -> Result<S
     }
 }
 
+#[allow(clippy::trivially_copy_pass_by_ref)]
 fn serialize_role<S: serde::Serializer>(role: &Role, s: S) -> Result<S::Ok, S::Error> {
     s.serialize_str(role.name())
 }
