@@ -194,14 +194,7 @@ pub fn count_frames(
                 ..
             }) if key_of_frame(&f) == key => {
                 frames += 1;
-                if counts.len() < f.activity.len() {
-                    counts.resize(f.activity.len(), [0; 6]);
-                }
-                for (row, &act) in counts.iter_mut().zip(&f.activity) {
-                    if let Some(slot) = usize::try_from(act).ok().filter(|&k| k < 6) {
-                        row[slot] += 1;
-                    }
-                }
+                redrock_schemas::roles::count_frame(&mut counts, &f);
             }
             Ok(_) => {}
             Err(e) if e.is_damage() => {
@@ -278,12 +271,8 @@ mod tests {
             // Every frame of the epoch and none of its neighbours (an off-by-one in the range
             // would lose the first frame or count a neighbour's).
             assert_eq!(counts.frames, e.iterations, "{key}");
-            assert_eq!(counts.iterations, iterations_all(e), "{key}");
+            assert_eq!(counts.iterations, crate::roles::iterations_of(e), "{key}");
             assert_eq!(counts.lost, None);
         }
-    }
-
-    fn iterations_all(e: &proto::EpochSummary) -> Vec<Iterations> {
-        redrock_schemas::roles::all_iterations_of(e)
     }
 }

@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use redrock_schemas::proto;
-use redrock_schemas::roles::{ActivityIterations, Role};
+use redrock_schemas::roles::{ActivityIterations, Role, activity};
 use rerun::{
     AnnotationContext, Boxes3D, LineStrips3D, Points3D, RecordingStream, Rgba32, Scalars,
     SeriesLines, TextDocument, TextLog, TimeColumn, ViewCoordinates,
@@ -503,14 +503,11 @@ impl<'a> Scene<'a> {
         if self.positions.len() < n {
             self.positions.resize(n, self.lander);
         }
-        if self.activity_counts.len() < n {
-            self.activity_counts.resize(n, [0; 6]);
-        }
         for a in 0..n {
             self.positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
-            let act = f.activity.get(a).copied().unwrap_or(5).clamp(0, 5) as usize;
-            self.activity_counts[a][act] += 1;
         }
+        // The analyzer's count of the same frames (an unknown code is no activity).
+        redrock_schemas::roles::count_frame(&mut self.activity_counts, f);
         let in_range = f.iteration >= self.first_iteration;
         let on_stride = (f.iteration - self.first_iteration.min(f.iteration))
             .is_multiple_of(self.options.stride.max(1));
@@ -543,9 +540,15 @@ impl<'a> Scene<'a> {
         b.positions.extend_from_slice(&self.positions[..n]);
         let mut counts = [0u32; 6];
         for a in 0..n {
-            let act = f.activity.get(a).copied().unwrap_or(5).clamp(0, 5) as u16;
-            counts[usize::from(act)] += 1;
-            b.class_ids.push(act);
+            // A missing or unknown code is drawn as idle (a negative one used to read as
+            // detect).
+            let act = f
+                .activity
+                .get(a)
+                .and_then(|&code| activity::slot(code))
+                .unwrap_or(activity::IDLE);
+            counts[act] += 1;
+            b.class_ids.push(act as u16);
         }
         if self.options.fov_footprint {
             for a in 0..n {

@@ -23,6 +23,12 @@ pub mod activity {
     pub const RECHARGE: usize = 4;
     /// Inactive (energy depleted or not yet deployed); not part of the lifetime.
     pub const IDLE: usize = 5;
+
+    /// The index of a `/frames` activity code; `None` for a code outside the enum.
+    #[must_use]
+    pub fn slot(code: i32) -> Option<usize> {
+        usize::try_from(code).ok().filter(|&k| k <= IDLE)
+    }
 }
 
 /// An agent's role by the > 50% rule.
@@ -118,6 +124,19 @@ pub fn iterations_of(summary: &proto::EpochSummary, agent: usize) -> ActivityIte
     ]
 }
 
+/// Adds one frame's activities to per-agent counts, growing `counts` to the frame's agents.
+/// A code outside the `Activity` enum is not counted (it is no activity of the model).
+pub fn count_frame(counts: &mut Vec<ActivityIterations>, frame: &proto::Frame) {
+    if counts.len() < frame.activity.len() {
+        counts.resize(frame.activity.len(), [0; 6]);
+    }
+    for (row, &code) in counts.iter_mut().zip(&frame.activity) {
+        if let Some(slot) = activity::slot(code) {
+            row[slot] += 1;
+        }
+    }
+}
+
 /// Every agent's activity counts in an epoch summary.
 #[must_use]
 pub fn all_iterations_of(summary: &proto::EpochSummary) -> Vec<ActivityIterations> {
@@ -147,6 +166,22 @@ mod tests {
             Role::of(&[u32::MAX, u32::MAX, 0, 0, 0, 0]),
             Role::Unspecialized
         );
+    }
+
+    #[test]
+    fn frames_count_known_codes_only() {
+        let mut counts = vec![[0; 6]];
+        let f = proto::Frame {
+            activity: vec![3, 5, -1, 6],
+            ..Default::default()
+        };
+        count_frame(&mut counts, &f);
+        count_frame(&mut counts, &f);
+        assert_eq!(counts.len(), 4);
+        assert_eq!(counts[0], [0, 0, 0, 2, 0, 0]);
+        assert_eq!(counts[1], [0, 0, 0, 0, 0, 2]);
+        assert_eq!(counts[2], [0; 6], "a negative code is no activity");
+        assert_eq!(counts[3], [0; 6], "nor is one past idle");
     }
 
     #[test]

@@ -7,7 +7,7 @@ use polars::prelude::{Column, DataFrame};
 
 use crate::cli::{EXIT_PARTIAL, Format, UsageError};
 use crate::ingest::{EpochKey, count_frames, key_of, read_run};
-use crate::roles::{AgentRoles, agent_roles, composition, iterations_of};
+use crate::roles::{AgentRoles, Role, agent_roles, composition, iterations_of};
 
 /// Arguments of `roles`.
 #[derive(Debug, clap::Args)]
@@ -46,7 +46,7 @@ fn table(agents: &[AgentRoles]) -> DataFrame {
             col_f("idle", |a| a.idle),
             Column::new(
                 "role".into(),
-                agents.iter().map(|a| role_name(a.role)).collect::<Vec<_>>(),
+                agents.iter().map(|a| a.role.name()).collect::<Vec<_>>(),
             ),
             Column::new(
                 "specialized".into(),
@@ -55,10 +55,6 @@ fn table(agents: &[AgentRoles]) -> DataFrame {
         ],
     )
     .expect("columns of equal length")
-}
-
-fn role_name(r: crate::roles::Role) -> &'static str {
-    r.name()
 }
 
 /// Prints the roles of the selected epoch.
@@ -192,7 +188,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                     "communicators": group.communicators,
                     "unspecialized": group.unspecialized,
                     "inactive": group.inactive,
-                    "caste": group.caste.map(role_name),
+                    "caste": group.caste.map(Role::name),
                 },
             });
             println!("{}", serde_json::to_string_pretty(&out)?);
@@ -213,7 +209,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                     a.r#move,
                     a.communicate,
                     a.idle,
-                    role_name(a.role)
+                    a.role.name()
                 );
             }
             println!(
@@ -223,7 +219,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                 group.communicators,
                 group.unspecialized,
                 group.inactive,
-                group.caste.map_or("none", role_name)
+                group.caste.map_or("none", Role::name)
             );
         }
     }
