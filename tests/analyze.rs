@@ -35,8 +35,11 @@ fn record(dir: &std::path::Path, group: &str, extra: &[&str]) -> std::path::Path
 #[test]
 fn hand_made_castes_are_recognised() {
     let dir = tmp();
+    // Under the split reading a hand-made type's activity shares are its Table 3
+    // probabilities, so the castes are known in advance. (Under the default reading a
+    // detection commits its detector to an evaluation flight, which moves the shares.)
     for (group, caste) in [("U", "detector"), ("F", "evaluator"), ("A", "communicator")] {
-        let file = record(dir.path(), group, &[]);
+        let file = record(dir.path(), group, &["--set", "model.discovery=activities"]);
         let o = analyze(&["roles", s(&file), "--format", "json"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

@@ -86,11 +86,11 @@ pub fn differences_from(
         .collect())
 }
 
-/// The credit mode a configuration names (`credit.mode`), if any.
+/// The string setting `section.key` of a configuration (`None`: not recorded, or not TOML).
 #[must_use]
-pub fn credit_mode(config_toml: &str) -> Option<String> {
+pub fn setting(config_toml: &str, section: &str, key: &str) -> Option<String> {
     let value: toml::Value = toml::from_str(config_toml).ok()?;
-    Some(value.get("credit")?.get("mode")?.as_str()?.to_owned())
+    Some(value.get(section)?.get(key)?.as_str()?.to_owned())
 }
 
 #[cfg(test)]
@@ -100,7 +100,15 @@ mod tests {
     #[test]
     fn defaults_do_not_differ_from_themselves() {
         assert!(differences(PAPER_DEFAULTS_TOML).unwrap().is_empty());
-        assert_eq!(credit_mode(PAPER_DEFAULTS_TOML).as_deref(), Some("chain"));
+        assert_eq!(
+            setting(PAPER_DEFAULTS_TOML, "credit", "mode").as_deref(),
+            Some("chain")
+        );
+        assert_eq!(
+            setting(PAPER_DEFAULTS_TOML, "model", "discovery").as_deref(),
+            Some("algorithm")
+        );
+        assert_eq!(setting("[model]\n", "model", "discovery"), None);
     }
 
     #[test]

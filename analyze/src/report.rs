@@ -259,11 +259,19 @@ fn config_section(rows: &[Row]) -> String {
         return md;
     };
     let text = &first.config_toml;
-    let mode = crate::config_diff::credit_mode(text).unwrap_or_else(|| "not recorded".into());
+    let setting = |section, key| crate::config_diff::setting(text, section, key);
+    let mode = setting("credit", "mode").unwrap_or_else(|| "not recorded".into());
+    // Logs written before the reading was a setting ran the split reading.
+    let discovery = setting("model", "discovery")
+        .unwrap_or_else(|| "activities (not recorded: a build before the setting)".into());
     let _ = writeln!(
         md,
         "Experiment `{}`. Credit mode: `{mode}` (how a delivered rock's value is credited \
-         to the agents that found, evaluated and carried it; see docs/model.md).\n",
+         to the agents that found, evaluated and carried it). Discovery reading \
+         (`model.discovery`): `{discovery}` (`algorithm`: the section 8.2 loop as written, \
+         evaluation data sent at the top of every iteration and a detection committing its \
+         detector to evaluate the closest rock it saw; `activities`: detection, evaluation \
+         and communication as independent one-iteration activities). See docs/model.md.\n",
         first.experiment
     );
     match crate::config_diff::differences(text) {

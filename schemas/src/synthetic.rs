@@ -200,6 +200,8 @@ pub fn write(path: &Path, spec: &SyntheticRun) -> Result<PathBuf, WriteError> {
                 fov_final_voxels: vec![9; n],
                 lander_energy_given_units: 0.0,
                 evaluations_lost: 0,
+                auto_communications: vec![0; n],
+                iterations_evaluate_committed: vec![0; n],
             },
         )?;
         if evolution && (epoch == 9 || test) {

@@ -72,10 +72,44 @@ pub enum CreditMode {
     Group,
 }
 
+/// How the red rock discovery algorithm of section 8.2 is read (see `docs/model.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Discovery {
+    /// The loop as written: evaluation data not yet communicated goes out at the top of every
+    /// active iteration, and a detect that sees a valued-looking rock commits the detector to
+    /// fly to the closest one and evaluate it.
+    #[default]
+    Algorithm,
+    /// Detection, evaluation and communication are independent one-iteration activities.
+    Activities,
+}
+
+/// Which genotypes a generation's deployed team is decoded from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DeployFrom {
+    /// The fittest share of the generation just evaluated (the only genotypes with a fitness).
+    #[default]
+    Elite,
+    /// The newly recombined genotypes (the next generation, not yet evaluated).
+    Offspring,
+}
+
+/// Readings of the paper's task that change the model itself.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelConfig {
+    /// `algorithm` (default) or `activities`.
+    pub discovery: Discovery,
+}
+
 /// The whole configuration.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
+    /// Readings of the task model.
+    pub model: ModelConfig,
     /// World and rocks.
     pub world: WorldConfig,
     /// Explorers and lander.
@@ -124,6 +158,8 @@ pub struct EvolutionConfig {
     pub checkpoint_every: u32,
     /// CONE: keep the elite neurons of each slot in the next generation.
     pub cone_elitism: bool,
+    /// `elite` (default) or `offspring`: where the deployed team's genotypes come from.
+    pub deploy_from: DeployFrom,
 }
 
 impl Default for EvolutionConfig {
@@ -143,6 +179,7 @@ impl Default for EvolutionConfig {
             initial_fov_voxels: 9,
             checkpoint_every: 25,
             cone_elitism: false,
+            deploy_from: DeployFrom::Elite,
         }
     }
 }

@@ -6,7 +6,8 @@ use rand::RngExt;
 use rand_distr::{Cauchy, Distribution};
 
 use crate::config::EvolutionConfig;
-use crate::neural::{GENES, INPUTS, Neuron, OUTPUTS};
+use crate::config::FOV_SIZES;
+use crate::neural::{GENES, INPUTS, NON_VISUAL, Neuron, OUTPUTS};
 use crate::rng::SimRng;
 
 /// Mutation and crossover with the configured parameters.
@@ -54,11 +55,15 @@ pub fn random_neuron(rng: &mut SimRng, limit: f64) -> Neuron {
     std::array::from_fn(|_| rng.random_range(-limit..=limit) as f32)
 }
 
-/// Cut points of a crossover: inside the input part (1..INPUTS) and inside the output
-/// part (1..OUTPUTS), so each part mixes both parents and the parts never mix each other.
+/// Cut points of a crossover: inside the expressed input part (1..`expressed_inputs`, the
+/// `5 + FOV` input weights the genotype's controller uses) and inside the output part
+/// (1..OUTPUTS), so each part mixes both parents wherever the genes are expressed and the
+/// parts never mix each other. The carried, unexpressed input weights beyond the cut come
+/// from the second parent.
 #[must_use]
-pub fn cut_points(rng: &mut SimRng) -> (usize, usize) {
-    (rng.random_range(1..INPUTS), rng.random_range(1..OUTPUTS))
+pub fn cut_points(rng: &mut SimRng, expressed_inputs: usize) -> (usize, usize) {
+    let e = expressed_inputs.clamp(2, INPUTS);
+    (rng.random_range(1..e), rng.random_range(1..OUTPUTS))
 }
 
 /// Single-point crossover of the input part and, separately, of the output part:
@@ -75,11 +80,27 @@ pub fn crossover_at(a: &Neuron, b: &Neuron, cut_in: usize, cut_out: usize) -> Ne
     })
 }
 
-/// [`crossover_at`] at random cut points.
+/// [`crossover_at`] at random cut points within `expressed_inputs` input genes.
 #[must_use]
-pub fn crossover(a: &Neuron, b: &Neuron, rng: &mut SimRng) -> Neuron {
-    let (i, o) = cut_points(rng);
+pub fn crossover(a: &Neuron, b: &Neuron, expressed_inputs: usize, rng: &mut SimRng) -> Neuron {
+    let (i, o) = cut_points(rng, expressed_inputs);
     crossover_at(a, b, i, o)
+}
+
+/// Input genes expressed at the FOV a genotype's controllers used most: `5 + FOV` for the
+/// FOV index with the most active iterations in `fov_iterations` (ties to the larger FOV,
+/// whose expressed genes include the smaller's); `initial_fov_index` if there were none.
+#[must_use]
+pub fn expressed_inputs(fov_iterations: &[u64; 4], initial_fov_index: usize) -> usize {
+    let mut best = initial_fov_index;
+    let mut most = 0;
+    for (k, &n) in fov_iterations.iter().enumerate() {
+        if n > 0 && n >= most {
+            best = k;
+            most = n;
+        }
+    }
+    NON_VISUAL + FOV_SIZES[best] as usize
 }
 
 /// Indices of the fittest `fraction` (at least one, at least two where possible), best
@@ -160,24 +181,55 @@ mod tests {
     use crate::rng::rng_for;
 
     #[test]
-    fn crossover_cuts_inside_each_part() {
+    fn crossover_mixes_both_parents_inside_the_expressed_genes() {
+        // Parents with distinct genes: a's are 1.0, b's 2.0. At every FOV, the child's
+        // expressed input genes (5 + FOV) hold genes of both parents, every cut in the
+        // expressed part occurs, and the output part mixes too.
         let a = [1.0f32; GENES];
         let b = [2.0f32; GENES];
         let mut rng = rng_for(1, 0, 0, 0);
-        for _ in 0..2000 {
-            let (i, o) = cut_points(&mut rng);
-            assert!((1..INPUTS).contains(&i) && (1..OUTPUTS).contains(&o));
-            let c = crossover_at(&a, &b, i, o);
-            // Each part starts with a and ends with b: both parents contribute to both parts.
-            assert_eq!((c[0], c[INPUTS - 1]), (1.0, 2.0));
-            assert_eq!((c[INPUTS], c[GENES - 1]), (1.0, 2.0));
-            assert_eq!(c.iter().filter(|&&g| g == 1.0).count(), i + o);
+        for fov in FOV_SIZES {
+            let e = NON_VISUAL + fov as usize;
+            let mut cuts = vec![0u32; INPUTS];
+            for _ in 0..4000 {
+                let c = crossover(&a, &b, e, &mut rng);
+                let expressed = &c[..e];
+                assert!(
+                    expressed.contains(&1.0) && expressed.contains(&2.0),
+                    "FOV {fov}: expressed genes from one parent only: {expressed:?}"
+                );
+                assert!(c[e..INPUTS].iter().all(|&g| g == 2.0), "FOV {fov}");
+                let outputs = &c[INPUTS..];
+                assert!(outputs.contains(&1.0) && outputs.contains(&2.0));
+                let cut = expressed.iter().filter(|&&g| g == 1.0).count();
+                cuts[cut] += 1;
+            }
+            assert!(
+                (1..e).all(|k| cuts[k] > 0) && cuts[e..].iter().all(|&n| n == 0),
+                "FOV {fov}: cuts {cuts:?}"
+            );
         }
         let c = crossover_at(&a, &b, 10, 2);
         assert!(c[..10].iter().all(|&g| g == 1.0) && c[10..INPUTS].iter().all(|&g| g == 2.0));
         assert!(
             c[INPUTS..INPUTS + 2].iter().all(|&g| g == 1.0)
                 && c[INPUTS + 2..].iter().all(|&g| g == 2.0)
+        );
+    }
+
+    #[test]
+    fn the_most_used_fov_sets_the_expressed_length() {
+        assert_eq!(
+            expressed_inputs(&[0, 0, 0, 0], 1),
+            14,
+            "none: the initial FOV 9"
+        );
+        assert_eq!(expressed_inputs(&[10, 3, 0, 0], 1), 6);
+        assert_eq!(expressed_inputs(&[10, 3, 0, 11], 1), 54);
+        assert_eq!(
+            expressed_inputs(&[0, 7, 7, 0], 3),
+            30,
+            "ties to the larger FOV"
         );
     }
 

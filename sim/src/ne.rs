@@ -9,8 +9,10 @@ use rand::seq::SliceRandom;
 use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
-use crate::config::{Config, fov_index};
-use crate::evolution::{Operators, breed, crossover, elite, flatten, random_neuron, unflatten};
+use crate::config::{Config, DeployFrom, fov_index};
+use crate::evolution::{
+    Operators, breed, crossover, elite, expressed_inputs, flatten, random_neuron, unflatten,
+};
 use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
 use crate::record::{EpochId, EpochRecorder, RecordLevel, RunOutcome, summary_proto};
 use crate::rng::{rng_for, stream};
@@ -285,15 +287,29 @@ impl NeRun {
         let n = self.config.agents.explorers as usize;
         match pop {
             Population::Conventional(genomes) => {
-                let mut order: Vec<usize> = (0..genomes.len()).collect();
-                let mut rng = rng_for(
-                    self.seed,
-                    u64::from(generation),
-                    u64::from(epoch),
-                    stream::TEAM,
-                );
-                order.shuffle(&mut rng);
-                let used: Vec<Vec<usize>> = (0..n).map(|a| vec![order[a % order.len()]]).collect();
+                // Epoch e's team is genotypes e*n .. (e+1)*n of a sequence of shuffled
+                // permutations of the population (a fresh one per cycle): every genotype is
+                // tested as often as every other, up to one, whatever the population size
+                // (section 3 step 5); with population = explorers, one permutation per epoch.
+                let m = genomes.len();
+                let first = epoch as usize * n;
+                let mut cycle = usize::MAX;
+                let mut order: Vec<usize> = Vec::with_capacity(m);
+                let mut used: Vec<Vec<usize>> = Vec::with_capacity(n);
+                for k in first..first + n {
+                    if k / m != cycle {
+                        cycle = k / m;
+                        order.clear();
+                        order.extend(0..m);
+                        order.shuffle(&mut rng_for(
+                            self.seed,
+                            u64::from(generation),
+                            cycle as u64,
+                            stream::TEAM,
+                        ));
+                    }
+                    used.push(vec![order[k % m]]);
+                }
                 let team = used
                     .iter()
                     .map(|u| Network::from_neurons(&genomes[u[0]]))
@@ -380,6 +396,13 @@ impl NeRun {
             let mut sum = vec![0.0f64; slots];
             let mut count = vec![0u32; slots];
             let mut rrvg_sum = 0u64;
+            // Active iterations per FOV of the controllers built from each unit of the
+            // population (CONE: a sub-population; conventional: the whole population).
+            let units = match &pop {
+                Population::Conventional(_) => 1,
+                Population::Cone(subpops) => subpops.len(),
+            };
+            let mut fov_use = vec![[0u64; 4]; units];
             for epoch in 0..e.epochs {
                 let (team, used) = self.lifetime_team(&pop, g, epoch);
                 let id = EpochId {
@@ -397,6 +420,12 @@ impl NeRun {
                     e.epoch_iterations,
                 )?;
                 rrvg_sum += u64::from(rrvg);
+                for (a, st) in stats.iter().enumerate() {
+                    let unit = &mut fov_use[a.min(units - 1)];
+                    for (k, &it) in st.fov_iterations.iter().enumerate() {
+                        unit[k] += u64::from(it);
+                    }
+                }
                 let credits: Vec<f64> = stats.iter().map(|s| s.credit).collect();
                 accumulate_fitness(
                     &pop,
@@ -424,6 +453,12 @@ impl NeRun {
             let mut evo_rng = rng_for(self.seed, u64::from(g), 0, stream::EVOLUTION);
             let mut deploy_rng = rng_for(self.seed, u64::from(g), 0, stream::DEPLOY);
             let per_pair = e.children_per_pair as usize;
+            let initial_fov = fov_index(e.initial_fov_voxels).unwrap_or(1);
+            let expressed: Vec<usize> = fov_use
+                .iter()
+                .map(|u| expressed_inputs(u, initial_fov))
+                .collect();
+            let offspring = e.deploy_from == DeployFrom::Offspring;
             let mut sub_mean = Vec::new();
             let mut sub_max = Vec::new();
             let (next, team) = match &pop {
@@ -440,7 +475,7 @@ impl NeRun {
                             a.iter()
                                 .zip(b)
                                 .map(|(x, y)| {
-                                    let mut c = crossover(x, y, rng);
+                                    let mut c = crossover(x, y, expressed[0], rng);
                                     ops.mutate(&mut c, rng);
                                     c
                                 })
@@ -449,9 +484,12 @@ impl NeRun {
                     );
                     let team: Vec<Network> = (0..n)
                         .map(|_| {
-                            Network::from_neurons(
-                                &genomes[best[deploy_rng.random_range(0..best.len())]],
-                            )
+                            let g = if offspring {
+                                &next[deploy_rng.random_range(0..next.len())]
+                            } else {
+                                &genomes[best[deploy_rng.random_range(0..best.len())]]
+                            };
+                            Network::from_neurons(g)
                         })
                         .collect();
                     (Population::Conventional(next), team)
@@ -472,7 +510,7 @@ impl NeRun {
                         for k in 0..HIDDEN {
                             let portion = &sub[k * slot..(k + 1) * slot];
                             let best = elite(&f[k * slot..(k + 1) * slot], e.elite_fraction);
-                            next_sub.extend(breed(
+                            let children = breed(
                                 portion,
                                 &best,
                                 per_pair,
@@ -480,12 +518,17 @@ impl NeRun {
                                 e.cone_elitism,
                                 &mut evo_rng,
                                 |a, b, rng| {
-                                    let mut c = crossover(a, b, rng);
+                                    let mut c = crossover(a, b, expressed[i], rng);
                                     ops.mutate(&mut c, rng);
                                     c
                                 },
-                            ));
-                            neurons.push(portion[best[deploy_rng.random_range(0..best.len())]]);
+                            );
+                            neurons.push(if offspring {
+                                children[deploy_rng.random_range(0..children.len())]
+                            } else {
+                                portion[best[deploy_rng.random_range(0..best.len())]]
+                            });
+                            next_sub.extend(children);
                         }
                         next_subs.push(next_sub);
                         team.push(Network::from_neurons(&neurons));
@@ -540,6 +583,7 @@ impl NeRun {
                     deployed_communicators: roles[2],
                     deployed_unspecialized: roles[3],
                     deployed_inactive: roles[4],
+                    expressed_input_genes: expressed.iter().map(|&x| x as u32).collect(),
                 },
             )?;
             let last = g + 1 == e.generations;

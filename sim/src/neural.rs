@@ -9,7 +9,7 @@
 
 use crate::config::FOV_SIZES;
 use crate::rng::SimRng;
-use crate::sim::{CHOICES, Controller, Decision, Observation};
+use crate::sim::{Activity, CHOICES, Controller, Decision, Observation};
 
 /// Non-visual inputs (SI0..SI4).
 pub const NON_VISUAL: usize = 5;
@@ -182,6 +182,19 @@ impl Controller for NeuralTeam {
     fn wants_view(&self) -> bool {
         true
     }
+
+    /// SI0..SI3 are "the 4 motor output values ... from the previous simulation iteration"
+    /// (section 7.2). In a forced iteration the network does not run, so the previous
+    /// iteration's motor outputs are those of the motor that acted: 1 for it, 0 for the
+    /// others (recharge flights use the movement actuator, MO2; a committed evaluation
+    /// flight the evaluation sensor, MO1).
+    fn forced(&mut self, agent: u32, activity: Activity) {
+        if let Some(k) = activity.motor_output() {
+            let mut out = [0.0; OUTPUTS];
+            out[k] = 1.0;
+            self.previous[agent as usize] = out;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -226,6 +239,41 @@ mod tests {
     }
 
     #[test]
+    fn forced_iterations_set_the_previous_outputs_to_the_motor_that_acted() {
+        // MO1 follows SI1 (weight 10 into neuron 0, output weight 10), offset by neuron 2
+        // (-10 to MO1 at its constant 0.5); neuron 1 gives MO0 a steady sigmoid(2). With
+        // all inputs 0, MO1 = sigmoid(0) loses to MO0; with SI1 = 1 it wins.
+        let mut neurons = [[0.0f32; GENES]; HIDDEN];
+        neurons[0][1] = 10.0;
+        neurons[0][INPUTS + 1] = 10.0;
+        neurons[1][INPUTS] = 4.0;
+        neurons[2][INPUTS + 1] = -10.0;
+        let mut team = NeuralTeam::new(vec![Network::from_neurons(&neurons)]);
+        let view = [0.0; 9];
+        let obs = Observation {
+            last_evaluation_value: 0.0,
+            fov_index: 1,
+            view: &view,
+        };
+        let mut rng = crate::rng::rng_for(1, 0, 0, 0);
+        let before = team.decide(0, &obs, &mut rng);
+        team.forced(0, Activity::Recharge);
+        assert_eq!(team.previous[0], [0.0, 0.0, 1.0, 0.0]);
+        team.forced(0, Activity::Evaluate);
+        assert_eq!(team.previous[0], [0.0, 1.0, 0.0, 0.0]);
+        let after = team.decide(0, &obs, &mut rng);
+        assert_eq!(before.activity, Activity::Detect);
+        // SI1 = 1 drives neuron 0 to sigmoid(10), MO1 to sigmoid(10 sigmoid(10) - 5).
+        let mo1 = sigmoid(10.0 * sigmoid(10.0) - 5.0);
+        assert!((team.previous[0][1] - mo1).abs() < 1e-6);
+        assert_eq!(after.activity, Activity::Evaluate);
+        assert_ne!(
+            before.activity, after.activity,
+            "the input made the difference"
+        );
+    }
+
+    #[test]
     fn team_sets_fov_when_detect_wins() {
         let mut neurons = [[0.0f32; GENES]; HIDDEN];
         for n in &mut neurons {
@@ -239,7 +287,7 @@ mod tests {
             view: &view,
         };
         let d = team.decide(0, &obs, &mut crate::rng::rng_for(1, 0, 0, 0));
-        assert_eq!(d.activity, crate::sim::Activity::Detect);
+        assert_eq!(d.activity, Activity::Detect);
         assert_eq!(
             d.fov_index,
             Some(3),

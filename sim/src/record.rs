@@ -222,6 +222,8 @@ pub fn summary_proto(sim: &Simulation, id: EpochId) -> proto::EpochSummary {
         fov_final_voxels: sim.fov_voxels().collect(),
         lander_energy_given_units: sim.lander_energy_given(),
         evaluations_lost: sim.evaluations_lost(),
+        auto_communications: col(&|s| s.auto_communications),
+        iterations_evaluate_committed: col(&|s| s.iterations_evaluate_committed),
     }
 }
 

@@ -117,6 +117,14 @@ impl RunSpec {
             )));
         }
         let ne = |m| {
+            let e = &config.evolution;
+            let tests = u64::from(e.epochs) * u64::from(config.agents.explorers);
+            if m == NeMethod::Conventional && tests < u64::from(e.population) {
+                return Err(UsageError(format!(
+                    "evolution.population = {}: conventional NE tests agents.explorers = {} genotypes per epoch, so {} epochs test at most {tests}; every genotype must be tested (population <= epochs x explorers)",
+                    e.population, config.agents.explorers, e.epochs
+                )));
+            }
             if m == NeMethod::Cone {
                 let slot = config.evolution.population / crate::neural::HIDDEN as u32;
                 if config.evolution.epochs < slot {

@@ -1,0 +1,181 @@
+//! Communication (Table 6: broadcast within 100 voxels): delivery of evaluation data to the
+//! lander, relays through the explorers in range (section 8.2), and target broadcasts.
+
+use super::{EventKind, Pending, Simulation, Status, dist2};
+use crate::config::CreditMode;
+use crate::memory::TargetMemory;
+use crate::world::DELIVERED;
+
+impl Simulation {
+    /// Whether the lander is within communication range of `i`.
+    pub(super) fn lander_in_range(&self, i: u32) -> bool {
+        dist2(self.pos[i as usize], self.lander) <= self.p.range2
+    }
+
+    /// Hands all of `i`'s evaluation data to the lander.
+    pub(super) fn deliver(&mut self, i: u32) {
+        let items = std::mem::take(&mut self.pending[i as usize]);
+        for item in items {
+            let flags = &mut self.world.rocks[item.cell as usize];
+            if *flags & DELIVERED != 0 {
+                continue;
+            }
+            *flags |= DELIVERED;
+            self.rrvg += 1;
+            self.stats[i as usize].rocks_delivered += 1;
+            match self.p.credit {
+                CreditMode::Chain => {
+                    for a in [item.detector, item.evaluator, i] {
+                        self.add_credit(a, 1.0 / 3.0);
+                    }
+                }
+                CreditMode::Group => {
+                    for a in 0..self.pos.len() as u32 {
+                        self.add_credit(a, 1.0);
+                    }
+                }
+                CreditMode::Evaluator => {}
+            }
+            if self.record_events {
+                let energy_units = self.energy[i as usize];
+                self.events.push(super::Event {
+                    iteration: self.iteration,
+                    kind: EventKind::Delivery,
+                    agent: i,
+                    cell: item.cell,
+                    value: 1,
+                    detector: item.detector,
+                    evaluator: item.evaluator,
+                    relays: item.relays,
+                    energy_units,
+                    energy_reward_units: 0.0,
+                });
+            }
+        }
+    }
+
+    /// Whether `i` carries evaluation data it has not passed on yet.
+    pub(super) fn has_unsent_data(&self, i: u32) -> bool {
+        self.pending[i as usize].iter().any(|d| !d.forwarded)
+    }
+
+    /// The active explorers within range of `i`, into `self.scratch`'s buffer (returned).
+    fn neighbours(&mut self, i: u32) -> Vec<u32> {
+        let mut neighbours = std::mem::take(&mut self.scratch);
+        neighbours.clear();
+        let status = &self.status;
+        let here = self.pos[i as usize];
+        self.grid
+            .for_each_within(here, self.p.range, &self.pos, i, |a| {
+                if matches!(status[a as usize], Status::Active | Status::Returning) {
+                    neighbours.push(a);
+                }
+            });
+        neighbours
+    }
+
+    /// Sends `i`'s evaluation data not yet passed on to `neighbours`, and marks it passed on.
+    fn send_data(&mut self, i: u32, neighbours: &[u32]) {
+        let iu = i as usize;
+        let sent: Vec<Pending> = self.pending[iu]
+            .iter()
+            .filter(|d| !d.forwarded)
+            .cloned()
+            .collect();
+        for d in &mut self.pending[iu] {
+            d.forwarded = true;
+        }
+        for &j in neighbours {
+            for item in &sent {
+                self.receive_data(i, j, item);
+            }
+        }
+    }
+
+    /// Relays `i`'s unsent evaluation data to the explorers in range (nothing is marked
+    /// sent when nobody is in range).
+    pub(super) fn relay_data(&mut self, i: u32) {
+        let neighbours = self.neighbours(i);
+        if !neighbours.is_empty() {
+            self.send_data(i, &neighbours);
+        }
+        self.scratch = neighbours;
+    }
+
+    /// The chosen Communicate action (MO3): delivery if the lander is in range, then a
+    /// broadcast of evaluation data and own targets not yet sent.
+    pub(super) fn communicate(&mut self, i: u32) {
+        if self.lander_in_range(i) {
+            self.deliver(i);
+        }
+        let has_targets = self.targets.has_unshared(i);
+        let has_data = self.has_unsent_data(i);
+        if !has_targets && !has_data {
+            return;
+        }
+        let neighbours = self.neighbours(i);
+        if !neighbours.is_empty() {
+            if has_data {
+                self.send_data(i, &neighbours);
+            }
+            if has_targets {
+                let mut sent = std::mem::take(&mut self.sent_targets);
+                self.targets.take_unshared(i, &mut sent);
+                let shared = !self.p.relay_targets;
+                let bbox = TargetMemory::bbox(&sent);
+                for &j in &neighbours {
+                    let [px, py, _] = self.pos[j as usize];
+                    self.targets
+                        .learn_all(j, &sent, bbox, shared, i32::from(px), i32::from(py));
+                }
+                self.sent_targets = sent;
+            }
+        }
+        self.scratch = neighbours;
+    }
+
+    pub(super) fn receive_data(&mut self, from: u32, j: u32, item: &Pending) {
+        let ju = j as usize;
+        // Evaluation data also tells the receiver the rock is taken.
+        if let Some(k) = self.targets.position(j, item.cell) {
+            self.targets.remove(j, k);
+        }
+        if self.commit_cell[ju] == item.cell {
+            self.commit_cell[ju] = super::NO_COMMIT;
+        }
+        if self.pending[ju].iter().any(|d| d.cell == item.cell) {
+            return;
+        }
+        let mut relays = item.relays.clone();
+        if from != item.evaluator {
+            relays.push(from);
+        }
+        let received = Pending {
+            cell: item.cell,
+            detector: item.detector,
+            evaluator: item.evaluator,
+            relays,
+            forwarded: false,
+        };
+        self.store_pending(j, received, false);
+    }
+
+    /// Keeps `item` in `j`'s bounded evaluation memory. When it is full, the oldest item `j`
+    /// has already passed on makes room (others carry it); failing that, an evaluator
+    /// (`own`) drops its oldest item and a receiver the new one. Either loss is counted.
+    pub(super) fn store_pending(&mut self, j: u32, item: Pending, own: bool) {
+        let mem = &mut self.pending[j as usize];
+        if mem.len() >= self.p.mem_evals {
+            if let Some(k) = mem.iter().position(|d| d.forwarded) {
+                mem.remove(k);
+            } else if own {
+                mem.remove(0);
+                self.evaluations_lost += 1;
+            } else {
+                self.evaluations_lost += 1;
+                return;
+            }
+        }
+        mem.push(item);
+    }
+}

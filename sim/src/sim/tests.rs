@@ -1,0 +1,608 @@
+//! Tests of the simulator's mechanics. Expected values are computed here from first
+//! principles (brute-force lattice searches, hand-placed agents and rocks), not by calling
+//! the code under test twice.
+
+use super::flight::lattice_step;
+use super::*;
+use crate::heuristic::Heuristic;
+use crate::rng::rng_for;
+use crate::world::{EVALUATED, VALUED};
+
+#[test]
+fn activities_index_the_schema_counts() {
+    use redrock_schemas::roles::activity;
+    // AgentStats::iterations is read by `redrock_schemas::roles` in this order.
+    assert_eq!(Activity::Detect as usize, activity::DETECT);
+    assert_eq!(Activity::Evaluate as usize, activity::EVALUATE);
+    assert_eq!(Activity::Move as usize, activity::MOVE);
+    assert_eq!(Activity::Communicate as usize, activity::COMMUNICATE);
+    assert_eq!(Activity::Recharge as usize, activity::RECHARGE);
+    assert_eq!(Activity::Idle as usize, activity::IDLE);
+}
+
+fn heuristic_sim(cfg: &Config, group: &str, seed: u64) -> (Simulation, Heuristic) {
+    let g = crate::groups::group_type(group).unwrap();
+    let sim = Simulation::new(cfg, 5, seed, 0, 0, cfg.heuristic.fov_voxels);
+    let h = Heuristic::new(&cfg.heuristic, &g.assign(cfg.agents.explorers));
+    (sim, h)
+}
+
+fn config(discovery: &str) -> Config {
+    let mut cfg = Config::default();
+    cfg.set(&format!("model.discovery={discovery}")).unwrap();
+    cfg
+}
+
+/// Always chooses the same activity; records the forced iterations it is told about.
+struct Always {
+    activity: Activity,
+    forced: Vec<(u32, Activity)>,
+}
+
+impl Always {
+    fn new(activity: Activity) -> Self {
+        Self {
+            activity,
+            forced: Vec::new(),
+        }
+    }
+}
+
+impl Controller for Always {
+    fn decide(&mut self, _agent: u32, _obs: &Observation<'_>, _rng: &mut SimRng) -> Decision {
+        Decision {
+            activity: self.activity,
+            fov_index: None,
+        }
+    }
+    fn forced(&mut self, agent: u32, activity: Activity) {
+        self.forced.push((agent, activity));
+    }
+}
+
+fn place(sim: &mut Simulation, i: u32, p: [u16; 3]) {
+    let old = sim.pos[i as usize];
+    sim.occupancy.remove(old);
+    sim.occupancy.add(p);
+    sim.pos[i as usize] = p;
+    sim.carry[i as usize] = [0.0; 3];
+    sim.grid.place(i, p);
+}
+
+fn pending(cell: u32, detector: u32, evaluator: u32) -> Pending {
+    Pending {
+        cell,
+        detector,
+        evaluator,
+        relays: Vec::new(),
+        forwarded: false,
+    }
+}
+
+/// A small world with `n` explorers, certain detection (PODS 1, so no false positives)
+/// and no valued rocks until a test sets them.
+fn hand_made(discovery: &str, n: u32) -> Simulation {
+    let mut cfg = config(discovery);
+    cfg.agents.explorers = n;
+    cfg.detection.pods = [1.0; 4];
+    let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 9);
+    for r in &mut sim.world.rocks {
+        *r = 0;
+    }
+    sim.set_record_events(true);
+    sim
+}
+
+#[test]
+fn energy_ledger_adds_up() {
+    for discovery in ["algorithm", "activities"] {
+        for mode in ["chain", "evaluator", "group"] {
+            let mut cfg = config(discovery);
+            cfg.set(&format!("credit.mode={mode}")).unwrap();
+            let (mut sim, mut h) = heuristic_sim(&cfg, "Q", 3);
+            sim.run(&mut h, 2500);
+            let mut received = 0.0;
+            let mut auto = 0;
+            for (k, s) in sim.stats().iter().enumerate() {
+                let active: u32 = s.iterations[..5].iter().sum();
+                // Every non-idle iteration costs the action, and each automatic send of
+                // evaluation data one more use of the communication actuator.
+                let uses = f64::from(active + s.auto_communications);
+                assert!((s.energy_spent_units - uses * 0.5).abs() < 1e-9);
+                let expect = 1000.0 - s.energy_spent_units + s.energy_received_units;
+                assert!(
+                    (sim.energies()[k] - expect).abs() < 1e-6,
+                    "{discovery} {mode} agent {k}"
+                );
+                assert_eq!(s.iterations.iter().sum::<u32>(), 2500);
+                assert_eq!(s.fov_iterations.iter().sum::<u32>(), active);
+                assert!(s.iterations_evaluate_committed <= s.iterations[1]);
+                received += s.energy_received_units;
+                auto += s.auto_communications;
+            }
+            assert!((received - sim.lander_energy_given()).abs() < 1e-6);
+            assert!(sim.lander_energy_given() <= 100_000.0 + 1e-9);
+            assert_eq!(auto > 0, discovery == "algorithm", "{discovery}");
+        }
+    }
+}
+
+#[test]
+fn credit_modes_distribute_as_defined() {
+    for discovery in ["algorithm", "activities"] {
+        let total = |mode: &str| {
+            let mut cfg = config(discovery);
+            cfg.set(&format!("credit.mode={mode}")).unwrap();
+            let (mut sim, mut h) = heuristic_sim(&cfg, "Q", 11);
+            sim.run(&mut h, 1500);
+            let credit: f64 = sim.stats().iter().map(|s| s.credit).sum();
+            let evaluated: u32 = sim.stats().iter().map(|s| s.rocks_evaluated).sum();
+            (credit, sim.rrvg(), evaluated)
+        };
+        let (c, rrvg, _) = total("chain");
+        assert!(rrvg > 0);
+        assert!(
+            (c - f64::from(rrvg)).abs() < 1e-6,
+            "chain: credit {c} = rrvg {rrvg}"
+        );
+        let (c, _, evaluated) = total("evaluator");
+        assert!((c - f64::from(evaluated)).abs() < 1e-9);
+        let (c, rrvg, _) = total("group");
+        assert!((c - 100.0 * f64::from(rrvg)).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn delivery_by_relay_and_directly() {
+    let mut sim = hand_made("activities", 3);
+    // Agent 0 far from the lander with data; agent 1 between; agent 2 far away.
+    place(&mut sim, 0, [199, 199, 100]);
+    place(&mut sim, 1, [150, 150, 50]);
+    place(&mut sim, 2, [0, 0, 199]);
+    let cell = 7 + 3 * 200;
+    sim.world.rocks[cell as usize] = VALUED | EVALUATED;
+    sim.pending[0].push(pending(cell, 2, 0));
+    sim.communicate(0);
+    assert_eq!(sim.rrvg(), 0, "lander out of range of agent 0");
+    assert_eq!(
+        sim.pending[1].len(),
+        1,
+        "agent 1 in range received the data"
+    );
+    assert!(sim.pending[2].is_empty(), "agent 2 out of range");
+    sim.communicate(1);
+    assert_eq!(sim.rrvg(), 1, "agent 1 is within 100 of the lander");
+    let deliveries: Vec<_> = sim
+        .drain_events()
+        .filter(|e| e.kind == EventKind::Delivery)
+        .collect();
+    assert_eq!(deliveries.len(), 1);
+    assert_eq!(
+        (
+            deliveries[0].agent,
+            deliveries[0].evaluator,
+            deliveries[0].detector
+        ),
+        (1, 0, 2)
+    );
+    assert!(deliveries[0].relays.is_empty());
+    // Chain credit: detector 2, evaluator 0, deliverer 1 each a third.
+    for a in 0..3 {
+        assert!((sim.stats()[a].credit - 1.0 / 3.0).abs() < 1e-12);
+    }
+    // Delivering again (agent 0 later reaching the lander) adds nothing.
+    place(&mut sim, 0, [100, 100, 50]);
+    sim.communicate(0);
+    assert_eq!(sim.rrvg(), 1);
+}
+
+#[test]
+fn algorithm_sends_evaluation_data_before_the_chosen_action() {
+    for discovery in ["algorithm", "activities"] {
+        let mut sim = hand_made(discovery, 3);
+        // Agent 0 out of the lander's range, agent 1 within range of both, agent 2 far.
+        place(&mut sim, 0, [199, 199, 100]);
+        place(&mut sim, 1, [150, 150, 50]);
+        place(&mut sim, 2, [0, 0, 199]);
+        let cell = 7 + 3 * 200;
+        sim.world.rocks[cell as usize] = VALUED | EVALUATED;
+        sim.pending[0].push(pending(cell, 0, 0));
+        // Everyone only ever chooses to explore.
+        let mut c = Always::new(Activity::Move);
+        sim.step(&mut c);
+        sim.step(&mut c);
+        if discovery == "activities" {
+            assert_eq!(
+                sim.rrvg(),
+                0,
+                "activities: data waits for a chosen Communicate"
+            );
+            assert!(sim.pending[1].is_empty());
+            assert!(sim.stats().iter().all(|s| s.auto_communications == 0));
+            continue;
+        }
+        // Iteration 0: agent 0 relays to agent 1 (whenever in the order agent 1 acts, it
+        // holds the data by iteration 1's top), iteration 1: agent 1 delivers.
+        assert_eq!(
+            sim.rrvg(),
+            1,
+            "relayed, then delivered at the top of an iteration"
+        );
+        let d: Vec<_> = sim
+            .drain_events()
+            .filter(|e| e.kind == EventKind::Delivery)
+            .collect();
+        assert_eq!((d[0].agent, d[0].evaluator), (1, 0));
+        assert_eq!(sim.stats()[0].auto_communications, 1, "sent once");
+        assert_eq!(sim.stats()[1].auto_communications, 1);
+        assert_eq!(sim.stats()[2].auto_communications, 0);
+        // The iterations were still the chosen activity, and the sends cost extra.
+        assert_eq!(sim.stats()[0].iterations[Activity::Move as usize], 2);
+        assert!((sim.stats()[0].energy_spent_units - 1.5).abs() < 1e-12);
+        assert!(c.forced.is_empty());
+    }
+}
+
+#[test]
+fn a_committing_detection_flies_to_the_closest_rock_and_evaluates_it() {
+    let mut sim = hand_made("algorithm", 1);
+    place(&mut sim, 0, [50, 50, 10]);
+    // Three valued rocks in the 3 x 3 view: (49, 49) and (51, 51) at plane distance
+    // sqrt(2), (51, 50) at 1, the closest.
+    let cell = |x: u32, y: u32| x + 200 * y;
+    for c in [cell(49, 49), cell(51, 50), cell(51, 51)] {
+        sim.world.rocks[c as usize] = VALUED;
+    }
+    let mut c = Always::new(Activity::Detect);
+    sim.step(&mut c);
+    assert_eq!(sim.activities()[0], Activity::Detect);
+    assert_eq!(sim.commit_cell[0], cell(51, 50));
+    assert_eq!(sim.stats()[0].rocks_detected, 3);
+    assert!(sim.targets.contains(0, cell(49, 49)) && sim.targets.contains(0, cell(51, 51)));
+    assert!(!sim.targets.contains(0, cell(51, 50)), "not also a target");
+    // The flight: the controller keeps choosing Detect, but the iterations are forced
+    // evaluate, each at most 3 voxels, until the rock's voxel (51, 50, 0) is reached.
+    let goal = [51u16, 50, 0];
+    let mut forced = 0;
+    while sim.commit_cell[0] != NO_COMMIT {
+        let before = sim.positions()[0];
+        sim.step(&mut c);
+        forced += 1;
+        assert_eq!(sim.activities()[0], Activity::Evaluate);
+        let step = dist2(before, sim.positions()[0]);
+        assert!(step <= 9.0, "{before:?} -> {:?}", sim.positions()[0]);
+        assert!(forced < 10);
+    }
+    assert_eq!(sim.positions()[0], goal);
+    // Distance sqrt(1 + 0 + 100) ~ 10.05: four iterations at 3 voxels at the most.
+    assert_eq!(forced, 4);
+    assert_eq!(sim.stats()[0].iterations_evaluate_committed, forced);
+    assert_eq!(
+        sim.stats()[0].iterations[Activity::Evaluate as usize],
+        forced
+    );
+    assert_eq!(c.forced, vec![(0, Activity::Evaluate); forced as usize]);
+    assert_ne!(sim.world.rocks[cell(51, 50) as usize] & EVALUATED, 0);
+    assert_eq!(sim.pending[0].len(), 1, "evaluation data kept for delivery");
+    // The lander (100, 100, 0) is 70 voxels away: the next iteration sends the data first.
+    sim.step(&mut c);
+    assert_eq!(sim.rrvg(), 1);
+    assert_eq!(sim.stats()[0].auto_communications, 1);
+    assert_eq!(sim.activities()[0], Activity::Detect, "and detects again");
+}
+
+#[test]
+fn activities_reading_keeps_a_detection_a_one_iteration_activity() {
+    let mut sim = hand_made("activities", 1);
+    place(&mut sim, 0, [50, 50, 10]);
+    let rock = 51 + 200 * 50;
+    sim.world.rocks[rock as usize] = VALUED;
+    let mut c = Always::new(Activity::Detect);
+    for _ in 0..3 {
+        sim.step(&mut c);
+        assert_eq!(sim.activities()[0], Activity::Detect);
+    }
+    assert_eq!(sim.positions()[0], [50, 50, 10], "no flight");
+    assert!(sim.targets.contains(0, rock));
+    assert_eq!(sim.stats()[0].rocks_detected, 1);
+    assert!(c.forced.is_empty());
+}
+
+#[test]
+fn commitments_end_with_news_of_the_rock_or_a_recharge() {
+    let mut sim = hand_made("algorithm", 2);
+    place(&mut sim, 0, [50, 50, 100]);
+    place(&mut sim, 1, [60, 60, 100]);
+    let rock = 50 + 200 * 50;
+    sim.world.rocks[rock as usize] = VALUED;
+    let mut c = Always::new(Activity::Move);
+    // A fresh sensor sample per detect, as `act` ensures.
+    let detect = |sim: &mut Simulation| {
+        sim.view_of = u32::MAX;
+        sim.detect(0);
+    };
+    detect(&mut sim);
+    assert_eq!(sim.commit_cell[0], rock);
+    // Someone else's evaluation data about the rock reaches agent 0: it is taken.
+    sim.world.rocks[rock as usize] |= EVALUATED;
+    sim.pending[1].push(pending(rock, 1, 1));
+    sim.communicate(1);
+    assert_eq!(sim.commit_cell[0], NO_COMMIT);
+    // A new commitment, then energy runs low: the rock is kept as a known target.
+    let other = 51 + 200 * 50;
+    sim.world.rocks[other as usize] = VALUED;
+    detect(&mut sim);
+    assert_eq!(sim.commit_cell[0], other);
+    sim.energy[0] = 499.0;
+    sim.step(&mut c);
+    assert_eq!(sim.activities()[0], Activity::Recharge);
+    assert_eq!(sim.commit_cell[0], NO_COMMIT);
+    assert!(sim.targets.contains(0, other));
+}
+
+#[test]
+fn full_evaluation_memories_make_room_with_data_already_passed_on() {
+    let mut sim = hand_made("activities", 2);
+    let cap = sim.p.mem_evals as u32;
+    for k in 0..cap {
+        let mut d = pending(k, 0, 0);
+        d.forwarded = k == 5;
+        sim.pending[1].push(d);
+    }
+    let recv = |sim: &mut Simulation, cell| sim.receive_data(0, 1, &pending(cell, 0, 0));
+    recv(&mut sim, 1000);
+    assert_eq!(sim.evaluations_lost(), 0, "the passed-on item made room");
+    assert!(sim.pending[1].iter().all(|d| d.cell != 5));
+    assert!(sim.pending[1].iter().any(|d| d.cell == 1000));
+    // Now nothing has been passed on: the new item is dropped, and that loss counts.
+    recv(&mut sim, 1001);
+    assert_eq!(sim.evaluations_lost(), 1);
+    assert_eq!(sim.pending[1].len(), cap as usize);
+    assert!(sim.pending[1].iter().all(|d| d.cell != 1001));
+}
+
+#[test]
+fn voxel_capacity_is_respected() {
+    for discovery in ["algorithm", "activities"] {
+        let mut cfg = config(discovery);
+        cfg.world.size_voxels = 8;
+        cfg.world.valued_rocks = 10;
+        cfg.world.lander_voxels = [4, 4, 0];
+        cfg.agents.explorers = 400;
+        let (mut sim, mut h) = heuristic_sim(&cfg, "H", 2);
+        for _ in 0..200 {
+            sim.step(&mut h);
+            let mut counts = std::collections::HashMap::new();
+            for (k, p) in sim.positions().iter().enumerate() {
+                if *p != sim.lander()
+                    && matches!(sim.statuses()[k], Status::Active | Status::Returning)
+                {
+                    *counts.entry(*p).or_insert(0) += 1;
+                }
+            }
+            assert!(counts.values().all(|&c| c <= 4));
+        }
+    }
+}
+
+/// Every integer point of the ball of radius `r`.
+fn ball(r: f64) -> Vec<[i32; 3]> {
+    let k = r.floor() as i32;
+    let mut out = Vec::new();
+    for x in -k..=k {
+        for y in -k..=k {
+            for z in -k..=k {
+                if f64::from(x * x + y * y + z * z) <= r * r + 1e-9 {
+                    out.push([x, y, z]);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn d2f(a: [f64; 3], s: [i32; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - f64::from(s[k])).powi(2)).sum()
+}
+
+#[test]
+fn lattice_steps_are_the_nearest_points_of_the_ball() {
+    let mut rng = rng_for(7, 0, 0, 0);
+    for r in [1.0, 2.5, 3.0, 4.0] {
+        let all = ball(r);
+        if (r - 3.0).abs() < 1e-9 {
+            assert_eq!(all.len(), 123, "lattice points of the radius-3 ball");
+        }
+        for _ in 0..20_000 {
+            use rand::RngExt;
+            let want = [0; 3].map(|_: u8| rng.random_range(-1.6 * r..1.6 * r));
+            // Bounds as near a wall: sometimes cut one axis.
+            let mut lo = [-100; 3];
+            let mut hi = [100; 3];
+            if rng.random_bool(0.3) {
+                let a = rng.random_range(0..3usize);
+                lo[a] = -rng.random_range(0..2);
+                hi[a] = rng.random_range(0..3);
+            }
+            let s = lattice_step(want, r, lo, hi);
+            let ok = |p: &[i32; 3]| (0..3).all(|a| lo[a] <= p[a] && p[a] <= hi[a]);
+            assert!(all.contains(&s) && ok(&s), "{s:?} outside");
+            let best = all
+                .iter()
+                .filter(|p| ok(p))
+                .map(|&p| d2f(want, p))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (d2f(want, s) - best).abs() < 1e-9,
+                "r {r} want {want:?}: {s:?} at {} but {best}",
+                d2f(want, s)
+            );
+        }
+    }
+}
+
+/// The fastest average progress along `h` of steps from the ball (its support function).
+fn lattice_speed(h: [f64; 3]) -> f64 {
+    ball(3.0)
+        .iter()
+        .map(|s| (0..3).map(|k| f64::from(s[k]) * h[k]).sum::<f64>())
+        .fold(f64::MIN, f64::max)
+}
+
+/// One explorer alone in the middle of a large world: no walls or crowding in reach.
+fn lone_explorer(discovery: &str) -> Simulation {
+    let mut cfg = config(discovery);
+    cfg.agents.explorers = 1;
+    cfg.world.size_voxels = 1024;
+    cfg.world.valued_rocks = 0;
+    cfg.world.lander_voxels = [0, 0, 0];
+    cfg.agents.battery_units = 1e9;
+    let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 9);
+    place(&mut sim, 0, [512, 512, 512]);
+    sim
+}
+
+#[test]
+fn exploring_flight_follows_its_heading() {
+    let mut rng = rng_for(11, 0, 0, 0);
+    let mut sim = lone_explorer("algorithm");
+    let n = 100;
+    let trials = 400;
+    let mut ratio_sum = 0.0;
+    for trial in 0..trials {
+        let h = flight::random_heading(&mut rng);
+        place(&mut sim, 0, [512, 512, 512]);
+        sim.heading[0] = h;
+        let start = sim.positions()[0];
+        for k in 1..=n {
+            let before = sim.positions()[0];
+            sim.explore(0);
+            let p = sim.positions()[0];
+            assert!(dist2(before, p) <= 9.0 + 1e-9, "step {before:?} -> {p:?}");
+            // Distance of the voxel from the line through the start along the heading.
+            let d = [0, 1, 2].map(|a| f64::from(p[a]) - f64::from(start[a]));
+            let along: f64 = (0..3).map(|a| d[a] * h[a]).sum();
+            let off2: f64 = (0..3).map(|a| (d[a] - along * h[a]).powi(2)).sum();
+            assert!(
+                off2.sqrt() <= 2.0,
+                "trial {trial} heading {h:?}: {:.2} voxels off the line after {k} moves",
+                off2.sqrt()
+            );
+            if k == n {
+                // Nearly as fast as the lattice allows in that direction, never faster than
+                // the 3-voxel limit: displacement ~ N x speed x heading.
+                let best = lattice_speed(h) * f64::from(n);
+                assert!(
+                    along >= 0.85 * best && along <= 3.0 * f64::from(n) + 2.0,
+                    "trial {trial} heading {h:?}: {along:.1} along, lattice best {best:.1}"
+                );
+                ratio_sum += along / best;
+            }
+        }
+    }
+    let mean = ratio_sum / f64::from(trials);
+    assert!(mean > 0.94, "mean speed {mean:.3} of the lattice's best");
+}
+
+#[test]
+fn an_axis_heading_moves_three_voxels_a_step() {
+    let mut sim = lone_explorer("algorithm");
+    sim.heading[0] = [0.0, 1.0, 0.0];
+    for _ in 0..50 {
+        sim.explore(0);
+    }
+    assert_eq!(
+        sim.positions()[0],
+        [512, 662, 512],
+        "N x 3 x heading exactly"
+    );
+}
+
+#[test]
+fn goal_flights_go_straight_and_land_on_the_goal() {
+    use rand::RngExt;
+    let mut rng = rng_for(12, 0, 0, 0);
+    let mut sim = lone_explorer("algorithm");
+    let mut old_total = 0u32;
+    let mut new_total = 0u32;
+    for trial in 0..300 {
+        let start = [0; 3].map(|_: u8| rng.random_range(300..700u16));
+        let goal = [0; 3].map(|_: u8| rng.random_range(300..700u16));
+        place(&mut sim, 0, start);
+        let len = dist2(start, goal).sqrt();
+        let u = [0, 1, 2].map(|a| (f64::from(goal[a]) - f64::from(start[a])) / len);
+        let mut k = 0;
+        while !sim.fly_to(0, goal) {
+            k += 1;
+            let p = sim.positions()[0];
+            let d = [0, 1, 2].map(|a| f64::from(p[a]) - f64::from(start[a]));
+            let along: f64 = (0..3).map(|a| d[a] * u[a]).sum();
+            let off2: f64 = (0..3).map(|a| (d[a] - along * u[a]).powi(2)).sum();
+            assert!(off2.sqrt() <= 2.0, "trial {trial}: {:.2} off", off2.sqrt());
+            assert!(k < 1000);
+        }
+        assert_eq!(sim.positions()[0], goal);
+        let iterations = k + 1;
+        // No faster than 3 a step, and within 15% of the lattice's best speed.
+        let floor = (len / 3.0).ceil() as u32;
+        let bound = (len / (0.85 * lattice_speed(u))).ceil() as u32 + 1;
+        assert!(
+            (floor..=bound).contains(&iterations),
+            "trial {trial}: {iterations} iterations for {len:.1} voxels ({floor}..={bound})"
+        );
+        new_total += iterations;
+        old_total += old_flight_iterations(start, goal);
+    }
+    // The old rule (round the step, truncate it if that is too long) is markedly slower.
+    assert!(
+        f64::from(new_total) < 0.9 * f64::from(old_total),
+        "{new_total} vs {old_total}"
+    );
+}
+
+/// Iterations the rule before free-heading flight took: round `goal - here` scaled to 3,
+/// truncate it when the rounded step is longer than 3.
+fn old_flight_iterations(start: [u16; 3], goal: [u16; 3]) -> u32 {
+    let mut p = start.map(f64::from);
+    let g = goal.map(f64::from);
+    let mut k = 0;
+    while p != g {
+        let d = [0, 1, 2].map(|a| g[a] - p[a]);
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let scale = (3.0 / len).min(1.0);
+        let r = d.map(|c| (c * scale).round());
+        let s = if r.iter().map(|c| c * c).sum::<f64>() <= 9.0 + 1e-9 {
+            r
+        } else {
+            d.map(|c| (c * scale).trunc())
+        };
+        p = [0, 1, 2].map(|a| p[a] + s[a]);
+        k += 1;
+    }
+    k
+}
+
+#[test]
+fn exploring_reflects_at_the_walls_and_stays_inside() {
+    // By hand: from x = 197 heading +x, the true path reaches 200, mirrored at the wall
+    // plane x = 199 to 198; the heading turns to -x and the next move is a full 3.
+    let cfg = config("algorithm");
+    let (mut sim, _) = heuristic_sim(&cfg, "Q", 4);
+    place(&mut sim, 0, [197, 100, 100]);
+    sim.heading[0] = [1.0, 0.0, 0.0];
+    sim.explore(0);
+    assert_eq!(sim.positions()[0], [198, 100, 100]);
+    assert!((sim.headings()[0][0] + 1.0).abs() < 1e-12);
+    sim.explore(0);
+    assert_eq!(sim.positions()[0], [195, 100, 100]);
+    // Everyone, for 1200 voxels of flight: inside the world, steps of at most 3.
+    for _ in 0..400 {
+        for i in 0..sim.agent_count() as u32 {
+            let before = sim.positions()[i as usize];
+            sim.explore(i);
+            let p = sim.positions()[i as usize];
+            assert!(p.iter().all(|&c| c < 200), "{p:?}");
+            assert!(dist2(before, p) <= 9.0 + 1e-9);
+        }
+    }
+}
