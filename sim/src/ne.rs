@@ -693,6 +693,85 @@ mod tests {
     }
 
     #[test]
+    fn conventional_teams_test_every_genotype_equally_for_any_population() {
+        for (population, epochs) in [(100, 10), (30, 10), (200, 2), (150, 3)] {
+            let mut run = smoke(NeMethod::Conventional);
+            run.config.evolution.population = population;
+            run.config.evolution.epochs = epochs;
+            let pop = Population::random(NeMethod::Conventional, &run.config, 1);
+            let mut tests = vec![0u32; population as usize];
+            for epoch in 0..epochs {
+                let (team, used) = run.lifetime_team(&pop, 0, epoch);
+                assert_eq!((team.len(), used.len()), (100, 100));
+                for u in used {
+                    tests[u[0]] += 1;
+                }
+            }
+            // 100 controllers per epoch spread over the population: each genotype is
+            // tested floor or ceil of epochs x 100 / population times.
+            let share = f64::from(epochs * 100) / f64::from(population);
+            let (lo, hi) = (share.floor() as u32, share.ceil() as u32);
+            assert!(
+                tests.iter().all(|&t| (lo..=hi).contains(&t)),
+                "population {population}, {epochs} epochs: {tests:?}"
+            );
+            assert_eq!(tests.iter().sum::<u32>(), epochs * 100);
+        }
+    }
+
+    /// Runs `run` to `out` and returns its last checkpoint.
+    fn last_checkpoint(run: &NeRun, out: &Path) -> proto::Checkpoint {
+        run.execute(out, None, &mut |_, _| {}).unwrap();
+        let reader = redrock_schemas::RunReader::open(out, redrock_schemas::TopicSet::ALL).unwrap();
+        reader
+            .filter_map(|m| match m.unwrap().record {
+                redrock_schemas::Record::Checkpoint(c) => Some(c),
+                _ => None,
+            })
+            .last()
+            .unwrap()
+    }
+
+    #[test]
+    fn deployed_teams_come_from_the_elite_or_the_offspring() {
+        let dir = tempfile::tempdir().unwrap();
+        for method in [NeMethod::Conventional, NeMethod::Cone] {
+            for deploy_from in [DeployFrom::Elite, DeployFrom::Offspring] {
+                let mut run = smoke(method);
+                run.config.evolution.generations = 1;
+                run.config.evolution.deploy_from = deploy_from;
+                let c = last_checkpoint(&run, &dir.path().join("run.mcap"));
+                // The checkpoint holds the next generation (the offspring) and the team
+                // deployed after breeding: count the team's neurons found among them.
+                let offspring: std::collections::HashSet<Vec<u32>> = c
+                    .genes
+                    .chunks(GENES)
+                    .map(|n| n.iter().map(|g| g.to_bits()).collect())
+                    .collect();
+                let team: Vec<Vec<u32>> = c
+                    .team_genes
+                    .chunks(GENES)
+                    .map(|n| n.iter().map(|g| g.to_bits()).collect())
+                    .collect();
+                assert_eq!(team.len(), 100 * HIDDEN);
+                let found = team.iter().filter(|n| offspring.contains(*n)).count();
+                match deploy_from {
+                    DeployFrom::Offspring => assert_eq!(found, team.len(), "{method:?}"),
+                    // Parents reappear unchanged only as the rare child that crossover and
+                    // mutation left equal to one of them.
+                    DeployFrom::Elite => {
+                        assert!(
+                            found * 5 < team.len(),
+                            "{method:?}: {found} of {}",
+                            team.len()
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn fitness_sharing_gives_each_neuron_credit_over_slots() {
         let cfg = Config::default();
         let pop = Population::random(NeMethod::Cone, &cfg, 1);
