@@ -160,21 +160,18 @@ impl Simulation {
         self.store_pending(j, received, false);
     }
 
-    /// Keeps `item` in `j`'s bounded evaluation memory. When it is full, the oldest item `j`
-    /// has already passed on makes room (others carry it); failing that, an evaluator
-    /// (`own`) drops its oldest item and a receiver the new one. Either loss is counted.
+    /// Keeps `item` in `j`'s bounded evaluation memory. When it is full, an evaluator
+    /// (`own`) drops its oldest item to keep the new one, and a receiver drops the new one.
+    /// Either drop is counted in `evaluations_lost` (a dropped copy may still be held by
+    /// others: the count measures memory pressure, not value lost for certain).
     pub(super) fn store_pending(&mut self, j: u32, item: Pending, own: bool) {
         let mem = &mut self.pending[j as usize];
         if mem.len() >= self.p.mem_evals {
-            if let Some(k) = mem.iter().position(|d| d.forwarded) {
-                mem.remove(k);
-            } else if own {
-                mem.remove(0);
-                self.evaluations_lost += 1;
-            } else {
-                self.evaluations_lost += 1;
+            self.evaluations_lost += 1;
+            if !own {
                 return;
             }
+            mem.remove(0);
         }
         mem.push(item);
     }

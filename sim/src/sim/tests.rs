@@ -341,24 +341,22 @@ fn commitments_end_with_news_of_the_rock_or_a_recharge() {
 }
 
 #[test]
-fn full_evaluation_memories_make_room_with_data_already_passed_on() {
+fn full_evaluation_memories_drop_and_count_what_they_cannot_keep() {
     let mut sim = hand_made("activities", 2);
     let cap = sim.p.mem_evals as u32;
     for k in 0..cap {
-        let mut d = pending(k, 0, 0);
-        d.forwarded = k == 5;
-        sim.pending[1].push(d);
+        sim.pending[1].push(pending(k, 0, 0));
     }
-    let recv = |sim: &mut Simulation, cell| sim.receive_data(0, 1, &pending(cell, 0, 0));
-    recv(&mut sim, 1000);
-    assert_eq!(sim.evaluations_lost(), 0, "the passed-on item made room");
-    assert!(sim.pending[1].iter().all(|d| d.cell != 5));
-    assert!(sim.pending[1].iter().any(|d| d.cell == 1000));
-    // Now nothing has been passed on: the new item is dropped, and that loss counts.
-    recv(&mut sim, 1001);
+    // A full receiver drops the new item, and the loss is counted.
+    sim.receive_data(0, 1, &pending(1000, 0, 0));
     assert_eq!(sim.evaluations_lost(), 1);
     assert_eq!(sim.pending[1].len(), cap as usize);
-    assert!(sim.pending[1].iter().all(|d| d.cell != 1001));
+    assert!(sim.pending[1].iter().all(|d| d.cell != 1000));
+    // A full evaluator keeps its new data and drops its oldest: counted too.
+    sim.store_pending(1, pending(1001, 1, 1), true);
+    assert_eq!(sim.evaluations_lost(), 2);
+    assert_eq!(sim.pending[1][0].cell, 1);
+    assert_eq!(sim.pending[1].last().map(|d| d.cell), Some(1001));
 }
 
 #[test]
