@@ -187,6 +187,11 @@ enum TopicKind {
 
 /// A decoded message.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(
+    clippy::large_enum_variant,
+    reason = "an epoch summary (23 per-agent columns) is the largest; moving 416 instead of \
+              168 bytes per frame is noise beside decoding it, and a box would allocate"
+)]
 pub enum Record {
     /// `/run`.
     Run(proto::RunInfo),

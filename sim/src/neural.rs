@@ -239,6 +239,10 @@ mod tests {
     }
 
     #[test]
+    #[allow(
+        clippy::float_cmp,
+        reason = "the one-hot outputs are set, not computed"
+    )]
     fn forced_iterations_set_the_previous_outputs_to_the_motor_that_acted() {
         // MO1 follows SI1 (weight 10 into neuron 0, output weight 10), offset by neuron 2
         // (-10 to MO1 at its constant 0.5); neuron 1 gives MO0 a steady sigmoid(2). With

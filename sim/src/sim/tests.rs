@@ -561,18 +561,18 @@ fn goal_flights_go_straight_and_land_on_the_goal() {
 /// Iterations the rule before free-heading flight took: round `goal - here` scaled to 3,
 /// truncate it when the rounded step is longer than 3.
 fn old_flight_iterations(start: [u16; 3], goal: [u16; 3]) -> u32 {
-    let mut p = start.map(f64::from);
-    let g = goal.map(f64::from);
+    let mut p = start.map(i32::from);
+    let g = goal.map(i32::from);
     let mut k = 0;
     while p != g {
-        let d = [0, 1, 2].map(|a| g[a] - p[a]);
+        let d = [0, 1, 2].map(|a| f64::from(g[a] - p[a]));
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         let scale = (3.0 / len).min(1.0);
-        let r = d.map(|c| (c * scale).round());
-        let s = if r.iter().map(|c| c * c).sum::<f64>() <= 9.0 + 1e-9 {
+        let r = d.map(|c| (c * scale).round() as i32);
+        let s = if r.iter().map(|c| c * c).sum::<i32>() <= 9 {
             r
         } else {
-            d.map(|c| (c * scale).trunc())
+            d.map(|c| (c * scale).trunc() as i32)
         };
         p = [0, 1, 2].map(|a| p[a] + s[a]);
         k += 1;
