@@ -1,40 +1,82 @@
-//! Golden tests: the statistics agree with scipy (values in `golden/stats_golden.json`,
-//! made by `golden/make_stats_golden.py` with scipy 1.14.1) to 1e-9 relative for
-//! statistics and 1e-6 for p-values.
+//! Golden tests: the statistics agree with independent packages (values in
+//! `golden/stats_golden.json`, made by `golden/make_stats_golden.py` with scipy,
+//! statsmodels and pingouin): 1e-9 relative for statistics, 1e-6 for p-values, except the
+//! Lilliefors p-value, which both sides get from simulations (ours 50 000 samples,
+//! statsmodels' a table fitted to 10 000 000 and interpolated): within 0.005 where
+//! statsmodels gives p <= 0.1, 0.02 above.
 
-use redrock_analyze::stats;
+use redrock_analyze::stats::{self, Alternative};
+use serde_json::Value;
 
 fn close(what: &str, got: f64, want: f64, rel: f64) {
     let scale = want.abs().max(1e-300);
     assert!(
         (got - want).abs() <= rel * scale || (got - want).abs() < 1e-300,
-        "{what}: got {got}, scipy {want} (relative error {:e})",
+        "{what}: got {got}, reference {want} (relative error {:e})",
         (got - want).abs() / scale
     );
 }
 
+fn golden() -> Value {
+    serde_json::from_str(include_str!("golden/stats_golden.json")).unwrap()
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap()
+}
+
+const ALTERNATIVES: [(&str, Alternative); 3] = [
+    ("two-sided", Alternative::TwoSided),
+    ("greater", Alternative::Greater),
+    ("less", Alternative::Less),
+];
+
 #[test]
-fn statistics_match_scipy() {
-    let text = include_str!("golden/stats_golden.json");
-    let golden: serde_json::Value = serde_json::from_str(text).unwrap();
-    let cases = golden["cases"].as_array().unwrap();
-    assert!(cases.len() >= 7);
-    let f = |v: &serde_json::Value| v.as_f64().unwrap();
+fn unpaired_tests_match_scipy_and_pingouin() {
+    let g = golden();
+    let cases = g["unpaired"].as_array().unwrap();
+    assert!(cases.len() >= 8);
     for c in cases {
         let name = c["name"].as_str().unwrap();
-        let a: Vec<f64> = c["a"].as_array().unwrap().iter().map(f).collect();
-        let b: Vec<f64> = c["b"].as_array().unwrap().iter().map(f).collect();
+        let (a, b) = (floats(&c["a"]), floats(&c["b"]));
+        for (key, alt) in ALTERNATIVES {
+            let st = stats::student_t_alt(&a, &b, alt).unwrap();
+            let want = &c["student"][key];
+            close(
+                &format!("{name} student t"),
+                st.statistic,
+                f(&want["t"]),
+                1e-9,
+            );
+            close(
+                &format!("{name} student p {key}"),
+                st.p_value,
+                f(&want["p"]),
+                1e-6,
+            );
+            let mw = stats::mann_whitney_u_alt(&a, &b, alt).unwrap();
+            let want = &c["mann_whitney"][key];
+            close(&format!("{name} U"), mw.statistic, f(&want["u"]), 1e-9);
+            close(
+                &format!("{name} U p {key}"),
+                mw.p_value,
+                f(&want["p"]),
+                1e-6,
+            );
+        }
         let st = stats::student_t(&a, &b).unwrap();
-        close(
-            &format!("{name} student t"),
-            st.statistic,
-            f(&c["student"]["t"]),
-            1e-9,
-        );
         close(
             &format!("{name} student p"),
             st.p_value,
-            f(&c["student"]["p"]),
+            f(&c["student"]["two-sided"]["p"]),
             1e-6,
         );
         let wt = stats::welch_t(&a, &b).unwrap();
@@ -50,43 +92,17 @@ fn statistics_match_scipy() {
             f(&c["welch"]["p"]),
             1e-6,
         );
-        let mw = stats::mann_whitney_u(&a, &b).unwrap();
-        close(
-            &format!("{name} U"),
-            mw.statistic,
-            f(&c["mann_whitney"]["u"]),
-            1e-9,
-        );
-        close(
-            &format!("{name} U p"),
-            mw.p_value,
-            f(&c["mann_whitney"]["p"]),
-            1e-6,
-        );
-        let ks = stats::ks_normal(&a).unwrap();
-        close(
-            &format!("{name} KS D"),
-            ks.statistic,
-            f(&c["ks_a"]["d"]),
-            1e-9,
-        );
-        close(
-            &format!("{name} KS p"),
-            ks.p_value,
-            f(&c["ks_a"]["p"]),
-            1e-6,
-        );
-        let g = stats::hedges_g(&a, &b).unwrap();
-        close(&format!("{name} g"), g.g, f(&c["hedges"]["g"]), 1e-9);
+        let h = stats::hedges_g(&a, &b).unwrap();
+        close(&format!("{name} hedges g"), h.g, f(&c["hedges"]["g"]), 1e-9);
         close(
             &format!("{name} g low"),
-            g.ci_low,
+            h.ci_low,
             f(&c["hedges"]["ci_low"]),
             1e-9,
         );
         close(
             &format!("{name} g high"),
-            g.ci_high,
+            h.ci_high,
             f(&c["hedges"]["ci_high"]),
             1e-9,
         );
@@ -94,21 +110,139 @@ fn statistics_match_scipy() {
 }
 
 #[test]
-fn paper_section_10_check() {
-    // The paper's P = 0.32 for specialized heuristic vs conventional NE (t = -1.013).
-    let golden: serde_json::Value =
-        serde_json::from_str(include_str!("golden/stats_golden.json")).unwrap();
-    let c = &golden["cases"][0];
-    assert_eq!(c["name"], "paper_specialized_vs_conventional");
-    let v = |k: &str| {
-        c[k].as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect::<Vec<_>>()
-    };
-    let t = stats::student_t(&v("a"), &v("b")).unwrap();
-    assert!((t.statistic + 1.013).abs() < 5e-4, "{t:?}");
-    assert!((t.p_value - 0.324).abs() < 5e-4, "{t:?}");
-    assert!((t.df - 18.0).abs() < f64::EPSILON);
+fn paired_tests_match_scipy_and_statsmodels() {
+    let g = golden();
+    let cases = g["paired"].as_array().unwrap();
+    assert!(cases.len() >= 7);
+    let mut regimes = [false; 2];
+    for c in cases {
+        let name = c["name"].as_str().unwrap();
+        let (a, b) = (floats(&c["a"]), floats(&c["b"]));
+        regimes[usize::from(c["wilcoxon_exact_expected"].as_bool().unwrap())] = true;
+        for (key, alt) in ALTERNATIVES {
+            let t = stats::paired_t(&a, &b, alt).unwrap();
+            let want = &c["paired_t"][key];
+            close(
+                &format!("{name} paired t"),
+                t.statistic,
+                f(&want["t"]),
+                1e-9,
+            );
+            close(
+                &format!("{name} paired p {key}"),
+                t.p_value,
+                f(&want["p"]),
+                1e-6,
+            );
+            let w = stats::wilcoxon_signed_rank(&a, &b, alt).unwrap();
+            let want = &c["wilcoxon"][key];
+            close(
+                &format!("{name} wilcoxon {key}"),
+                w.statistic,
+                f(&want["w"]),
+                1e-9,
+            );
+            close(
+                &format!("{name} wilcoxon p {key}"),
+                w.p_value,
+                f(&want["p"]),
+                1e-6,
+            );
+        }
+        let m = f(&c["tost"]["margin"]);
+        let tost = stats::tost_paired(&a, &b, -m, m).unwrap();
+        let want = &c["tost"];
+        close(&format!("{name} tost p"), tost.p_value, f(&want["p"]), 1e-6);
+        close(
+            &format!("{name} tost t low"),
+            tost.lower.statistic,
+            f(&want["t_lower"]),
+            1e-9,
+        );
+        close(
+            &format!("{name} tost p low"),
+            tost.lower.p_value,
+            f(&want["p_lower"]),
+            1e-6,
+        );
+        close(
+            &format!("{name} tost t high"),
+            tost.upper.statistic,
+            f(&want["t_upper"]),
+            1e-9,
+        );
+        close(
+            &format!("{name} tost p high"),
+            tost.upper.p_value,
+            f(&want["p_upper"]),
+            1e-6,
+        );
+    }
+    assert_eq!(
+        regimes,
+        [true, true],
+        "both exact and tied/approximate Wilcoxon cases"
+    );
+}
+
+#[test]
+fn normality_tests_match_scipy_and_statsmodels() {
+    let g = golden();
+    let cases = g["normality"].as_array().unwrap();
+    assert!(cases.len() >= 12);
+    for c in cases {
+        let name = c["name"].as_str().unwrap();
+        let x = floats(&c["x"]);
+        let ks = stats::ks_normal(&x).unwrap();
+        close(
+            &format!("{name} KS D"),
+            ks.statistic,
+            f(&c["ks"]["d"]),
+            1e-9,
+        );
+        close(&format!("{name} KS p"), ks.p_value, f(&c["ks"]["p"]), 1e-6);
+        let sw = stats::shapiro_wilk(&x).unwrap();
+        close(
+            &format!("{name} W"),
+            sw.statistic,
+            f(&c["shapiro"]["w"]),
+            1e-6,
+        );
+        close(
+            &format!("{name} SW p"),
+            sw.p_value,
+            f(&c["shapiro"]["p"]),
+            1e-4,
+        );
+        if let Some(l) = c.get("lilliefors") {
+            let got = stats::lilliefors(&x).unwrap();
+            close(
+                &format!("{name} Lilliefors D"),
+                got.statistic,
+                f(&l["d"]),
+                1e-9,
+            );
+            // statsmodels interpolates a table between tabulated sizes (alpha levels): it is
+            // coarsest above 0.1, where no decision at 0.05 is near.
+            let want = f(&l["p"]);
+            let tolerance = if want <= 0.1 { 0.005 } else { 0.02 };
+            assert!(
+                (got.p_value - want).abs() < tolerance,
+                "{name} Lilliefors p: got {}, statsmodels {}",
+                got.p_value,
+                f(&l["p"])
+            );
+        }
+    }
+}
+
+#[test]
+fn holm_matches_statsmodels() {
+    let g = golden();
+    for c in g["holm"].as_array().unwrap() {
+        let got = stats::holm(&floats(&c["p"]));
+        for (x, y) in got.iter().zip(floats(&c["adjusted"])) {
+            close("holm", *x, y, 1e-12);
+        }
+    }
 }
