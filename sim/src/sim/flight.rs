@@ -47,13 +47,27 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// The integer step nearest to `want` among the steps `s` with `|s| <= max_len` and
 /// `lo[a] <= s[a] <= hi[a]` (`lo <= 0 <= hi`; ties: the first in x-, then y-, then z-major
-/// order of the candidates). The candidates are the 4 x 4 x 4 lattice points around `want`
+/// order of the candidates). The candidates are the 3 x 3 x 3 lattice points around `want`
 /// brought into the bounds and pulled onto the ball, which hold the nearest feasible point
 /// (checked against a search of the whole ball in the tests). The zero step is always
 /// feasible.
 #[must_use]
 pub fn lattice_step(want: [f64; 3], max_len: f64, lo: [i32; 3], hi: [i32; 3]) -> [i32; 3] {
     let r2 = max_len * max_len + 1e-9;
+    // The lattice point nearest to `want` is its rounding; when that is feasible it is the
+    // answer. Fractions near one half are left to the search, whose order breaks the tie.
+    let rounded = want.map(f64::round);
+    if rounded
+        .iter()
+        .zip(&want)
+        .all(|(r, w)| ((r - w).abs() - 0.5).abs() > 1e-9)
+    {
+        let s = rounded.map(|c| c as i32);
+        let len2 = f64::from(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+        if len2 <= r2 && (0..3).all(|a| lo[a] <= s[a] && s[a] <= hi[a]) {
+            return s;
+        }
+    }
     // Near the feasible point nearest to `want`: clamped into the bounds, then pulled onto
     // the ball (the box holds the origin, so the pull keeps it inside the bounds).
     let boxed = [0, 1, 2].map(|a| want[a].clamp(f64::from(lo[a]), f64::from(hi[a])));
@@ -64,24 +78,24 @@ pub fn lattice_step(want: [f64; 3], max_len: f64, lo: [i32; 3], hi: [i32; 3]) ->
     } else {
         boxed
     };
-    let base = aim.map(|c| c.floor() as i32 - 1);
+    let base = aim.map(|c| c.round() as i32 - 1);
     let d2 = |s: [i32; 3]| {
         let e = [0, 1, 2].map(|a| want[a] - f64::from(s[a]));
         dot(e, e)
     };
     let mut best = [0; 3];
     let mut best_d2 = d2(best);
-    for dx in 0..4 {
+    for dx in 0..3 {
         let x = base[0] + dx;
         if x < lo[0] || x > hi[0] {
             continue;
         }
-        for dy in 0..4 {
+        for dy in 0..3 {
             let y = base[1] + dy;
             if y < lo[1] || y > hi[1] {
                 continue;
             }
-            for dz in 0..4 {
+            for dz in 0..3 {
                 let z = base[2] + dz;
                 if z < lo[2] || z > hi[2] {
                     continue;
