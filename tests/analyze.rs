@@ -280,17 +280,23 @@ fn report_tables_and_claims_from_an_experiment() {
     for table in ["Table 7", "Tables 8 and 9", "Table 10", "paper: CONE"] {
         assert!(md.contains(table), "{table} in report");
     }
-    let claims: Vec<&str> = md.lines().filter(|l| l.starts_with("- **C")).collect();
-    assert_eq!(claims.len(), 7, "{md}");
-    for c in &claims {
+    // One summary row per claim, with one of the four verdict words, then a section each.
+    let words = ["holds", "contradicted", "not shown", "not enough data"];
+    for id in ["C1", "C2", "C3", "C4", "C5", "C6", "C7"] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {id}: ")))
+            .unwrap_or_else(|| panic!("{id} row: {md}"));
         assert!(
-            c.contains(": holds.")
-                || c.contains(": does not hold.")
-                || c.contains(": not enough runs."),
-            "plain verdict: {c}"
+            words.iter().any(|w| row.contains(&format!("| **{w}** |"))),
+            "{row}"
         );
+        assert!(md.contains(&format!("### {id}: ")), "{id} section");
     }
-    assert!(md.contains("Student t ="), "statistics are reported: {md}");
+    // Two structures are too few for the paired tests of C1-C3; the sections say which
+    // structures were in.
+    assert!(md.contains("Structures in the test: 1, 6 (2)"), "{md}");
+    assert!(md.contains("the paired test needs 3"), "{md}");
     // The smoke preset and the --set both differ from the paper's defaults, and say so.
     assert!(md.contains("Credit mode: `chain`"), "{md}");
     for row in [

@@ -1,7 +1,9 @@
 //! Analysis of stored redrock logs, only from the logs (never the simulator): role time
 //! fractions, roles and castes (`roles`), one row per run (`summary`, a polars `DataFrame`),
-//! and the statistics of section 10 and the report (KS normality, Student's and Welch's
-//! t-tests, Mann-Whitney U, Hedges' g), checked against scipy.
+//! the statistics of section 10 and the report (t-tests, rank tests, normality tests,
+//! Hedges' g, Holm's correction; checked against scipy, statsmodels and pingouin), the
+//! paper's claims tested with verdicts a reviewer can defend (`claims`), and experiments
+//! compared side by side (`compare`).
 //!
 //! ```
 //! use redrock_analyze::stats;
@@ -13,6 +15,7 @@
 //! assert!((t.statistic - -1.013).abs() < 1e-3 && (t.p_value - 0.324).abs() < 1e-3);
 //! ```
 
+pub mod claims;
 pub mod cli;
 pub mod commands;
 pub mod config_diff;

@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use crate::claims::{self, ClaimResult, Options, ResultSets};
 use crate::commands::summary::Row;
 use crate::stats;
 
@@ -219,28 +220,6 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// One claim's evaluation.
-#[derive(Debug, Clone)]
-pub struct Verdict {
-    /// C1..C7.
-    pub claim: &'static str,
-    /// What was tested.
-    pub test: String,
-    /// holds / does not hold / not enough runs.
-    pub verdict: &'static str,
-}
-
-fn compare(a: &[f64], b: &[f64]) -> Option<String> {
-    let t = stats::student_t(a, b).ok()?;
-    let w = stats::welch_t(a, b).ok()?;
-    let u = stats::mann_whitney_u(a, b).ok()?;
-    let g = stats::hedges_g(a, b).ok()?;
-    Some(format!(
-        "Student t = {:.3} (df {:.0}), p = {:.3e}; Welch p = {:.3e}; Mann-Whitney U = {:.1}, p = {:.3e}; Hedges' g = {:.2} [{:.2}, {:.2}]",
-        t.statistic, t.df, t.p_value, w.p_value, u.statistic, u.p_value, g.g, g.ci_low, g.ci_high
-    ))
-}
-
 /// The configuration section: the credit mode and every setting that differs from the
 /// paper's defaults. All rows of one experiment share one configuration (that is what the
 /// experiment id hashes), so the first row speaks for all.
@@ -307,9 +286,44 @@ fn config_section(rows: &[Row]) -> String {
     md
 }
 
+/// The result sets the claims are tested on, from the runs with a test simulation.
+#[must_use]
+pub fn result_sets(rows: &[Row]) -> ResultSets {
+    let mut sets = ResultSets::default();
+    for r in rows {
+        let Some(rrvg) = r.rrvg.map(f64::from) else {
+            continue;
+        };
+        let push = |m: &mut BTreeMap<u32, Vec<f64>>| m.entry(r.structure).or_default().push(rrvg);
+        match (r.method.as_str(), r.specialized_group) {
+            ("heuristic", Some(true)) => push(&mut sets.specialized),
+            ("heuristic", Some(false)) => push(&mut sets.non_specialized),
+            ("conventional", _) => {
+                push(&mut sets.conventional);
+                sets.conventional_teams
+                    .push((r.structure, rrvg, r.caste.clone()));
+            }
+            ("cone", _) => {
+                push(&mut sets.cone);
+                sets.cone_teams.push((r.structure, rrvg, r.caste.clone()));
+            }
+            _ => {}
+        }
+        if r.method == "heuristic" {
+            sets.groups
+                .entry(r.structure)
+                .or_default()
+                .entry(r.group.clone())
+                .or_default()
+                .push(rrvg);
+        }
+    }
+    sets
+}
+
 /// Builds `report.md` from the rows of one experiment.
 #[must_use]
-pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
+pub fn render(rows: &[Row], options: &Options) -> (String, Vec<ClaimResult>) {
     let paper = paper();
     let done: Vec<&Row> = rows.iter().filter(|r| r.rrvg.is_some()).collect();
     let structures: Vec<u32> = {
@@ -348,8 +362,6 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
         md,
         "## Table 7: best heuristic group type per structure\n\n| structure | best here | mean RRVG | paper |\n|---|---|---|---|"
     );
-    let mut t7_match = 0;
-    let mut t7_n = 0;
     for &s in &structures {
         let mut by_group: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
         for r in done.iter().filter(|r| r.structure == s && heuristic(r)) {
@@ -364,10 +376,6 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)));
         let p = paper.get(&("table7".to_owned(), s, "heuristic_best".to_owned()));
         if let Some((g, m)) = best {
-            t7_n += 1;
-            if p.is_some_and(|p| p.2 == g) {
-                t7_match += 1;
-            }
             let _ = writeln!(md, "| {s} | {g} | {m:.0} | {} |", fmt_paper(p));
         }
     }
@@ -376,9 +384,6 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
         md,
         "\n## Tables 8 and 9: mean RRVG (sd) per structure\n\n| structure | specialized | paper | non-specialized | paper | conventional NE | paper | CONE | paper |\n|---|---|---|---|---|---|---|---|---|"
     );
-    let mut means: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
-    let mut cone_wins = 0;
-    let mut both = 0;
     for &s in &structures {
         let cols = [
             ("spec", rrvg(&spec, s)),
@@ -386,17 +391,6 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
             ("conv", rrvg(&conventional, s)),
             ("cone", rrvg(&collective, s)),
         ];
-        for (k, v) in &cols {
-            if !v.is_empty() {
-                means.entry(k).or_default().push(stats::mean(v));
-            }
-        }
-        if !cols[2].1.is_empty() && !cols[3].1.is_empty() {
-            both += 1;
-            if stats::mean(&cols[3].1) > stats::mean(&cols[2].1) {
-                cone_wins += 1;
-            }
-        }
         let pp =
             |t: &str, series: &str| fmt_paper(paper.get(&(t.to_owned(), s, series.to_owned())));
         let _ = writeln!(
@@ -417,7 +411,6 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
         md,
         "\n## Table 10: composition of each NE method's best run\n\n| method | detectors | evaluators | communicators | unspecialized | caste | structure | RRVG |\n|---|---|---|---|---|---|---|---|"
     );
-    let mut best_caste: BTreeMap<&str, Option<String>> = BTreeMap::new();
     for method in ["conventional", "cone"] {
         if let Some(r) = done
             .iter()
@@ -425,7 +418,6 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
             .max_by_key(|r| r.rrvg)
         {
             let f = |v: Option<f64>| v.map_or("-".to_owned(), |x| format!("{x:.2}"));
-            best_caste.insert(method, r.caste.clone());
             let _ = writeln!(
                 md,
                 "| {method} | {} | {} | {} | {} | {} | {} | {} |",
@@ -443,87 +435,6 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
         md,
         "| paper: conventional | 0.37 | 0.36 | 0.15 | 0.12 | none | 4 | 3988 |\n| paper: CONE | 0.52 | 0.25 | 0.22 | 0.01 | detector | 7 | 4907 |"
     );
-    // Claims.
-    let get = |k: &str| means.get(k).cloned().unwrap_or_default();
-    let (sp, ns, cv, cn) = (get("spec"), get("nonspec"), get("conv"), get("cone"));
-    let mut verdicts = Vec::new();
-    let mut claim = |claim: &'static str, test: Option<String>, holds: Option<bool>| {
-        verdicts.push(Verdict {
-            claim,
-            test: test.unwrap_or_else(|| "too few structures with runs for the test".to_owned()),
-            verdict: match holds {
-                None => "not enough runs",
-                Some(true) => "holds",
-                Some(false) => "does not hold",
-            },
-        });
-    };
-    let p_of = |a: &[f64], b: &[f64]| {
-        stats::student_t(a, b)
-            .ok()
-            .map(|t| (t.statistic, t.p_value))
-    };
-    claim(
-        "C1: specialized heuristic groups gather more than non-specialized ones",
-        compare(&sp, &ns),
-        p_of(&sp, &ns).map(|(t, p)| t > 0.0 && p < 0.05),
-    );
-    claim(
-        "C2: CONE gathers more than conventional NE in every structure",
-        compare(&cn, &cv).map(|c| format!("CONE ahead in {cone_wins} of {both} structures; {c}")),
-        p_of(&cn, &cv).map(|(t, p)| t > 0.0 && p < 0.05 && cone_wins == both),
-    );
-    claim(
-        "C3: conventional NE does no better than the specialized heuristic",
-        compare(&cv, &sp),
-        p_of(&cv, &sp).map(|(_, p)| p >= 0.05),
-    );
-    claim(
-        "C4: the best heuristic group types are P, U, R, R, O, R, P, Q, R, Q",
-        Some(format!(
-            "{t7_match} of {t7_n} structures match the paper's best group type"
-        )),
-        (t7_n > 0).then_some(t7_match == t7_n),
-    );
-    claim(
-        "C5: CONE's best team is a caste of detectors (like Q)",
-        best_caste.get("cone").map(|c| {
-            format!(
-                "caste of the best CONE run: {}",
-                c.as_deref().unwrap_or("none")
-            )
-        }),
-        best_caste
-            .get("cone")
-            .map(|c| c.as_deref() == Some("detector")),
-    );
-    claim(
-        "C6: conventional NE's best team is no caste",
-        best_caste.get("conventional").map(|c| {
-            format!(
-                "caste of the best conventional run: {}",
-                c.as_deref().unwrap_or("none")
-            )
-        }),
-        best_caste.get("conventional").map(Option::is_none),
-    );
-    let ks: Vec<Option<f64>> = [&sp, &ns, &cv, &cn]
-        .iter()
-        .map(|v| stats::ks_normal(v).ok().map(|k| k.p_value))
-        .collect();
-    claim(
-        "C7: all four result sets pass a Kolmogorov-Smirnov normality test",
-        ks.iter().all(Option::is_some).then(|| {
-            let list: Vec<String> = ks.iter().flatten().map(|p| format!("{p:.3}")).collect();
-            format!(
-                "KS p (specialized, non-specialized, conventional, CONE) = {}",
-                list.join(", ")
-            )
-        }),
-        ks.iter()
-            .all(Option::is_some)
-            .then(|| ks.iter().flatten().all(|&p| p > 0.05)),
-    );
     let _ = writeln!(
         md,
         "\n## Plots\n\n![RRVG by structure](plots/rrvg_by_structure.svg)\n\n\
@@ -532,12 +443,103 @@ pub fn render(rows: &[Row]) -> (String, Vec<Verdict>) {
          ![CONE roles](plots/roles_cone.svg)\n\n![Conventional NE roles](plots/roles_conventional.svg)\n\n\
          ![CONE FOV](plots/fov_cone.svg)\n\n![Conventional NE FOV](plots/fov_conventional.svg)"
     );
-    let _ = writeln!(
-        md,
-        "\n## The paper's claims on this data\n\nTests use the per-structure means of each result set, as the paper's section 10 does (alpha 0.05).\n"
-    );
-    for v in &verdicts {
-        let _ = writeln!(md, "- **{}**: {}. {}.", v.claim, v.verdict, v.test);
+    let claims = claims::evaluate(&result_sets(rows), options);
+    md.push_str(&claims_section(&claims, options));
+    (md, claims)
+}
+
+fn fmt_p(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
     }
-    (md, verdicts)
+}
+
+fn fmt_structures(s: &[u32]) -> String {
+    if s.is_empty() {
+        return "none".to_owned();
+    }
+    let list: Vec<String> = s.iter().map(u32::to_string).collect();
+    format!("{} ({})", list.join(", "), s.len())
+}
+
+/// The claims: a summary table, then each claim with every test and the run-level table.
+fn claims_section(claims: &[ClaimResult], options: &Options) -> String {
+    let mut md = format!(
+        "\n## The paper's claims on this data\n\n\
+         Each claim is tested on the per-structure mean RRVG of each result set, over the \
+         structures both sets have, paired by structure (alpha {alpha}). A directional claim \
+         **holds** when the one-sided paired t-test in its direction is significant, is \
+         **contradicted** when the one in the other direction is, and is otherwise **not \
+         shown**; **not enough data** when fewer than three structures have both sets. C3 \
+         (\"no better than\") holds when conventional NE is significantly worse, or \
+         equivalent within +-{margin:.0}% of the specialized heuristic's mean (paired TOST). \
+         The paper's own test (independent t on the per-structure means) is reported beside, \
+         labelled \"as in the paper\".\n\n\
+         | claim | the paper | verdict here | deciding p | Hedges' g [95% CI] |\n|---|---|---|---|---|\n",
+        alpha = claims::ALPHA,
+        margin = 100.0 * options.equivalence_margin
+    );
+    for c in claims {
+        let _ = writeln!(
+            md,
+            "| {}: {} | {} | **{}** | {} | {} |",
+            c.id,
+            c.statement,
+            c.paper,
+            c.verdict,
+            c.p_value.map_or("-".to_owned(), fmt_p),
+            c.effect.map_or("-".to_owned(), |e| format!(
+                "{:.2} [{:.2}, {:.2}]",
+                e.g, e.ci_low, e.ci_high
+            ))
+        );
+    }
+    for c in claims {
+        let _ = writeln!(
+            md,
+            "\n### {}: {}\n\n**{}**: {}.\n\nThe paper: {}. Structures in the test: {}.",
+            c.id,
+            c.statement,
+            c.verdict,
+            c.reason,
+            c.paper,
+            fmt_structures(&c.structures)
+        );
+        if !c.tests.is_empty() {
+            md.push_str("\n| test | statistic | p |\n|---|---|---|\n");
+            for t in &c.tests {
+                let _ = writeln!(
+                    md,
+                    "| {} | {:.3} | {} |",
+                    t.name,
+                    t.statistic,
+                    fmt_p(t.p_value)
+                );
+            }
+        }
+        if !c.per_structure.is_empty() {
+            md.push_str(
+                "\nRun-level evidence: per structure, Mann-Whitney U on the runs (one-sided, in \
+                 the claim's direction), Holm-corrected across the structures listed.\n\n\
+                 | structure | runs | mean RRVG | U | p | p (Holm) |\n|---|---|---|---|---|---|\n",
+            );
+            for r in &c.per_structure {
+                let _ = writeln!(
+                    md,
+                    "| {} | {} vs {} | {:.0} vs {:.0} | {:.1} | {} | {} |",
+                    r.structure,
+                    r.runs.0,
+                    r.runs.1,
+                    r.means.0,
+                    r.means.1,
+                    r.u,
+                    fmt_p(r.p_value),
+                    fmt_p(r.p_holm)
+                );
+            }
+        }
+    }
+    md
 }

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use polars::prelude::{ParquetWriter, SerWriter};
 
 use super::summary::{Row, frame, read_rows};
+use crate::claims::Options;
 use crate::cli::{EXIT_PARTIAL, UsageError};
 
 /// Arguments of `report`.
@@ -18,12 +19,23 @@ pub struct ReportArgs {
     /// Directory for report.md and tables/.
     #[arg(long)]
     out: PathBuf,
+    /// C3's equivalence margin (TOST), as a fraction of the specialized heuristic's mean
+    /// RRVG.
+    #[arg(long, default_value_t = 0.1, value_parser = margin)]
+    equivalence_margin: f64,
 }
 
-fn write_report(dir: &Path, rows: &[Row]) -> anyhow::Result<()> {
+fn margin(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(m) if m > 0.0 && m < 1.0 => Ok(m),
+        _ => Err(format!("{s}: expected a fraction in (0, 1), e.g. 0.1")),
+    }
+}
+
+fn write_report(dir: &Path, rows: &[Row], options: &Options) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir.join("tables"))
         .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
-    let (md, _) = crate::report::render(rows);
+    let (md, _) = crate::report::render(rows, options);
     std::fs::write(dir.join("report.md"), md)?;
     let mut df = frame(rows);
     let mut csv = std::fs::File::create(dir.join("tables/runs.csv"))?;
@@ -38,6 +50,9 @@ fn write_report(dir: &Path, rows: &[Row]) -> anyhow::Result<()> {
 
 /// Writes one report per experiment found in the inputs.
 pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
+    let options = Options {
+        equivalence_margin: args.equivalence_margin,
+    };
     let (rows, problems) = read_rows(&args.inputs, None)?;
     let mut by_experiment: BTreeMap<String, Vec<Row>> = BTreeMap::new();
     for r in rows {
@@ -48,7 +63,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     }
     if by_experiment.len() == 1 {
         let rows = by_experiment.into_values().next().expect("one");
-        write_report(&args.out, &rows)?;
+        write_report(&args.out, &rows, &options)?;
         println!("{}", args.out.join("report.md").display());
     } else {
         eprintln!(
@@ -57,7 +72,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         );
         for (id, rows) in &by_experiment {
             let dir = args.out.join(format!("experiment-{id}"));
-            write_report(&dir, rows)?;
+            write_report(&dir, rows, &options)?;
             println!("{}", dir.join("report.md").display());
         }
     }

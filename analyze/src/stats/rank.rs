@@ -162,7 +162,8 @@ pub fn wilcoxon_signed_rank(
         .zip(&d)
         .filter(|(_, x)| **x > 0.0)
         .map(|(r, _)| r)
-        .sum();
+        .sum::<f64>()
+        + 0.0; // an empty sum is -0.0
     let total = (n * (n + 1)) as f64 / 2.0;
     let statistic = if alt == Alternative::TwoSided {
         r_plus.min(total - r_plus)

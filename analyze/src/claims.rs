@@ -1,0 +1,822 @@
+//! The paper's claims C1-C7 (`shared/spec/paper-claims.md`) tested on a set of results,
+//! with verdicts a reviewer can defend:
+//!
+//! - a directional claim is tested one-sided in its own direction: it *holds* when that test
+//!   is significant, is *contradicted* when the opposite one-sided test is, and is otherwise
+//!   *not shown*; with too few structures it has *not enough data*;
+//! - the samples are the per-structure means of each result set, over the structures both
+//!   sets have, paired by structure (paired t decides; Wilcoxon signed-rank beside it), with
+//!   the paper's unpaired t-test on the same means kept and labelled "as in the paper";
+//! - a "no better than" claim (C3) holds when the other method is significantly worse, or
+//!   equivalent within a stated margin (paired TOST); it is contradicted when it is
+//!   significantly better;
+//! - run-level evidence: per structure, a one-sided Mann-Whitney U on the runs, Holm-corrected
+//!   across structures.
+//!
+//! ```
+//! use std::collections::BTreeMap;
+//! use redrock_analyze::claims::{ResultSets, Verdict, evaluate, Options};
+//!
+//! let mut sets = ResultSets::default();
+//! for s in 0..10u32 {
+//!     let base = 3000.0 + 40.0 * f64::from(s);
+//!     sets.specialized.insert(s, vec![base + 500.0, base + 520.0, base + 480.0]);
+//!     sets.non_specialized.insert(s, vec![base, base + 30.0, base - 20.0]);
+//! }
+//! let c1 = &evaluate(&sets, &Options::default())[0];
+//! assert_eq!(c1.verdict, Verdict::Holds);
+//! ```
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use crate::stats::{self, Alternative, EffectSize};
+
+/// Significance level of every test (section 10: 0.05).
+pub const ALPHA: f64 = 0.05;
+
+/// The paper's best heuristic group type per structure 0..9 (Table 7).
+pub const PAPER_BEST_GROUPS: [&str; 10] = ["P", "U", "R", "R", "O", "R", "P", "Q", "R", "Q"];
+
+/// A claim's verdict on this data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    /// The data support the claim at alpha = 0.05.
+    Holds,
+    /// The data show the opposite at alpha = 0.05.
+    Contradicted,
+    /// Neither: the data do not decide.
+    NotShown,
+    /// Too few results to test.
+    NotEnoughData,
+}
+
+impl Verdict {
+    /// The verdict as the report spells it.
+    #[must_use]
+    pub fn word(self) -> &'static str {
+        match self {
+            Self::Holds => "holds",
+            Self::Contradicted => "contradicted",
+            Self::NotShown => "not shown",
+            Self::NotEnoughData => "not enough data",
+        }
+    }
+}
+
+impl fmt::Display for Verdict {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.word())
+    }
+}
+
+/// The results a claim is tested on: test-simulation RRVG of every run, by structure.
+#[derive(Debug, Clone, Default)]
+pub struct ResultSets {
+    /// Runs of specialized heuristic group types.
+    pub specialized: BTreeMap<u32, Vec<f64>>,
+    /// Runs of non-specialized heuristic group types.
+    pub non_specialized: BTreeMap<u32, Vec<f64>>,
+    /// Conventional NE runs.
+    pub conventional: BTreeMap<u32, Vec<f64>>,
+    /// CONE runs.
+    pub cone: BTreeMap<u32, Vec<f64>>,
+    /// Heuristic runs by structure and group type.
+    pub groups: BTreeMap<u32, BTreeMap<String, Vec<f64>>>,
+    /// Conventional NE runs' (structure, RRVG, caste of the test team).
+    pub conventional_teams: Vec<(u32, f64, Option<String>)>,
+    /// CONE runs' (structure, RRVG, caste of the test team).
+    pub cone_teams: Vec<(u32, f64, Option<String>)>,
+}
+
+/// Settings of the claim tests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// C3's equivalence margin, as a fraction of the specialized heuristic's mean RRVG.
+    pub equivalence_margin: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            equivalence_margin: 0.1,
+        }
+    }
+}
+
+/// One named test's result, for the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TestLine {
+    /// What was tested, e.g. "paired t, one-sided (greater)".
+    pub name: String,
+    /// The statistic.
+    pub statistic: f64,
+    /// Its p-value.
+    pub p_value: f64,
+}
+
+/// Run-level evidence in one structure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StructureTest {
+    /// Degree of structure.
+    pub structure: u32,
+    /// Runs in each set.
+    pub runs: (usize, usize),
+    /// Mean RRVG of each set.
+    pub means: (f64, f64),
+    /// One-sided Mann-Whitney U in the claim's direction.
+    pub u: f64,
+    /// Its p-value.
+    pub p_value: f64,
+    /// Holm-adjusted across the structures of the table.
+    pub p_holm: f64,
+}
+
+/// One claim tested.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimResult {
+    /// C1..C7.
+    pub id: &'static str,
+    /// The claim in testable form.
+    pub statement: &'static str,
+    /// The paper's own evidence for it.
+    pub paper: &'static str,
+    /// The verdict on this data.
+    pub verdict: Verdict,
+    /// Why: the deciding test and what it found, in words.
+    pub reason: String,
+    /// Structures in the test (both sets have runs there).
+    pub structures: Vec<u32>,
+    /// Structures missing from one set or the other.
+    pub missing: Vec<u32>,
+    /// The deciding p-value.
+    pub p_value: Option<f64>,
+    /// Effect size (Hedges' g of the per-structure means, claim direction first).
+    pub effect: Option<EffectSize>,
+    /// Every test reported.
+    pub tests: Vec<TestLine>,
+    /// Run-level evidence per structure.
+    pub per_structure: Vec<StructureTest>,
+}
+
+impl ClaimResult {
+    fn new(id: &'static str, statement: &'static str, paper: &'static str) -> Self {
+        Self {
+            id,
+            statement,
+            paper,
+            verdict: Verdict::NotEnoughData,
+            reason: String::new(),
+            structures: Vec::new(),
+            missing: Vec::new(),
+            p_value: None,
+            effect: None,
+            tests: Vec::new(),
+            per_structure: Vec::new(),
+        }
+    }
+
+    fn line(&mut self, name: impl Into<String>, r: &stats::TestResult) {
+        self.tests.push(TestLine {
+            name: name.into(),
+            statistic: r.statistic,
+            p_value: r.p_value,
+        });
+    }
+}
+
+/// Structures (of 0..9) both sets have runs in, those missing from either, and the paired
+/// means.
+fn aligned(
+    a: &BTreeMap<u32, Vec<f64>>,
+    b: &BTreeMap<u32, Vec<f64>>,
+) -> (Vec<u32>, Vec<u32>, Vec<f64>, Vec<f64>) {
+    let has = |m: &BTreeMap<u32, Vec<f64>>, s: u32| m.get(&s).is_some_and(|v| !v.is_empty());
+    let (both, missing): (Vec<u32>, Vec<u32>) = (0..10).partition(|&s| has(a, s) && has(b, s));
+    let ma = both.iter().map(|s| stats::mean(&a[s])).collect();
+    let mb = both.iter().map(|s| stats::mean(&b[s])).collect();
+    (both, missing, ma, mb)
+}
+
+/// Per structure, one-sided Mann-Whitney U (`a` against `b` under `alt`) on the runs, with
+/// Holm's correction across the structures tested.
+fn per_structure(
+    structures: &[u32],
+    a: &BTreeMap<u32, Vec<f64>>,
+    b: &BTreeMap<u32, Vec<f64>>,
+    alt: Alternative,
+) -> Vec<StructureTest> {
+    let mut rows: Vec<StructureTest> = structures
+        .iter()
+        .filter_map(|s| {
+            let (x, y) = (&a[s], &b[s]);
+            let u = stats::mann_whitney_u_alt(x, y, alt).ok()?;
+            Some(StructureTest {
+                structure: *s,
+                runs: (x.len(), y.len()),
+                means: (stats::mean(x), stats::mean(y)),
+                u: u.statistic,
+                p_value: u.p_value,
+                p_holm: f64::NAN,
+            })
+        })
+        .collect();
+    let adjusted = stats::holm(&rows.iter().map(|r| r.p_value).collect::<Vec<_>>());
+    for (r, p) in rows.iter_mut().zip(adjusted) {
+        r.p_holm = p;
+    }
+    rows
+}
+
+/// Fewest structures a paired test of per-structure means is run on.
+const MIN_STRUCTURES: usize = 3;
+
+/// Fills the common parts of a two-set claim: alignment, the paper's unpaired t, the paired
+/// tests in both directions, the effect size and the run-level table. Returns the paired
+/// t-tests' one-sided p-values (a > b, a < b), or `None` if there is too little data.
+fn two_sets(
+    c: &mut ClaimResult,
+    a: &BTreeMap<u32, Vec<f64>>,
+    b: &BTreeMap<u32, Vec<f64>>,
+    names: (&str, &str),
+) -> Option<(f64, f64, Vec<f64>, Vec<f64>)> {
+    let (both, missing, ma, mb) = aligned(a, b);
+    c.structures.clone_from(&both);
+    c.missing = missing;
+    if both.len() < MIN_STRUCTURES {
+        c.verdict = Verdict::NotEnoughData;
+        c.reason = format!(
+            "{} structures have runs of both {} and {}; the paired test needs {MIN_STRUCTURES}",
+            both.len(),
+            names.0,
+            names.1
+        );
+        return None;
+    }
+    let t = [Alternative::Greater, Alternative::Less].map(|alt| stats::paired_t(&ma, &mb, alt));
+    let w = [Alternative::Greater, Alternative::Less]
+        .map(|alt| stats::wilcoxon_signed_rank(&ma, &mb, alt));
+    for (label, r) in [
+        ("paired t, one-sided (greater)", &t[0]),
+        ("paired t, one-sided (less)", &t[1]),
+        ("Wilcoxon signed-rank, one-sided (greater)", &w[0]),
+        ("Wilcoxon signed-rank, one-sided (less)", &w[1]),
+    ] {
+        if let Ok(r) = r {
+            c.line(label, r);
+        }
+    }
+    // The paired t decides; when the differences have no spread (t undefined) the
+    // signed-rank test, which only needs their signs, does.
+    let decide = match (&t, &w) {
+        ([Ok(g), Ok(l)], _) | (_, [Ok(g), Ok(l)]) => Some((g.p_value, l.p_value)),
+        _ => None,
+    };
+    let Some((p_greater, p_less)) = decide else {
+        c.verdict = Verdict::NotEnoughData;
+        c.reason = "every per-structure difference is zero: there is nothing to test".to_owned();
+        return None;
+    };
+    if let Ok(t) = stats::student_t(&ma, &mb) {
+        c.line("as in the paper: independent t (pooled), two-sided", &t);
+    }
+    c.effect = stats::hedges_g(&ma, &mb).ok();
+    c.per_structure = per_structure(&both, a, b, Alternative::Greater);
+    Some((p_greater, p_less, ma, mb))
+}
+
+fn directional(
+    c: &mut ClaimResult,
+    a: &BTreeMap<u32, Vec<f64>>,
+    b: &BTreeMap<u32, Vec<f64>>,
+    names: (&str, &str),
+) -> Option<usize> {
+    let (p_greater, p_less, ma, mb) = two_sets(c, a, b, names)?;
+    let ahead = ma.iter().zip(&mb).filter(|(x, y)| x > y).count();
+    if p_greater < ALPHA {
+        c.verdict = Verdict::Holds;
+        c.p_value = Some(p_greater);
+        c.reason = format!(
+            "{} gather more than {} (paired t, one-sided p = {p_greater:.2e} < {ALPHA})",
+            names.0, names.1
+        );
+    } else if p_less < ALPHA {
+        c.verdict = Verdict::Contradicted;
+        c.p_value = Some(p_less);
+        c.reason = format!(
+            "{} gather less than {} (paired t, one-sided p = {p_less:.2e} < {ALPHA})",
+            names.0, names.1
+        );
+    } else {
+        c.verdict = Verdict::NotShown;
+        c.p_value = Some(p_greater);
+        c.reason = format!(
+            "no significant difference either way (paired t, one-sided p = {p_greater:.3} \
+             for more, {p_less:.3} for less)"
+        );
+    }
+    write_missing(c);
+    Some(ahead)
+}
+
+fn write_missing(c: &mut ClaimResult) {
+    if c.missing.is_empty() {
+        return;
+    }
+    let list: Vec<String> = c.missing.iter().map(u32::to_string).collect();
+    c.reason.push_str(&format!(
+        "; structures {} are missing from one set or both",
+        list.join(", ")
+    ));
+}
+
+fn c1(sets: &ResultSets) -> ClaimResult {
+    let mut c = ClaimResult::new(
+        "C1",
+        "specialized heuristic groups gather more than non-specialized ones",
+        "Table 8; t-test p = 0.00003",
+    );
+    directional(
+        &mut c,
+        &sets.specialized,
+        &sets.non_specialized,
+        ("specialized groups", "non-specialized groups"),
+    );
+    c
+}
+
+fn c2(sets: &ResultSets) -> ClaimResult {
+    let mut c = ClaimResult::new(
+        "C2",
+        "CONE gathers more than conventional NE in every one of the 10 structures",
+        "Table 9; t-test p = 0.00007",
+    );
+    let Some(ahead) = directional(
+        &mut c,
+        &sets.cone,
+        &sets.conventional,
+        ("CONE", "conventional NE"),
+    ) else {
+        return c;
+    };
+    let n = c.structures.len();
+    c.reason
+        .push_str(&format!("; CONE ahead in {ahead} of {n} structures"));
+    if c.verdict == Verdict::Holds && (n < 10 || ahead < n) {
+        // The claim is about every structure: overall significance is not enough.
+        c.verdict = Verdict::NotShown;
+        c.reason.push_str(if n < 10 {
+            " (the claim is about all ten structures)"
+        } else {
+            " (the claim is about every structure)"
+        });
+    }
+    c
+}
+
+fn c3(sets: &ResultSets, options: &Options) -> ClaimResult {
+    let mut c = ClaimResult::new(
+        "C3",
+        "conventional NE does no better than the specialized heuristic",
+        "t-test p = 0.32 (read by the paper as no difference)",
+    );
+    let Some((p_better, p_worse, conv, spec)) = two_sets(
+        &mut c,
+        &sets.conventional,
+        &sets.specialized,
+        ("conventional NE", "specialized groups"),
+    ) else {
+        return c;
+    };
+    let margin = options.equivalence_margin * stats::mean(&spec);
+    let tost = stats::tost_paired(&conv, &spec, -margin, margin).ok();
+    if let Some(t) = &tost {
+        c.tests.push(TestLine {
+            name: format!(
+                "paired TOST, equivalence within +-{margin:.0} ({:.0}% of the specialized mean)",
+                100.0 * options.equivalence_margin
+            ),
+            statistic: t.lower.statistic.min(-t.upper.statistic),
+            p_value: t.p_value,
+        });
+    }
+    if p_better < ALPHA {
+        c.verdict = Verdict::Contradicted;
+        c.p_value = Some(p_better);
+        c.reason = format!(
+            "conventional NE gathers more than the specialized heuristic (paired t, one-sided \
+             p = {p_better:.2e} < {ALPHA})"
+        );
+    } else if p_worse < ALPHA {
+        c.verdict = Verdict::Holds;
+        c.p_value = Some(p_worse);
+        c.reason = format!(
+            "conventional NE gathers less than the specialized heuristic (paired t, one-sided \
+             p = {p_worse:.2e} < {ALPHA})"
+        );
+    } else if let Some(t) = tost.filter(|t| t.p_value < ALPHA) {
+        c.verdict = Verdict::Holds;
+        c.p_value = Some(t.p_value);
+        c.reason = format!(
+            "conventional NE and the specialized heuristic are equivalent within +-{margin:.0} \
+             RRVG (paired TOST p = {:.2e} < {ALPHA}); not better (one-sided p = {p_better:.3})",
+            t.p_value
+        );
+    } else {
+        c.verdict = Verdict::NotShown;
+        c.p_value = Some(p_better);
+        c.reason = format!(
+            "conventional NE is not shown better (one-sided p = {p_better:.3}), nor worse \
+             (p = {p_worse:.3}), nor equivalent within +-{margin:.0} RRVG (TOST p = {}): \
+             absence of a difference is not evidence of none",
+            tost.map_or("undefined".to_owned(), |t| format!("{:.3}", t.p_value))
+        );
+    }
+    write_missing(&mut c);
+    c
+}
+
+fn c4(sets: &ResultSets) -> ClaimResult {
+    let mut c = ClaimResult::new(
+        "C4",
+        "the best heuristic group types are P, U, R, R, O, R, P, Q, R, Q for structures 0..9",
+        "Table 7",
+    );
+    // Per structure: our best group, and whether the paper's is significantly worse.
+    let mut matches = 0;
+    let mut mismatched = Vec::new();
+    for s in 0..10u32 {
+        let Some(groups) = sets.groups.get(&s).filter(|g| !g.is_empty()) else {
+            c.missing.push(s);
+            continue;
+        };
+        c.structures.push(s);
+        let best = groups
+            .iter()
+            .map(|(g, v)| (g.as_str(), stats::mean(v)))
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)))
+            .map(|(g, _)| g.to_owned())
+            .unwrap_or_default();
+        let paper = PAPER_BEST_GROUPS[s as usize];
+        if best == paper {
+            matches += 1;
+        } else if let Some(theirs) = groups.get(paper) {
+            let mut ours = BTreeMap::new();
+            ours.insert(s, groups[&best].clone());
+            let mut their = BTreeMap::new();
+            their.insert(s, theirs.clone());
+            mismatched.extend(per_structure(&[s], &ours, &their, Alternative::Greater));
+        }
+    }
+    // Holm across the structures whose best group differs from the paper's.
+    let adjusted = stats::holm(&mismatched.iter().map(|r| r.p_value).collect::<Vec<_>>());
+    for (r, p) in mismatched.iter_mut().zip(adjusted) {
+        r.p_holm = p;
+    }
+    let worse = mismatched.iter().filter(|r| r.p_holm < ALPHA).count();
+    c.per_structure = mismatched;
+    let n = c.structures.len();
+    c.reason = format!("the paper's best group is the best here in {matches} of {n} structures");
+    if worse > 0 {
+        c.verdict = Verdict::Contradicted;
+        c.reason.push_str(&format!(
+            "; in {worse} the paper's group gathers significantly less than the best here \
+             (Mann-Whitney U, one-sided, Holm-corrected)"
+        ));
+    } else if n == 10 && matches == 10 {
+        c.verdict = Verdict::Holds;
+    } else if n < 10 {
+        c.verdict = Verdict::NotEnoughData;
+        write_missing(&mut c);
+        c.reason
+            .push_str(" (the claim is about all ten structures)");
+    } else {
+        c.verdict = Verdict::NotShown;
+        c.reason.push_str(
+            "; where they differ the paper's group is not significantly worse than the best here",
+        );
+    }
+    c
+}
+
+/// The best team of a method by test RRVG: (structure, RRVG, caste).
+fn best_team(teams: &[(u32, f64, Option<String>)]) -> Option<&(u32, f64, Option<String>)> {
+    teams.iter().max_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+fn castes_among(teams: &[(u32, f64, Option<String>)], caste: Option<&str>) -> (usize, usize) {
+    (
+        teams.iter().filter(|t| t.2.as_deref() == caste).count(),
+        teams.len(),
+    )
+}
+
+fn c5(sets: &ResultSets) -> ClaimResult {
+    let mut c = ClaimResult::new(
+        "C5",
+        "CONE's best team (structure 7) is a caste of detectors, like group type Q",
+        "Table 10: 52% detectors, 25% evaluators, 22% communicators, 1% unspecialized",
+    );
+    let Some((s, rrvg, caste)) = best_team(&sets.cone_teams) else {
+        c.reason = "no CONE runs".to_owned();
+        return c;
+    };
+    let (k, n) = castes_among(&sets.cone_teams, Some("detector"));
+    let at7: Vec<_> = sets
+        .cone_teams
+        .iter()
+        .filter(|t| t.0 == 7)
+        .cloned()
+        .collect();
+    let (k7, n7) = castes_among(&at7, Some("detector"));
+    c.structures.push(*s);
+    c.verdict = if caste.as_deref() == Some("detector") {
+        Verdict::Holds
+    } else {
+        Verdict::Contradicted
+    };
+    c.reason = format!(
+        "the best CONE run (structure {s}, RRVG {rrvg:.0}) is {}; {k} of {n} CONE runs form a \
+         detector caste ({k7} of {n7} at structure 7)",
+        caste
+            .as_deref()
+            .map_or("no caste".to_owned(), |c| format!("a {c} caste"))
+    );
+    c
+}
+
+fn c6(sets: &ResultSets) -> ClaimResult {
+    let mut c = ClaimResult::new(
+        "C6",
+        "conventional NE's best team (structure 4) is no caste",
+        "Table 10: 37% / 36% / 15% / 12%",
+    );
+    let Some((s, rrvg, caste)) = best_team(&sets.conventional_teams) else {
+        c.reason = "no conventional NE runs".to_owned();
+        return c;
+    };
+    let (k, n) = castes_among(&sets.conventional_teams, None);
+    c.structures.push(*s);
+    c.verdict = if caste.is_none() {
+        Verdict::Holds
+    } else {
+        Verdict::Contradicted
+    };
+    c.reason = format!(
+        "the best conventional run (structure {s}, RRVG {rrvg:.0}) is {}; {k} of {n} \
+         conventional runs form no caste",
+        caste
+            .as_deref()
+            .map_or("no caste".to_owned(), |c| format!("a {c} caste"))
+    );
+    c
+}
+
+fn c7(sets: &ResultSets) -> ClaimResult {
+    let mut c = ClaimResult::new(
+        "C7",
+        "all four result sets (per-structure means) pass a normality test",
+        "Kolmogorov-Smirnov P = 0.72, 0.99, 1.0, 0.98",
+    );
+    let names = ["specialized", "non-specialized", "conventional NE", "CONE"];
+    let mut rejected = Vec::new();
+    let mut tested = 0;
+    for (name, set) in names.iter().zip([
+        &sets.specialized,
+        &sets.non_specialized,
+        &sets.conventional,
+        &sets.cone,
+    ]) {
+        let means: Vec<f64> = set
+            .values()
+            .filter(|v| !v.is_empty())
+            .map(|v| stats::mean(v))
+            .collect();
+        let (Ok(sw), Ok(lf)) = (stats::shapiro_wilk(&means), stats::lilliefors(&means)) else {
+            continue;
+        };
+        tested += 1;
+        if let Ok(ks) = stats::ks_normal(&means) {
+            c.line(
+                format!("{name}: as in the paper: Kolmogorov-Smirnov, parameters from the sample"),
+                &ks,
+            );
+        }
+        c.line(format!("{name}: Lilliefors"), &lf);
+        c.line(format!("{name}: Shapiro-Wilk"), &sw);
+        if sw.p_value < ALPHA || lf.p_value < ALPHA {
+            rejected.push(*name);
+        }
+    }
+    if tested < 4 {
+        c.verdict = Verdict::NotEnoughData;
+        c.reason =
+            format!("{tested} of the 4 sets have the 4 or more per-structure means the tests need");
+    } else if rejected.is_empty() {
+        c.verdict = Verdict::Holds;
+        c.reason = "no set is rejected by Shapiro-Wilk or Lilliefors at 0.05 (which does not \
+                    prove normality)"
+            .to_owned();
+    } else {
+        c.verdict = Verdict::Contradicted;
+        c.reason = format!("rejected at 0.05: {}", rejected.join(", "));
+    }
+    c
+}
+
+/// Every claim, C1 to C7, tested on `sets`.
+#[must_use]
+pub fn evaluate(sets: &ResultSets, options: &Options) -> Vec<ClaimResult> {
+    vec![
+        c1(sets),
+        c2(sets),
+        c3(sets, options),
+        c4(sets),
+        c5(sets),
+        c6(sets),
+        c7(sets),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    //! Result sets with known answers: each verdict word of each claim kind.
+    use super::*;
+
+    /// Runs around `mean` (a fixed, symmetric spread of +-`spread`).
+    fn runs(mean: f64, spread: f64) -> Vec<f64> {
+        [-1.0, -0.5, 0.0, 0.5, 1.0]
+            .iter()
+            .map(|k| mean + k * spread)
+            .collect()
+    }
+
+    /// A set over `structures` whose per-structure mean is `f(s)`.
+    fn set(
+        structures: impl IntoIterator<Item = u32>,
+        f: impl Fn(u32) -> f64,
+    ) -> BTreeMap<u32, Vec<f64>> {
+        structures
+            .into_iter()
+            .map(|s| (s, runs(f(s), 50.0)))
+            .collect()
+    }
+
+    /// Structure-dependent "noise" that is the same for every set built with it.
+    fn wobble(s: u32) -> f64 {
+        [13.0, -40.0, 27.0, 5.0, -18.0, 33.0, -9.0, 21.0, -30.0, 2.0][s as usize]
+    }
+
+    fn claim(sets: &ResultSets, id: &str) -> ClaimResult {
+        evaluate(sets, &Options::default())
+            .into_iter()
+            .find(|c| c.id == id)
+            .unwrap()
+    }
+
+    #[test]
+    fn directional_claims_hold_contradict_or_are_not_shown() {
+        let all = 0..10;
+        let mut sets = ResultSets::default();
+        sets.specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + 400.0);
+        sets.non_specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s));
+        assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+        std::mem::swap(&mut sets.specialized, &mut sets.non_specialized);
+        let c = claim(&sets, "C1");
+        assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+        // Differences that change sign from structure to structure: no direction.
+        sets.specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + wobble(s));
+        sets.non_specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s));
+        let c = claim(&sets, "C1");
+        assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+        // Two structures are too few.
+        sets.specialized = set([1, 2], |s| 4000.0 + wobble(s));
+        assert_eq!(claim(&sets, "C1").verdict, Verdict::NotEnoughData);
+    }
+
+    #[test]
+    fn c2_needs_every_structure() {
+        let mut sets = ResultSets::default();
+        sets.cone = set(0..10, |s| 4500.0 + 10.0 * wobble(s));
+        sets.conventional = set(0..10, |s| 3500.0 + 10.0 * wobble(s));
+        assert_eq!(claim(&sets, "C2").verdict, Verdict::Holds);
+        // Still far ahead overall, but behind in structure 3.
+        sets.conventional.insert(3, runs(6000.0, 50.0));
+        let c = claim(&sets, "C2");
+        assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+        assert!(c.reason.contains("ahead in 9 of 10"), "{}", c.reason);
+        // Ahead everywhere, but only nine structures were run.
+        sets.conventional.insert(3, runs(3500.0, 50.0));
+        sets.cone.remove(&9);
+        let c = claim(&sets, "C2");
+        assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+        assert_eq!(c.missing, vec![9]);
+    }
+
+    #[test]
+    fn c3_no_better_than_is_tested_as_such() {
+        let spec = set(0..10, |s| 3300.0 + 10.0 * wobble(s));
+        let mut sets = ResultSets {
+            specialized: spec,
+            ..ResultSets::default()
+        };
+        // Significantly better: contradicted.
+        sets.conventional = set(0..10, |s| 3800.0 + 10.0 * wobble(s));
+        assert_eq!(claim(&sets, "C3").verdict, Verdict::Contradicted);
+        // Significantly worse: holds.
+        sets.conventional = set(0..10, |s| 2800.0 + 10.0 * wobble(s));
+        assert_eq!(claim(&sets, "C3").verdict, Verdict::Holds);
+        // Within a few RRVG of the specialized heuristic everywhere: equivalent, holds.
+        sets.conventional = set(0..10, |s| 3300.0 + 10.0 * wobble(s) + wobble(s) / 10.0);
+        let c = claim(&sets, "C3");
+        assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+        assert!(c.reason.contains("equivalent"), "{}", c.reason);
+        // Differences of +-800 that cancel: neither better nor worse nor equivalent.
+        sets.conventional = set(0..10, |s| {
+            3300.0 + 10.0 * wobble(s) + if s % 2 == 0 { 800.0 } else { -800.0 }
+        });
+        let c = claim(&sets, "C3");
+        assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    }
+
+    #[test]
+    fn c4_holds_only_over_all_ten_structures() {
+        let mut sets = ResultSets::default();
+        for (s, best) in PAPER_BEST_GROUPS.iter().enumerate() {
+            let mut g = BTreeMap::new();
+            g.insert((*best).to_owned(), runs(4000.0, 50.0));
+            g.insert("A".to_owned(), runs(2000.0, 50.0));
+            sets.groups.insert(s as u32, g);
+        }
+        assert_eq!(claim(&sets, "C4").verdict, Verdict::Holds);
+        // Another group narrowly best in structure 4: a mismatch, not significant.
+        sets.groups
+            .get_mut(&4)
+            .unwrap()
+            .insert("B".to_owned(), runs(4010.0, 50.0));
+        let c = claim(&sets, "C4");
+        assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+        // Far better in structure 4, with many runs: the paper's choice is contradicted.
+        sets.groups.get_mut(&4).unwrap().insert(
+            "B".to_owned(),
+            (0..20).map(|k| 6000.0 + f64::from(k)).collect(),
+        );
+        sets.groups.get_mut(&4).unwrap().insert(
+            "O".to_owned(),
+            (0..20).map(|k| 4000.0 + f64::from(k)).collect(),
+        );
+        assert_eq!(claim(&sets, "C4").verdict, Verdict::Contradicted);
+        // Structures missing, and nothing contradicts: not enough data.
+        sets.groups.retain(|s, _| *s < 5 && *s != 4);
+        let c = claim(&sets, "C4");
+        assert_eq!(c.verdict, Verdict::NotEnoughData, "{}", c.reason);
+    }
+
+    #[test]
+    fn caste_claims_read_the_best_teams() {
+        let mut sets = ResultSets::default();
+        assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
+        assert_eq!(claim(&sets, "C6").verdict, Verdict::NotEnoughData);
+        sets.cone_teams = vec![(7, 5000.0, Some("detector".into())), (3, 4000.0, None)];
+        sets.conventional_teams = vec![(4, 4000.0, None), (2, 3000.0, Some("evaluator".into()))];
+        assert_eq!(claim(&sets, "C5").verdict, Verdict::Holds);
+        assert_eq!(claim(&sets, "C6").verdict, Verdict::Holds);
+        sets.cone_teams.push((1, 6000.0, Some("evaluator".into())));
+        sets.conventional_teams
+            .push((5, 4500.0, Some("detector".into())));
+        assert_eq!(claim(&sets, "C5").verdict, Verdict::Contradicted);
+        assert_eq!(claim(&sets, "C6").verdict, Verdict::Contradicted);
+    }
+
+    #[test]
+    fn normality_claim_uses_corrected_tests() {
+        // Per-structure means at normal quantiles: no test rejects them.
+        let q = [
+            -1.55, -1.0, -0.65, -0.39, -0.13, 0.13, 0.39, 0.65, 1.0, 1.55,
+        ];
+        let normal = |centre: f64| set(0..10, move |s| centre + 300.0 * q[s as usize]);
+        let mut sets = ResultSets {
+            specialized: normal(3000.0),
+            non_specialized: normal(2500.0),
+            conventional: normal(3500.0),
+            cone: normal(4500.0),
+            ..ResultSets::default()
+        };
+        let c = claim(&sets, "C7");
+        assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+        assert!(c.tests.iter().any(|t| t.name.contains("as in the paper")));
+        // Nine equal means and one far off: rejected.
+        sets.cone = set(0..10, |s| {
+            if s == 9 {
+                9000.0
+            } else {
+                4500.0 + f64::from(s)
+            }
+        });
+        let c = claim(&sets, "C7");
+        assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+        assert!(c.reason.contains("CONE"));
+        sets.cone = set(0..3, |_| 4500.0);
+        assert_eq!(claim(&sets, "C7").verdict, Verdict::NotEnoughData);
+    }
+}
