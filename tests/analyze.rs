@@ -299,6 +299,17 @@ fn report_tables_and_claims_from_an_experiment() {
     assert!(md.contains("the paired test needs 3"), "{md}");
     // The smoke preset and the --set both differ from the paper's defaults, and say so.
     assert!(md.contains("Credit mode: `chain`"), "{md}");
+    // Smoke: 10 epochs of 100 agents test each of 100 genotypes 10 times, each CONE neuron
+    // (10 per slot) once.
+    assert!(
+        md.contains("is tested 10.0 times (10 epochs x 100 agents"),
+        "{md}"
+    );
+    assert!(md.contains("each neuron is tested 1.0 times"), "{md}");
+    assert!(
+        md.contains("Discovery reading (`model.discovery`): `algorithm`"),
+        "{md}"
+    );
     for row in [
         "| `simulation.iterations` | `300` | `2500` |",
         "| `evolution.generations` | `3` | `500` |",

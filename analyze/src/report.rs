@@ -253,6 +253,7 @@ fn config_section(rows: &[Row]) -> String {
          and communication as independent one-iteration activities). See docs/model.md.\n",
         first.experiment
     );
+    md.push_str(&evaluation_budget(text, rows));
     match crate::config_diff::differences(text) {
         Err(e) => {
             let _ = writeln!(md, "The configuration could not be compared: {e}.\n");
@@ -284,6 +285,53 @@ fn config_section(rows: &[Row]) -> String {
         }
     }
     md
+}
+
+/// How often each genotype is tested per generation, per NE method in the rows (Table 1:
+/// 50 epochs test a CONE neuron 5 times and a conventional genotype 50 times).
+fn evaluation_budget(config_toml: &str, rows: &[Row]) -> String {
+    let Ok(value) = toml::from_str::<toml::Value>(config_toml) else {
+        return String::new();
+    };
+    let int = |section: &str, key: &str| {
+        value
+            .get(section)
+            .and_then(|s| s.get(key))
+            .and_then(toml::Value::as_integer)
+            .and_then(|v| u32::try_from(v).ok())
+            .filter(|&v| v > 0)
+    };
+    let (Some(epochs), Some(population), Some(explorers)) = (
+        int("evolution", "epochs"),
+        int("evolution", "population"),
+        int("agents", "explorers"),
+    ) else {
+        return String::new();
+    };
+    let has = |m: &str| rows.iter().any(|r| r.method == m);
+    let mut lines = Vec::new();
+    if has("conventional") {
+        let tests = f64::from(epochs) * f64::from(explorers) / f64::from(population);
+        lines.push(format!(
+            "conventional NE: each of {population} genotypes (whole controllers) is tested \
+             {tests:.1} times ({epochs} epochs x {explorers} agents; the paper: 50)"
+        ));
+    }
+    if has("cone") {
+        let per_slot = f64::from(population) / 10.0;
+        lines.push(format!(
+            "CONE: each neuron is tested {:.1} times ({epochs} epochs over {per_slot:.0} \
+             neurons per hidden slot; the paper: 5)",
+            f64::from(epochs) / per_slot
+        ));
+    }
+    if lines.is_empty() {
+        return String::new();
+    }
+    format!(
+        "Evaluation budget per generation: {}.\n\n",
+        lines.join("; ")
+    )
 }
 
 /// The result sets the claims are tested on, from the runs with a test simulation.
