@@ -351,3 +351,77 @@ fn analyzer_paper_defaults_match_the_simulator() {
         "analyze/data/paper-defaults.toml is stale: regenerate it with `redrock-sim config`"
     );
 }
+
+#[test]
+fn compare_names_experiments_by_their_differences() {
+    let dir = tmp();
+    let mut inputs = Vec::new();
+    for (name, reading) in [("literal", "algorithm"), ("split", "activities")] {
+        let exp = dir.path().join(name);
+        let set = format!("model.discovery={reading}");
+        let o = sim(&[
+            "experiment",
+            "--preset",
+            "smoke",
+            "--out",
+            s(&exp),
+            "--structures",
+            "1,6,8",
+            "--set",
+            "simulation.iterations=200",
+            "--set",
+            &set,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        inputs.push(exp);
+    }
+    let out = dir.path().join("cmp");
+    let mut args = vec!["compare"];
+    args.extend(inputs.iter().map(|p| s(p)));
+    args.extend(["--out", s(&out)]);
+    let o = analyze(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("compare.md")).unwrap();
+    // Columns are named by the one setting that differs (the shared --set is not named).
+    let header = md
+        .lines()
+        .find(|l| l.starts_with("| claim |"))
+        .expect("claims table");
+    assert_eq!(
+        header,
+        "| claim | `model.discovery=algorithm` | `model.discovery=activities` |"
+    );
+    assert!(!md.contains("simulation.iterations="), "{md}");
+    let words = ["holds", "contradicted", "not shown", "not enough data"];
+    for id in ["C1", "C2", "C3", "C4", "C5", "C6", "C7"] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {id}: ")))
+            .unwrap();
+        let cells: Vec<&str> = row.split(" | ").skip(1).collect();
+        assert_eq!(cells.len(), 2, "{row}");
+        for c in cells {
+            assert!(
+                words.iter().any(|w| c.contains(&format!("**{w}**"))),
+                "{row}"
+            );
+        }
+    }
+    // Best groups per structure for the three structures run, and both teams' castes.
+    for s in [1, 6, 8] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {s} | ")))
+            .unwrap();
+        assert!(!row.contains(" - |"), "{row}");
+    }
+    assert!(md.contains("| `model.discovery=activities` | "), "{md}");
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 7 * 2);
+    assert!(csv.starts_with("claim,experiment,verdict,hedges_g,ci_low,ci_high,p_value"));
+    let svg = std::fs::read_to_string(out.join("compare.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("C1 · model.discovery=activities"));
+    // One experiment is not a comparison.
+    let o = analyze(&["compare", s(&inputs[0]), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -23,12 +23,12 @@
 //!     sets.specialized.insert(s, vec![base + 500.0, base + 520.0, base + 480.0]);
 //!     sets.non_specialized.insert(s, vec![base, base + 30.0, base - 20.0]);
 //! }
-//! let c1 = &evaluate(&sets, &Options::default())[0];
+//! let c1 = &evaluate(&sets, Options::default())[0];
 //! assert_eq!(c1.verdict, Verdict::Holds);
 //! ```
 
 use std::collections::BTreeMap;
-use std::fmt;
+use std::fmt::{self, Write as _};
 
 use crate::stats::{self, Alternative, EffectSize};
 
@@ -274,7 +274,8 @@ fn two_sets(
     };
     let Some((p_greater, p_less)) = decide else {
         c.verdict = Verdict::NotEnoughData;
-        c.reason = "every per-structure difference is zero: there is nothing to test".to_owned();
+        "every per-structure difference is zero: there is nothing to test"
+            .clone_into(&mut c.reason);
         return None;
     };
     if let Ok(t) = stats::student_t(&ma, &mb) {
@@ -324,10 +325,11 @@ fn write_missing(c: &mut ClaimResult) {
         return;
     }
     let list: Vec<String> = c.missing.iter().map(u32::to_string).collect();
-    c.reason.push_str(&format!(
+    let _ = write!(
+        c.reason,
         "; structures {} are missing from one set or both",
         list.join(", ")
-    ));
+    );
 }
 
 fn c1(sets: &ResultSets) -> ClaimResult {
@@ -360,8 +362,7 @@ fn c2(sets: &ResultSets) -> ClaimResult {
         return c;
     };
     let n = c.structures.len();
-    c.reason
-        .push_str(&format!("; CONE ahead in {ahead} of {n} structures"));
+    let _ = write!(c.reason, "; CONE ahead in {ahead} of {n} structures");
     if c.verdict == Verdict::Holds && (n < 10 || ahead < n) {
         // The claim is about every structure: overall significance is not enough.
         c.verdict = Verdict::NotShown;
@@ -374,7 +375,7 @@ fn c2(sets: &ResultSets) -> ClaimResult {
     c
 }
 
-fn c3(sets: &ResultSets, options: &Options) -> ClaimResult {
+fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
     let mut c = ClaimResult::new(
         "C3",
         "conventional NE does no better than the specialized heuristic",
@@ -479,10 +480,11 @@ fn c4(sets: &ResultSets) -> ClaimResult {
     c.reason = format!("the paper's best group is the best here in {matches} of {n} structures");
     if worse > 0 {
         c.verdict = Verdict::Contradicted;
-        c.reason.push_str(&format!(
+        let _ = write!(
+            c.reason,
             "; in {worse} the paper's group gathers significantly less than the best here \
              (Mann-Whitney U, one-sided, Holm-corrected)"
-        ));
+        );
     } else if n == 10 && matches == 10 {
         c.verdict = Verdict::Holds;
     } else if n < 10 {
@@ -518,7 +520,7 @@ fn c5(sets: &ResultSets) -> ClaimResult {
         "Table 10: 52% detectors, 25% evaluators, 22% communicators, 1% unspecialized",
     );
     let Some((s, rrvg, caste)) = best_team(&sets.cone_teams) else {
-        c.reason = "no CONE runs".to_owned();
+        "no CONE runs".clone_into(&mut c.reason);
         return c;
     };
     let (k, n) = castes_among(&sets.cone_teams, Some("detector"));
@@ -552,7 +554,7 @@ fn c6(sets: &ResultSets) -> ClaimResult {
         "Table 10: 37% / 36% / 15% / 12%",
     );
     let Some((s, rrvg, caste)) = best_team(&sets.conventional_teams) else {
-        c.reason = "no conventional NE runs".to_owned();
+        "no conventional NE runs".clone_into(&mut c.reason);
         return c;
     };
     let (k, n) = castes_among(&sets.conventional_teams, None);
@@ -614,9 +616,9 @@ fn c7(sets: &ResultSets) -> ClaimResult {
             format!("{tested} of the 4 sets have the 4 or more per-structure means the tests need");
     } else if rejected.is_empty() {
         c.verdict = Verdict::Holds;
-        c.reason = "no set is rejected by Shapiro-Wilk or Lilliefors at 0.05 (which does not \
+        "no set is rejected by Shapiro-Wilk or Lilliefors at 0.05 (which does not \
                     prove normality)"
-            .to_owned();
+            .clone_into(&mut c.reason);
     } else {
         c.verdict = Verdict::Contradicted;
         c.reason = format!("rejected at 0.05: {}", rejected.join(", "));
@@ -626,7 +628,7 @@ fn c7(sets: &ResultSets) -> ClaimResult {
 
 /// Every claim, C1 to C7, tested on `sets`.
 #[must_use]
-pub fn evaluate(sets: &ResultSets, options: &Options) -> Vec<ClaimResult> {
+pub fn evaluate(sets: &ResultSets, options: Options) -> Vec<ClaimResult> {
     vec![
         c1(sets),
         c2(sets),
@@ -668,7 +670,7 @@ mod tests {
     }
 
     fn claim(sets: &ResultSets, id: &str) -> ClaimResult {
-        evaluate(sets, &Options::default())
+        evaluate(sets, Options::default())
             .into_iter()
             .find(|c| c.id == id)
             .unwrap()
@@ -677,9 +679,11 @@ mod tests {
     #[test]
     fn directional_claims_hold_contradict_or_are_not_shown() {
         let all = 0..10;
-        let mut sets = ResultSets::default();
-        sets.specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + 400.0);
-        sets.non_specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s));
+        let mut sets = ResultSets {
+            specialized: set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + 400.0),
+            non_specialized: set(all.clone(), |s| 3000.0 + 10.0 * wobble(s)),
+            ..ResultSets::default()
+        };
         assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
         std::mem::swap(&mut sets.specialized, &mut sets.non_specialized);
         let c = claim(&sets, "C1");
@@ -696,9 +700,11 @@ mod tests {
 
     #[test]
     fn c2_needs_every_structure() {
-        let mut sets = ResultSets::default();
-        sets.cone = set(0..10, |s| 4500.0 + 10.0 * wobble(s));
-        sets.conventional = set(0..10, |s| 3500.0 + 10.0 * wobble(s));
+        let mut sets = ResultSets {
+            cone: set(0..10, |s| 4500.0 + 10.0 * wobble(s)),
+            conventional: set(0..10, |s| 3500.0 + 10.0 * wobble(s)),
+            ..ResultSets::default()
+        };
         assert_eq!(claim(&sets, "C2").verdict, Verdict::Holds);
         // Still far ahead overall, but behind in structure 3.
         sets.conventional.insert(3, runs(6000.0, 50.0));

@@ -45,6 +45,8 @@ pub enum AnalyzeCommand {
     Summary(commands::summary::SummaryArgs),
     /// The paper's Tables 7-10 and claims C1-C7 on these runs (report.md, tables/).
     Report(commands::report::ReportArgs),
+    /// Claims C1-C7 on several experiments side by side (compare.md, .csv, .svg).
+    Compare(commands::compare::CompareArgs),
 }
 
 /// Runs a parsed command.
@@ -53,6 +55,7 @@ pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
         AnalyzeCommand::Roles(args) => commands::roles::run(&args),
         AnalyzeCommand::Summary(args) => commands::summary::run(&args),
         AnalyzeCommand::Report(args) => commands::report::run(&args),
+        AnalyzeCommand::Compare(args) => commands::compare::run(&args),
     }
 }
 

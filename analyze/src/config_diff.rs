@@ -60,6 +60,11 @@ fn parse(which: &'static str, text: &str) -> Result<BTreeMap<String, String>, Co
     Ok(out)
 }
 
+/// Every setting of a configuration as `section.key` -> value text.
+pub fn settings(config_toml: &str) -> Result<BTreeMap<String, String>, ConfigDiffError> {
+    parse("run", config_toml)
+}
+
 /// Every setting of `config_toml` that differs from [`PAPER_DEFAULTS_TOML`], by key.
 pub fn differences(config_toml: &str) -> Result<Vec<Difference>, ConfigDiffError> {
     differences_from(config_toml, PAPER_DEFAULTS_TOML)

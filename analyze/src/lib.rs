@@ -18,6 +18,7 @@
 pub mod claims;
 pub mod cli;
 pub mod commands;
+pub mod compare;
 pub mod config_diff;
 pub mod ingest;
 pub mod plots;

@@ -141,3 +141,97 @@ pub fn mean_sd_chart(
     root.present().map_err(err)?;
     Ok(())
 }
+
+/// One effect size with its interval: the label of its row and (g, low, high).
+pub struct Effect {
+    /// Row label, e.g. "C1 · model.discovery=activities".
+    pub label: String,
+    /// Series (colour) index: the experiment.
+    pub series: usize,
+    /// Hedges' g and its 95% interval.
+    pub g: (f64, f64, f64),
+}
+
+/// A forest plot: one row per effect, g as a dot with its interval, a line at zero.
+pub fn effect_chart(
+    path: &Path,
+    title: &str,
+    effects: &[Effect],
+    legend: &[String],
+) -> anyhow::Result<()> {
+    if effects.is_empty() {
+        return Ok(());
+    }
+    let lo = effects.iter().map(|e| e.g.1).fold(0.0f64, f64::min);
+    let hi = effects.iter().map(|e| e.g.2).fold(0.0f64, f64::max);
+    let pad = 0.05 * (hi - lo).max(1.0);
+    let rows = effects.len();
+    let height = 120 + 26 * (rows + legend.len()) as u32;
+    let root = SVGBackend::new(path, (900, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let labels: Vec<String> = effects.iter().map(|e| e.label.clone()).collect();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(14)
+        .x_label_area_size(42)
+        .y_label_area_size(330)
+        // Headroom above the rows for the legend.
+        .build_cartesian_2d(
+            (lo - pad)..(hi + pad),
+            -0.5f64..((rows + legend.len()) as f64 - 0.5),
+        )
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("Hedges' g of the per-structure means (95% interval)")
+        .y_labels(rows + legend.len())
+        .y_label_formatter(&|y| {
+            let k = y.round();
+            if (y - k).abs() < 1e-6 && k >= 0.0 {
+                labels.get(k as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, -0.5), (0.0, rows as f64 - 0.5)],
+            BLACK.mix(0.5),
+        )))
+        .map_err(err)?;
+    for (k, name) in legend.iter().enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        let mine: Vec<(usize, &Effect)> = effects
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.series == k)
+            .collect();
+        chart
+            .draw_series(mine.iter().map(|(row, e)| {
+                PathElement::new(
+                    vec![(e.g.1, *row as f64), (e.g.2, *row as f64)],
+                    color.stroke_width(2),
+                )
+            }))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                mine.iter()
+                    .map(|(row, e)| Circle::new((e.g.0, *row as f64), 4, color.filled())),
+            )
+            .map_err(err)?
+            .label(name.clone())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}

@@ -371,7 +371,7 @@ pub fn result_sets(rows: &[Row]) -> ResultSets {
 
 /// Builds `report.md` from the rows of one experiment.
 #[must_use]
-pub fn render(rows: &[Row], options: &Options) -> (String, Vec<ClaimResult>) {
+pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
     let paper = paper();
     let done: Vec<&Row> = rows.iter().filter(|r| r.rrvg.is_some()).collect();
     let structures: Vec<u32> = {
@@ -513,7 +513,7 @@ fn fmt_structures(s: &[u32]) -> String {
 }
 
 /// The claims: a summary table, then each claim with every test and the run-level table.
-fn claims_section(claims: &[ClaimResult], options: &Options) -> String {
+fn claims_section(claims: &[ClaimResult], options: Options) -> String {
     let mut md = format!(
         "\n## The paper's claims on this data\n\n\
          Each claim is tested on the per-structure mean RRVG of each result set, over the \

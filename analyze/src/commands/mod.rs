@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod compare;
 pub mod report;
 pub mod roles;
 pub mod summary;

@@ -25,14 +25,15 @@ pub struct ReportArgs {
     equivalence_margin: f64,
 }
 
-fn margin(s: &str) -> Result<f64, String> {
+/// Parses an equivalence margin: a fraction in (0, 1).
+pub(crate) fn margin(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(m) if m > 0.0 && m < 1.0 => Ok(m),
         _ => Err(format!("{s}: expected a fraction in (0, 1), e.g. 0.1")),
     }
 }
 
-fn write_report(dir: &Path, rows: &[Row], options: &Options) -> anyhow::Result<()> {
+fn write_report(dir: &Path, rows: &[Row], options: Options) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir.join("tables"))
         .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
     let (md, _) = crate::report::render(rows, options);
@@ -63,7 +64,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
     }
     if by_experiment.len() == 1 {
         let rows = by_experiment.into_values().next().expect("one");
-        write_report(&args.out, &rows, &options)?;
+        write_report(&args.out, &rows, options)?;
         println!("{}", args.out.join("report.md").display());
     } else {
         eprintln!(
@@ -72,7 +73,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
         );
         for (id, rows) in &by_experiment {
             let dir = args.out.join(format!("experiment-{id}"));
-            write_report(&dir, rows, &options)?;
+            write_report(&dir, rows, options)?;
             println!("{}", dir.join("report.md").display());
         }
     }

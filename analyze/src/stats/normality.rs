@@ -220,15 +220,15 @@ pub fn shapiro_wilk(x: &[f64]) -> Result<TestResult, StatsError> {
             .map(|i| normal.inverse_cdf((i as f64 - 0.375) / (an + 0.25)))
             .collect();
         let summ2 = 2.0 * m.iter().map(|v| v * v).sum::<f64>();
-        let ssumm2 = summ2.sqrt();
+        let norm_m = summ2.sqrt();
         let rsn = 1.0 / an.sqrt();
         let c1 = [0.0, 0.221_157, -0.147_981, -2.071_19, 4.434_685, -2.706_056];
         let c2 = [
             0.0, 0.042_981, -0.293_762, -1.752_461, 5.682_633, -3.582_633,
         ];
-        let a1 = poly(&c1, rsn) - m[0] / ssumm2;
+        let a1 = poly(&c1, rsn) - m[0] / norm_m;
         let (first, fac) = if n > 5 {
-            let a2 = -m[1] / ssumm2 + poly(&c2, rsn);
+            let a2 = -m[1] / norm_m + poly(&c2, rsn);
             let fac = ((summ2 - 2.0 * m[0] * m[0] - 2.0 * m[1] * m[1])
                 / (1.0 - 2.0 * a1 * a1 - 2.0 * a2 * a2))
                 .sqrt();
