@@ -214,23 +214,125 @@ fn evolution_run_has_generation_timelines_and_composition() {
     );
 }
 
-#[test]
-fn roles_on_hover_follow_the_analyzers_rule() {
-    let dir = tmp();
-    let mcap = record(dir.path(), &[]);
-    for m in RunReader::open(&mcap, TopicSet::SUMMARIES).unwrap() {
-        if let Record::Epoch(e) = m.unwrap().record {
-            let its = redrock_analyze::roles::iterations_of(&e);
-            for (a, it) in its.iter().enumerate() {
-                let analyzed = redrock_analyze::roles::agent_roles(a as u32, it).role;
-                assert_eq!(
-                    redrock_replay::scene::role_of(&e, a),
-                    analyzed.name(),
-                    "agent {a}"
-                );
+/// What the `.rrd` holds for `world/agents`: the static hover labels, and per logged
+/// iteration the agents' positions and class ids (activity).
+struct AgentTrack {
+    labels: Vec<String>,
+    frames: BTreeMap<i64, (Vec<[f32; 3]>, Vec<u16>)>,
+}
+
+fn agent_track(rrd: &Path) -> AgentTrack {
+    use rerun::components::{ClassId, Position3D, Text};
+    let file = std::fs::File::open(rrd).unwrap();
+    let mut track = AgentTrack {
+        labels: Vec::new(),
+        frames: BTreeMap::new(),
+    };
+    let iteration = rerun::TimelineName::from_static_str("iteration");
+    for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
+        let LogMsg::ArrowMsg(store, arrow) = msg.unwrap() else {
+            continue;
+        };
+        if store.kind() != rerun::StoreKind::Recording {
+            continue;
+        }
+        let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
+        if chunk.entity_path().to_string().trim_start_matches('/') != "world/agents" {
+            continue;
+        }
+        let descriptors: Vec<_> = chunk.component_descriptors().cloned().collect();
+        for d in descriptors {
+            let name = d.component.as_str();
+            if name.ends_with(":labels") {
+                for row in chunk.iter_component::<Text>(d.component) {
+                    track
+                        .labels
+                        .extend(row.iter().map(|t| t.as_str().to_owned()));
+                }
+            } else if name.ends_with(":positions") || name.ends_with(":class_ids") {
+                let times: Vec<i64> = chunk
+                    .iter_component_indices(iteration, d.component)
+                    .map(|(t, _)| t.as_i64())
+                    .collect();
+                if name.ends_with(":positions") {
+                    for (t, row) in times
+                        .iter()
+                        .zip(chunk.iter_component::<Position3D>(d.component))
+                    {
+                        track.frames.entry(*t).or_default().0 =
+                            row.iter().map(|p| [p.x(), p.y(), p.z()]).collect();
+                    }
+                } else {
+                    for (t, row) in times
+                        .iter()
+                        .zip(chunk.iter_component::<ClassId>(d.component))
+                    {
+                        track.frames.entry(*t).or_default().1 = row.iter().map(|c| c.0.0).collect();
+                    }
+                }
             }
         }
     }
+    track
+}
+
+#[test]
+fn replayed_agents_match_the_recorded_frames() {
+    let dir = tmp();
+    let mcap = record(dir.path(), &[]);
+    let o = replay(&[s(&mcap)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let track = agent_track(&dir.path().join("q.rrd"));
+    let frames: Vec<redrock_schemas::proto::Frame> = RunReader::open(&mcap, TopicSet::ALL)
+        .unwrap()
+        .filter_map(|m| match m.unwrap().record {
+            Record::Frame(f) => Some(f),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(track.frames.len(), frames.len());
+    // Positions (voxel centres) and activity class ids of a few agents, at a few iterations,
+    // read back from the .rrd, against the MCAP frames.
+    for f in [&frames[0], &frames[137], &frames[299]] {
+        let (positions, classes) = &track.frames[&i64::from(f.iteration)];
+        for a in [0usize, 17, 42, 99] {
+            let want = [f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]].map(|c| c as f32 + 0.5);
+            assert_eq!(positions[a], want, "agent {a} at iteration {}", f.iteration);
+            assert_eq!(
+                i32::from(classes[a]),
+                f.activity[a],
+                "agent {a} at {}",
+                f.iteration
+            );
+        }
+    }
+    // The hover role of every agent, from raw frame counts and the > 50% rule of section
+    // 1.2 as the paper states it: more than half of the agent's active iterations (not idle)
+    // in one of detect, evaluate, communicate; recharge flights count as moving.
+    let n = frames[0].x_voxels.len();
+    assert_eq!(track.labels.len(), n);
+    let mut roles = std::collections::BTreeSet::new();
+    for a in 0..n {
+        let mut counts = [0u32; 6];
+        for f in &frames {
+            counts[f.activity[a] as usize] += 1;
+        }
+        let active: u32 = counts[..5].iter().sum();
+        let role = if active == 0 {
+            "inactive"
+        } else if 2 * counts[0] > active {
+            "detector"
+        } else if 2 * counts[1] > active {
+            "evaluator"
+        } else if 2 * counts[3] > active {
+            "communicator"
+        } else {
+            "unspecialized"
+        };
+        assert_eq!(track.labels[a], format!("agent {a} · {role}"), "{counts:?}");
+        roles.insert(role);
+    }
+    assert!(roles.len() >= 2, "a run with more than one role: {roles:?}");
 }
 
 #[test]
@@ -324,7 +426,14 @@ fn bad_input_is_named_with_its_exit_code() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("pip install rerun-sdk=="));
 
-    // A viewer that exits at once (no display) is reported, not waited for forever.
+    // A viewer that exits at once (no display) is reported, not waited for forever. On a
+    // port nobody listens on: a viewer a user has open on the default port would be reused.
+    let free = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+        .to_string();
     let bin = dir.path().join("bin");
     std::fs::create_dir(&bin).unwrap();
     let fake = bin.join("rerun");
@@ -333,7 +442,7 @@ fn bad_input_is_named_with_its_exit_code() {
     std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o755);
     std::fs::set_permissions(&fake, perms).unwrap();
     let o = common::redrock()
-        .args(["replay", s(&mcap), "--spawn"])
+        .args(["replay", s(&mcap), "--spawn", "--port", &free])
         .env("PATH", &bin)
         .output()
         .unwrap();

@@ -59,6 +59,10 @@ pub struct ReplayArgs {
     /// Start a `rerun` viewer found on PATH and stream to it (no file is written).
     #[arg(long, conflicts_with = "connect")]
     pub spawn: bool,
+    /// The port of the viewer `--spawn` starts (a viewer already listening there is
+    /// reused, as rerun does).
+    #[arg(long, default_value_t = 9876, requires = "spawn")]
+    pub port: u16,
     /// Stream to a running viewer, e.g. `rerun+http://127.0.0.1:9876/proxy`.
     #[arg(long)]
     pub connect: Option<String>,

@@ -179,10 +179,14 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
             .save(partial)
             .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?,
         Sink::Spawn => {
-            let rec = builder.spawn()?;
+            let opts = rerun::SpawnOptions {
+                port: args.port,
+                ..rerun::SpawnOptions::default()
+            };
+            let rec = builder.spawn_opts(&opts)?;
             // The viewer may start and die at once (no display); rerun's client would then
             // retry forever, so wait for it to listen.
-            let addr = rerun::SpawnOptions::default().connect_addr();
+            let addr = opts.connect_addr();
             let started = std::time::Instant::now();
             while std::net::TcpStream::connect_timeout(&addr, Duration::from_millis(500)).is_err() {
                 if started.elapsed() > Duration::from_secs(15) {
