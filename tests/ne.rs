@@ -1,4 +1,5 @@
-//! Neuro-evolution through the real binary: CONE improves at smoke scale, experiments are
+//! Neuro-evolution through the real binary: CONE improves at smoke scale (on the same test
+//! world, over several seeds), experiments are
 //! byte-identical for any `--jobs`, killed runs resume to the uninterrupted result, and bad
 //! input is refused with exit code 2.
 
@@ -31,31 +32,75 @@ fn last_checkpoint(path: &Path) -> proto::Checkpoint {
         .expect("a checkpoint")
 }
 
+fn smoke_run(method: &str, seed: u32, out: &Path) -> std::process::Child {
+    let seed = seed.to_string();
+    redrock()
+        .args([
+            "sim",
+            "run",
+            "--method",
+            method,
+            "--structure",
+            "0",
+            "--seed",
+            &seed,
+            "--preset",
+            "smoke",
+            "--record",
+            "summary",
+            "--out",
+        ])
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("redrock runs")
+}
+
 #[test]
-fn cone_smoke_run_improves_on_its_first_generation() {
+fn cone_improves_on_its_first_generation_on_the_same_world() {
+    // Every generation's deployed team is tested on the run's one test world (smoke:
+    // evolution.test_every = 1), so generations 0 and 2 are compared on the same world.
+    // Over 8 seeds, a sign test: under "no improvement" at least 7 improvements of 8 have
+    // probability 9/256 = 0.035.
+    let dir = tmp();
+    let seeds: Vec<u32> = (1..=8).collect();
+    let runs: Vec<_> = seeds
+        .iter()
+        .map(|&seed| {
+            let out = dir.path().join(format!("cone-{seed}.mcap"));
+            (smoke_run("cone", seed, &out), out)
+        })
+        .collect();
+    let mut improved = 0;
+    let mut tests = Vec::new();
+    for (child, out) in runs {
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let g = generations(&out);
+        assert_eq!(g.len(), 3);
+        let t: Vec<u32> = g.iter().map(|g| g.test_rrvg.expect("tested")).collect();
+        improved += u32::from(t[2] > t[0]);
+        tests.push(t);
+    }
+    let tail: f64 = (improved..=8)
+        .map(|k| f64::from((0..k).fold(1u32, |c, i| c * (8 - i) / (i + 1))))
+        .sum::<f64>()
+        / 256.0;
+    assert!(
+        tail < 0.05,
+        "{improved} of 8 seeds improved (sign test p = {tail:.3}): {tests:?}"
+    );
+}
+
+#[test]
+fn cone_run_records_generations_checkpoints_and_its_test() {
     let dir = tmp();
     let out = dir.path().join("cone.mcap");
-    let o = sim(&[
-        "run",
-        "--method",
-        "cone",
-        "--structure",
-        "0",
-        "--seed",
-        "1",
-        "--preset",
-        "smoke",
-        "--record",
-        "summary",
-        "--out",
-        s(&out),
-    ]);
+    let o = smoke_run("cone", 1, &out).wait_with_output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let g = generations(&out);
     assert_eq!(g.len(), 3);
-    // Asserted on this seed (1): selection raises neuron fitness and the deployed team's RRVG.
-    assert!(g[2].fitness_mean > g[0].fitness_mean, "{g:?}");
-    assert!(g[2].deployed_rrvg > g[0].deployed_rrvg, "{g:?}");
     assert_eq!(g[0].subpopulation_fitness_mean.len(), 100);
     for gen_ in &g {
         let roles = gen_.deployed_detectors
@@ -65,6 +110,13 @@ fn cone_smoke_run_improves_on_its_first_generation() {
             + gen_.deployed_inactive;
         assert_eq!(roles, 100);
         assert_eq!(gen_.deployed_fov_counts.iter().sum::<u32>(), 100);
+        // The crossover length per sub-population: 5 + a FOV.
+        assert_eq!(gen_.expressed_input_genes.len(), 100);
+        assert!(
+            gen_.expressed_input_genes
+                .iter()
+                .all(|e| [6, 14, 30, 54].contains(e))
+        );
     }
     let c = last_checkpoint(&out);
     assert!(c.last);
@@ -72,7 +124,8 @@ fn cone_smoke_run_improves_on_its_first_generation() {
     assert_eq!(c.genes.len(), 100 * 100 * 58);
     assert_eq!(c.team_genes.len(), 100 * 10 * 58);
     assert!(c.genes.iter().all(|w| (-10.0..=10.0).contains(w)));
-    // The test simulation closes the file.
+    // The test simulation closes the file; it is the last generation's team on the same
+    // world as that generation's test, so the two RRVGs agree.
     let tests: Vec<proto::EpochSummary> = RunReader::open(&out, TopicSet::ALL)
         .unwrap()
         .filter_map(|m| match m.unwrap().record {
@@ -82,6 +135,7 @@ fn cone_smoke_run_improves_on_its_first_generation() {
         .collect();
     assert_eq!(tests.len(), 1);
     assert_eq!(tests[0].iterations, 500);
+    assert_eq!(Some(tests[0].rrvg), g[2].test_rrvg);
 }
 
 #[test]

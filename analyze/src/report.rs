@@ -124,27 +124,38 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
             "fitness",
             1,
         ),
+        (
+            "evolution_test_rrvg.svg",
+            "Deployed team's test RRVG on the run's test world (mean, band +- sd over runs)",
+            "RRVG in a test simulation",
+            2,
+        ),
     ] {
         let mut series = Vec::new();
         for (name, method) in [("conventional NE", "conventional"), ("CONE", "cone")] {
             let runs: Vec<&Vec<f64>> = rows
                 .iter()
                 .filter(|r| r.method == method)
-                .map(|r| {
-                    if pick == 0 {
-                        &r.deployed_rrvg
-                    } else {
-                        &r.fitness_mean
-                    }
+                .map(|r| match pick {
+                    0 => &r.deployed_rrvg,
+                    1 => &r.fitness_mean,
+                    _ => &r.test_rrvg,
                 })
                 .filter(|v| !v.is_empty())
                 .collect();
             let generations = runs.iter().map(|v| v.len()).min().unwrap_or(0);
+            // Generations without a value (test RRVG: not tested) are left out.
             let points: Vec<(f64, f64, f64)> = (0..generations)
-                .map(|g| {
-                    let v: Vec<f64> = runs.iter().map(|r| r[g]).collect();
-                    let (m, sd) = mean_sd(&v);
-                    (g as f64, m, sd)
+                .filter_map(|g| {
+                    let v: Vec<f64> = runs
+                        .iter()
+                        .map(|r| r[g])
+                        .filter(|x| x.is_finite())
+                        .collect();
+                    (!v.is_empty()).then(|| {
+                        let (m, sd) = mean_sd(&v);
+                        (g as f64, m, sd)
+                    })
                 })
                 .collect();
             if !points.is_empty() {
@@ -488,12 +499,78 @@ pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
         "\n## Plots\n\n![RRVG by structure](plots/rrvg_by_structure.svg)\n\n\
          ![Deployed RRVG per generation](plots/evolution_deployed_rrvg.svg)\n\n\
          ![Fitness per generation](plots/evolution_fitness.svg)\n\n\
+         ![Test RRVG per generation](plots/evolution_test_rrvg.svg)\n\n\
          ![CONE roles](plots/roles_cone.svg)\n\n![Conventional NE roles](plots/roles_conventional.svg)\n\n\
          ![CONE FOV](plots/fov_cone.svg)\n\n![Conventional NE FOV](plots/fov_conventional.svg)"
     );
+    md.push_str(&learning_curves(rows));
     let claims = claims::evaluate(&result_sets(rows), options);
     md.push_str(&claims_section(&claims, options));
     (md, claims)
+}
+
+/// Where each NE method stands when its runs stop: the deployed team's RRVG on the run's
+/// fixed test world at the first and last tested generations, and the least-squares slope
+/// over the last half of the tested generations (all runs' points) with its 95% interval.
+fn learning_curves(rows: &[Row]) -> String {
+    let mut md = String::from(
+        "\n## Learning curves\n\nThe deployed team of every tested generation \
+         (`evolution.test_every`) runs a test simulation on its run's test world, the same \
+         world each generation and the final test's. A method is still improving where the \
+         run stops when the slope over the last half of its tested generations is above zero \
+         with 95% confidence.\n\n\
+         | method | runs | tested generations | first: mean test RRVG | last: mean test RRVG | \
+         slope, last half (RRVG per generation) [95% CI] | at the end |\n|---|---|---|---|---|---|---|\n",
+    );
+    let mut any = false;
+    for (method, label) in [("conventional", "conventional NE"), ("cone", "CONE")] {
+        let runs: Vec<&Vec<f64>> = rows
+            .iter()
+            .filter(|r| r.method == method && r.test_rrvg.iter().any(|v| v.is_finite()))
+            .map(|r| &r.test_rrvg)
+            .collect();
+        let generations = runs.iter().map(|v| v.len()).min().unwrap_or(0);
+        let tested: Vec<usize> = (0..generations)
+            .filter(|&g| runs.iter().all(|r| r[g].is_finite()))
+            .collect();
+        let (Some(&first), Some(&last)) = (tested.first(), tested.last()) else {
+            continue;
+        };
+        any = true;
+        let mean_at = |g: usize| stats::mean(&runs.iter().map(|r| r[g]).collect::<Vec<_>>());
+        let half: Vec<usize> = tested[tested.len() / 2..].to_vec();
+        let (x, y): (Vec<f64>, Vec<f64>) = half
+            .iter()
+            .flat_map(|&g| runs.iter().map(move |r| (g as f64, r[g])))
+            .unzip();
+        let (slope, verdict) = match stats::linear_regression(&x, &y) {
+            Ok(s) => (
+                format!("{:.1} [{:.1}, {:.1}]", s.slope, s.ci_low, s.ci_high),
+                if s.ci_low > 0.0 {
+                    "still improving"
+                } else if s.ci_high < 0.0 {
+                    "declining"
+                } else {
+                    "no trend shown"
+                },
+            ),
+            Err(_) => ("-".to_owned(), "too few tested generations"),
+        };
+        let _ = writeln!(
+            md,
+            "| {label} | {} | {} ({first}..{last}) | {:.0} (generation {first}) | {:.0} (generation {last}) | {slope} | {verdict} |",
+            runs.len(),
+            tested.len(),
+            mean_at(first),
+            mean_at(last)
+        );
+    }
+    if any {
+        md.push_str("\n![Test RRVG per generation](plots/evolution_test_rrvg.svg)\n");
+        md
+    } else {
+        String::new()
+    }
 }
 
 fn fmt_p(p: f64) -> String {

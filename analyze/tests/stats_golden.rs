@@ -246,3 +246,22 @@ fn holm_matches_statsmodels() {
         }
     }
 }
+
+#[test]
+fn regression_matches_scipy() {
+    let g = golden();
+    for c in g["regression"].as_array().unwrap() {
+        let name = c["name"].as_str().unwrap();
+        let r = stats::linear_regression(&floats(&c["x"]), &floats(&c["y"])).unwrap();
+        close(&format!("{name} slope"), r.slope, f(&c["slope"]), 1e-9);
+        close(
+            &format!("{name} intercept"),
+            r.intercept,
+            f(&c["intercept"]),
+            1e-9,
+        );
+        close(&format!("{name} stderr"), r.stderr, f(&c["stderr"]), 1e-9);
+        close(&format!("{name} low"), r.ci_low, f(&c["ci_low"]), 1e-9);
+        close(&format!("{name} high"), r.ci_high, f(&c["ci_high"]), 1e-9);
+    }
+}

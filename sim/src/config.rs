@@ -160,6 +160,10 @@ pub struct EvolutionConfig {
     pub cone_elitism: bool,
     /// `elite` (default) or `offspring`: where the deployed team's genotypes come from.
     pub deploy_from: DeployFrom,
+    /// Every N generations (and at the last) the deployed team also runs a test simulation
+    /// on the run's test world, the final test's, recorded as `test_rrvg` in `/generations`:
+    /// a learning curve on one fixed world. 0: only the final test.
+    pub test_every: u32,
 }
 
 impl Default for EvolutionConfig {
@@ -180,6 +184,7 @@ impl Default for EvolutionConfig {
             checkpoint_every: 25,
             cone_elitism: false,
             deploy_from: DeployFrom::Elite,
+            test_every: 0,
         }
     }
 }

@@ -235,13 +235,38 @@ impl NeRun {
         }
     }
 
+    /// Whether generation `g` runs a test of its deployed team (`evolution.test_every`).
+    fn tests_generation(&self, g: u32) -> bool {
+        let e = &self.config.evolution;
+        e.test_every > 0 && ((g + 1).is_multiple_of(e.test_every) || g + 1 == e.generations)
+    }
+
     /// Total agent-iterations of the run (for progress and ETA).
     #[must_use]
     pub fn total_work(&self) -> u64 {
         let e = &self.config.evolution;
         let n = u64::from(self.config.agents.explorers);
+        let tests = (0..e.generations)
+            .filter(|&g| self.tests_generation(g))
+            .count() as u64;
         n * (u64::from(e.generations) * u64::from(e.epochs + 1) * u64::from(e.epoch_iterations)
-            + u64::from(self.config.simulation.iterations))
+            + (1 + tests) * u64::from(self.config.simulation.iterations))
+    }
+
+    /// RRVG of `team` in an unrecorded test simulation on the run's test world (the world of
+    /// the final test: generation index `generations`, epoch 0).
+    fn test_rrvg(&self, team: Vec<Network>) -> u32 {
+        let cfg = &self.config;
+        let mut sim = Simulation::new(
+            cfg,
+            self.structure,
+            self.seed,
+            u64::from(cfg.evolution.generations),
+            0,
+            cfg.evolution.initial_fov_voxels,
+        );
+        sim.run(&mut NeuralTeam::new(team), cfg.simulation.iterations);
+        sim.rrvg()
     }
 
     /// Runs one epoch of `team` and records it; returns per-agent stats and RRVG.
@@ -554,6 +579,10 @@ impl NeRun {
                 e.epoch_iterations,
             )?;
             done += epoch_work;
+            let test_rrvg = self.tests_generation(g).then(|| {
+                done += n as u64 * u64::from(cfg.simulation.iterations);
+                self.test_rrvg(deployed.clone())
+            });
             progress(done, total);
             let (mean, max, min, sd) = stats_of(&fitness);
             let roles = role_counts(&stats);
@@ -584,6 +613,7 @@ impl NeRun {
                     deployed_unspecialized: roles[3],
                     deployed_inactive: roles[4],
                     expressed_input_genes: expressed.iter().map(|&x| x as u32).collect(),
+                    test_rrvg,
                 },
             )?;
             let last = g + 1 == e.generations;

@@ -11,8 +11,14 @@ use crate::config::Config;
 pub enum Preset {
     /// The whole grid in under a minute: for tests.
     Smoke,
-    /// The whole grid, all structures, 5 runs each, evolution shortened: ~15 minutes on 2 cores.
+    /// The whole grid, all structures, 5 runs each, evolution shortened to 10 epochs of 500
+    /// iterations (a CONE neuron is tested once per generation): minutes on 2 cores.
     Quick,
+    /// The paper's evaluation budget per generation (50 epochs of 1000 iterations: each CONE
+    /// neuron tested 5 times, each conventional genotype 50 times) with fewer generations and
+    /// 3 runs; meant for a slice of structures (e.g. `--structures 1,5,9`). The deployed team
+    /// is tested on the run's test world every generation (learning curves).
+    Medium,
     /// Every Table 1 and Table 6 value: 500 generations, 50 epochs of 1000 iterations, 20 runs.
     Paper,
 }
@@ -21,16 +27,18 @@ impl Preset {
     /// Sets the preset's evolution and simulation lengths in `cfg`.
     pub fn apply(self, cfg: &mut Config) {
         let e = &mut cfg.evolution;
-        let (generations, epochs, epoch_iterations, test_iterations, checkpoint_every) = match self
-        {
-            Self::Smoke => (3, 10, 100, 500, 1),
-            Self::Quick => (QUICK_GENERATIONS, 10, QUICK_EPOCH_ITERATIONS, 2500, 5),
-            Self::Paper => (500, 50, 1000, 2500, 25),
-        };
+        let (generations, epochs, epoch_iterations, test_iterations, checkpoint_every, test_every) =
+            match self {
+                Self::Smoke => (3, 10, 100, 500, 1, 1),
+                Self::Quick => (QUICK_GENERATIONS, 10, QUICK_EPOCH_ITERATIONS, 2500, 5, 5),
+                Self::Medium => (MEDIUM_GENERATIONS, 50, 1000, 2500, 5, 1),
+                Self::Paper => (500, 50, 1000, 2500, 25, 10),
+            };
         e.generations = generations;
         e.epochs = epochs;
         e.epoch_iterations = epoch_iterations;
         e.checkpoint_every = checkpoint_every;
+        e.test_every = test_every;
         cfg.simulation.iterations = test_iterations;
     }
 
@@ -40,6 +48,7 @@ impl Preset {
         match self {
             Self::Smoke => 1,
             Self::Quick => 5,
+            Self::Medium => 3,
             Self::Paper => 20,
         }
     }
@@ -49,3 +58,6 @@ impl Preset {
 pub const QUICK_GENERATIONS: u32 = 30;
 /// Epoch length of the `quick` preset.
 pub const QUICK_EPOCH_ITERATIONS: u32 = 500;
+/// Generations of the `medium` preset, sized so that structures 1, 5 and 9 with 3 runs per
+/// method take about an hour on 2 cores (BENCHMARKS.md).
+pub const MEDIUM_GENERATIONS: u32 = 12;

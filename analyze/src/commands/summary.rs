@@ -67,6 +67,10 @@ pub struct Row {
     /// NE runs: mean fitness per generation.
     #[serde(skip)]
     pub fitness_mean: Vec<f64>,
+    /// NE runs: the deployed team's RRVG on the run's test world per generation (NaN where
+    /// that generation was not tested; `evolution.test_every`).
+    #[serde(skip)]
+    pub test_rrvg: Vec<f64>,
     /// NE runs: deployed team's shares of detectors, evaluators, communicators and
     /// unspecialized agents (of the active ones) per generation.
     #[serde(skip)]
@@ -178,6 +182,11 @@ fn row(path: &std::path::Path) -> RowResult {
                 .map(|g| f64::from(g.deployed_rrvg))
                 .collect(),
             fitness_mean: data.generations.iter().map(|g| g.fitness_mean).collect(),
+            test_rrvg: data
+                .generations
+                .iter()
+                .map(|g| g.test_rrvg.map_or(f64::NAN, f64::from))
+                .collect(),
             deployed_roles: data.generations.iter().map(role_shares).collect(),
             deployed_fov: data
                 .generations

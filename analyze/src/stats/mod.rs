@@ -127,6 +127,57 @@ pub fn variance(x: &[f64]) -> f64 {
     x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (x.len() as f64 - 1.0)
 }
 
+/// An ordinary least-squares line and its slope's 95% confidence interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Slope {
+    /// Slope of y on x.
+    pub slope: f64,
+    /// Intercept.
+    pub intercept: f64,
+    /// Standard error of the slope.
+    pub stderr: f64,
+    /// 95% interval of the slope (t with n - 2 degrees of freedom).
+    pub ci_low: f64,
+    /// Upper bound.
+    pub ci_high: f64,
+}
+
+/// Least-squares regression of `y` on `x` (`scipy.stats.linregress(x, y)`: slope,
+/// intercept, stderr), with the slope's 95% interval.
+pub fn linear_regression(x: &[f64], y: &[f64]) -> Result<Slope, StatsError> {
+    const TEST: &str = "linear regression";
+    check_paired(TEST, x, y)?;
+    check(TEST, 3, &[x, y])?;
+    let n = x.len() as f64;
+    let (mx, my) = (mean(x), mean(y));
+    let sxx: f64 = x.iter().map(|v| (v - mx) * (v - mx)).sum();
+    if sxx == 0.0 {
+        return Err(StatsError::ZeroVariance { test: TEST });
+    }
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let slope = sxy / sxx;
+    let intercept = my - slope * mx;
+    let sse: f64 = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| (b - intercept - slope * a).powi(2))
+        .sum();
+    let stderr = (sse / (n - 2.0) / sxx).sqrt();
+    let crit = {
+        use statrs::distribution::{ContinuousCDF, StudentsT};
+        StudentsT::new(0.0, 1.0, n - 2.0)
+            .expect("n > 2")
+            .inverse_cdf(0.975)
+    };
+    Ok(Slope {
+        slope,
+        intercept,
+        stderr,
+        ci_low: slope - crit * stderr,
+        ci_high: slope + crit * stderr,
+    })
+}
+
 /// Holm's step-down adjusted p-values, in the input order
 /// (`statsmodels.stats.multitest.multipletests(p, method="holm")[1]`).
 #[must_use]

@@ -68,6 +68,11 @@ normality = [
     ("n50_lognormal", list(rng.lognormal(0, 0.6, 50))),
     ("skewed_10", [1.0, 1.1, 1.2, 1.3, 1.5, 1.7, 2.0, 2.6, 3.9, 7.5]),
 ]
+regressions = [
+    ("learning_curve", [0, 0, 0, 2, 2, 2, 4, 4, 4, 6, 6, 6],
+     [5100, 5300, 4900, 5600, 5500, 5900, 6100, 5800, 6300, 6200, 6500, 6400]),
+    ("flat_noisy", list(range(20)), list(rng.normal(100, 10, 20))),
+]
 holm_cases = [
     [0.04, 0.01, 0.30, 0.02],
     [0.001, 0.2, 0.03, 0.04, 0.5, 0.011, 0.9, 0.0001, 0.07, 0.02],
@@ -87,7 +92,7 @@ def t_all(fn, a, b, **kw):
 
 out = {"scipy": scipy.__version__, "statsmodels": statsmodels.__version__,
        "pingouin": pingouin.__version__, "unpaired": [], "paired": [], "normality": [],
-       "holm": []}
+       "holm": [], "regression": []}
 for name, a, b in unpaired:
     a, b = f(a), f(b)
     g = pingouin.compute_effsize(a, b, eftype="hedges")
@@ -132,6 +137,13 @@ for name, x in normality:
         d, p = lilliefors(x, dist="norm", pvalmethod="table")
         entry["lilliefors"] = {"d": float(d), "p": float(p)}
     out["normality"].append(entry)
+for name, x, y in regressions:
+    r = stats.linregress(f(x), f(y))
+    crit = stats.t.ppf(0.975, len(x) - 2)
+    out["regression"].append({"name": name, "x": f(x), "y": f(y), "slope": float(r.slope),
+                              "intercept": float(r.intercept), "stderr": float(r.stderr),
+                              "ci_low": float(r.slope - crit * r.stderr),
+                              "ci_high": float(r.slope + crit * r.stderr)})
 for p in holm_cases:
     out["holm"].append({"p": p, "adjusted": f(multipletests(p, method="holm")[1])})
 json.dump(out, sys.stdout, indent=1)
