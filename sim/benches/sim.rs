@@ -1,5 +1,6 @@
 //! Simulator benchmarks: agent-steps per second of a heuristic run at each recording level,
-//! and per-step cost at 100, 1 000 and 10 000 agents (world scaled to constant density).
+//! per-step cost at 100, 1 000 and 10 000 agents (world scaled to constant density), world
+//! generation, and the neural controller.
 //! Run with `cargo bench -p redrock-sim --bench sim`; results in BENCHMARKS.md.
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -9,8 +10,9 @@ use redrock_sim::groups::group_type;
 use redrock_sim::heuristic::Heuristic;
 use redrock_sim::neural::{HIDDEN, INPUTS, Network, NeuralTeam};
 use redrock_sim::record::{HeuristicRun, RecordLevel};
-use redrock_sim::rng::rng_for;
+use redrock_sim::rng::{rng_for, stream};
 use redrock_sim::sim::Simulation;
+use redrock_sim::world::World;
 
 fn recorded_run(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("temp dir");
@@ -146,5 +148,31 @@ fn forward_pass(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, recorded_run, step_cost, neural_epoch, forward_pass);
+/// One world: 40 000 base cells, a Gaussian-mixture weight (4 `exp`) and a key (`ln`) each,
+/// then the 10 000 largest keys. Every epoch generates one.
+fn world_generation(c: &mut Criterion) {
+    let mut group = c.benchmark_group("world_generation");
+    let cfg = Config::default();
+    group.throughput(Throughput::Elements(
+        u64::from(cfg.world.size_voxels).pow(2),
+    ));
+    for structure in [0u32, 9] {
+        group.bench_function(BenchmarkId::new("structure", structure), |b| {
+            b.iter(|| {
+                let mut rng = rng_for(1, 0, 0, stream::WORLD);
+                World::generate(&cfg.world, structure, &mut rng).rocks.len()
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    recorded_run,
+    step_cost,
+    neural_epoch,
+    forward_pass,
+    world_generation
+);
 criterion_main!(benches);
