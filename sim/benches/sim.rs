@@ -52,7 +52,7 @@ fn recorded_run(c: &mut Criterion) {
 fn scaled_config(agents: u32) -> Config {
     let mut cfg = Config::default();
     let scale = f64::from(agents) / 100.0;
-    let size = (200.0 * scale.cbrt()).round() as u32;
+    let size = (200.0 * libm::cbrt(scale)).round() as u32;
     cfg.agents.explorers = agents;
     cfg.world.size_voxels = size;
     cfg.world.valued_rocks = (10_000.0 * (f64::from(size) / 200.0).powi(2)).round() as u32;

@@ -243,7 +243,8 @@ pub struct SimulationConfig {
 impl Default for WorldConfig {
     fn default() -> Self {
         // s = 0 uniform; s = 1..9 geometric from 100 down to 6 voxels.
-        let ratio = (6.0f64 / 100.0).powf(1.0 / 8.0);
+        // libm's pow: the same bits on every machine (the sigmas are recorded in every file).
+        let ratio = libm::pow(6.0f64 / 100.0, 1.0 / 8.0);
         let mut sigmas = vec![0.0];
         sigmas.extend((0..9).map(|k| round3(100.0 * ratio.powi(k))));
         Self {

@@ -51,7 +51,8 @@ pub fn fov_from_output(mo0: f32) -> usize {
 }
 
 fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
+    // libm, not the platform's expf: the same bits on every machine (README, determinism).
+    1.0 / (1.0 + libm::expf(-x))
 }
 
 /// A controller's weights: `HIDDEN` neurons.

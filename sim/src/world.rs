@@ -52,7 +52,8 @@ impl World {
         let cells = n * n;
         let k = (cfg.valued_rocks as usize).min(cells);
         // Weighted sampling without replacement (Efraimidis-Spirakis): keep the k largest
-        // keys ln(u)/w. Uniform structure is the case of equal weights.
+        // keys ln(u)/w. Uniform structure is the case of equal weights. `exp` and `ln` come
+        // from the pure-Rust libm, so every machine draws the same world.
         let mut keys: Vec<(f64, u32)> = Vec::with_capacity(cells);
         let inv_two_var = if sigma > 0.0 {
             1.0 / (2.0 * sigma * sigma)
@@ -67,7 +68,7 @@ impl World {
                         .iter()
                         .map(|c| {
                             let (dx, dy) = (cx - c.x_voxels, cy - c.y_voxels);
-                            (-(dx * dx + dy * dy) * inv_two_var).exp()
+                            libm::exp(-(dx * dx + dy * dy) * inv_two_var)
                         })
                         .sum::<f64>()
                 } else {
@@ -76,7 +77,7 @@ impl World {
                 // u in (0, 1]; a zero weight (far underflow) never wins over positive ones.
                 let u = 1.0 - rng.random::<f64>();
                 let key = if w > 0.0 {
-                    u.ln() / w
+                    libm::log(u) / w
                 } else {
                     f64::NEG_INFINITY
                 };
