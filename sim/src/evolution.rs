@@ -3,7 +3,6 @@
 //! weights clamped to the weight range, and breeding from the fittest share in pairs.
 
 use rand::RngExt;
-use rand_distr::{Cauchy, Distribution};
 
 use crate::config::EvolutionConfig;
 use crate::neural::{GENES, INPUTS, Neuron, OUTPUTS};
@@ -15,7 +14,7 @@ pub struct Operators {
     mutation_probability: f64,
     mutation_range: f64,
     weight_limit: f32,
-    cauchy: Cauchy<f64>,
+    cauchy_scale: f64,
 }
 
 impl Operators {
@@ -26,7 +25,7 @@ impl Operators {
             mutation_probability: cfg.mutation_probability,
             mutation_range: cfg.mutation_range,
             weight_limit: cfg.weight_limit as f32,
-            cauchy: Cauchy::new(0.0, cfg.cauchy_scale).expect("validated positive scale"),
+            cauchy_scale: cfg.cauchy_scale,
         }
     }
 
@@ -36,9 +35,7 @@ impl Operators {
         let mut count = 0;
         for g in n.iter_mut() {
             if rng.random_bool(self.mutation_probability) {
-                let offset = self
-                    .cauchy
-                    .sample(rng)
+                let offset = cauchy_quantile(rng.random::<f64>(), self.cauchy_scale)
                     .clamp(-self.mutation_range, self.mutation_range);
                 *g = (*g + offset as f32).clamp(-self.weight_limit, self.weight_limit);
                 count += 1;
@@ -46,6 +43,15 @@ impl Operators {
         }
         count
     }
+}
+
+/// The quantile function (inverse CDF) of the Cauchy distribution with location 0 and
+/// `scale`: `scale * tan(pi * (u - 1/2))`. With `u` uniform in [0, 1) it is a Cauchy draw;
+/// libm's `tan` gives the same bits on every machine (rand_distr's sampler used the
+/// platform's).
+#[must_use]
+pub fn cauchy_quantile(u: f64, scale: f64) -> f64 {
+    scale * libm::tan(std::f64::consts::PI * (u - 0.5))
 }
 
 /// A uniform random neuron with weights in [-limit, limit] (Table 1: initial weights random).
