@@ -47,7 +47,7 @@ impl Operators {
 
 /// The quantile function (inverse CDF) of the Cauchy distribution with location 0 and
 /// `scale`: `scale * tan(pi * (u - 1/2))`. With `u` uniform in [0, 1) it is a Cauchy draw;
-/// libm's `tan` gives the same bits on every machine (rand_distr's sampler used the
+/// libm's `tan` gives the same bits on every machine (`rand_distr`'s sampler used the
 /// platform's).
 #[must_use]
 pub fn cauchy_quantile(u: f64, scale: f64) -> f64 {

@@ -50,8 +50,10 @@ pub fn fov_from_output(mo0: f32) -> usize {
     }
 }
 
-fn sigmoid(x: f32) -> f32 {
-    // libm, not the platform's expf: the same bits on every machine (README, determinism).
+/// The logistic function of every neuron. libm's `expf`, not the platform's: the same bits
+/// on every machine (pinned in `tests/determinism.rs`).
+#[must_use]
+pub fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + libm::expf(-x))
 }
 

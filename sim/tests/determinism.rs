@@ -1,8 +1,13 @@
 //! Bit-identical on any machine. The simulation's transcendental functions come from the
-//! pure-Rust libm (clippy forbids std's in this crate, `sim/clippy.toml`); the Cauchy burst
-//! of mutation is sampled through its inverse CDF with libm's `tan`, and the tests below
-//! check it still has the Cauchy distribution. (Integration tests of the library, kept out
-//! of `evolution.rs` and `neural.rs`, whose tests cover the operators themselves.)
+//! pure-Rust libm (clippy forbids std's in this crate, `sim/clippy.toml`), and their bits
+//! are pinned here on 1 326 fixed inputs: libm's `expf` and the f32 sigmoid, `exp` and `log`
+//! of world generation, `tan` and the Cauchy quantile of mutation, `pow` and the default
+//! structure sigmas. The golden file was made once and checked against mpmath
+//! (`golden/make_libm_bits.py`, which CI runs): every libm value is correctly rounded or
+//! within 1 ulp of it, and the composites are their IEEE arithmetic on those values. The
+//! Cauchy burst is sampled through its inverse CDF with libm's `tan`; the tests below check
+//! it still has the Cauchy distribution. (Integration tests of the library, kept out of
+//! `evolution.rs` and `neural.rs`, whose tests cover the operators themselves.)
 
 use rand::RngExt;
 use rand_distr::Distribution;
@@ -93,6 +98,10 @@ fn new_sampler_has_the_old_samplers_distribution() {
 }
 
 #[test]
+#[allow(
+    clippy::float_cmp,
+    reason = "a clipped offset is exactly the range: clamp copies it"
+)]
 fn mutation_offsets_are_cauchy_clipped_to_the_mutation_range() {
     let cfg = EvolutionConfig {
         mutation_probability: 1.0,
@@ -124,4 +133,115 @@ fn mutation_offsets_are_cauchy_clipped_to_the_mutation_range() {
     let m = inner.len();
     let d = ks_statistic(&mut inner, |x| (cauchy_cdf(x, scale) - lo) / (hi - lo));
     assert!(d < ks_critical(m), "KS {d} of the unclipped offsets");
+}
+
+/// The pinned bits: every entry of `golden/libm_bits.json` is (function, input bits, output
+/// bits). `make_libm_bits.py` made the inputs and checked the outputs against mpmath.
+const GOLDEN: &str = include_str!("golden/libm_bits.json");
+
+fn bits(v: &serde_json::Value) -> u64 {
+    let s = v.as_str().expect("hex string");
+    u64::from_str_radix(s.trim_start_matches("0x"), 16).expect("hex bits")
+}
+
+fn hex32(x: f32) -> String {
+    format!("0x{:08x}", x.to_bits())
+}
+
+fn hex64(x: f64) -> String {
+    format!("0x{:016x}", x.to_bits())
+}
+
+/// What the simulation computes for `function` on `input`, as the golden file writes it.
+fn evaluate(function: &str, input: &[u64]) -> serde_json::Value {
+    let f32_arg = |k: usize| f32::from_bits(u32::try_from(input[k]).expect("f32 bits"));
+    let f64_arg = |k: usize| f64::from_bits(input[k]);
+    let one = match function {
+        "expf" => hex32(libm::expf(f32_arg(0))),
+        "sigmoid" => hex32(redrock_sim::neural::sigmoid(f32_arg(0))),
+        "exp" => hex64(libm::exp(f64_arg(0))),
+        "log" => hex64(libm::log(f64_arg(0))),
+        "tan" => hex64(libm::tan(f64_arg(0))),
+        "pow" => hex64(libm::pow(f64_arg(0), f64_arg(1))),
+        "cauchy_quantile" => hex64(cauchy_quantile(f64_arg(0), f64_arg(1))),
+        "default_sigmas" => {
+            let sigmas = redrock_sim::config::WorldConfig::default().structure_sigmas_voxels;
+            return sigmas.into_iter().map(hex64).collect();
+        }
+        other => panic!("golden file names an unknown function {other}"),
+    };
+    serde_json::Value::String(one)
+}
+
+fn golden_entries(text: &str) -> Vec<serde_json::Value> {
+    let doc: serde_json::Value = serde_json::from_str(text).expect("golden file is JSON");
+    doc["entries"].as_array().expect("entries").clone()
+}
+
+#[test]
+fn transcendental_bits_are_pinned() {
+    let entries = golden_entries(GOLDEN);
+    assert!(entries.len() > 1000, "{} golden entries", entries.len());
+    let mut wrong = Vec::new();
+    for e in &entries {
+        let function = e["function"].as_str().expect("function");
+        let input: Vec<u64> = e["input"]
+            .as_array()
+            .expect("input")
+            .iter()
+            .map(bits)
+            .collect();
+        let got = evaluate(function, &input);
+        if got != e["output"] {
+            wrong.push(format!(
+                "{function}({}): {got} != pinned {}",
+                e["input"], e["output"]
+            ));
+        }
+        // The Python check ran on this file: every output is within 1 ulp of the correctly
+        // rounded value (libm functions) or exactly the recomputed IEEE value (composites).
+        let ulps = e["ulp_error"]
+            .as_u64()
+            .expect("annotated by make_libm_bits.py annotate");
+        assert!(ulps <= 1, "{function}({}): {ulps} ulp", e["input"]);
+    }
+    assert!(
+        wrong.is_empty(),
+        "{} of {} pinned values differ, e.g.:\n{}",
+        wrong.len(),
+        entries.len(),
+        wrong[..wrong.len().min(10)].join("\n")
+    );
+}
+
+/// Fills in the outputs of `golden/libm_bits.json` (after `make_libm_bits.py inputs`; then
+/// run `make_libm_bits.py annotate`). Not part of the test suite.
+#[test]
+#[ignore = "regenerates the golden file"]
+fn regenerate_libm_bits() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/libm_bits.json");
+    let text = std::fs::read_to_string(path).expect("golden file");
+    let doc: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let mut lines = Vec::new();
+    for mut e in golden_entries(&text) {
+        let function = e["function"].as_str().expect("function").to_owned();
+        let input: Vec<u64> = e["input"]
+            .as_array()
+            .expect("input")
+            .iter()
+            .map(bits)
+            .collect();
+        e["output"] = evaluate(&function, &input);
+        let obj = e.as_object_mut().expect("entry");
+        obj.remove("ulp_error");
+        obj.remove("correctly_rounded");
+        obj.remove("recomputed");
+        lines.push(serde_json::to_string(&e).expect("serializes"));
+    }
+    let about = serde_json::to_string(&doc["about"]).expect("serializes");
+    let out = format!(
+        "{{\"about\":{about},\n\"entries\":[\n{}\n]}}\n",
+        lines.join(",\n")
+    );
+    std::fs::write(path, out).expect("writes the golden file");
 }
