@@ -20,15 +20,19 @@ use crate::presets::Preset;
 use crate::record::RecordLevel;
 use crate::rng::derive_seed;
 
-/// Arguments of `experiment`.
+/// Arguments of `experiment`: run the grid, or `experiment status DIR`.
 #[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct ExperimentArgs {
+    /// Instead of running: report on an experiment directory.
+    #[command(subcommand)]
+    action: Option<ExperimentAction>,
     /// Evolution lengths and runs per cell.
-    #[arg(long, value_enum)]
-    preset: Preset,
+    #[arg(long, value_enum, required = true)]
+    preset: Option<Preset>,
     /// Directory for `experiment.toml` and one MCAP per run (shared by all shards).
-    #[arg(long)]
-    out: PathBuf,
+    #[arg(long, required = true)]
+    out: Option<PathBuf>,
     /// Methods to run, comma-separated.
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Method::Heuristic, Method::Conventional, Method::Cone])]
     methods: Vec<Method>,
@@ -59,6 +63,15 @@ pub struct ExperimentArgs {
     heuristic_record: RecordLevel,
     #[command(flatten)]
     source: ConfigSource,
+}
+
+/// Subcommands of `experiment`.
+#[derive(Debug, clap::Subcommand)]
+pub enum ExperimentAction {
+    /// Runs done, partial and missing per method and structure, core-hours spent and left,
+    /// from the files alone (run it while the shards run). Exit code 0 when the grid is
+    /// complete, 3 when not.
+    Status(super::status::StatusArgs),
 }
 
 /// One run of the grid, as listed in `experiment.toml`.
@@ -227,16 +240,22 @@ fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), 
 
 /// Runs the experiment (or this shard of it).
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
-    let config = args.source.load_with_preset(Some(args.preset))?;
+    if let Some(ExperimentAction::Status(status)) = &args.action {
+        return super::status::run(status);
+    }
+    let (Some(preset), Some(dir)) = (args.preset, args.out.as_deref()) else {
+        unreachable!("clap requires --preset and --out without a subcommand");
+    };
+    let config = args.source.load_with_preset(Some(preset))?;
     let structures = parse_structures(&args.structures)?;
     let (shard, shards) = match &args.shard {
         Some(s) => parse_shard(s)?,
         None => (0, 1),
     };
-    let runs = args.runs.unwrap_or_else(|| args.preset.runs());
+    let runs = args.runs.unwrap_or_else(|| preset.runs());
     let all = grid(&args.methods, &structures, runs, args.seed);
     let manifest = ExperimentFile {
-        preset: args.preset,
+        preset,
         seed: args.seed,
         record: level_name(args.record),
         heuristic_record: level_name(args.heuristic_record),
@@ -245,7 +264,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         config: config.clone(),
         grid: all.clone(),
     };
-    write_or_check_manifest(&args.out, &manifest)?;
+    write_or_check_manifest(dir, &manifest)?;
     let mine: Vec<(GridRun, RunSpec)> = all
         .into_iter()
         .enumerate()
@@ -274,7 +293,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     let mut todo = Vec::new();
     let mut skipped = 0usize;
     for (r, spec) in mine {
-        let out = args.out.join(&r.file);
+        let out = dir.join(&r.file);
         let partial = redrock_schemas::partial_path(&out);
         if out.exists() || partial.exists() {
             if !args.resume {
@@ -305,7 +324,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     let total: u64 = todo.iter().map(|(_, s, _)| s.total_work()).sum();
     eprintln!(
         "experiment {}: {} runs in this shard ({} already finished), {} jobs",
-        args.out.display(),
+        dir.display(),
         todo.len() + skipped,
         skipped,
         jobs
@@ -356,7 +375,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!(
         "experiment {}: {} runs done, {} failed, wall {:.1}s",
-        args.out.display(),
+        dir.display(),
         todo.len() - failures.len(),
         failures.len(),
         started.elapsed().as_secs_f64()

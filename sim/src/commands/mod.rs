@@ -5,6 +5,7 @@ pub mod experiment;
 pub mod groups;
 pub mod resume;
 pub mod run;
+pub mod status;
 
 use std::path::PathBuf;
 
