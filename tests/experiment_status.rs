@@ -376,8 +376,15 @@ fn time_spent_and_left_come_from_the_files_times() {
     assert!(window < 3600.0);
     let cores = spent / window;
     assert!(close(est["cores"].as_f64().unwrap(), cores), "{est:#}");
+    // Wall time left: at that many cores, but at least the longest run left (one core).
+    let longest = (ne_work - 3.0 * generation_work) / ne_work * 100.0;
     assert!(
-        close(est["wall_seconds_left"].as_f64().unwrap(), left / cores),
+        longest > 10.0,
+        "the partial CONE run is the longest run left"
+    );
+    let wall = (left / cores).max(longest);
+    assert!(
+        close(est["wall_seconds_left"].as_f64().unwrap(), wall),
         "{est:#}"
     );
     // The table says the same.

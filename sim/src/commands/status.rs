@@ -121,7 +121,8 @@ pub struct Estimate {
     pub cores: Option<f64>,
     /// Length of that window, in seconds.
     pub cores_window_seconds: Option<f64>,
-    /// Wall seconds left at that many cores.
+    /// Wall seconds left at that many cores (at least the longest single run left, which
+    /// runs on one core).
     pub wall_seconds_left: Option<f64>,
     /// Rates per method that has work left.
     pub rates: BTreeMap<String, Rate>,
@@ -213,11 +214,15 @@ pub fn estimate(runs: &[RunObservation], started: Option<SystemTime>) -> Estimat
         };
     }
     let spent: f64 = timed.iter().filter_map(|r| r.seconds()).sum();
-    let mut left = Some(0.0);
+    // Core seconds left, and the longest single run left (a run uses one core, so the
+    // wall time left is at least that).
+    let (mut left, mut longest) = (Some(0.0), 0.0f64);
     for r in runs.iter().filter(|r| r.work_left() > 0) {
         left = match (left, rates.get(method_name(r.method))) {
             (Some(l), Some(rate)) => {
-                Some(l + r.work_left() as f64 * rate.core_seconds_per_million_agent_steps / 1e6)
+                let run = r.work_left() as f64 * rate.core_seconds_per_million_agent_steps / 1e6;
+                longest = longest.max(run);
+                Some(l + run)
             }
             _ => None,
         };
@@ -248,7 +253,7 @@ pub fn estimate(runs: &[RunObservation], started: Option<SystemTime>) -> Estimat
     }
     let wall = match (left, cores) {
         (Some(l), _) if l <= 0.0 => Some(0.0),
-        (Some(l), Some(c)) => Some(l / c),
+        (Some(l), Some(c)) => Some((l / c).max(longest)),
         _ => None,
     };
     Estimate {
@@ -527,6 +532,9 @@ pub fn human_duration(seconds: f64) -> String {
 
 /// Three significant digits (two decimals from 10 on).
 fn figure(x: f64) -> String {
+    if x == 0.0 {
+        return "0".to_owned();
+    }
     let decimals = [(10.0, 2), (1.0, 2), (0.1, 3), (0.01, 4), (0.001, 5)]
         .iter()
         .find(|(at, _)| x.abs() >= *at)
@@ -726,6 +734,12 @@ mod tests {
         ];
         let e = estimate(&runs, None);
         assert_eq!(e.cores_window_seconds, Some(3600.0));
+        // One run left: 4 agent-steps at 18 000 core-s per 20 finished ones is 3600 s on one
+        // core, more than 3600 core-s over 2.5 cores.
+        assert!(
+            (e.wall_seconds_left.unwrap() - 3600.0).abs() < 1e-6,
+            "{e:?}"
+        );
         // Busy in [day - 1800, day + 1800]: 3 x 1800 + 3600 = 9000 core-s over 3600 s.
         assert!((e.cores.unwrap() - 2.5).abs() < 1e-9, "{e:?}");
     }
