@@ -224,8 +224,12 @@ fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), 
         Err(_) => {
             std::fs::create_dir_all(dir)
                 .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
-            // Atomic: shards starting together must not see a half-written file.
-            let tmp = dir.join(format!(".experiment.toml.{}", std::process::id()));
+            // Atomic: shards starting together must not see a half-written file. The name
+            // carries host and pid: shards on different nodes can have the same pid.
+            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+                .map(|h| h.trim().to_owned())
+                .unwrap_or_default();
+            let tmp = dir.join(format!(".experiment.toml.{host}.{}", std::process::id()));
             std::fs::write(&tmp, &text)
                 .and_then(|()| std::fs::rename(&tmp, &path))
                 .map_err(|e| {
