@@ -54,6 +54,11 @@ pub fn fov_from_output(mo0: f32) -> usize {
 /// on every machine (pinned in `tests/determinism.rs`).
 #[must_use]
 pub fn sigmoid(x: f32) -> f32 {
+    // From 17 on, expf(-x) < 2^-24 (half an ulp of 1.0), so the result is exactly 1.0:
+    // the same bits without the call, whose underflow path (x > 87) is 20x slower.
+    if x >= 17.0 {
+        return 1.0;
+    }
     1.0 / (1.0 + libm::expf(-x))
 }
 

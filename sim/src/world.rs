@@ -35,6 +35,13 @@ pub struct World {
     pub rocks: Vec<u8>,
 }
 
+/// libm's `exp(x)`, with the call skipped below -746, where libm returns exactly 0 after
+/// a slow underflow path (most of the base at high structure): the same bits, faster.
+#[must_use]
+pub fn exp_or_zero(x: f64) -> f64 {
+    if x < -746.0 { 0.0 } else { libm::exp(x) }
+}
+
 impl World {
     /// Generates the world for `structure` (0..=9) from `rng`.
     #[must_use]
@@ -68,7 +75,7 @@ impl World {
                         .iter()
                         .map(|c| {
                             let (dx, dy) = (cx - c.x_voxels, cy - c.y_voxels);
-                            libm::exp(-(dx * dx + dy * dy) * inv_two_var)
+                            exp_or_zero(-(dx * dx + dy * dy) * inv_two_var)
                         })
                         .sum::<f64>()
                 } else {

@@ -245,3 +245,90 @@ fn regenerate_libm_bits() {
     );
     std::fs::write(path, out).expect("writes the golden file");
 }
+
+/// The sigmoid returns 1.0 from 17 on without calling `expf`: that is exactly the full
+/// formula's result, because `1 + expf(-x)` rounds to 1.0 there. Checked on every f32 in
+/// [17, 18) and a sweep up to overflow.
+#[test]
+#[allow(clippy::float_cmp, reason = "the claim is exact equality of bits")]
+fn sigmoid_saturation_is_exact() {
+    let full = |x: f32| 1.0 / (1.0 + libm::expf(-x));
+    let mut x = 17.0f32;
+    while x < 18.0 {
+        assert_eq!(full(x).to_bits(), 1.0f32.to_bits(), "x = {x}");
+        assert_eq!(redrock_sim::neural::sigmoid(x), 1.0);
+        x = f32::from_bits(x.to_bits() + 1);
+    }
+    for k in 0..100_000 {
+        let x = 18.0 + k as f32 * 0.01;
+        assert_eq!(
+            full(x).to_bits(),
+            redrock_sim::neural::sigmoid(x).to_bits(),
+            "x = {x}"
+        );
+    }
+    // Below 17 the sigmoid is the full formula, and not yet 1.0 at 16.5.
+    for k in 0..200_000 {
+        let x = -120.0 + k as f32 * (137.0 / 200_000.0);
+        if x < 17.0 {
+            assert_eq!(
+                full(x).to_bits(),
+                redrock_sim::neural::sigmoid(x).to_bits(),
+                "x = {x}"
+            );
+        }
+    }
+    assert!(full(16.5) < 1.0);
+}
+
+/// World generation skips `exp` below -746, where libm returns exactly 0: `exp_or_zero`
+/// is libm's `exp`, bit for bit, over the range the Gaussian weights take.
+#[test]
+fn world_exp_shortcut_is_exact() {
+    use redrock_sim::world::exp_or_zero;
+    for k in 0..400_000 {
+        let x = -1500.0 + f64::from(k) * (1500.0 / 400_000.0);
+        assert_eq!(exp_or_zero(x).to_bits(), libm::exp(x).to_bits(), "x = {x}");
+    }
+    for x in [-746.0, -745.5, -745.1, -708.4, -700.0, 0.0] {
+        assert_eq!(exp_or_zero(x).to_bits(), libm::exp(x).to_bits(), "x = {x}");
+    }
+    assert!(libm::exp(-745.0) > 0.0, "subnormal, not zero, just above");
+}
+
+/// FNV-1a over the centroids' bits and the valued cells of a world.
+fn world_fingerprint(structure: u32) -> u64 {
+    let cfg = redrock_sim::config::WorldConfig::default();
+    let mut rng = rng_for(1, 0, 0, redrock_sim::rng::stream::WORLD);
+    let w = redrock_sim::world::World::generate(&cfg, structure, &mut rng);
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |x: u64| {
+        for b in x.to_le_bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for c in &w.centroids {
+        eat(c.x_voxels.to_bits());
+        eat(c.y_voxels.to_bits());
+        eat(c.sigma_voxels.to_bits());
+    }
+    for cell in w.valued_cells() {
+        eat(u64::from(cell));
+    }
+    h
+}
+
+/// Worlds of seed 1 at structures 0, 5 and 9, pinned: world generation (libm's `exp` and
+/// `log`, the zero shortcut below -746, the weighted draw) gives these bits on any
+/// machine. Pinned from the first libm build, before the shortcut.
+#[test]
+fn world_bits_are_pinned() {
+    let got: Vec<(u32, u64)> = [0, 5, 9].map(|s| (s, world_fingerprint(s))).to_vec();
+    assert_eq!(got, PINNED_WORLDS.to_vec(), "worlds changed: {got:x?}");
+}
+
+const PINNED_WORLDS: [(u32, u64); 3] = [
+    (0, 0xf207_fef6_d079_2934),
+    (5, 0x39ec_b206_b65e_6f23),
+    (9, 0xc79e_cae4_c283_fcec),
+];
