@@ -65,6 +65,22 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/redrock-slurm.XXXXXX")
 chmod 700 "$work"
 mkdir -p "$work"/{munge,etc,state,spool,log,run,submit,exp}
 declare -A pid=()
+child= # the long command running now (see bg)
+
+# bg LOG COMMAND...: runs COMMAND in the background with its output in LOG and waits for
+# it, so that a signal to this script (a CI timeout) is handled at once, not after the
+# command; cleanup stops it by its PID. (Redirecting around the call instead would send
+# the cleanup's own output to LOG too.)
+bg() {
+    local log=$1
+    shift
+    "$@" >"$log" 2>&1 &
+    child=$!
+    local rc=0
+    wait "$child" || rc=$?
+    child=
+    return "$rc"
+}
 
 show_logs() {
     for f in "$work"/log/* "$work"/submit/*.out; do
@@ -93,6 +109,10 @@ stop() { # name: TERM, wait up to 15 s, then KILL
 cleanup() {
     local status=$?
     set +e
+    if [ -n "$child" ] && kill -0 "$child" 2>/dev/null; then
+        kill -TERM "$child" 2>/dev/null
+        wait "$child" 2>/dev/null
+    fi
     if [ "$status" != 0 ]; then
         say "failed (exit $status); logs follow"
         show_logs
@@ -167,7 +187,7 @@ wait_for 30 "munged's socket" test -S "$socket"
 export SLURM_CONF=$work/etc/slurm.conf
 cat >"$SLURM_CONF" <<EOF
 ClusterName=redrockci
-SlurmctldHost=$host
+SlurmctldHost=$host(127.0.0.1)
 SlurmUser=root
 SlurmdUser=root
 SlurmctldPort=$ctld_port
@@ -197,14 +217,15 @@ ReturnToService=2
 KillWait=5
 MinJobAge=600
 MailProg=/bin/true
-NodeName=$host CPUs=$cpus State=UNKNOWN
+NodeName=$host NodeAddr=127.0.0.1 CPUs=$cpus State=UNKNOWN
 PartitionName=ci Nodes=ALL Default=YES MaxTime=INFINITE State=UP
 EOF
 
 say "slurmctld and slurmd ($host, $cpus CPUs, ports $ctld_port/$slurmd_port)"
 slurmctld -D -i -f "$SLURM_CONF" >>"$work/log/slurmctld.out" 2>&1 &
 pid[slurmctld]=$!
-wait_for 60 "slurmctld to answer" scontrol ping
+ctld_up() { scontrol ping >/dev/null 2>&1; }
+wait_for 60 "slurmctld to answer" ctld_up
 slurmd -D -f "$SLURM_CONF" >>"$work/log/slurmd.out" 2>&1 &
 pid[slurmd]=$!
 node_idle() { [ "$(sinfo -h -n "$host" -o %t 2>/dev/null)" = idle ]; }
@@ -225,13 +246,14 @@ export PATH="$(dirname "$redrock"):$PATH"
 [ "$(command -v redrock)" = "$redrock" ] || die "redrock on PATH is not $redrock"
 
 say "single-process reference: smoke experiment"
-timeout 600 "$redrock" sim experiment --preset smoke --out "$work/exp/smoke-single" \
-    --jobs "$cpus" 2>"$work/log/smoke-single.log" || die "the single-process smoke run failed"
+bg "$work/log/smoke-single.log" timeout 600 "$redrock" sim experiment --preset smoke \
+    --out "$work/exp/smoke-single" --jobs "$cpus" || die "the single-process smoke run failed"
 
 say "README recipe:"
 sed 's/^/    | /' <<<"$recipe"
 t0=$(date +%s)
-(cd "$work/submit" && timeout 900 bash -euo pipefail -c "$recipe") >"$work/log/recipe.out" 2>&1 ||
+run_recipe() { cd "$work/submit" && exec timeout 900 bash -euo pipefail -c "$recipe"; }
+bg "$work/log/recipe.out" run_recipe ||
     { cat "$work/log/recipe.out"; die "the README recipe failed"; }
 sed 's/^/    > /' "$work/log/recipe.out"
 say "recipe done in $(($(date +%s) - t0)) s"
@@ -248,8 +270,8 @@ long=(--preset quick --structures 3 --runs 1)
 killed=$work/exp/killed
 target=conventional-s3-r00.mcap # grid index 27: shard 4 of 4 (27 mod 4 = 3)
 say "single-process reference: ${long[*]}"
-timeout 900 "$redrock" sim experiment "${long[@]}" --out "$work/exp/long-single" \
-    --jobs "$cpus" 2>"$work/log/long-single.log" || die "the single-process quick run failed"
+bg "$work/log/long-single.log" timeout 900 "$redrock" sim experiment "${long[@]}" \
+    --out "$work/exp/long-single" --jobs "$cpus" || die "the single-process quick run failed"
 
 say "submitting ${long[*]} as 4 tasks; will scancel task 4 (runs $target)"
 cd "$work/submit"
@@ -287,8 +309,8 @@ grep -q "$target  [0-9]* of 30 generations done" "$work/log/status-killed" ||
 
 say "resubmitting the same array (--resume)"
 t0=$(date +%s)
-timeout 900 sbatch --wait --array=1-4 --cpus-per-task=1 contrib/slurm/experiment.sbatch \
-    "$killed" "${long[@]}" >"$work/log/resubmit.out" 2>&1 ||
+bg "$work/log/resubmit.out" timeout 900 sbatch --wait --array=1-4 --cpus-per-task=1 \
+    contrib/slurm/experiment.sbatch "$killed" "${long[@]}" ||
     { cat "$work/log/resubmit.out"; die "the resubmitted array failed"; }
 say "resubmitted array done in $(($(date +%s) - t0)) s"
 task_times "$(sed -n 's/^Submitted batch job \([0-9]*\).*/\1/p' "$work/log/resubmit.out" | head -1)"
