@@ -29,7 +29,7 @@ pub mod roles;
 pub mod synthetic;
 mod writer;
 
-pub use reader::{LogMessage, ReadError, Record, RunReader, TopicSet, read_run_info};
+pub use reader::{LogMessage, ReadError, Record, RunReader, TopicSet, last_message, read_run_info};
 pub use writer::{RunWriter, WriteError, partial_path};
 
 /// Generated protobuf types of `redrock.v1`.

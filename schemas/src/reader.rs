@@ -630,6 +630,284 @@ pub fn read_run_info(path: &Path) -> Result<proto::RunInfo, ReadError> {
     })
 }
 
+/// A chunk found by [`last_message`]'s scan: where its record body lies, and the channels
+/// its message indexes name (empty: none were written, e.g. the file ends right after it).
+struct ScannedChunk {
+    body_offset: u64,
+    body_length: u64,
+    channels: Vec<u16>,
+}
+
+/// The last message of the topics in `filter`, read without reading the file: a scan of
+/// the record headers (seeking past every body) finds the complete chunks, and the message
+/// indexes after each say which channels it holds, so only the chunks that define channels
+/// and the last chunk holding a wanted one are read and decompressed. For a running or
+/// killed run's `.partial` of any size this costs a few chunks, where [`RunReader`] reads
+/// and decompresses everything. The file is taken up to its last complete chunk, as
+/// [`RunReader`] reads a cut file. `Ok(None)` when no complete chunk holds such a message.
+/// A chunk that does not decompress is a [`ReadError::Truncated`] (read the file with
+/// [`RunReader`] to get as far as it goes).
+pub fn last_message(path: &Path, filter: TopicSet) -> Result<Option<LogMessage>, ReadError> {
+    last_message_counting(path, filter).map(|(m, _)| m)
+}
+
+/// [`last_message`] and the number of chunks it decompressed.
+fn last_message_counting(
+    path: &Path,
+    filter: TopicSet,
+) -> Result<(Option<LogMessage>, usize), ReadError> {
+    let io_err = |source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let truncated = |detail: String| ReadError::Truncated {
+        path: path.to_path_buf(),
+        messages_read: 0,
+        detail,
+    };
+    let mut file = File::open(path).map_err(io_err)?;
+    let size = file.metadata().map_err(io_err)?.len();
+    let mut magic = [0u8; 8];
+    if read_full(&mut file, &mut magic).map_err(io_err)? < magic.len() || magic != *mcap::MAGIC {
+        return Err(ReadError::NotMcap {
+            path: path.to_path_buf(),
+        });
+    }
+    let mut state = State {
+        path: path.to_path_buf(),
+        channels: HashMap::new(),
+        filter,
+        log_time_nanos: None,
+        messages_read: 0,
+        chunks_loaded: 0,
+        chunks_total: 0,
+    };
+    // Pass 1: record headers. Channel and schema records outside chunks are read.
+    let mut chunks: Vec<ScannedChunk> = Vec::new();
+    // Where a chunk cut by the end of the file starts: the linear reader decompresses such a
+    // chunk as far as it goes, and so does this.
+    let mut cut_chunk = None;
+    // Whether a record other than a message index followed the last chunk: only then are
+    // its message indexes all there (a cut can fall between them).
+    let mut indexes_closed = true;
+    let mut pos = magic.len() as u64;
+    let mut head = [0u8; 9];
+    loop {
+        if pos + 9 > size {
+            break;
+        }
+        file.seek(SeekFrom::Start(pos)).map_err(io_err)?;
+        file.read_exact(&mut head).map_err(io_err)?;
+        let opcode = head[0];
+        let length = u64::from_le_bytes(head[1..9].try_into().expect("8 bytes"));
+        let body = pos + 9;
+        // A record cut by the end of the file ends the readable part.
+        let Some(end) = body.checked_add(length).filter(|&e| e <= size) else {
+            if opcode == mcap::records::op::CHUNK {
+                cut_chunk = Some(pos);
+            }
+            if opcode != mcap::records::op::MESSAGE_INDEX {
+                indexes_closed = true;
+            }
+            break;
+        };
+        if opcode != mcap::records::op::MESSAGE_INDEX {
+            indexes_closed = opcode != mcap::records::op::CHUNK;
+        }
+        match opcode {
+            mcap::records::op::CHUNK => chunks.push(ScannedChunk {
+                body_offset: body,
+                body_length: length,
+                channels: Vec::new(),
+            }),
+            mcap::records::op::MESSAGE_INDEX if length >= 2 => {
+                let mut id = [0u8; 2];
+                file.read_exact(&mut id).map_err(io_err)?;
+                if let Some(c) = chunks.last_mut() {
+                    c.channels.push(u16::from_le_bytes(id));
+                }
+            }
+            mcap::records::op::CHANNEL | mcap::records::op::SCHEMA => {
+                let length = usize::try_from(length).unwrap_or(usize::MAX);
+                if length > RECORD_LENGTH_LIMIT {
+                    break;
+                }
+                let mut buf = vec![0u8; length];
+                file.read_exact(&mut buf).map_err(io_err)?;
+                let record =
+                    mcap::parse_record(opcode, &buf).map_err(|e| truncated(e.to_string()))?;
+                state.top_level(record)?;
+            }
+            mcap::records::op::DATA_END | mcap::records::op::FOOTER => break,
+            _ => {}
+        }
+        pos = end;
+    }
+    if !indexes_closed && let Some(c) = chunks.last_mut() {
+        // Unknown: pass 3 reads it.
+        c.channels.clear();
+    }
+    let mut decompressed = 0usize;
+    let mut buf = Vec::new();
+    // Pass 2: the channels, from the first chunks, until every channel a message index
+    // names is known (all are usually defined in the first chunk).
+    let named: std::collections::BTreeSet<u16> = chunks
+        .iter()
+        .flat_map(|c| c.channels.iter().copied())
+        .collect();
+    for chunk in &chunks {
+        if named.iter().all(|id| state.channels.contains_key(id)) {
+            break;
+        }
+        decompressed += 1;
+        for record in chunk_records(path, &mut file, &mut buf, chunk)? {
+            state.top_level(record)?;
+        }
+    }
+    let wanted = |state: &State, id: u16| state.channels.get(&id).is_some_and(|c| c.kind.is_some());
+    // Pass 3: the cut chunk at the end, if any, then from the last complete chunk back, the
+    // first holding a wanted channel (or not saying).
+    if let Some(from) = cut_chunk {
+        decompressed += 1;
+        let mut last = None;
+        for record in cut_chunk_records(path, &mut file, from)? {
+            match record {
+                McapRecord::Message { header, data } if wanted(&state, header.channel_id) => {
+                    last = Some((header, data));
+                }
+                other => state.top_level(other)?,
+            }
+        }
+        if let Some((header, data)) = last {
+            let message = state.message(&header, &data).transpose()?;
+            return Ok((message, decompressed));
+        }
+    }
+    for chunk in chunks.iter().rev() {
+        let holds =
+            chunk.channels.is_empty() || chunk.channels.iter().any(|&id| wanted(&state, id));
+        if !holds {
+            continue;
+        }
+        decompressed += 1;
+        let mut last = None;
+        for record in chunk_records(path, &mut file, &mut buf, chunk)? {
+            match record {
+                McapRecord::Message { header, data } if wanted(&state, header.channel_id) => {
+                    last = Some((header, data));
+                }
+                other => state.top_level(other)?,
+            }
+        }
+        if let Some((header, data)) = last {
+            let message = state.message(&header, &data).transpose()?;
+            return Ok((message, decompressed));
+        }
+    }
+    Ok((None, decompressed))
+}
+
+/// The records a linear read finds from byte `from` (a chunk cut by the end of the file) up
+/// to the cut.
+fn cut_chunk_records(
+    path: &Path,
+    file: &mut File,
+    from: u64,
+) -> Result<Vec<McapRecord<'static>>, ReadError> {
+    let io_err = |source| ReadError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    file.seek(SeekFrom::Start(from)).map_err(io_err)?;
+    let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
+        .with_skip_start_magic(true)
+        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+    let mut linear = LinearReader::new_with_options(options);
+    let mut records = Vec::new();
+    while let Some(event) = linear.next_event() {
+        match event {
+            // The cut: everything before it was taken.
+            Err(_) => break,
+            Ok(LinearReadEvent::ReadRequest(need)) => {
+                let buf = linear.insert(need);
+                match file.read(buf) {
+                    Ok(n) => linear.notify_read(n),
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => linear.notify_read(0),
+                    Err(source) => return Err(io_err(source)),
+                }
+            }
+            Ok(LinearReadEvent::Record { data, opcode }) => {
+                match mcap::parse_record(opcode, data) {
+                    Ok(record) => records.push(record.into_owned()),
+                    Err(_) => break,
+                }
+            }
+        }
+    }
+    Ok(records)
+}
+
+/// The records of one scanned chunk, read and decompressed.
+fn chunk_records(
+    path: &Path,
+    file: &mut File,
+    buf: &mut Vec<u8>,
+    chunk: &ScannedChunk,
+) -> Result<Vec<McapRecord<'static>>, ReadError> {
+    let at = chunk.body_offset;
+    let bad = |detail: String| ReadError::Truncated {
+        path: path.to_path_buf(),
+        messages_read: 0,
+        detail: format!("chunk at byte {at}: {detail}"),
+    };
+    let length = usize::try_from(chunk.body_length).unwrap_or(usize::MAX);
+    if length > RECORD_LENGTH_LIMIT {
+        return Err(bad(format!("{length} bytes, over the record limit")));
+    }
+    buf.resize(length, 0);
+    file.seek(SeekFrom::Start(at))
+        .and_then(|_| file.read_exact(buf))
+        .map_err(|source| ReadError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    let McapRecord::Chunk { header, data } =
+        mcap::parse_record(mcap::records::op::CHUNK, buf).map_err(|e| bad(e.to_string()))?
+    else {
+        return Err(bad("not a chunk".to_owned()));
+    };
+    mcap::read::ChunkReader::new(header, &data)
+        .map_err(|e| bad(e.to_string()))?
+        .map(|r| {
+            r.map(McapRecord::into_owned)
+                .map_err(|e| bad(e.to_string()))
+        })
+        .collect()
+}
+
+impl State {
+    /// Takes in a schema (checked) or channel record; ignores the others.
+    fn top_level(&mut self, record: McapRecord<'_>) -> Result<(), ReadError> {
+        match record {
+            McapRecord::Schema { header, .. } => {
+                check_schema_name(&header.name).map_err(|found| self.unsupported(found))
+            }
+            McapRecord::Channel(channel) => {
+                let kind = self.filter.kind(&channel.topic);
+                self.channels.insert(
+                    channel.id,
+                    ChannelInfo {
+                        topic: channel.topic,
+                        kind,
+                    },
+                );
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -792,6 +1070,146 @@ mod tests {
         let err = read_run_info(&future).unwrap_err();
         assert!(matches!(err, ReadError::UnsupportedSchema { .. }), "{err}");
         assert!(err.to_string().contains("2.0"));
+    }
+
+    /// An evolution-like run: frames of `agents` agents, epoch summaries, a `/generations`
+    /// record per generation and a checkpoint every 5, in chunks of `chunk_bytes`.
+    fn evolution_like(path: &Path, generations: u32, agents: u32, chunk_bytes: u64) {
+        let mut w = RunWriter::create_with_chunk_size(path, chunk_bytes).unwrap();
+        w.write_run(&proto::RunInfo {
+            schema_version: Some(SCHEMA_VERSION),
+            ..Default::default()
+        })
+        .unwrap();
+        let mut t = 0u64;
+        for g in 0..generations {
+            for i in 0..30u32 {
+                let frame = proto::Frame {
+                    iteration: i,
+                    x_voxels: (0..agents).map(|a| (a * 7 + i + g) % 200).collect(),
+                    // Noise, so that 1 MiB chunks span several zstd blocks.
+                    y_voxels: (0..agents)
+                        .map(|a| a.wrapping_mul(2_654_435_761) ^ (i * 40_503 + g * 7919))
+                        .collect(),
+                    ..Default::default()
+                };
+                w.write_frame(t, &frame).unwrap();
+                t += 1;
+            }
+            let epoch = proto::EpochSummary {
+                generation: g,
+                ..Default::default()
+            };
+            w.write_epoch(t, &epoch).unwrap();
+            let summary = proto::GenerationSummary {
+                generation: g,
+                ..Default::default()
+            };
+            w.write_generation(t, &summary).unwrap();
+            if g % 5 == 4 {
+                let c = proto::Checkpoint {
+                    generation: g + 1,
+                    genes: vec![0.5; 2000],
+                    ..Default::default()
+                };
+                w.write_checkpoint(t, &c).unwrap();
+            }
+        }
+        w.finish().unwrap();
+    }
+
+    /// The last `/generations` message as the linear reader finds it (the reference).
+    fn last_generation_linear(path: &Path) -> Option<u32> {
+        let filter = TopicSet {
+            generations: true,
+            ..TopicSet::NONE
+        };
+        let mut last = None;
+        for m in RunReader::open(path, filter).unwrap() {
+            match m {
+                Ok(LogMessage {
+                    record: Record::Generation(g),
+                    ..
+                }) => last = Some(g.generation),
+                Ok(_) => {}
+                Err(e) => {
+                    assert!(e.is_damage(), "{e}");
+                    break;
+                }
+            }
+        }
+        last
+    }
+
+    /// Cuts `whole` at every `step` bytes (and near its ends) and compares
+    /// [`last_message`] with a linear read; returns the most chunks it decompressed.
+    fn compare_cuts(dir: &Path, whole: &Path, step: usize) -> usize {
+        let bytes = std::fs::read(whole).unwrap();
+        let filter = TopicSet {
+            generations: true,
+            ..TopicSet::NONE
+        };
+        let cut = dir.join("cut.mcap.partial");
+        let (mut compared, mut most) = (0, 0);
+        for end in (8..bytes.len())
+            .step_by(step)
+            .chain([9, 100, bytes.len() - 1])
+        {
+            std::fs::write(&cut, &bytes[..end]).unwrap();
+            let expected = last_generation_linear(&cut);
+            let (m, chunks) = last_message_counting(&cut, filter).unwrap();
+            let g = m.map(|m| match m.record {
+                Record::Generation(g) => g.generation,
+                other => panic!("not a generation: {other:?}"),
+            });
+            assert_eq!(g, expected, "cut at {end} of {}", bytes.len());
+            most = most.max(chunks);
+            compared += usize::from(expected.is_some());
+        }
+        assert!(compared > 50, "{compared} cuts held a generation");
+        most
+    }
+
+    #[test]
+    fn last_message_of_files_cut_inside_a_large_chunk() {
+        // 1 MiB chunks, as the simulator writes them: a linear read decodes a cut chunk as
+        // far as its complete zstd blocks go, and so must last_message.
+        let dir = tempfile::tempdir().unwrap();
+        let whole = dir.path().join("big.mcap");
+        evolution_like(&whole, 14, 2000, 1 << 20);
+        let size = std::fs::metadata(&whole).unwrap().len() as usize;
+        assert!(size > 3 << 20, "{size} bytes: several chunks");
+        let most = compare_cuts(dir.path(), &whole, size / 150);
+        assert!(most <= 4, "{most} chunks decompressed");
+    }
+
+    #[test]
+    fn last_message_of_cut_files_matches_a_linear_read_and_reads_few_chunks() {
+        let dir = tempfile::tempdir().unwrap();
+        let whole = dir.path().join("e.mcap");
+        evolution_like(&whole, 60, 100, 4096);
+        let filter = TopicSet {
+            generations: true,
+            ..TopicSet::NONE
+        };
+        // The complete file (the scan stops at the summary section).
+        let (m, chunks) = last_message_counting(&whole, filter).unwrap();
+        assert!(matches!(m.unwrap().record, Record::Generation(g) if g.generation == 59));
+        assert!(chunks <= 2, "{chunks} chunks decompressed");
+        // Cut anywhere, what a killed run leaves: the chunk that defines the channels, the
+        // cut one at the end, the one holding the answer (and one more when the answer's
+        // chunk has not all its message indexes), not the hundreds of the file.
+        let size = std::fs::metadata(&whole).unwrap().len() as usize;
+        let most = compare_cuts(dir.path(), &whole, size / 400);
+        assert!(most <= 4, "{most} chunks decompressed");
+        // No topic wanted: nothing. Not MCAP: the same error as RunReader.
+        assert!(last_message(&whole, TopicSet::NONE).unwrap().is_none());
+        let junk = dir.path().join("junk.mcap.partial");
+        std::fs::write(&junk, b"nope").unwrap();
+        assert!(matches!(
+            last_message(&junk, filter),
+            Err(ReadError::NotMcap { .. })
+        ));
     }
 
     #[test]

@@ -352,33 +352,41 @@ fn read_manifest(dir: &Path) -> Result<ExperimentFile, UsageError> {
     toml::from_str(&text).map_err(|e| usage(&path, format!("not a readable experiment file: {e}")))
 }
 
-/// Generations completed in an NE `.partial`: its last `/generations` record + 1. The cut
-/// tail of a killed or running file is expected; what came before it counts.
+/// Generations completed in an NE `.partial`: its last `/generations` record + 1. The
+/// cut tail of a killed or running file is expected. The record is found through the
+/// chunks' message indexes (a few chunks read, whatever the file's size); a chunk that does
+/// not decompress sends the file to a linear read, which keeps what comes before it.
 fn generations_in(partial: &Path) -> Result<u32, ReadError> {
     let filter = TopicSet {
         generations: true,
         ..TopicSet::NONE
     };
-    let reader = match RunReader::open(partial, filter) {
+    let generation = |m: Option<redrock_schemas::LogMessage>| match m {
+        Some(redrock_schemas::LogMessage {
+            record: Record::Generation(g),
+            ..
+        }) => g.generation + 1,
+        _ => 0,
+    };
+    match redrock_schemas::last_message(partial, filter) {
+        Ok(m) => Ok(generation(m)),
         // A run that just started may not have flushed its header yet.
         Err(ReadError::NotMcap { .. }) if std::fs::metadata(partial).is_ok_and(|m| m.len() < 8) => {
-            return Ok(0);
+            Ok(0)
         }
-        other => other?,
-    };
-    let mut done = 0;
-    for msg in reader {
-        match msg {
-            Ok(m) => {
-                if let Record::Generation(g) = m.record {
-                    done = done.max(g.generation + 1);
+        Err(e) if e.is_damage() => {
+            let mut done = 0;
+            for msg in RunReader::open(partial, filter)? {
+                match msg {
+                    Ok(m) => done = done.max(generation(Some(m))),
+                    Err(e) if e.is_damage() => break,
+                    Err(e) => return Err(e),
                 }
             }
-            Err(e) if e.is_damage() => break,
-            Err(e) => return Err(e),
+            Ok(done)
         }
+        Err(e) => Err(e),
     }
-    Ok(done)
 }
 
 fn times(path: &Path) -> (Option<SystemTime>, Option<SystemTime>) {
@@ -535,11 +543,13 @@ fn figure(x: f64) -> String {
     if x == 0.0 {
         return "0".to_owned();
     }
-    let decimals = [(10.0, 2), (1.0, 2), (0.1, 3), (0.01, 4), (0.001, 5)]
+    match [(10.0, 2), (1.0, 2), (0.1, 3), (0.01, 4), (0.001, 5)]
         .iter()
         .find(|(at, _)| x.abs() >= *at)
-        .map_or(6, |&(_, d)| d);
-    format!("{x:.decimals$}")
+    {
+        Some(&(_, decimals)) => format!("{x:.decimals$}"),
+        None => format!("{x:.2e}"),
+    }
 }
 
 fn hours(h: Option<f64>) -> String {
@@ -805,5 +815,9 @@ mod tests {
             "3 h 20 min"
         );
         assert_eq!(human_duration(2.0 * 86_400.0 + 4.0 * 3600.0), "2 d 4 h");
+        assert_eq!(figure(0.0), "0");
+        assert_eq!(figure(213.456), "213.46");
+        assert_eq!(figure(0.012_34), "0.0123");
+        assert_eq!(figure(0.000_007_1), "7.10e-6");
     }
 }
