@@ -36,7 +36,8 @@ pub struct World {
 }
 
 /// libm's `exp(x)`, with the call skipped below -746, where libm returns exactly 0 after
-/// a slow underflow path (most of the base at high structure): the same bits, faster.
+/// a slow underflow path (cells far from a centroid at high structure): the same bits,
+/// faster.
 #[must_use]
 pub fn exp_or_zero(x: f64) -> f64 {
     if x < -746.0 { 0.0 } else { libm::exp(x) }
