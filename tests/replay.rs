@@ -277,6 +277,10 @@ fn agent_track(rrd: &Path) -> AgentTrack {
 }
 
 #[test]
+#[allow(
+    clippy::float_cmp,
+    reason = "voxel centres are integers plus 0.5, exact in f32"
+)]
 fn replayed_agents_match_the_recorded_frames() {
     let dir = tmp();
     let mcap = record(dir.path(), &[]);

@@ -241,16 +241,27 @@ impl NeRun {
         e.test_every > 0 && ((g + 1).is_multiple_of(e.test_every) || g + 1 == e.generations)
     }
 
-    /// Total agent-iterations of the run (for progress and ETA).
+    /// Agent-iterations of generations `0..generations`: their epochs, the deployed team's
+    /// simulation and the tests of tested generations (for progress, ETA and `status`).
+    #[must_use]
+    pub fn work_through(&self, generations: u32) -> u64 {
+        let e = &self.config.evolution;
+        let generations = generations.min(e.generations);
+        let n = u64::from(self.config.agents.explorers);
+        let tests = (0..generations)
+            .filter(|&g| self.tests_generation(g))
+            .count() as u64;
+        n * (u64::from(generations) * u64::from(e.epochs + 1) * u64::from(e.epoch_iterations)
+            + tests * u64::from(self.config.simulation.iterations))
+    }
+
+    /// Total agent-iterations of the run (for progress and ETA): every generation and the
+    /// final test.
     #[must_use]
     pub fn total_work(&self) -> u64 {
         let e = &self.config.evolution;
-        let n = u64::from(self.config.agents.explorers);
-        let tests = (0..e.generations)
-            .filter(|&g| self.tests_generation(g))
-            .count() as u64;
-        n * (u64::from(e.generations) * u64::from(e.epochs + 1) * u64::from(e.epoch_iterations)
-            + (1 + tests) * u64::from(self.config.simulation.iterations))
+        self.work_through(e.generations)
+            + u64::from(self.config.agents.explorers) * u64::from(self.config.simulation.iterations)
     }
 
     /// RRVG of `team` in an unrecorded test simulation on the run's test world (the world of
@@ -411,7 +422,7 @@ impl NeRun {
         };
         let total = self.total_work();
         let epoch_work = n as u64 * u64::from(e.epoch_iterations);
-        let mut done = u64::from(start) * u64::from(e.epochs + 1) * epoch_work;
+        let mut done = self.work_through(start);
         for g in start..e.generations {
             rec.set_detail(self.records_frames(g));
             let slots = match &pop {
