@@ -242,6 +242,17 @@ fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), 
     }
 }
 
+/// The runs of shard `shard` (0-based) of `shards`: every `shards`-th run of the grid from
+/// the `shard`-th, so each shard gets a mix of methods and structures and the shards' sizes
+/// differ by at most one.
+fn shard_runs(all: Vec<GridRun>, shard: usize, shards: usize) -> Vec<GridRun> {
+    all.into_iter()
+        .enumerate()
+        .filter(|(k, _)| k % shards == shard)
+        .map(|(_, r)| r)
+        .collect()
+}
+
 /// Runs the experiment (or this shard of it).
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     if let Some(ExperimentAction::Status(status)) = &args.action {
@@ -269,11 +280,9 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         grid: all.clone(),
     };
     write_or_check_manifest(dir, &manifest)?;
-    let mine: Vec<(GridRun, RunSpec)> = all
+    let mine: Vec<(GridRun, RunSpec)> = shard_runs(all, shard, shards)
         .into_iter()
-        .enumerate()
-        .filter(|(k, _)| k % shards == shard)
-        .map(|(_, r)| {
+        .map(|r| {
             let record = if r.method == Method::Heuristic {
                 args.heuristic_record
             } else {
@@ -449,15 +458,22 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), g.len(), "file names are unique");
-        // Shards are disjoint and cover the grid.
-        let n = 3;
-        let mut covered = vec![0; g.len()];
-        for s in 0..n {
-            for (k, _) in g.iter().enumerate().filter(|(k, _)| k % n == s) {
-                covered[k] += 1;
+        // The shards `run` takes are disjoint, cover the grid, and are balanced.
+        for n in 1..=5 {
+            let mut seen: BTreeMap<String, usize> = BTreeMap::new();
+            let mut sizes = Vec::new();
+            for s in 0..n {
+                let part = shard_runs(g.clone(), s, n);
+                sizes.push(part.len());
+                for r in part {
+                    *seen.entry(r.file).or_default() += 1;
+                }
             }
+            assert_eq!(seen.len(), g.len(), "{n} shards cover the grid");
+            assert!(seen.values().all(|&c| c == 1), "{n} shards are disjoint");
+            let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
+            assert!(hi - lo <= 1, "{n} shards are balanced: {sizes:?}");
         }
-        assert!(covered.iter().all(|&c| c == 1));
         assert_eq!(parse_structures("0,4,7-9").unwrap(), vec![0, 4, 7, 8, 9]);
         assert!(parse_structures("3-10").is_err());
         assert_eq!(parse_shard("2/4").unwrap(), (1, 4));
