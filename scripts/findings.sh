@@ -9,7 +9,8 @@
 #   2. the medium slice (structures 1, 5, 9) under the default reading, reported;
 # then writes docs/findings.md. Finished runs are kept, so an interrupted call resumes.
 # Time on this 2-core machine: see BENCHMARKS.md ("findings"). QUICK_PRESET and MEDIUM_PRESET
-# (e.g. smoke) try the script itself in seconds; their output is not findings.
+# (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
+# leaves the medium slice out (its section then says so and how to add it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-target/findings}
@@ -25,7 +26,9 @@ medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,
 medium_report="redrock analyze report $work/medium --out $work/medium-report"
 quick_report="redrock analyze report $work/quick-algorithm --out $work/quick-report"
 
-for c in "$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$medium" "$medium_report"; do
+commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report")
+[ "${MEDIUM:-run}" = skip ] || commands+=("$medium" "$medium_report")
+for c in "${commands[@]}"; do
     echo "+ $c" >&2
     # shellcheck disable=SC2086 # the commands are split into words on purpose
     "$redrock" ${c#redrock } >&2
@@ -85,12 +88,20 @@ EOF
 \`$medium\`, then \`$medium_report\`:
 
 EOF
-    section "$work/medium-report/report.md" "## Configuration" | grep -v '^| `'
-    section "$work/medium-report/report.md" "## Learning curves" | grep -v '^!\['
-    echo
-    section "$work/medium-report/report.md" "## Tables 8 and 9"
-    echo
-    section "$work/medium-report/report.md" "## The paper's claims on this data" |
-        awk '/^#### /{exit} {print}'
+    if [ "${MEDIUM:-run}" = skip ]; then
+        cat <<EOF
+Not in this version of the page: the medium slice was not run when it was generated
+(\`MEDIUM=skip scripts/findings.sh\`). \`scripts/findings.sh\` without \`MEDIUM=skip\` runs it
+(about an hour on 2 cores, BENCHMARKS.md) and fills this section in.
+EOF
+    else
+        section "$work/medium-report/report.md" "## Configuration" | grep -v '^| `'
+        section "$work/medium-report/report.md" "## Learning curves" | grep -v '^!\['
+        echo
+        section "$work/medium-report/report.md" "## Tables 8 and 9"
+        echo
+        section "$work/medium-report/report.md" "## The paper's claims on this data" |
+            awk '/^#### /{exit} {print}'
+    fi
 } >"$out"
 echo "$out" >&2
