@@ -60,7 +60,7 @@ of the paper behind these figures are in [model.md](model.md); the paper's own f
 
 EOF
     section "$work/quick-report/report.md" "## The paper's claims on this data" |
-        awk '/^#### /{exit} {print}'
+        awk '/^#### /{stop = 1} !stop'
     cat <<EOF
 
 ## Which conclusions depend on the reading of section 8.2 (quick experiment, both readings)
@@ -101,7 +101,7 @@ EOF
         section "$work/medium-report/report.md" "## Tables 8 and 9"
         echo
         section "$work/medium-report/report.md" "## The paper's claims on this data" |
-            awk '/^#### /{exit} {print}'
+            awk '/^#### /{stop = 1} !stop'
     fi
 } >"$out"
 echo "$out" >&2
