@@ -175,11 +175,7 @@ fn summary_rows_and_bad_input() {
     );
     let bare = dir.path().join("bare.mcap");
     let mut w = redrock_schemas::RunWriter::create(&bare).unwrap();
-    w.write_run(&redrock_schemas::proto::RunInfo {
-        schema_version: Some(redrock_schemas::SCHEMA_VERSION),
-        ..Default::default()
-    })
-    .unwrap();
+    w.write_run(&common::valid_run_info(2, 4)).unwrap();
     w.finish().unwrap();
     let o = analyze(&["roles", s(&bare)]);
     assert_eq!(o.status.code(), Some(2));
@@ -192,18 +188,12 @@ fn summary_rows_and_bad_input() {
 
 #[test]
 fn frames_disagreeing_with_summaries_are_an_integrity_error() {
-    use redrock_schemas::{RunWriter, SCHEMA_VERSION, proto};
+    use redrock_schemas::{RunWriter, proto};
     let dir = tmp();
     let path = dir.path().join("forged.mcap");
     let mut w = RunWriter::create(&path).unwrap();
-    w.write_run(&proto::RunInfo {
-        schema_version: Some(SCHEMA_VERSION),
-        method: proto::Method::Heuristic as i32,
-        record_level: proto::RecordLevel::Frames as i32,
-        agent_count: 2,
-        ..Default::default()
-    })
-    .unwrap();
+    w.write_run(&common::valid_run_info(2, 4)).unwrap();
+    w.write_world(&common::valid_world()).unwrap();
     // Two agents, 4 iterations: agent 0 detected 4 times, agent 1 communicated 4 times.
     for i in 0..4u32 {
         let frame = proto::Frame {
@@ -232,6 +222,14 @@ fn frames_disagreeing_with_summaries_are_an_integrity_error() {
             iterations_communicate: vec![0, 4],
             iterations_recharge: vec![0, 0],
             iterations_idle: vec![0, 0],
+            energy_final_units: vec![0.0; 2],
+            credit: vec![0.0; 2],
+            rocks_detected: vec![0; 2],
+            rocks_evaluated: vec![0; 2],
+            rocks_delivered: vec![0; 2],
+            rocks_rejected: vec![0; 2],
+            recharges: vec![0; 2],
+            fov_final_voxels: vec![9; 2],
             ..Default::default()
         },
     )

@@ -40,7 +40,7 @@ fn ingest(c: &mut Criterion) {
             // As `roles` does it: the summaries, then the selected epoch's frames.
             let data = read_run(&frames).expect("reads");
             let range = data.frames_log_time_nanos(test).expect("the test epoch");
-            let counts = count_frames(&frames, test, range).expect("reads");
+            let counts = count_frames(&frames, &data, test, range).expect("reads");
             assert_eq!(counts.frames, 2500);
         });
     });

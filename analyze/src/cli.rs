@@ -16,6 +16,17 @@ pub const EXIT_PARTIAL: u8 = 3;
 #[error("{0}")]
 pub struct UsageError(pub String);
 
+/// Nothing could be answered because the input is cut short or inconsistent (exit code 3):
+/// the warnings say what was lost, the message what could not be done.
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct PartialError {
+    /// What was lost, one line each (printed as warnings before the error).
+    pub warnings: Vec<String>,
+    /// What could not be done.
+    pub message: String,
+}
+
 /// Analyze stored redrock logs.
 #[derive(Debug, Parser)]
 #[command(name = "redrock-analyze", version, about)]
@@ -59,6 +70,13 @@ pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
 /// Prints an error and maps it to its exit code.
 #[must_use]
 pub fn report_error(err: &anyhow::Error) -> ExitCode {
+    if let Some(partial) = err.downcast_ref::<PartialError>() {
+        for w in &partial.warnings {
+            eprintln!("warning: {w}");
+        }
+        eprintln!("error: {err:#}");
+        return ExitCode::from(EXIT_PARTIAL);
+    }
     eprintln!("error: {err:#}");
     if err.downcast_ref::<UsageError>().is_some()
         || err.downcast_ref::<crate::ingest::IngestError>().is_some()

@@ -2,10 +2,12 @@
 //! typed reader of `redrock-schemas`. A damaged file is read as far as it goes and says
 //! what was lost.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
+use redrock_schemas::validate::{EpochFacts, Header, MAX_ITERATIONS_PER_EPOCH};
 use redrock_schemas::{
-    LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunReader, TopicSet, proto,
+    Integrity, LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunSource, TopicSet,
+    Validator, proto,
 };
 
 use crate::roles::Iterations;
@@ -13,7 +15,8 @@ use crate::roles::Iterations;
 /// Errors of reading runs for analysis.
 #[derive(Debug, thiserror::Error)]
 pub enum IngestError {
-    /// The file cannot be read at all (missing, not MCAP, foreign schema version).
+    /// The file cannot be read at all (missing, not MCAP, foreign schema version, a `/run`
+    /// header that breaks the validation rules).
     #[error(transparent)]
     Read(#[from] ReadError),
     /// The file has no `/run` record.
@@ -49,21 +52,39 @@ impl std::fmt::Display for EpochKey {
     }
 }
 
-/// What one file holds for analysis.
+impl From<&EpochFacts> for EpochKey {
+    fn from(f: &EpochFacts) -> Self {
+        Self {
+            generation: f.generation,
+            epoch: f.epoch,
+            test: f.test,
+        }
+    }
+}
+
+/// What one file holds for analysis: only messages that passed the validation step of
+/// `redrock-schemas` ([`redrock_schemas::validate`]); what it left out is in `integrity`.
 #[derive(Debug, Clone)]
 pub struct RunData {
     /// The file.
     pub path: PathBuf,
     /// Its `/run` record.
     pub run: proto::RunInfo,
+    /// What the validated header says.
+    pub header: Header,
     /// Every epoch summary, in file order.
     pub epochs: Vec<proto::EpochSummary>,
     /// The `log_time` of each summary (its epoch's last iteration), parallel to `epochs`.
     pub epoch_log_time_nanos: Vec<u64>,
+    /// Every world (one per simulated epoch, finished or not), in file order; `iterations`
+    /// is set where the epoch's summary was read.
+    pub worlds: Vec<EpochFacts>,
     /// Every generation record (NE runs), in file order.
     pub generations: Vec<proto::GenerationSummary>,
     /// Set if the file ended early: what the reader said.
     pub lost: Option<String>,
+    /// Messages the validation step left out.
+    pub integrity: Integrity,
 }
 
 impl RunData {
@@ -73,21 +94,48 @@ impl RunData {
         self.epochs.iter().find(|e| key_of(e) == key)
     }
 
+    /// The world of `key` (the last one, should a file repeat a key).
+    #[must_use]
+    pub fn world(&self, key: EpochKey) -> Option<&EpochFacts> {
+        self.worlds.iter().rev().find(|w| EpochKey::from(*w) == key)
+    }
+
     /// The `log_time` range holding the frames of epoch `key`: a summary is logged at its
     /// epoch's last iteration, and each iteration is one step of the simulated clock.
     #[must_use]
     pub fn frames_log_time_nanos(&self, key: EpochKey) -> Option<std::ops::Range<u64>> {
         let i = self.epochs.iter().position(|e| key_of(e) == key)?;
         let last = self.epoch_log_time_nanos[i];
-        let span =
-            u64::from(self.epochs[i].iterations.saturating_sub(1)) * LOG_TIME_NANOS_PER_ITERATION;
+        let span = u64::from(self.epochs[i].iterations.saturating_sub(1))
+            .checked_mul(LOG_TIME_NANOS_PER_ITERATION)?;
         Some(last.saturating_sub(span)..last.saturating_add(1))
+    }
+
+    /// The `log_time` range of epoch `key`'s world, finished or not: from its first
+    /// iteration to its last (if its summary was read), else to the next world's start.
+    #[must_use]
+    pub fn world_log_time_nanos(&self, key: EpochKey) -> Option<std::ops::Range<u64>> {
+        let i = self.worlds.iter().rposition(|w| EpochKey::from(w) == key)?;
+        let w = &self.worlds[i];
+        let start = w.log_time_nanos(0)?;
+        let end = match (w.iterations, self.worlds.get(i + 1)) {
+            (Some(n), _) => w.log_time_nanos(n),
+            (None, Some(next)) => next.log_time_nanos(0),
+            (None, None) => w.log_time_nanos(MAX_ITERATIONS_PER_EPOCH),
+        }?;
+        Some(start..end)
     }
 
     /// The test simulation's summary, if the file has one.
     #[must_use]
     pub fn test(&self) -> Option<&proto::EpochSummary> {
         self.epochs.iter().find(|e| e.test)
+    }
+
+    /// Whether the file is complete and every message passed validation.
+    #[must_use]
+    pub fn is_whole(&self) -> bool {
+        self.lost.is_none() && self.integrity.is_clean()
     }
 
     /// Epochs present, for messages.
@@ -116,11 +164,14 @@ pub fn key_of(e: &proto::EpochSummary) -> EpochKey {
     }
 }
 
-/// Reads `/run`, `/epochs` and `/generations` of `path`; a complete file's frame chunks are
-/// never decompressed.
-pub fn read_run(path: &Path) -> Result<RunData, IngestError> {
+/// Reads `/run`, `/world`, `/epochs` and `/generations` of `source`, validated; a complete
+/// file's frame-only chunks are never decompressed.
+pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
+    let source = source.into();
+    let path = source.path();
     let filter = TopicSet {
         run: true,
+        world: true,
         epochs: true,
         generations: true,
         ..TopicSet::NONE
@@ -128,13 +179,20 @@ pub fn read_run(path: &Path) -> Result<RunData, IngestError> {
     let mut run = None;
     let mut epochs = Vec::new();
     let mut epoch_log_time_nanos = Vec::new();
+    let mut worlds: Vec<EpochFacts> = Vec::new();
     let mut generations = Vec::new();
     let mut lost = None;
-    for msg in RunReader::open(path, filter)? {
+    let mut reader = source.open(filter, None)?.validated(Validator::new());
+    for msg in reader.by_ref() {
         match msg {
             Ok(m) => match m.record {
                 Record::Run(r) => run = Some(r),
+                Record::World(w) => worlds.push(EpochFacts::of(&w)),
                 Record::Epoch(e) => {
+                    // The validator checked that it belongs to the last world read.
+                    if let Some(w) = worlds.last_mut() {
+                        w.iterations = Some(e.iterations);
+                    }
                     epochs.push(e);
                     epoch_log_time_nanos.push(m.log_time_nanos);
                 }
@@ -148,16 +206,22 @@ pub fn read_run(path: &Path) -> Result<RunData, IngestError> {
             Err(e) => return Err(e.into()),
         }
     }
-    let run = run.ok_or_else(|| IngestError::NoRun {
-        path: path.to_path_buf(),
-    })?;
+    let validator = reader.into_validator();
+    let (Some(run), Some(&header)) = (run, validator.header()) else {
+        return Err(IngestError::NoRun {
+            path: path.to_path_buf(),
+        });
+    };
     Ok(RunData {
         path: path.to_path_buf(),
         run,
+        header,
         epochs,
         epoch_log_time_nanos,
+        worlds,
         generations,
         lost,
+        integrity: validator.into_integrity(),
     })
 }
 
@@ -168,47 +232,73 @@ pub struct FrameCounts {
     pub iterations: Vec<Iterations>,
     /// Frames of the epoch seen.
     pub frames: u32,
+    /// Iterations of the first and last frame seen.
+    pub first_iteration: Option<u32>,
+    /// See `first_iteration`.
+    pub last_iteration: Option<u32>,
     /// Set if the frames are damaged: what the reader said. A summaries read of a complete
     /// file never opens the frame chunks, so this is where their damage shows.
     pub lost: Option<String>,
+    /// Frames the validation step left out.
+    pub integrity: Integrity,
 }
 
-/// Counts epoch `key`'s activities from its frames, reading only the chunks that overlap
-/// `log_time_nanos` (see [`RunData::frames_log_time_nanos`]).
+/// Counts the activities of `data`'s epoch `key` from its frames, reading only the chunks
+/// that overlap `log_time_nanos` (see [`RunData::frames_log_time_nanos`] and
+/// [`RunData::world_log_time_nanos`]); each frame is validated against the header and the
+/// epoch's world.
 pub fn count_frames(
-    path: &Path,
+    source: impl Into<RunSource>,
+    data: &RunData,
     key: EpochKey,
     log_time_nanos: std::ops::Range<u64>,
 ) -> Result<FrameCounts, IngestError> {
+    let source = source.into();
     let filter = TopicSet {
         frames: true,
         ..TopicSet::NONE
     };
-    let mut counts: Vec<Iterations> = Vec::new();
-    let mut frames = 0u32;
-    let mut lost = None;
-    for msg in RunReader::open_range(path, filter, Some(log_time_nanos))? {
+    let mut counted = FrameCounts {
+        iterations: Vec::new(),
+        frames: 0,
+        first_iteration: None,
+        last_iteration: None,
+        lost: None,
+        integrity: Integrity::default(),
+    };
+    // Frames are checked against their world; without one (it was left out) there is
+    // nothing they could be checked against, and nothing is counted.
+    let Some(&world) = data.world(key) else {
+        return Ok(counted);
+    };
+    let world = EpochFacts {
+        iterations: data.epoch(key).map(|e| e.iterations),
+        ..world
+    };
+    let mut reader = source
+        .open(filter, Some(log_time_nanos))?
+        .validated(Validator::for_epoch(data.header, world));
+    for msg in reader.by_ref() {
         match msg {
             Ok(LogMessage {
                 record: Record::Frame(f),
                 ..
             }) if key_of_frame(&f) == key => {
-                frames += 1;
-                redrock_schemas::roles::count_frame(&mut counts, &f);
+                counted.frames = counted.frames.saturating_add(1);
+                counted.first_iteration.get_or_insert(f.iteration);
+                counted.last_iteration = Some(f.iteration);
+                redrock_schemas::roles::count_frame(&mut counted.iterations, &f);
             }
             Ok(_) => {}
             Err(e) if e.is_damage() => {
-                lost = Some(e.to_string());
+                counted.lost = Some(e.to_string());
                 break;
             }
             Err(e) => return Err(e.into()),
         }
     }
-    Ok(FrameCounts {
-        iterations: counts,
-        frames,
-        lost,
-    })
+    counted.integrity = reader.into_validator().into_integrity();
+    Ok(counted)
 }
 
 fn key_of_frame(f: &proto::Frame) -> EpochKey {
@@ -267,12 +357,19 @@ mod tests {
         for e in &data.epochs {
             let key = key_of(e);
             let range = data.frames_log_time_nanos(key).unwrap();
-            let counts = count_frames(&path, key, range).unwrap();
+            let world = data.world_log_time_nanos(key).unwrap();
+            assert!(
+                world.start == range.start && world.end > range.end - 1,
+                "{key}"
+            );
+            let counts = count_frames(&path, &data, key, range).unwrap();
             // Every frame of the epoch and none of its neighbours (an off-by-one in the range
             // would lose the first frame or count a neighbour's).
             assert_eq!(counts.frames, e.iterations, "{key}");
             assert_eq!(counts.iterations, crate::roles::iterations_of(e), "{key}");
             assert_eq!(counts.lost, None);
+            assert!(counts.integrity.is_clean());
         }
+        assert!(data.is_whole());
     }
 }

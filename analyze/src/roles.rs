@@ -105,25 +105,26 @@ pub fn agent_roles(agent: u32, it: &Iterations) -> AgentRoles {
 /// Group composition and caste of a set of agents.
 #[must_use]
 pub fn composition(agents: &[AgentRoles]) -> Composition {
-    let count = |r: Role| agents.iter().filter(|a| a.role == r).count() as u32;
+    // Counts as usize: as many agents as a file holds, with no overflow.
+    let count = |r: Role| agents.iter().filter(|a| a.role == r).count();
     let inactive = count(Role::Inactive);
-    let active = agents.len() as u32 - inactive;
+    let active = agents.len() - inactive;
     let share = |r: Role| {
         if active == 0 {
             0.0
         } else {
-            f64::from(count(r)) / f64::from(active)
+            count(r) as f64 / active as f64
         }
     };
     let caste = Role::SPECIALIZED
         .into_iter()
-        .find(|&r| 2 * count(r) > active);
+        .find(|&r| count(r) > active / 2);
     Composition {
         detectors: share(Role::Detector),
         evaluators: share(Role::Evaluator),
         communicators: share(Role::Communicator),
         unspecialized: share(Role::Unspecialized),
-        inactive,
+        inactive: u32::try_from(inactive).unwrap_or(u32::MAX),
         caste,
     }
 }

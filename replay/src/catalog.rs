@@ -1,11 +1,10 @@
 //! What a run file holds, from one cheap pass over its small topics (`/run`, `/world`,
 //! `/epochs`, `/generations`; never `/frames`), and the choice of the epoch to replay.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use redrock_schemas::{
-    LOG_TIME_NANOS_PER_ITERATION, ReadError, Record, RunReader, TopicSet, proto,
-};
+use redrock_schemas::validate::{EpochFacts, Header};
+use redrock_schemas::{Integrity, ReadError, Record, RunSource, TopicSet, Validator, proto};
 
 /// Errors of reading the catalog and selecting an epoch.
 #[derive(Debug, thiserror::Error)]
@@ -31,7 +30,7 @@ pub enum CatalogError {
         level: &'static str,
     },
     /// The selection is not in the file.
-    #[error("{path}: {wanted} is not in the file; epochs with frames: {available}")]
+    #[error("{path}: {wanted} is not in the file; epochs with frames: {available}{lost}")]
     NotInFile {
         /// File concerned.
         path: PathBuf,
@@ -39,6 +38,9 @@ pub enum CatalogError {
         wanted: String,
         /// What the file has.
         available: String,
+        /// Empty, or why epochs may be missing (the file is cut short, or epochs were left
+        /// out as invalid).
+        lost: String,
     },
 }
 
@@ -75,12 +77,23 @@ impl EpochEntry {
         run.record_level() == proto::RecordLevel::Frames && !self.world.valued_rocks_omitted
     }
 
-    /// `log_time` range of iterations `first..end` of this epoch.
+    /// `log_time` range of iterations `first..end` of this epoch (the end of the clock where
+    /// it would overflow; a validated world starts early enough that it never does).
     #[must_use]
     pub fn log_time_range(&self, first: u32, end: u32) -> std::ops::Range<u64> {
-        let base = self.world.first_global_iteration;
-        (base + u64::from(first)) * LOG_TIME_NANOS_PER_ITERATION
-            ..(base + u64::from(end)) * LOG_TIME_NANOS_PER_ITERATION
+        let facts = self.facts();
+        let at = |i| facts.log_time_nanos(i).unwrap_or(u64::MAX);
+        at(first)..at(end)
+    }
+
+    /// What the validation step knows of this epoch: its world, and its length once its
+    /// summary was read.
+    #[must_use]
+    pub fn facts(&self) -> EpochFacts {
+        EpochFacts {
+            iterations: self.summary.as_ref().map(|s| s.iterations),
+            ..EpochFacts::of(&self.world)
+        }
     }
 
     /// Iterations of the epoch: from its summary, else the run's configured length.
@@ -110,17 +123,24 @@ pub struct Catalog {
     pub path: PathBuf,
     /// Its `/run` record.
     pub run: proto::RunInfo,
+    /// What the validated header says.
+    pub header: Header,
     /// Every epoch, in file order.
     pub epochs: Vec<EpochEntry>,
     /// Generation records of evolution runs.
     pub generations: Vec<proto::GenerationSummary>,
     /// Set if the file ended early: what the reader said.
     pub lost: Option<String>,
+    /// Messages the validation step left out.
+    pub integrity: Integrity,
 }
 
 impl Catalog {
-    /// Reads the catalog of `path`.
-    pub fn read(path: &Path) -> Result<Self, CatalogError> {
+    /// Reads the catalog of `source`; every message passes the validation step of
+    /// `redrock-schemas` first.
+    pub fn read(source: impl Into<RunSource>) -> Result<Self, CatalogError> {
+        let source = source.into();
+        let path = source.path();
         let filter = TopicSet {
             run: true,
             world: true,
@@ -134,7 +154,8 @@ impl Catalog {
         let mut epochs: Vec<EpochEntry> = Vec::new();
         let mut generations = Vec::new();
         let mut lost = None;
-        for msg in RunReader::open(path, filter)? {
+        let mut reader = source.open(filter, None)?.validated(Validator::new());
+        for msg in reader.by_ref() {
             match msg {
                 Ok(m) => match m.record {
                     Record::Run(r) => run = Some(r),
@@ -143,11 +164,8 @@ impl Catalog {
                         summary: None,
                     }),
                     Record::Epoch(e) => {
-                        if let Some(entry) = epochs.iter_mut().rev().find(|x| {
-                            x.world.generation == e.generation
-                                && x.world.epoch == e.epoch
-                                && x.world.test == e.test
-                        }) {
+                        // The validator checked that it belongs to the last world read.
+                        if let Some(entry) = epochs.last_mut() {
                             entry.summary = Some(e);
                         }
                     }
@@ -161,16 +179,29 @@ impl Catalog {
                 Err(e) => return Err(e.into()),
             }
         }
-        let run = run.ok_or_else(|| CatalogError::NoRun {
-            path: path.to_path_buf(),
-        })?;
+        let validator = reader.into_validator();
+        let (Some(run), Some(&header)) = (run, validator.header()) else {
+            return Err(CatalogError::NoRun {
+                path: path.to_path_buf(),
+            });
+        };
         Ok(Self {
             path: path.to_path_buf(),
             run,
+            header,
             epochs,
             generations,
             lost,
+            integrity: validator.into_integrity(),
         })
+    }
+
+    /// What was lost reading the catalog, one line each (empty for a whole, valid file).
+    #[must_use]
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = self.integrity.warnings(&self.path);
+        w.extend(self.lost.clone());
+        w
     }
 
     /// The epochs that have frames, for messages.
@@ -195,7 +226,7 @@ impl Catalog {
 
     /// The epoch `selection` names.
     pub fn select(&self, selection: Selection) -> Result<&EpochEntry, CatalogError> {
-        let level = self.run.record_level();
+        let level = self.header.record_level;
         if level != proto::RecordLevel::Frames {
             return Err(CatalogError::NoFrames {
                 path: self.path.clone(),
@@ -223,6 +254,14 @@ impl Catalog {
         };
         found.ok_or_else(|| CatalogError::NotInFile {
             path: self.path.clone(),
+            lost: match (&self.lost, self.integrity.is_clean()) {
+                (_, false) => format!(
+                    " ({} messages were left out as invalid, see the warnings above)",
+                    self.integrity.messages_left_out()
+                ),
+                (Some(_), true) => " (the file is cut short, see the warning above)".to_owned(),
+                (None, true) => String::new(),
+            },
             wanted: match selection {
                 Selection::Default => "an epoch with frames".to_owned(),
                 Selection::Test => "the test simulation".to_owned(),

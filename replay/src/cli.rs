@@ -21,6 +21,17 @@ pub const RERUN_VERSION: &str = "0.36.3";
 #[error("{0}")]
 pub struct UsageError(pub String);
 
+/// Nothing could be replayed because the input is cut short or inconsistent (exit code 3):
+/// the warnings say what was lost, the message what could not be done.
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct PartialError {
+    /// What was lost, one line each (printed as warnings before the error).
+    pub warnings: Vec<String>,
+    /// What could not be done.
+    pub message: String,
+}
+
 /// Replay a recorded run as a rerun recording (`.rrd`), or stream it to a viewer.
 #[derive(Debug, clap::Parser)]
 #[command(name = "redrock-replay", version, about)]
@@ -131,27 +142,40 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
             o.display()
         ))
     );
-    if let Some(lost) = &outcome.lost {
-        eprintln!("warning: {lost}; replayed what was readable");
-        return Ok(ExitCode::from(EXIT_PARTIAL));
+    for w in &outcome.warnings {
+        eprintln!("warning: {w}");
     }
-    Ok(ExitCode::SUCCESS)
+    if outcome.warnings.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!("warning: replayed what was readable and valid");
+        Ok(ExitCode::from(EXIT_PARTIAL))
+    }
 }
 
 /// Prints an error and maps it to its exit code.
 #[must_use]
 pub fn report_error(err: &anyhow::Error) -> ExitCode {
+    if let Some(partial) = err.downcast_ref::<PartialError>() {
+        for w in &partial.warnings {
+            eprintln!("warning: {w}");
+        }
+        eprintln!("error: {err:#}");
+        return ExitCode::from(EXIT_PARTIAL);
+    }
     eprintln!("error: {err:#}");
+    let unreadable = |e: &ReadError| {
+        matches!(
+            e,
+            ReadError::NotMcap { .. }
+                | ReadError::UnsupportedSchema { .. }
+                | ReadError::Io { .. }
+                | ReadError::BadHeader { .. }
+        )
+    };
     let usage = err.downcast_ref::<UsageError>().is_some()
         || err.downcast_ref::<CatalogError>().is_some()
-        || matches!(
-            err.downcast_ref::<ReadError>(),
-            Some(
-                ReadError::NotMcap { .. }
-                    | ReadError::UnsupportedSchema { .. }
-                    | ReadError::Io { .. }
-            )
-        );
+        || err.downcast_ref::<ReadError>().is_some_and(unreadable);
     if usage {
         ExitCode::from(EXIT_USAGE)
     } else {

@@ -181,6 +181,8 @@ pub struct Scene<'a> {
     last_logged: Option<i64>,
     /// Batches sent so far.
     batches_sent: u64,
+    /// Agents whose hover labels are logged (from the summary, else from the first frame).
+    labels_logged: usize,
 }
 
 #[derive(Default)]
@@ -262,24 +264,14 @@ impl<'a> Scene<'a> {
                     .map(|(i, (name, c))| (i as u16, *name, rgb(*c))),
             ),
         )?;
-        let agent_count =
-            run.agent_count
-                .max(summary.map_or(0, |s| s.iterations_detect.len() as u32)) as usize;
-        // Roles come from the epoch summary (the > 50% rule over the epoch), so labels are
-        // static: hovering an agent shows its id and role without re-logging per frame.
-        let labels: Vec<String> = (0..agent_count)
-            .map(|a| match summary {
-                Some(s) => format!("agent {a} · {}", role_of(s, a)),
-                None => format!("agent {a}"),
-            })
-            .collect();
-        rec.log_static(
-            paths::AGENTS,
-            &Points3D::update_fields()
-                .with_labels(labels)
-                .with_show_labels(false)
-                .with_radii([2.2_f32]),
-        )?;
+        // Per-agent state is sized by what was read (the summary's arrays, else the frames
+        // as they come), never by the header's claim alone.
+        let agent_count = summary.map_or(0, |s| s.iterations_detect.len());
+        let mut labels_logged = 0;
+        if let Some(s) = summary {
+            Self::log_labels(rec, Some(s), agent_count)?;
+            labels_logged = agent_count;
+        }
         let (tiles, rock_index) = Self::rock_tiles(world);
         for tile in &tiles {
             let positions: Vec<[f32; 3]> = tile
@@ -338,6 +330,7 @@ impl<'a> Scene<'a> {
             rock_index,
             positions: vec![lander; agent_count],
             activity_counts: vec![[0; 6]; agent_count],
+            labels_logged,
             pending_events: Vec::new(),
             links_shown: false,
             deferred_links: Vec::new(),
@@ -351,13 +344,38 @@ impl<'a> Scene<'a> {
         Ok(scene)
     }
 
+    /// Hover labels of `agents` agents: with their roles from the epoch summary (the > 50%
+    /// rule over the epoch), so labels are static and never re-logged per frame.
+    fn log_labels(
+        rec: &RecordingStream,
+        summary: Option<&proto::EpochSummary>,
+        agents: usize,
+    ) -> Result<(), SceneError> {
+        let labels: Vec<String> = (0..agents)
+            .map(|a| match summary {
+                Some(s) => format!("agent {a} · {}", role_of(s, a)),
+                None => format!("agent {a}"),
+            })
+            .collect();
+        rec.log_static(
+            paths::AGENTS,
+            &Points3D::update_fields()
+                .with_labels(labels)
+                .with_show_labels(false)
+                .with_radii([2.2_f32]),
+        )?;
+        Ok(())
+    }
+
     fn rock_tiles(world: &proto::World) -> (Vec<RockTile>, HashMap<u32, (usize, usize)>) {
-        let size = world.size_voxels.max(1);
-        let tiles_per_row = size.div_ceil(TILE_CELLS);
-        let mut by_tile = std::collections::BTreeMap::<u32, Vec<u32>>::new();
+        // u64: a cell and the world size come from the file (validated, but the arithmetic
+        // stays safe on its own).
+        let size = u64::from(world.size_voxels.max(1));
+        let tiles_per_row = size.div_ceil(u64::from(TILE_CELLS));
+        let mut by_tile = std::collections::BTreeMap::<u64, Vec<u32>>::new();
         for &cell in &world.valued_rock_cells {
-            let (x, y) = (cell % size, cell / size);
-            let tile = (y / TILE_CELLS) * tiles_per_row + x / TILE_CELLS;
+            let (x, y) = (u64::from(cell) % size, u64::from(cell) / size);
+            let tile = (y / u64::from(TILE_CELLS)) * tiles_per_row + x / u64::from(TILE_CELLS);
             by_tile.entry(tile).or_default().push(cell);
         }
         let mut index = HashMap::new();
@@ -410,8 +428,16 @@ impl<'a> Scene<'a> {
     }
 
     fn rock_event(&mut self, e: &proto::Event, state: u16) {
-        let cell = e.rock_x_voxels + e.rock_y_voxels * self.size_voxels as u32;
-        if let Some(&(t, i)) = self.rock_index.get(&cell) {
+        let size = self.size_voxels as u32;
+        // A rock off the base is no cell of it (validated events never are).
+        let cell = (e.rock_x_voxels < size)
+            .then(|| {
+                e.rock_y_voxels
+                    .checked_mul(size)?
+                    .checked_add(e.rock_x_voxels)
+            })
+            .flatten();
+        if let Some(&(t, i)) = cell.and_then(|c| self.rock_index.get(&c)) {
             let tile = &mut self.tiles[t];
             if tile.states[i] < state {
                 tile.states[i] = state;
@@ -502,6 +528,11 @@ impl<'a> Scene<'a> {
         let n = f.x_voxels.len().min(f.y_voxels.len()).min(f.z_voxels.len());
         if self.positions.len() < n {
             self.positions.resize(n, self.lander);
+        }
+        if self.labels_logged < n {
+            // No summary (an unfinished epoch): label the agents the frames show.
+            Self::log_labels(self.rec, None, n)?;
+            self.labels_logged = n;
         }
         for a in 0..n {
             self.positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);

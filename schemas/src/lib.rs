@@ -27,9 +27,14 @@ mod fast;
 mod reader;
 pub mod roles;
 pub mod synthetic;
+pub mod validate;
 mod writer;
 
-pub use reader::{LogMessage, ReadError, Record, RunReader, TopicSet, read_run_info};
+pub use reader::{
+    LogMessage, MAX_EXPANSION, MIN_BYTES_ALLOWED, RECORD_LENGTH_LIMIT, ReadError, Record,
+    RunReader, RunSource, TopicSet, read_run_info,
+};
+pub use validate::{Integrity, ValidatedReader, Validator};
 pub use writer::{RunWriter, WriteError, partial_path};
 
 /// Generated protobuf types of `redrock.v1`.

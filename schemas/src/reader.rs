@@ -8,8 +8,9 @@
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::io::{Read, Seek, SeekFrom};
+use std::io::{Cursor, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use mcap::records::Record as McapRecord;
 use mcap::sans_io::indexed_reader::{
@@ -62,6 +63,17 @@ pub enum ReadError {
         found: String,
         /// Major version this build reads.
         supported: u32,
+    },
+    /// The `/run` header breaks a rule of the validation step: nothing in the file can be
+    /// checked against it (see [`crate::validate`]).
+    #[error(
+        "{path}: log integrity: {violation}; nothing in the file can be checked against this header"
+    )]
+    BadHeader {
+        /// File concerned.
+        path: PathBuf,
+        /// The rule it breaks.
+        violation: crate::validate::Violation,
     },
     /// A message did not decode as its schema.
     #[error("{path}: message {sequence} on {topic} does not decode: {source}")]
@@ -248,9 +260,84 @@ enum Source {
     },
 }
 
+/// Where a run is read from: a file, or its bytes in memory (tests, fuzzing).
+#[derive(Debug, Clone)]
+pub enum RunSource {
+    /// A file on disk.
+    File(PathBuf),
+    /// Bytes in memory, named `name` in messages.
+    Memory {
+        /// Name used in messages, as a path would be.
+        name: PathBuf,
+        /// The file's bytes.
+        bytes: Arc<[u8]>,
+    },
+}
+
+impl RunSource {
+    /// The file's path (or the name of bytes in memory), for messages.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        match self {
+            Self::File(path) | Self::Memory { name: path, .. } => path,
+        }
+    }
+
+    /// Opens the source, decoding only the topics in `filter` (and, with `log_time_nanos`,
+    /// only that range; see [`RunReader::open_range`]).
+    pub fn open(
+        &self,
+        filter: TopicSet,
+        log_time_nanos: Option<std::ops::Range<u64>>,
+    ) -> Result<RunReader, ReadError> {
+        RunReader::open_source(self, filter, log_time_nanos, Mode::Auto)
+    }
+
+    /// Opens the source and reads it record by record from its start, ignoring any summary
+    /// section: what a killed run's `.partial` gets (for tests and fuzzing of that path).
+    pub fn open_linear(&self, filter: TopicSet) -> Result<RunReader, ReadError> {
+        RunReader::open_source(self, filter, None, Mode::Linear)
+    }
+}
+
+impl From<&Path> for RunSource {
+    fn from(path: &Path) -> Self {
+        Self::File(path.to_path_buf())
+    }
+}
+
+impl From<&PathBuf> for RunSource {
+    fn from(path: &PathBuf) -> Self {
+        Self::File(path.clone())
+    }
+}
+
+impl From<PathBuf> for RunSource {
+    fn from(path: PathBuf) -> Self {
+        Self::File(path)
+    }
+}
+
+impl From<&RunSource> for RunSource {
+    fn from(source: &RunSource) -> Self {
+        source.clone()
+    }
+}
+
+/// How to read: through the summary when the file has a usable one, or linearly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Auto,
+    Linear,
+}
+
+/// What a reader reads bytes from.
+trait ReadSeek: Read + Seek + Send {}
+impl<T: Read + Seek + Send> ReadSeek for T {}
+
 /// Streams the messages of one run file, in file order.
 pub struct RunReader {
-    file: File,
+    file: Box<dyn ReadSeek>,
     source: Source,
     state: State,
     done: bool,
@@ -265,7 +352,19 @@ struct State {
     messages_read: u64,
     chunks_loaded: u64,
     chunks_total: u64,
+    /// Record bytes the linear reader has produced (decompressed chunks included), and how
+    /// many it may produce: a crafted chunk must not make a small file decompress for ever.
+    bytes_produced: u64,
+    bytes_allowed: u64,
 }
+
+/// Decompressed bytes a file may produce per byte of its size (any file may produce
+/// [`MIN_BYTES_ALLOWED`]). redrock's zstd chunks expand 2-11x, 50x for a run of idle agents
+/// (docs/robustness.md); a file that expands 1024x is a zstd bomb, not a run.
+pub const MAX_EXPANSION: u64 = 1024;
+
+/// Decompressed bytes any file may produce, however small.
+pub const MIN_BYTES_ALLOWED: u64 = 64 << 20;
 
 impl RunReader {
     /// Opens `path`, decoding only the topics in `filter`.
@@ -282,11 +381,35 @@ impl RunReader {
         filter: TopicSet,
         log_time_nanos: Option<std::ops::Range<u64>>,
     ) -> Result<Self, ReadError> {
+        Self::open_source(
+            &RunSource::File(path.to_path_buf()),
+            filter,
+            log_time_nanos,
+            Mode::Auto,
+        )
+    }
+
+    fn open_source(
+        source: &RunSource,
+        filter: TopicSet,
+        log_time_nanos: Option<std::ops::Range<u64>>,
+        mode: Mode,
+    ) -> Result<Self, ReadError> {
+        let path = source.path();
         let io_err = |source| ReadError::Io {
             path: path.to_path_buf(),
             source,
         };
-        let mut file = File::open(path).map_err(io_err)?;
+        let (mut file, size): (Box<dyn ReadSeek>, u64) = match source {
+            RunSource::File(p) => {
+                let file = File::open(p).map_err(io_err)?;
+                let size = file.metadata().map_err(io_err)?.len();
+                (Box::new(file), size)
+            }
+            RunSource::Memory { bytes, .. } => {
+                (Box::new(Cursor::new(Arc::clone(bytes))), bytes.len() as u64)
+            }
+        };
         let mut magic = [0u8; 8];
         let n = read_full(&mut file, &mut magic).map_err(io_err)?;
         if n < magic.len() || magic != *mcap::MAGIC {
@@ -296,8 +419,12 @@ impl RunReader {
         }
         let mut channels = HashMap::new();
         let mut chunks_total = 0;
-        let source = match read_summary(&mut file) {
-            Some(summary) if !summary.chunk_indexes.is_empty() => {
+        let summary = match mode {
+            Mode::Auto => read_summary(&mut file, size).filter(|s| plausible(s, size)),
+            Mode::Linear => None,
+        };
+        let source = match summary {
+            Some(summary) => {
                 chunks_total = summary.chunk_indexes.len() as u64;
                 for schema in summary.schemas.values() {
                     check_schema_name(&schema.name).map_err(|found| {
@@ -327,10 +454,14 @@ impl RunReader {
                         reader: Box::new(reader),
                         buf: Vec::new(),
                     },
-                    Err(_) => linear_source(&mut file).map_err(io_err)?,
+                    Err(_) => {
+                        channels.clear();
+                        chunks_total = 0;
+                        linear_source(&mut file).map_err(io_err)?
+                    }
                 }
             }
-            _ => linear_source(&mut file).map_err(io_err)?,
+            None => linear_source(&mut file).map_err(io_err)?,
         };
         Ok(Self {
             file,
@@ -343,9 +474,17 @@ impl RunReader {
                 messages_read: 0,
                 chunks_loaded: 0,
                 chunks_total,
+                bytes_produced: 0,
+                bytes_allowed: size.saturating_mul(MAX_EXPANSION).max(MIN_BYTES_ALLOWED),
             },
             done: false,
         })
+    }
+
+    /// Validates the messages before they are yielded (see [`crate::validate`]).
+    #[must_use]
+    pub fn validated(self, validator: crate::validate::Validator) -> crate::ValidatedReader {
+        crate::ValidatedReader::new(self, validator)
     }
 
     /// Chunks read and decompressed so far, and the file's chunk count (indexed reads only;
@@ -436,7 +575,7 @@ impl State {
     fn next_linear(
         &mut self,
         linear: &mut LinearReader,
-        file: &mut File,
+        file: &mut dyn ReadSeek,
     ) -> Option<Result<LogMessage, ReadError>> {
         loop {
             let event = match linear.next_event()? {
@@ -446,11 +585,15 @@ impl State {
             match event {
                 LinearReadEvent::ReadRequest(need) => {
                     let buf = linear.insert(need);
-                    match file.read(buf) {
-                        Ok(n) => linear.notify_read(n),
-                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
-                            linear.notify_read(0);
+                    // A read of 0 bytes is the end of the file: retry interrupted reads.
+                    let n = loop {
+                        match file.read(buf) {
+                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                            other => break other,
                         }
+                    };
+                    match n {
+                        Ok(n) => linear.notify_read(n),
                         Err(source) => {
                             let path = self.path.clone();
                             return Some(Err(ReadError::Io { path, source }));
@@ -458,6 +601,15 @@ impl State {
                     }
                 }
                 LinearReadEvent::Record { data, opcode } => {
+                    // Opcode and length prefix, then the record.
+                    self.bytes_produced = self.bytes_produced.saturating_add(9 + data.len() as u64);
+                    if self.bytes_produced > self.bytes_allowed {
+                        return Some(Err(self.truncated(format!(
+                            "its records expand past {} bytes, {MAX_EXPANSION} times the file's size: \
+                             a chunk that decompresses without end",
+                            self.bytes_allowed
+                        ))));
+                    }
                     let record = match mcap::parse_record(opcode, data) {
                         Ok(r) => r,
                         Err(e) => return Some(Err(self.truncated(e.to_string()))),
@@ -492,7 +644,7 @@ impl State {
         &mut self,
         reader: &mut IndexedReader,
         buf: &mut Vec<u8>,
-        file: &mut File,
+        file: &mut dyn ReadSeek,
     ) -> Option<Result<LogMessage, ReadError>> {
         loop {
             let (offset, length) = match reader.next_event()? {
@@ -520,10 +672,12 @@ impl State {
     }
 }
 
-/// Largest record the reader accepts: a corrupt length field must not allocate gigabytes.
-const RECORD_LENGTH_LIMIT: usize = 1 << 30;
+/// Largest record the reader accepts (a message, or a chunk's compressed or decompressed
+/// data): a corrupt length field must not allocate gigabytes. redrock's chunks are 1 MiB and
+/// its largest messages (a 4096^2 world's rock cells) tens of MiB.
+pub const RECORD_LENGTH_LIMIT: usize = 256 << 20;
 
-fn linear_source(file: &mut File) -> std::io::Result<Source> {
+fn linear_source(file: &mut dyn ReadSeek) -> std::io::Result<Source> {
     file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64))?;
     let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
         .with_skip_start_magic(true)
@@ -535,8 +689,7 @@ fn linear_source(file: &mut File) -> std::io::Result<Source> {
 
 /// The summary section of a complete file; `None` when there is none or it is damaged
 /// (the caller then reads linearly, which finds and reports any damage itself).
-fn read_summary(file: &mut File) -> Option<mcap::Summary> {
-    let size = file.metadata().ok()?.len();
+fn read_summary(file: &mut dyn ReadSeek, size: u64) -> Option<mcap::Summary> {
     let options = SummaryReaderOptions::default()
         .with_file_size(size)
         .with_record_length_limit(RECORD_LENGTH_LIMIT);
@@ -556,7 +709,33 @@ fn read_summary(file: &mut File) -> Option<mcap::Summary> {
     reader.finish()
 }
 
-fn read_full(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
+/// Whether the summary's chunk indexes describe chunks that can be in this file: each lies
+/// inside it, none overlaps another, and together they decompress to at most
+/// [`MAX_EXPANSION`] times the file. A crafted index could otherwise make the indexed reader
+/// load one chunk millions of times, or allocate what a chunk claims to expand to; the
+/// linear reader, which reads what is there, is used instead.
+fn plausible(summary: &mcap::Summary, size: u64) -> bool {
+    if summary.chunk_indexes.is_empty() {
+        return false;
+    }
+    let mut spans: Vec<(u64, u64)> = Vec::with_capacity(summary.chunk_indexes.len());
+    let mut decompressed = 0u64;
+    for c in &summary.chunk_indexes {
+        let Some(end) = c.chunk_start_offset.checked_add(c.chunk_length) else {
+            return false;
+        };
+        if end > size || c.compressed_size > c.chunk_length {
+            return false;
+        }
+        decompressed = decompressed.saturating_add(c.uncompressed_size);
+        spans.push((c.chunk_start_offset, end));
+    }
+    spans.sort_unstable();
+    let disjoint = spans.windows(2).all(|w| w[0].1 <= w[1].0);
+    disjoint && decompressed <= size.saturating_mul(MAX_EXPANSION).max(MIN_BYTES_ALLOWED)
+}
+
+fn read_full(file: &mut dyn ReadSeek, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut filled = 0;
     while filled < buf.len() {
         match file.read(&mut buf[filled..]) {
@@ -592,8 +771,10 @@ impl Iterator for RunReader {
             return None;
         }
         let item = match &mut self.source {
-            Source::Linear(linear) => self.state.next_linear(linear, &mut self.file),
-            Source::Indexed { reader, buf } => self.state.next_indexed(reader, buf, &mut self.file),
+            Source::Linear(linear) => self.state.next_linear(linear, self.file.as_mut()),
+            Source::Indexed { reader, buf } => {
+                self.state.next_indexed(reader, buf, self.file.as_mut())
+            }
         };
         // The stream ends at its end or at its first error.
         if !matches!(item, Some(Ok(_))) {

@@ -132,7 +132,7 @@ pub fn count_frame(counts: &mut Vec<ActivityIterations>, frame: &proto::Frame) {
     }
     for (row, &code) in counts.iter_mut().zip(&frame.activity) {
         if let Some(slot) = activity::slot(code) {
-            row[slot] += 1;
+            row[slot] = row[slot].saturating_add(1);
         }
     }
 }

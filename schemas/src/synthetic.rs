@@ -1,7 +1,7 @@
 //! Synthetic but well-formed run files, for benchmarks and tests of the readers (analysis,
 //! replay) without linking the simulator. Agents random-walk, activities and events are
 //! drawn from a fixed-seed generator, and every epoch summary agrees with its frames, so
-//! integrity checks pass. Not a model of the task: use `redrock-sim` for science.
+//! integrity checks and the validation step ([`crate::validate`]) pass. Not a model of the task: use `redrock-sim` for science.
 
 use std::path::{Path, PathBuf};
 
@@ -208,11 +208,15 @@ pub fn write(path: &Path, spec: &SyntheticRun) -> Result<PathBuf, WriteError> {
                 &proto::GenerationSummary {
                     generation,
                     method: proto::Method::Cone as i32,
+                    subpopulation_fitness_mean: vec![1.0; n],
+                    subpopulation_fitness_max: vec![1.0; n],
                     deployed_rrvg: rrvg,
+                    // Every agent ends at FOV 9 (fov_final_voxels above).
+                    deployed_fov_counts: vec![0, spec.agents, 0, 0],
                     deployed_detectors: spec.agents / 4,
                     deployed_evaluators: spec.agents / 4,
                     deployed_communicators: spec.agents / 4,
-                    deployed_unspecialized: spec.agents / 4,
+                    deployed_unspecialized: spec.agents - 3 * (spec.agents / 4),
                     ..Default::default()
                 },
             )?;
@@ -238,7 +242,10 @@ mod tests {
         let path = write(&dir.path().join("s.mcap"), &spec).unwrap();
         let mut counts = [[0u32; 6]; 7];
         let mut epochs = 0;
-        for m in RunReader::open(&path, TopicSet::ALL).unwrap() {
+        let mut reader = RunReader::open(&path, TopicSet::ALL)
+            .unwrap()
+            .validated(crate::Validator::new());
+        for m in reader.by_ref() {
             match m.unwrap().record {
                 Record::Frame(f) if f.test => {
                     for (a, &act) in f.activity.iter().enumerate() {
@@ -258,5 +265,6 @@ mod tests {
             }
         }
         assert_eq!(epochs, 12);
+        assert!(reader.integrity().is_clean(), "{:#?}", reader.integrity());
     }
 }

@@ -167,8 +167,8 @@ impl RunWriter {
         result.map_err(|e| self.mcap_err(e))
     }
 
-    /// Writes `/run` (log time 0), the configuration attachment and the run metadata record.
-    /// Call first: readers check the schema version from it.
+    /// Writes `/run` (log time 0), the configuration attachment and the run metadata record,
+    /// and flushes them to disk. Call first: readers check the schema version from it.
     pub fn write_run(&mut self, run: &proto::RunInfo) -> Result<(), WriteError> {
         self.write(self.channels.run, 0, run)?;
         let attachment = mcap::Attachment {
@@ -199,7 +199,10 @@ impl RunWriter {
         };
         self.inner
             .write_metadata(&metadata)
-            .map_err(|e| self.mcap_err(e))
+            .map_err(|e| self.mcap_err(e))?;
+        // On disk at once: a run killed at any later moment leaves a `.partial` that says
+        // what it is (its /run header), not an empty file.
+        self.inner.flush().map_err(|e| self.mcap_err(e))
     }
 
     /// Writes a `/world` record at the world's first global iteration.

@@ -118,6 +118,9 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
             return Ok(code);
         }
     };
+    for w in &outcome.warnings {
+        eprintln!("warning: {w}");
+    }
     eprintln!(
         "quickstart: replayed {} frames and {} events of the best CONE run",
         outcome.logged.frames, outcome.logged.events

@@ -101,3 +101,32 @@ fn rewrite(src: &Path, dst: &Path, topic: &str, index: usize, payload: Option<&[
     );
     writer.finish().expect("finishes");
 }
+
+/// A `/run` header that passes the validation step: a heuristic run of `agents` explorers
+/// in a 10^3 world, recorded with frames at stride 1, of `iterations` iterations.
+pub fn valid_run_info(agents: u32, iterations: u32) -> redrock_schemas::proto::RunInfo {
+    use redrock_schemas::proto;
+    proto::RunInfo {
+        schema_version: Some(redrock_schemas::SCHEMA_VERSION),
+        method: proto::Method::Heuristic as i32,
+        group_type: "Q".to_owned(),
+        record_level: proto::RecordLevel::Frames as i32,
+        frame_stride: 1,
+        agent_count: agents,
+        world_size_voxels: 10,
+        iterations_per_epoch: iterations,
+        log_time_nanos_per_iteration: redrock_schemas::LOG_TIME_NANOS_PER_ITERATION,
+        ..Default::default()
+    }
+}
+
+/// The `/world` of the test simulation of [`valid_run_info`], starting at global iteration 0
+/// (no valued rocks).
+pub fn valid_world() -> redrock_schemas::proto::World {
+    redrock_schemas::proto::World {
+        test: true,
+        size_voxels: 10,
+        rock_count: 100,
+        ..Default::default()
+    }
+}

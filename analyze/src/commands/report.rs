@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use polars::prelude::{ParquetWriter, SerWriter};
 
 use super::summary::{Row, frame, read_rows};
-use crate::cli::{EXIT_PARTIAL, UsageError};
+use crate::cli::{EXIT_PARTIAL, PartialError, UsageError};
 
 /// Arguments of `report`.
 #[derive(Debug, clap::Args)]
@@ -25,7 +25,7 @@ fn write_report(dir: &Path, rows: &[Row]) -> anyhow::Result<()> {
         .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
     let (md, _) = crate::report::render(rows);
     std::fs::write(dir.join("report.md"), md)?;
-    let mut df = frame(rows);
+    let mut df = frame(rows)?;
     let mut csv = std::fs::File::create(dir.join("tables/runs.csv"))?;
     polars::prelude::CsvWriter::new(&mut csv)
         .include_header(true)
@@ -46,9 +46,16 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<ExitCode> {
             .or_default()
             .push(r);
     }
-    if by_experiment.len() == 1 {
-        let rows = by_experiment.into_values().next().expect("one");
-        write_report(&args.out, &rows)?;
+    if by_experiment.is_empty() {
+        // read_rows has said why for each file.
+        return Err(PartialError {
+            warnings: Vec::new(),
+            message: "no run could be read; no report written".to_owned(),
+        }
+        .into());
+    }
+    if let [(_, rows)] = &by_experiment.iter().collect::<Vec<_>>()[..] {
+        write_report(&args.out, rows)?;
         println!("{}", args.out.join("report.md").display());
     } else {
         eprintln!(

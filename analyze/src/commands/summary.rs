@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use polars::prelude::{Column, DataFrame};
-use redrock_schemas::proto;
+use redrock_schemas::{RunSource, proto};
 use serde::Serialize;
 
 use crate::cli::{EXIT_PARTIAL, Format, UsageError};
@@ -85,21 +85,32 @@ fn method_name(m: proto::Method) -> &'static str {
     }
 }
 
+/// Shares of `counts` in their sum (0 when the sum is 0), summed in u64: counts read from a
+/// file may be anything up to `u32::MAX` each.
+fn shares<const N: usize>(counts: [u32; N]) -> [f64; N] {
+    let total: u64 = counts.iter().map(|&x| u64::from(x)).sum();
+    counts.map(|x| {
+        if total == 0 {
+            0.0
+        } else {
+            f64::from(x) / total as f64
+        }
+    })
+}
+
 fn role_shares(g: &proto::GenerationSummary) -> [f64; 4] {
-    let c = [
+    shares([
         g.deployed_detectors,
         g.deployed_evaluators,
         g.deployed_communicators,
         g.deployed_unspecialized,
-    ];
-    let active: u32 = c.iter().sum();
-    c.map(|x| {
-        if active == 0 {
-            0.0
-        } else {
-            f64::from(x) / f64::from(active)
-        }
-    })
+    ])
+}
+
+fn fov_shares(g: &proto::GenerationSummary) -> [f64; 4] {
+    shares(std::array::from_fn(|k| {
+        g.deployed_fov_counts.get(k).copied().unwrap_or(0)
+    }))
 }
 
 fn specialized_group(run: &proto::RunInfo) -> Option<bool> {
@@ -129,30 +140,40 @@ fn config_id(text: &str) -> String {
     format!("{:08x}", h >> 32)
 }
 
-/// A run's row and a warning about it, or why it could not be read.
-type RowResult = Result<(Row, Option<String>), String>;
+/// A run's row and the warnings about it, or why it could not be read.
+pub type RowResult = Result<(Row, Vec<String>), String>;
 
-fn row(path: &std::path::Path) -> RowResult {
-    let data = read_run(path).map_err(|e| e.to_string())?;
+/// One run's row, and what was lost reading it (one line each).
+pub fn row(source: &RunSource) -> RowResult {
+    let path = source.path();
+    let data = read_run(source).map_err(|e| e.to_string())?;
     let test = data.test();
     let comp = test.map(|e| {
         let agents: Vec<_> = iterations_of(e)
             .iter()
-            .enumerate()
-            .map(|(a, it)| agent_roles(a as u32, it))
+            .zip(0u32..)
+            .map(|(it, a)| agent_roles(a, it))
             .collect();
         composition(&agents)
     });
-    let complete = data.lost.is_none() && !path.to_string_lossy().ends_with(".partial");
-    let warning = match (&data.lost, test) {
-        (Some(lost), _) => Some(lost.clone()),
-        (None, None) => Some(format!(
-            "{}: no test simulation (unfinished run)",
-            path.display()
+    let complete = data.is_whole() && !path.to_string_lossy().ends_with(".partial");
+    let mut warnings = data.integrity.warnings(path);
+    match (&data.lost, test) {
+        (Some(lost), _) => warnings.push(lost.clone()),
+        (None, None) => warnings.push(format!(
+            "{}: no test simulation{}",
+            path.display(),
+            if data.integrity.is_clean() {
+                " (unfinished run)"
+            } else {
+                " that passed validation"
+            }
         )),
-        (None, Some(_)) if !complete => Some(format!("{}: a .partial file", path.display())),
-        _ => None,
-    };
+        (None, Some(_)) if !complete && warnings.is_empty() => {
+            warnings.push(format!("{}: a .partial file", path.display()));
+        }
+        _ => {}
+    }
     Ok((
         Row {
             file: path.display().to_string(),
@@ -179,29 +200,14 @@ fn row(path: &std::path::Path) -> RowResult {
                 .collect(),
             fitness_mean: data.generations.iter().map(|g| g.fitness_mean).collect(),
             deployed_roles: data.generations.iter().map(role_shares).collect(),
-            deployed_fov: data
-                .generations
-                .iter()
-                .map(|g| {
-                    let total: u32 = g.deployed_fov_counts.iter().sum();
-                    std::array::from_fn(|k| {
-                        let c = g.deployed_fov_counts.get(k).copied().unwrap_or(0);
-                        if total == 0 {
-                            0.0
-                        } else {
-                            f64::from(c) / f64::from(total)
-                        }
-                    })
-                })
-                .collect(),
+            deployed_fov: data.generations.iter().map(fov_shares).collect(),
         },
-        warning,
+        warnings,
     ))
 }
 
 /// Rows as a polars `DataFrame` (long format, one row per run).
-#[must_use]
-pub fn frame(rows: &[Row]) -> DataFrame {
+pub fn frame(rows: &[Row]) -> polars::prelude::PolarsResult<DataFrame> {
     let s = |name: &str, f: fn(&Row) -> String| {
         Column::new(name.into(), rows.iter().map(f).collect::<Vec<_>>())
     };
@@ -241,7 +247,6 @@ pub fn frame(rows: &[Row]) -> DataFrame {
             ),
         ],
     )
-    .expect("columns of equal length")
 }
 
 /// Reads every run of `inputs` in parallel, in input order; prints a warning for each
@@ -275,7 +280,7 @@ pub fn read_rows(inputs: &[PathBuf], jobs: Option<u32>) -> anyhow::Result<(Vec<R
                     loop {
                         let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                         let Some(f) = files.get(i) else { break };
-                        mine.push((i, row(f)));
+                        mine.push((i, row(&RunSource::from(f))));
                     }
                     mine
                 })
@@ -283,7 +288,11 @@ pub fn read_rows(inputs: &[PathBuf], jobs: Option<u32>) -> anyhow::Result<(Vec<R
             .collect();
         workers
             .into_iter()
-            .map(|w| w.join().expect("reader thread does not panic"))
+            .map(|w| {
+                // A reader never panics on input; should it still, the files it held are
+                // reported as unread rather than the panic re-raised.
+                w.join().unwrap_or_default()
+            })
             .collect()
     });
     for (i, r) in done.into_iter().flatten() {
@@ -291,17 +300,26 @@ pub fn read_rows(inputs: &[PathBuf], jobs: Option<u32>) -> anyhow::Result<(Vec<R
     }
     let mut rows = Vec::new();
     let mut problems = 0usize;
-    for r in results.into_iter().flatten() {
+    for (r, file) in results.into_iter().zip(&files) {
         match r {
-            Ok((row, warning)) => {
-                if let Some(w) = warning {
+            Some(Ok((row, warnings))) => {
+                for w in &warnings {
                     eprintln!("warning: {w}");
+                }
+                if !warnings.is_empty() {
                     problems += 1;
                 }
                 rows.push(row);
             }
-            Err(e) => {
+            Some(Err(e)) => {
                 eprintln!("warning: skipped: {e}");
+                problems += 1;
+            }
+            None => {
+                eprintln!(
+                    "warning: skipped: {}: its reader stopped unexpectedly",
+                    file.display()
+                );
                 problems += 1;
             }
         }
@@ -328,7 +346,7 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
     let (rows, problems) = read_rows(&args.inputs, args.jobs)?;
     match args.format {
         Format::Json => println!("{}", serde_json::to_string_pretty(&rows)?),
-        Format::Csv => super::print_csv(&mut frame(&rows))?,
+        Format::Csv => super::print_csv(&mut frame(&rows)?)?,
         Format::Table => {
             println!(
                 "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>5} {:>5} {:>5} {:>5}  caste",

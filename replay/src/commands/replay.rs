@@ -6,10 +6,10 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use redrock_schemas::{Record, RunReader, TopicSet, proto};
+use redrock_schemas::{Integrity, Record, RunSource, TopicSet, Validator, proto};
 
 use crate::catalog::{Catalog, EpochEntry, Selection};
-use crate::cli::{IterRange, RERUN_VERSION, ReplayArgs, UsageError, default_output};
+use crate::cli::{IterRange, PartialError, RERUN_VERSION, ReplayArgs, UsageError, default_output};
 use crate::scene::{Logged, Scene, SceneOptions};
 
 /// Where the recording goes.
@@ -66,8 +66,82 @@ pub struct Outcome {
     pub out: Option<PathBuf>,
     /// What was logged.
     pub logged: Logged,
-    /// Set if the input ended early: what was lost.
+    /// What was lost, one line each: the input ended early, or messages were left out as
+    /// invalid. Empty for a whole, valid file.
+    pub warnings: Vec<String>,
+}
+
+/// What [`log_epoch`] logged, and what it lost on the way.
+#[derive(Debug, Clone)]
+pub struct Streamed {
+    /// What was logged.
+    pub logged: Logged,
+    /// The input ended early: what the reader said.
     pub lost: Option<String>,
+    /// Frames and events the validation step left out.
+    pub integrity: Integrity,
+}
+
+/// Logs epoch `entry` of `catalog` (read from `source`) into `rec`: its static world, then
+/// its frames and events of iterations `first..end`, every one validated against the header
+/// and the epoch's world. `progress` is called with each frame's iteration.
+pub fn log_epoch(
+    rec: &rerun::RecordingStream,
+    catalog: &Catalog,
+    entry: &EpochEntry,
+    source: &RunSource,
+    (first, end): (u32, u32),
+    options: SceneOptions,
+    progress: &mut dyn FnMut(u32),
+) -> anyhow::Result<Streamed> {
+    crate::scene::log_description(rec, markdown(catalog, entry, (first, end)))?;
+    crate::scene::log_generations(rec, &catalog.generations)?;
+    let mut scene = Scene::new(
+        rec,
+        &catalog.run,
+        &entry.world,
+        entry.summary.as_ref(),
+        first,
+        options,
+    )?;
+    let filter = TopicSet {
+        frames: true,
+        events: true,
+        ..TopicSet::NONE
+    };
+    let mut lost = None;
+    let key = (entry.world.generation, entry.world.epoch, entry.world.test);
+    let mut reader = source
+        .open(filter, Some(entry.log_time_range(0, end)))?
+        .validated(Validator::for_epoch(catalog.header, entry.facts()));
+    for msg in reader.by_ref() {
+        match msg {
+            Ok(m) => match m.record {
+                Record::Frame(f) if (f.generation, f.epoch, f.test) == key => {
+                    if f.iteration >= end {
+                        break;
+                    }
+                    scene.push_frame(&f)?;
+                    progress(f.iteration);
+                }
+                Record::Event(e) if (e.generation, e.epoch, e.test) == key => {
+                    scene.push_event(e);
+                }
+                _ => {}
+            },
+            Err(e) if e.is_damage() => {
+                lost = Some(e.to_string());
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let logged = scene.finish()?;
+    Ok(Streamed {
+        logged,
+        lost,
+        integrity: reader.into_validator().into_integrity(),
+    })
 }
 
 fn markdown(catalog: &Catalog, entry: &EpochEntry, range: (u32, u32)) -> String {
@@ -113,13 +187,25 @@ fn markdown(catalog: &Catalog, entry: &EpochEntry, range: (u32, u32)) -> String 
 
 /// Replays `args`; the library entry point behind the binary.
 pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
-    let catalog = Catalog::read(&args.file)?;
+    let source = RunSource::from(&args.file);
+    let catalog = Catalog::read(&source)?;
     let selection = match (args.test, args.generation, args.epoch) {
         (true, _, _) => Selection::Test,
         (false, Some(generation), Some(epoch)) => Selection::Epoch { generation, epoch },
         _ => Selection::Default,
     };
-    let entry = catalog.select(selection)?.clone();
+    let entry = match catalog.select(selection) {
+        Ok(entry) => entry.clone(),
+        // What was lost may be why the selection is missing: say it with the error.
+        Err(e) if !catalog.warnings().is_empty() => {
+            return Err(PartialError {
+                warnings: catalog.warnings(),
+                message: e.to_string(),
+            }
+            .into());
+        }
+        Err(e) => return Err(e.into()),
+    };
     let total = entry.iterations(&catalog.run);
     let range = args.iterations.unwrap_or(IterRange {
         start: None,
@@ -200,57 +286,21 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
     rec.set_log_time_enabled(false);
     // With an explicit recording id the builder sends no properties; name it here.
     rec.send_recording_name(format!("{stem}: {}", entry.name()))?;
-    crate::scene::log_description(&rec, markdown(&catalog, &entry, (first, end)))?;
-    crate::scene::log_generations(&rec, &catalog.generations)?;
     let options = SceneOptions {
         fov_footprint: args.fov,
         stride: args.stride,
     };
-    let mut scene = Scene::new(
-        &rec,
-        &catalog.run,
-        &entry.world,
-        entry.summary.as_ref(),
-        first,
-        options,
-    )?;
     let bar = progress(u64::from(end - first));
-    let filter = TopicSet {
-        run: false,
-        world: false,
-        frames: true,
-        epochs: false,
-        events: true,
-        generations: false,
-        genomes: false,
-    };
-    let mut lost = catalog.lost.clone();
-    let key = (entry.world.generation, entry.world.epoch, entry.world.test);
-    let reader = RunReader::open_range(&args.file, filter, Some(entry.log_time_range(0, end)))?;
-    for msg in reader {
-        match msg {
-            Ok(m) => match m.record {
-                Record::Frame(f) if (f.generation, f.epoch, f.test) == key => {
-                    if f.iteration >= end {
-                        break;
-                    }
-                    scene.push_frame(&f)?;
-                    bar.set_position(u64::from(f.iteration.saturating_sub(first)));
-                }
-                Record::Event(e) if (e.generation, e.epoch, e.test) == key => {
-                    scene.push_event(e);
-                }
-                _ => {}
-            },
-            Err(e) if e.is_damage() => {
-                lost = Some(e.to_string());
-                break;
-            }
-            Err(e) => return Err(e.into()),
-        }
-    }
+    let streamed = log_epoch(
+        &rec,
+        &catalog,
+        &entry,
+        &source,
+        (first, end),
+        options,
+        &mut |iteration| bar.set_position(u64::from(iteration.saturating_sub(first))),
+    )?;
     bar.finish_and_clear();
-    let logged = scene.finish()?;
     rec.flush_with_timeout(crate::scene::SINK_FLUSH_TIMEOUT)?;
     drop(rec);
     let out = match sink {
@@ -262,7 +312,15 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
         }
         Sink::Spawn | Sink::Connect(_) => None,
     };
-    Ok(Outcome { out, logged, lost })
+    let mut warnings = catalog.integrity.warnings(&catalog.path);
+    warnings.extend(streamed.integrity.warnings(&catalog.path));
+    // The catalog's pass reads the whole file; a cut it found stands for the frames' too.
+    warnings.extend(catalog.lost.clone().or(streamed.lost));
+    Ok(Outcome {
+        out,
+        logged: streamed.logged,
+        warnings,
+    })
 }
 
 fn progress(len: u64) -> ProgressBar {

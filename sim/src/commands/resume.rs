@@ -9,7 +9,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::Context;
-use redrock_schemas::{ReadError, Record, RunReader, RunWriter, TopicSet, proto};
+use redrock_schemas::{
+    Integrity, ReadError, Record, RunReader, RunWriter, TopicSet, Validator, proto,
+};
 
 use crate::cli::UsageError;
 use crate::config::Config;
@@ -27,15 +29,32 @@ fn usage(path: &Path, what: impl std::fmt::Display) -> UsageError {
     UsageError(format!("--resume {}: {what}", path.display()))
 }
 
+/// A resumed run continues the file it copies: a message that fails the validation step
+/// (`redrock_schemas::validate`) would be carried into it, so any is refused.
+fn refuse_invalid(partial: &Path, integrity: &Integrity) -> Result<(), UsageError> {
+    match integrity.kinds().first() {
+        None => Ok(()),
+        Some(kind) => Err(usage(
+            partial,
+            format!(
+                "log integrity: {}; the file cannot be resumed consistently: start the run again",
+                kind.first
+            ),
+        )),
+    }
+}
+
 fn scan(partial: &Path) -> Result<Found, UsageError> {
     let filter = TopicSet {
         genomes: true,
         ..TopicSet::RUN
     };
-    let reader = RunReader::open(partial, filter).map_err(|e| usage(partial, e))?;
+    let mut reader = RunReader::open(partial, filter)
+        .map_err(|e| usage(partial, e))?
+        .validated(Validator::new());
     let mut run = None;
     let mut best: Option<(proto::Checkpoint, u32)> = None;
-    for msg in reader {
+    for msg in reader.by_ref() {
         match msg {
             Ok(m) => match m.record {
                 Record::Run(r) => run = Some(r),
@@ -47,6 +66,7 @@ fn scan(partial: &Path) -> Result<Found, UsageError> {
             Err(e) => return Err(usage(partial, e)),
         }
     }
+    refuse_invalid(partial, reader.integrity())?;
     let run = run.ok_or_else(|| usage(partial, "no /run record: not a redrock run"))?;
     if !matches!(
         run.method(),
@@ -182,15 +202,18 @@ fn copy_prefix(
     last_sequence: u32,
 ) -> anyhow::Result<RunWriter> {
     let mut writer = RunWriter::create_at(out, resuming, 1 << 20).map_err(|e| usage(partial, e))?;
-    for msg in RunReader::open(partial, TopicSet::ALL)? {
+    let mut reader = RunReader::open(partial, TopicSet::ALL)?.validated(Validator::new());
+    while let Some(msg) = reader.next() {
         let msg = match msg {
             Ok(m) => m,
             Err(ReadError::Truncated { .. }) => break,
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(usage(partial, e).into()),
         };
         if msg.sequence > last_sequence {
             break;
         }
+        // Every message up to this one passed, or it is not copied.
+        refuse_invalid(partial, reader.integrity())?;
         writer.copy(&msg)?;
     }
     Ok(writer)
