@@ -71,3 +71,209 @@ fn killed_run_leaves_readable_partial() {
         "the reader says the file is truncated: {truncated:?}"
     );
 }
+
+/// `SplitMix64`: the kill moments are random but the same on every run of the test.
+struct Moments(u64);
+
+impl Moments {
+    fn next_below(&mut self, n: u64) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (z ^ (z >> 31)) % n.max(1)
+    }
+}
+
+/// Messages of the complete `reference` run in chunks that end within its first `len` bytes:
+/// what a `.partial` of that length must give back.
+fn messages_in_complete_chunks(reference: &[u8], len: u64) -> usize {
+    let summary = mcap::Summary::read(reference).unwrap().unwrap();
+    summary
+        .chunk_indexes
+        .iter()
+        .filter(|c| c.chunk_start_offset + c.chunk_length <= len)
+        .map(|c| {
+            summary
+                .read_message_indexes(reference, c)
+                .unwrap()
+                .values()
+                .map(Vec::len)
+                .sum::<usize>()
+        })
+        .sum()
+}
+
+/// Where the first chunk of `reference` that does not end within `len` bytes starts (`len`
+/// if every chunk there is complete).
+fn open_chunk_start(reference: &[u8], len: u64) -> usize {
+    let summary = mcap::Summary::read(reference).unwrap().unwrap();
+    let start = summary
+        .chunk_indexes
+        .iter()
+        .filter(|c| c.chunk_start_offset + c.chunk_length > len)
+        .map(|c| c.chunk_start_offset)
+        .min()
+        .unwrap_or(len)
+        .min(len);
+    usize::try_from(start).unwrap()
+}
+
+fn output(args: &[&str]) -> (Option<i32>, String, String) {
+    let o = redrock().args(args).output().unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
+    const KILLS: usize = 20;
+    const STRIDE: u32 = 250;
+    let dir = tmp();
+    let args = |out: &str| -> Vec<String> {
+        [
+            "sim",
+            "run",
+            "--group",
+            "Q",
+            "--structure",
+            "3",
+            "--seed",
+            "5",
+            "--iterations",
+            "100000",
+            "--set",
+            "agents.explorers=10",
+            "--out",
+            out,
+        ]
+        .map(str::to_owned)
+        .to_vec()
+    };
+    // The uninterrupted run: the writer is deterministic, so every killed run's bytes are a
+    // prefix of these.
+    let whole = dir.path().join("whole.mcap");
+    let o = redrock().args(args(s(&whole))).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reference = std::fs::read(&whole).unwrap();
+    let all: Vec<_> = RunReader::open(&whole, TopicSet::ALL)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    // The writer flushes /run to disk at once, in a chunk of its own: a run killed at any
+    // later moment says what it is.
+    let summary = mcap::Summary::read(&reference).unwrap().unwrap();
+    let header_end = summary.chunk_indexes[1].chunk_start_offset;
+    let mut moments = Moments(11);
+    let mut sizes = Vec::new();
+    for k in 0..KILLS {
+        // A moment chosen as the size the file has reached: the first kill right after the
+        // header is on disk, the others anywhere up to 90% of the run.
+        let target = if k == 0 {
+            header_end + 1
+        } else {
+            header_end + 1 + moments.next_below(reference.len() as u64 * 9 / 10 - header_end)
+        };
+        let out = dir.path().join(format!("killed-{k}.mcap"));
+        let partial = redrock_schemas::partial_path(&out);
+        let mut child = redrock()
+            .args(args(s(&out)))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let started = Instant::now();
+        while std::fs::metadata(&partial).map_or(0, |m| m.len()) < target {
+            assert!(child.try_wait().unwrap().is_none(), "run {k} ended early");
+            assert!(started.elapsed() < Duration::from_mins(2), "no progress");
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        child.kill().unwrap();
+        child.wait().unwrap();
+        assert!(!out.exists(), "a killed run never looks complete");
+        let bytes = std::fs::read(&partial).unwrap();
+        sizes.push(bytes.len());
+        // The writer streams a chunk and fills in its header when it closes it, so the
+        // .partial is the uninterrupted run's bytes up to the chunk that was open.
+        let open = open_chunk_start(&reference, bytes.len() as u64);
+        assert_eq!(
+            bytes[..open],
+            reference[..open],
+            "kill {k}: the .partial is the run up to its open chunk"
+        );
+        // The reader gives back every message of every finished chunk, and nothing else.
+        let mut read = Vec::new();
+        let mut cut = None;
+        for m in RunReader::open(&partial, TopicSet::ALL).unwrap() {
+            match m {
+                Ok(m) => read.push(m),
+                Err(e) => cut = Some(e),
+            }
+        }
+        assert!(
+            matches!(cut, Some(ReadError::Truncated { .. })),
+            "kill {k}: {cut:?}"
+        );
+        let complete = messages_in_complete_chunks(&reference, bytes.len() as u64);
+        assert!(
+            read.len() >= complete && read.len() >= 1,
+            "kill {k}: {} messages read, {complete} in finished chunks",
+            read.len()
+        );
+        assert_eq!(read[..], all[..read.len()], "kill {k}: the same messages");
+        let frames = read
+            .iter()
+            .filter(|m| matches!(m.record, Record::Frame(_)))
+            .count();
+
+        // analyze: the roles over the frames that are there, exit 3.
+        let (code, stdout, err) = output(&["analyze", "roles", s(&partial), "--format", "json"]);
+        assert_eq!(code, Some(3), "kill {k}: {err}");
+        if frames > 0 {
+            let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+            assert_eq!(v["counts"]["source"], "frames", "kill {k}");
+            assert_eq!(
+                v["counts"]["iterations"],
+                serde_json::json!([0, frames]),
+                "kill {k}: roles over iterations 0..{frames}"
+            );
+            assert_eq!(v["agents"].as_array().unwrap().len(), 10);
+            assert!(
+                err.contains(&format!("iterations 0..{frames}")),
+                "kill {k}: {err}"
+            );
+        } else {
+            assert!(err.contains("no /epochs record"), "kill {k}: {err}");
+        }
+        let (code, _, err) = output(&["analyze", "summary", s(&partial)]);
+        assert_eq!(code, Some(3), "kill {k}: {err}");
+        assert!(err.contains("truncated"), "kill {k}: {err}");
+
+        // replay: what is there, exit 3.
+        let rrd = dir.path().join(format!("killed-{k}.rrd"));
+        let stride = STRIDE.to_string();
+        let (code, _, err) = output(&["replay", s(&partial), "--stride", &stride, "-o", s(&rrd)]);
+        assert_eq!(code, Some(3), "kill {k}: {err}");
+        if frames > 0 {
+            let logged = frames.div_ceil(STRIDE as usize);
+            assert!(
+                err.contains(&format!("replayed {logged} frames")),
+                "kill {k}: {logged} frames expected: {err}"
+            );
+            assert!(rrd.exists());
+        } else {
+            assert!(err.contains("is not in the file"), "kill {k}: {err}");
+        }
+        std::fs::remove_file(&partial).unwrap();
+        let _ = std::fs::remove_file(&rrd);
+    }
+    sizes.sort_unstable();
+    sizes.dedup();
+    assert!(
+        sizes.len() >= KILLS / 2,
+        "the kills landed at different moments: {sizes:?}"
+    );
+}

@@ -356,6 +356,12 @@ struct State {
     /// many it may produce: a crafted chunk must not make a small file decompress for ever.
     bytes_produced: u64,
     bytes_allowed: u64,
+    /// Bytes the linear reader may read (the file's size, or where its framing stops being
+    /// sound), and its position in them.
+    file_size: u64,
+    position: u64,
+    /// Why the linear reader stops before the end of the file, if it does.
+    framing_cut: Option<String>,
 }
 
 /// Decompressed bytes a file may produce per byte of its size (any file may produce
@@ -364,7 +370,7 @@ struct State {
 pub const MAX_EXPANSION: u64 = 1024;
 
 /// Decompressed bytes any file may produce, however small.
-pub const MIN_BYTES_ALLOWED: u64 = 64 << 20;
+pub const MIN_BYTES_ALLOWED: u64 = 1 << 20;
 
 impl RunReader {
     /// Opens `path`, decoding only the topics in `filter`.
@@ -445,7 +451,7 @@ impl RunReader {
                 let mut options = IndexedReaderOptions::new()
                     .with_order(ReadOrder::File)
                     .include_topics(filter.topic_names())
-                    .with_record_length_limit(RECORD_LENGTH_LIMIT);
+                    .with_record_length_limit(record_limit(size));
                 if let Some(range) = &log_time_nanos {
                     options = options.starting_at(range.start).ending_before(range.end);
                 }
@@ -457,11 +463,20 @@ impl RunReader {
                     Err(_) => {
                         channels.clear();
                         chunks_total = 0;
-                        linear_source(&mut file).map_err(io_err)?
+                        linear_source(&mut file, size).map_err(io_err)?
                     }
                 }
             }
-            None => linear_source(&mut file).map_err(io_err)?,
+            None => linear_source(&mut file, size).map_err(io_err)?,
+        };
+        let (readable, framing_cut) = match source {
+            Source::Linear(_) => {
+                let framed = framing(file.as_mut(), size).map_err(io_err)?;
+                file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64))
+                    .map_err(io_err)?;
+                framed
+            }
+            Source::Indexed { .. } => (size, None),
         };
         Ok(Self {
             file,
@@ -476,6 +491,9 @@ impl RunReader {
                 chunks_total,
                 bytes_produced: 0,
                 bytes_allowed: size.saturating_mul(MAX_EXPANSION).max(MIN_BYTES_ALLOWED),
+                file_size: readable,
+                position: mcap::MAGIC.len() as u64,
+                framing_cut,
             },
             done: false,
         })
@@ -579,11 +597,23 @@ impl State {
     ) -> Option<Result<LogMessage, ReadError>> {
         loop {
             let event = match linear.next_event()? {
-                Err(e) => return Some(Err(self.truncated(e.to_string()))),
+                Err(e) => {
+                    // Reading stopped where the framing pre-scan found the data unsound: say
+                    // why, rather than what the MCAP layer saw at the artificial end.
+                    let detail = match &self.framing_cut {
+                        Some(cut) if self.position >= self.file_size => cut.clone(),
+                        _ => e.to_string(),
+                    };
+                    return Some(Err(self.truncated(detail)));
+                }
                 Ok(event) => event,
             };
             match event {
                 LinearReadEvent::ReadRequest(need) => {
+                    // The reader asks for what a record claims; the file has no more than
+                    // what is left of it, and a buffer for more would be zeroed for nothing.
+                    let left = self.file_size.saturating_sub(self.position);
+                    let need = need.min(usize::try_from(left).unwrap_or(usize::MAX));
                     let buf = linear.insert(need);
                     // A read of 0 bytes is the end of the file: retry interrupted reads.
                     let n = loop {
@@ -593,7 +623,10 @@ impl State {
                         }
                     };
                     match n {
-                        Ok(n) => linear.notify_read(n),
+                        Ok(n) => {
+                            self.position += n as u64;
+                            linear.notify_read(n);
+                        }
                         Err(source) => {
                             let path = self.path.clone();
                             return Some(Err(ReadError::Io { path, source }));
@@ -608,6 +641,16 @@ impl State {
                             "its records expand past {} bytes, {MAX_EXPANSION} times the file's size: \
                              a chunk that decompresses without end",
                             self.bytes_allowed
+                        ))));
+                    }
+                    // Only schemas, channels and messages matter here; other records are
+                    // not parsed at all (mcap's parser sizes strings by their length prefix).
+                    if !matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE) {
+                        continue;
+                    }
+                    if !fields_fit(opcode, data) {
+                        return Some(Err(self.truncated(format!(
+                            "a record (opcode {opcode:#04x}) whose fields claim more bytes than it holds"
                         ))));
                     }
                     let record = match mcap::parse_record(opcode, data) {
@@ -677,22 +720,242 @@ impl State {
 /// its largest messages (a 4096^2 world's rock cells) tens of MiB.
 pub const RECORD_LENGTH_LIMIT: usize = 256 << 20;
 
-fn linear_source(file: &mut dyn ReadSeek) -> std::io::Result<Source> {
+/// Largest record a file of `size` bytes may hold: [`RECORD_LENGTH_LIMIT`], and at most
+/// [`RECORD_BYTES_PER_FILE_BYTE`] times the file (at least [`MIN_RECORD_LIMIT`]). The mcap
+/// readers allocate a record's claimed length before reading it; this keeps a small file's
+/// claims small. A redrock record is at most a few times its compressed size.
+#[must_use]
+pub fn record_limit(size: u64) -> usize {
+    let by_size =
+        usize::try_from(size.saturating_mul(RECORD_BYTES_PER_FILE_BYTE)).unwrap_or(usize::MAX);
+    by_size.clamp(MIN_RECORD_LIMIT, RECORD_LENGTH_LIMIT)
+}
+
+/// See [`record_limit`].
+pub const RECORD_BYTES_PER_FILE_BYTE: u64 = 16;
+
+/// See [`record_limit`]: a 1 MiB chunk of idle agents compresses 50x, so a tiny file may
+/// still hold one.
+pub const MIN_RECORD_LIMIT: usize = 4 << 20;
+
+/// How far the top-level records of a file are soundly framed, and why not further: an
+/// uncompressed chunk whose records overrun it (mcap's linear reader would then read past
+/// the chunk, and its arithmetic underflow). redrock writes zstd chunks; other tools may
+/// rewrite a file without compression.
+fn framing(file: &mut dyn ReadSeek, size: u64) -> std::io::Result<(u64, Option<String>)> {
+    // Opcode and length of a record, then a chunk's fixed header up to its compression name.
+    const RECORD_HEAD: u64 = 9;
+    const CHUNK_HEAD: u64 = 8 + 8 + 8 + 4 + 4;
+    let mut pos = mcap::MAGIC.len() as u64;
+    while pos + RECORD_HEAD <= size {
+        let mut head = [0u8; RECORD_HEAD as usize];
+        file.seek(SeekFrom::Start(pos))?;
+        file.read_exact(&mut head)?;
+        let len = u64::from_le_bytes(head[1..].try_into().unwrap_or([0xff; 8]));
+        let Some(end) = (pos + RECORD_HEAD)
+            .checked_add(len)
+            .filter(|&end| end <= size)
+        else {
+            // Cut short: the MCAP layer says so itself.
+            break;
+        };
+        if head[0] == CHUNK && len >= CHUNK_HEAD {
+            let mut fixed = [0u8; CHUNK_HEAD as usize];
+            file.read_exact(&mut fixed)?;
+            let name_len = u64::from(u32::from_le_bytes(
+                fixed[28..32].try_into().unwrap_or([0xff; 4]),
+            ));
+            if name_len == 0 {
+                let records = len.saturating_sub(CHUNK_HEAD + 8);
+                let mut size_bytes = [0u8; 8];
+                file.read_exact(&mut size_bytes)?;
+                let declared = u64::from_le_bytes(size_bytes);
+                let mut body = vec![0u8; usize::try_from(records.min(declared)).unwrap_or(0)];
+                file.read_exact(&mut body)?;
+                if declared > records || !records_fit_exactly(&body) {
+                    let cut = format!(
+                        "the uncompressed chunk at byte {pos} holds records that overrun it"
+                    );
+                    return Ok((pos, Some(cut)));
+                }
+            }
+        }
+        pos = end;
+    }
+    Ok((size, None))
+}
+
+/// Whether `data` is a whole number of records (opcode, length, body).
+fn records_fit_exactly(data: &[u8]) -> bool {
+    let mut rest = Fields(data);
+    while !rest.0.is_empty() {
+        if rest.skip(1).is_none() {
+            return false;
+        }
+        match rest.len64() {
+            Some(n) if rest.skip(n).is_some() => {}
+            _ => return false,
+        }
+    }
+    true
+}
+
+/// The opcode of a chunk record.
+const CHUNK: u8 = 0x06;
+
+fn linear_source(file: &mut dyn ReadSeek, size: u64) -> std::io::Result<Source> {
     file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64))?;
     let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
         .with_skip_start_magic(true)
-        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+        .with_record_length_limit(record_limit(size));
     Ok(Source::Linear(Box::new(LinearReader::new_with_options(
         options,
     ))))
 }
 
+/// MCAP record opcodes.
+mod op {
+    pub const HEADER: u8 = 0x01;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
+    pub const MESSAGE_INDEX: u8 = 0x07;
+    pub const CHUNK_INDEX: u8 = 0x08;
+    pub const ATTACHMENT: u8 = 0x09;
+    pub const ATTACHMENT_INDEX: u8 = 0x0A;
+    pub const STATISTICS: u8 = 0x0B;
+    pub const METADATA: u8 = 0x0C;
+    pub const METADATA_INDEX: u8 = 0x0D;
+    pub const FOOTER: u8 = 0x02;
+}
+
+/// A cursor over a record's fields that checks each length prefix against what is left.
+struct Fields<'a>(&'a [u8]);
+
+impl Fields<'_> {
+    fn skip(&mut self, n: u64) -> Option<()> {
+        self.0 = self.0.get(usize::try_from(n).ok()?..)?;
+        Some(())
+    }
+
+    fn len32(&mut self) -> Option<u64> {
+        let b: [u8; 4] = self.0.get(..4)?.try_into().ok()?;
+        self.0 = &self.0[4..];
+        Some(u64::from(u32::from_le_bytes(b)))
+    }
+
+    fn len64(&mut self) -> Option<u64> {
+        let b: [u8; 8] = self.0.get(..8)?.try_into().ok()?;
+        self.0 = &self.0[8..];
+        Some(u64::from_le_bytes(b))
+    }
+
+    /// A string or byte array with a u32 length prefix.
+    fn bytes(&mut self) -> Option<()> {
+        let n = self.len32()?;
+        self.skip(n)
+    }
+
+    /// A map of strings, with a u32 length prefix in bytes.
+    fn string_map(&mut self) -> Option<()> {
+        let n = self.len32()?;
+        let mut map = Fields(self.0.get(..usize::try_from(n).ok()?)?);
+        self.skip(n)?;
+        while !map.0.is_empty() {
+            map.bytes()?;
+            map.bytes()?;
+        }
+        Some(())
+    }
+}
+
+/// Whether every length-prefixed field of an MCAP record fits in the record: mcap's parser
+/// reserves a string's claimed length before reading it, so a 100-byte record claiming a
+/// 4 GB topic would allocate 4 GB.
+fn fields_fit(opcode: u8, data: &[u8]) -> bool {
+    let mut f = Fields(data);
+    let fits = match opcode {
+        op::HEADER => f.bytes().and_then(|()| f.bytes()),
+        op::SCHEMA => f
+            .skip(2)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes()),
+        op::CHANNEL => f
+            .skip(4)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.string_map()),
+        op::MESSAGE_INDEX => f.skip(2).and_then(|()| f.bytes()),
+        op::CHUNK_INDEX => f
+            .skip(32)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.skip(8))
+            .and_then(|()| f.bytes()),
+        op::ATTACHMENT => f
+            .skip(16)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.len64())
+            .and_then(|n| f.skip(n)),
+        op::ATTACHMENT_INDEX => f.skip(40).and_then(|()| f.bytes()).and_then(|()| f.bytes()),
+        op::STATISTICS => f.skip(42).and_then(|()| f.bytes()),
+        op::METADATA => f.bytes().and_then(|()| f.string_map()),
+        op::METADATA_INDEX => f.skip(16).and_then(|()| f.bytes()),
+        // Fixed-size records, and records no parser sizes by a prefix.
+        _ => Some(()),
+    };
+    fits.is_some()
+}
+
+/// Whether every record of the summary section (from the footer's `summary_start` to the
+/// footer) is whole and its fields fit (see [`fields_fit`]); read before mcap's summary
+/// reader parses them.
+fn summary_fits(file: &mut dyn ReadSeek, size: u64) -> Option<bool> {
+    // Footer record (opcode, length, 20 bytes) and the closing magic.
+    const FOOTER_BYTES: u64 = 1 + 8 + 20;
+    let footer_at = size.checked_sub(FOOTER_BYTES + mcap::MAGIC.len() as u64)?;
+    let mut footer = [0u8; FOOTER_BYTES as usize];
+    file.seek(SeekFrom::Start(footer_at)).ok()?;
+    file.read_exact(&mut footer).ok()?;
+    if footer[0] != op::FOOTER {
+        return Some(false);
+    }
+    let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?);
+    if summary_start == 0 {
+        return Some(true);
+    }
+    let len = footer_at.checked_sub(summary_start)?;
+    if len > RECORD_LENGTH_LIMIT as u64 {
+        return Some(false);
+    }
+    let mut section = vec![0u8; usize::try_from(len).ok()?];
+    file.seek(SeekFrom::Start(summary_start)).ok()?;
+    file.read_exact(&mut section).ok()?;
+    let mut rest = Fields(&section);
+    while !rest.0.is_empty() {
+        let opcode = *rest.0.first()?;
+        rest.skip(1)?;
+        let n = rest.len64()?;
+        let data = rest.0.get(..usize::try_from(n).ok()?)?;
+        if !fields_fit(opcode, data) {
+            return Some(false);
+        }
+        rest.skip(n)?;
+    }
+    Some(true)
+}
+
 /// The summary section of a complete file; `None` when there is none or it is damaged
 /// (the caller then reads linearly, which finds and reports any damage itself).
 fn read_summary(file: &mut dyn ReadSeek, size: u64) -> Option<mcap::Summary> {
+    if summary_fits(file, size) != Some(true) {
+        return None;
+    }
+    file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64)).ok()?;
     let options = SummaryReaderOptions::default()
         .with_file_size(size)
-        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+        .with_record_length_limit(record_limit(size));
     let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event.ok()? {
@@ -980,5 +1243,152 @@ mod tests {
         assert!(check_schema_name("redrock.v1.Frame").is_ok());
         assert!(check_schema_name("redrock.v2.Frame").is_err());
         assert!(check_schema_name("other.Thing").is_ok());
+    }
+
+    /// An MCAP record: opcode, length, body.
+    fn record(opcode: u8, body: &[u8]) -> Vec<u8> {
+        let mut v = vec![opcode];
+        v.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        v.extend_from_slice(body);
+        v
+    }
+
+    fn string(s: &[u8]) -> Vec<u8> {
+        let mut v = (s.len() as u32).to_le_bytes().to_vec();
+        v.extend_from_slice(s);
+        v
+    }
+
+    #[test]
+    fn fields_claiming_more_than_their_record_are_not_parsed() {
+        // Found by fuzzing: a Metadata record whose name claims 4 GB made mcap's parser
+        // reserve 4 GB before reading it.
+        let mut metadata = (0xF8FF_FFFFu32).to_le_bytes().to_vec();
+        metadata.extend_from_slice(b"name");
+        assert!(!fields_fit(op::METADATA, &metadata));
+        let fine = [string(b"redrock.run"), 0u32.to_le_bytes().to_vec()].concat();
+        assert!(fields_fit(op::METADATA, &fine));
+        // A channel: id, schema id, topic, encoding, and a metadata map whose value overruns.
+        let mut channel = vec![1, 0, 1, 0];
+        channel.extend(string(b"/frames"));
+        channel.extend(string(b"protobuf"));
+        let map = [string(b"k"), (1000u32).to_le_bytes().to_vec()].concat();
+        channel.extend(string(&map));
+        assert!(!fields_fit(op::CHANNEL, &channel));
+        // Fixed-size records are not inspected.
+        assert!(fields_fit(op::MESSAGE, &[0; 3]));
+    }
+
+    /// A file with an uncompressed chunk holding a schema, a channel and an empty message
+    /// whose length field is `message_len` (its body is 22 bytes: the message header).
+    fn uncompressed_chunk_file(message_len: u64) -> Vec<u8> {
+        let schema = [
+            vec![1, 0],
+            string(b"redrock.v1.Frame"),
+            string(b"protobuf"),
+            string(b""),
+        ]
+        .concat();
+        let channel = [
+            vec![1, 0, 1, 0],
+            string(b"/frames"),
+            string(b"protobuf"),
+            0u32.to_le_bytes().to_vec(),
+        ]
+        .concat();
+        let mut message = record(
+            op::MESSAGE,
+            &[
+                1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+            ],
+        );
+        message[1..9].copy_from_slice(&message_len.to_le_bytes());
+        let records = [
+            record(op::SCHEMA, &schema),
+            record(op::CHANNEL, &channel),
+            message,
+        ]
+        .concat();
+        let mut chunk = vec![0; 24];
+        chunk.extend_from_slice(&0u32.to_le_bytes()); // no CRC
+        chunk.extend(string(b"")); // no compression
+        chunk.extend_from_slice(&(records.len() as u64).to_le_bytes());
+        chunk.extend(records);
+        let header = [string(b"redrock"), string(b"test")].concat();
+        [
+            mcap::MAGIC.to_vec(),
+            record(op::HEADER, &header),
+            record(CHUNK, &chunk),
+            record(0x0F, &[0; 4]), // data end
+            record(op::FOOTER, &[0; 20]),
+            mcap::MAGIC.to_vec(),
+        ]
+        .concat()
+    }
+
+    fn read_all(bytes: Vec<u8>) -> (usize, Option<ReadError>) {
+        let source = RunSource::Memory {
+            name: "test.mcap".into(),
+            bytes: bytes.into(),
+        };
+        let mut ok = 0;
+        let mut error = None;
+        for m in source.open_linear(TopicSet::ALL).unwrap() {
+            match m {
+                Ok(_) => ok += 1,
+                Err(e) => error = Some(e),
+            }
+        }
+        (ok, error)
+    }
+
+    #[test]
+    fn an_uncompressed_chunk_whose_records_overrun_it_ends_the_read() {
+        // Found by fuzzing: mcap's linear reader read past such a chunk, and its remaining
+        // count underflowed (a panic in debug builds, a wrap in release).
+        let (ok, error) = read_all(uncompressed_chunk_file(22));
+        assert_eq!((ok, error.is_none()), (1, true), "{error:?}");
+        let (ok, error) = read_all(uncompressed_chunk_file(23));
+        assert_eq!(ok, 0);
+        let error = error.expect("the read stops");
+        assert!(error.is_damage(), "{error}");
+        assert!(
+            error.to_string().contains("uncompressed chunk at byte"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn records_are_bounded_by_the_file_and_decompression_by_its_size() {
+        assert_eq!(record_limit(0), MIN_RECORD_LIMIT);
+        assert_eq!(record_limit(1 << 20), 16 << 20);
+        assert_eq!(record_limit(u64::MAX), RECORD_LENGTH_LIMIT);
+        // 64 messages of 1 MiB of zeros: a file of a few kB that decompresses to 64 MiB.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bomb.mcap");
+        let mut w = RunWriter::create_with_chunk_size(&path, 1 << 20).unwrap();
+        w.write_run(&proto::RunInfo {
+            schema_version: Some(SCHEMA_VERSION),
+            ..Default::default()
+        })
+        .unwrap();
+        let frame = proto::Frame {
+            x_voxels: vec![0; 1 << 20],
+            ..Default::default()
+        };
+        for i in 0..64 {
+            w.write_frame(i, &frame).unwrap();
+        }
+        w.finish().unwrap();
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(size * MAX_EXPANSION < 64 << 20, "{size} bytes");
+        let bytes = std::fs::read(&path).unwrap();
+        let (ok, error) = read_all(bytes);
+        let error = error.expect("the read stops");
+        assert!(
+            error.to_string().contains("times the file's size"),
+            "{error}"
+        );
+        assert!(ok < 64, "{ok} messages before the bound");
     }
 }

@@ -22,6 +22,17 @@ pub enum WriteError {
         /// Underlying error.
         source: std::io::Error,
     },
+    /// A message's global iteration is past the end of the simulated clock (its log time in
+    /// nanoseconds would not fit 64 bits).
+    #[error(
+        "cannot write {path}: global iteration {global_iteration} is past the end of the clock"
+    )]
+    Clock {
+        /// File concerned.
+        path: PathBuf,
+        /// The iteration.
+        global_iteration: u64,
+    },
     /// The MCAP layer failed.
     #[error("MCAP error writing {path}: {source}")]
     Mcap {
@@ -153,7 +164,12 @@ impl RunWriter {
 
     /// Writes the message already encoded in `self.buf`.
     fn write_encoded(&mut self, channel_id: u16, global_iteration: u64) -> Result<(), WriteError> {
-        let log_time = global_iteration * LOG_TIME_NANOS_PER_ITERATION;
+        let log_time = global_iteration
+            .checked_mul(LOG_TIME_NANOS_PER_ITERATION)
+            .ok_or_else(|| WriteError::Clock {
+                path: self.partial.clone(),
+                global_iteration,
+            })?;
         let header = MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -295,7 +311,8 @@ impl RunWriter {
         let at = msg.log_time_nanos / LOG_TIME_NANOS_PER_ITERATION;
         match &msg.record {
             crate::Record::Run(r) => self.write_run(r),
-            crate::Record::World(m) => self.write_world(m),
+            // At the message's own time (a copy keeps it as it was).
+            crate::Record::World(m) => self.write(self.channels.world, at, m),
             crate::Record::Frame(m) => self.write_frame(at, m),
             crate::Record::Epoch(m) => self.write_epoch(at, m),
             crate::Record::Event(m) => self.write_event(at, m),

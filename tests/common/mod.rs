@@ -5,9 +5,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The umbrella binary built by cargo for these tests.
+/// The umbrella binary built by cargo for these tests, or the one `REDROCK_TEST_BIN` names
+/// (to run the same tests against a release build).
 pub fn redrock() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_redrock"))
+    match std::env::var_os("REDROCK_TEST_BIN") {
+        Some(bin) => Command::new(bin),
+        None => Command::new(env!("CARGO_BIN_EXE_redrock")),
+    }
 }
 
 /// Runs `redrock sim <args>` and returns its output.
@@ -129,4 +133,36 @@ pub fn valid_world() -> redrock_schemas::proto::World {
         rock_count: 100,
         ..Default::default()
     }
+}
+
+/// Copies the run `src` to `dst` message by message with the typed writer (`RunWriter`, on
+/// `mcap::Writer`), letting `edit` change the `index`-th message on `topic` (or drop it, by
+/// returning false): a well-formed file with one hostile value.
+pub fn with_edited_message(
+    src: &Path,
+    dst: &Path,
+    topic: &str,
+    index: usize,
+    edit: impl FnOnce(&mut redrock_schemas::Record) -> bool,
+) {
+    use redrock_schemas::{RunReader, RunWriter, TopicSet};
+    let mut edit = Some(edit);
+    let mut seen = 0;
+    let mut w = RunWriter::create(dst).expect("destination");
+    for m in RunReader::open(src, TopicSet::ALL).expect("a run") {
+        let mut m = m.expect("the source reads");
+        if m.topic() == topic {
+            seen += 1;
+            if seen - 1 == index && !(edit.take().expect("once"))(&mut m.record) {
+                continue;
+            }
+        }
+        w.copy(&m).expect("writes");
+    }
+    assert!(
+        seen > index,
+        "{} has only {seen} {topic} messages",
+        src.display()
+    );
+    w.finish().expect("finishes");
 }

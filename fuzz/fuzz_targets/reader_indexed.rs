@@ -1,0 +1,4 @@
+//! cargo-fuzz target: see `redrock_fuzz::reader_indexed`.
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| redrock_fuzz::reader_indexed(data));
