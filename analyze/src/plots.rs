@@ -32,6 +32,21 @@ pub fn mean_sd_chart(
     series: &[Series],
     bars: bool,
 ) -> anyhow::Result<()> {
+    // A point that is not a number (a fitness of -inf in a log: no genotype was evaluated)
+    // has no place on the chart; the rest are drawn.
+    let finite: Vec<Series> = series
+        .iter()
+        .map(|s| Series {
+            name: s.name.clone(),
+            points: s
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect(),
+        })
+        .collect();
+    let series = finite.as_slice();
     let xs = series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
     let (x_min, x_max) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
         (a.min(x), b.max(x))

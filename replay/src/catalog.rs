@@ -273,3 +273,30 @@ impl Catalog {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn log_times_of_a_world_at_the_end_of_the_clock_saturate() {
+        // first_global_iteration times the clock used to overflow (a panic in debug builds).
+        let entry = EpochEntry {
+            world: proto::World {
+                first_global_iteration: u64::MAX,
+                ..Default::default()
+            },
+            summary: None,
+        };
+        assert_eq!(entry.log_time_range(0, 10), u64::MAX..u64::MAX);
+        let entry = EpochEntry {
+            world: proto::World {
+                first_global_iteration: 7,
+                ..Default::default()
+            },
+            summary: None,
+        };
+        let nanos = redrock_schemas::LOG_TIME_NANOS_PER_ITERATION;
+        assert_eq!(entry.log_time_range(1, 3), 8 * nanos..10 * nanos);
+    }
+}

@@ -752,27 +752,25 @@ fn framing(file: &mut dyn ReadSeek, size: u64) -> std::io::Result<(u64, Option<S
         file.seek(SeekFrom::Start(pos))?;
         file.read_exact(&mut head)?;
         let len = u64::from_le_bytes(head[1..].try_into().unwrap_or([0xff; 8]));
-        let Some(end) = (pos + RECORD_HEAD)
-            .checked_add(len)
-            .filter(|&end| end <= size)
-        else {
-            // Cut short: the MCAP layer says so itself.
-            break;
-        };
-        if head[0] == CHUNK && len >= CHUNK_HEAD {
-            let mut fixed = [0u8; CHUNK_HEAD as usize];
+        let end = (pos + RECORD_HEAD).checked_add(len);
+        // A chunk is checked even if the file ends inside it: the reader streams its records.
+        let body_at = pos + RECORD_HEAD + CHUNK_HEAD + 8;
+        if head[0] == CHUNK && len >= CHUNK_HEAD + 8 && body_at <= size {
+            let mut fixed = [0u8; CHUNK_HEAD as usize + 8];
             file.read_exact(&mut fixed)?;
-            let name_len = u64::from(u32::from_le_bytes(
-                fixed[28..32].try_into().unwrap_or([0xff; 4]),
-            ));
+            let name_len = u32::from_le_bytes(fixed[28..32].try_into().unwrap_or([0xff; 4]));
             if name_len == 0 {
-                let records = len.saturating_sub(CHUNK_HEAD + 8);
-                let mut size_bytes = [0u8; 8];
-                file.read_exact(&mut size_bytes)?;
-                let declared = u64::from_le_bytes(size_bytes);
-                let mut body = vec![0u8; usize::try_from(records.min(declared)).unwrap_or(0)];
+                let declared = u64::from_le_bytes(fixed[32..40].try_into().unwrap_or([0xff; 8]));
+                let in_record = len - CHUNK_HEAD - 8;
+                // The reader takes a record's header from the file even where it runs past
+                // the chunk: look that far too.
+                let available = declared
+                    .min(in_record)
+                    .saturating_add(RECORD_HEAD)
+                    .min(size - body_at);
+                let mut body = vec![0u8; usize::try_from(available).unwrap_or(0)];
                 file.read_exact(&mut body)?;
-                if declared > records || !records_fit_exactly(&body) {
+                if declared > in_record || !records_within(&body, declared) {
                     let cut = format!(
                         "the uncompressed chunk at byte {pos} holds records that overrun it"
                     );
@@ -780,20 +778,31 @@ fn framing(file: &mut dyn ReadSeek, size: u64) -> std::io::Result<(u64, Option<S
                 }
             }
         }
-        pos = end;
+        match end.filter(|&end| end <= size) {
+            Some(end) => pos = end,
+            // Cut short: the MCAP layer says so itself.
+            None => break,
+        }
     }
     Ok((size, None))
 }
 
-/// Whether `data` is a whole number of records (opcode, length, body).
-fn records_fit_exactly(data: &[u8]) -> bool {
-    let mut rest = Fields(data);
-    while !rest.0.is_empty() {
-        if rest.skip(1).is_none() {
-            return false;
-        }
-        match rest.len64() {
-            Some(n) if rest.skip(n).is_some() => {}
+/// Whether the records in `data` (the first bytes of a chunk's `declared` bytes of records;
+/// the file may end before the rest) each end within `declared`: a record the file holds
+/// whole but that ends past its chunk is what mcap's linear reader mishandles.
+fn records_within(data: &[u8], declared: u64) -> bool {
+    let mut at = 0u64;
+    while at < declared {
+        let Some(head) = usize::try_from(at)
+            .ok()
+            .and_then(|i| data.get(i..i.checked_add(9)?))
+        else {
+            // The file ends here: the reader stops at its end before it could overrun.
+            return true;
+        };
+        let len = u64::from_le_bytes(head[1..].try_into().unwrap_or([0xff; 8]));
+        match (at + 9).checked_add(len) {
+            Some(next) if next <= declared => at = next,
             _ => return false,
         }
     }
@@ -1356,6 +1365,11 @@ mod tests {
             error.to_string().contains("uncompressed chunk at byte"),
             "{error}"
         );
+        // Three empty records fill 27 bytes exactly; a record whose header straddles the end
+        // of the chunk overruns it; a file that ends inside the chunk is only cut short.
+        assert!(records_within(&[0; 27], 27));
+        assert!(!records_within(&[0; 30], 20));
+        assert!(records_within(&[0; 12], 27));
     }
 
     #[test]

@@ -72,6 +72,7 @@ pub struct RunWriter {
     inner: mcap::Writer<BufWriter<File>>,
     channels: Channels,
     sequence: u32,
+    worlds_written: u64,
     buf: Vec<u8>,
     scratch: Vec<u8>,
 }
@@ -137,6 +138,7 @@ impl RunWriter {
             inner,
             channels,
             sequence: 0,
+            worlds_written: 0,
             buf: Vec::with_capacity(1 << 12),
             scratch: Vec::new(),
         })
@@ -221,9 +223,20 @@ impl RunWriter {
         self.inner.flush().map_err(|e| self.mcap_err(e))
     }
 
-    /// Writes a `/world` record at the world's first global iteration.
+    /// Writes a `/world` record at the world's first global iteration. The first world is
+    /// flushed to disk at once, in a chunk of its own: a killed run's `.partial` says where
+    /// it ran, and the summaries of a run are read without decompressing its first frames.
     pub fn write_world(&mut self, world: &proto::World) -> Result<(), WriteError> {
-        self.write(self.channels.world, world.first_global_iteration, world)
+        self.world_at(world.first_global_iteration, world)
+    }
+
+    fn world_at(&mut self, global_iteration: u64, world: &proto::World) -> Result<(), WriteError> {
+        self.write(self.channels.world, global_iteration, world)?;
+        self.worlds_written += 1;
+        if self.worlds_written == 1 {
+            self.inner.flush().map_err(|e| self.mcap_err(e))?;
+        }
+        Ok(())
     }
 
     /// Writes a `/frames` record.
@@ -312,7 +325,7 @@ impl RunWriter {
         match &msg.record {
             crate::Record::Run(r) => self.write_run(r),
             // At the message's own time (a copy keeps it as it was).
-            crate::Record::World(m) => self.write(self.channels.world, at, m),
+            crate::Record::World(m) => self.world_at(at, m),
             crate::Record::Frame(m) => self.write_frame(at, m),
             crate::Record::Epoch(m) => self.write_epoch(at, m),
             crate::Record::Event(m) => self.write_event(at, m),
@@ -325,5 +338,41 @@ impl RunWriter {
     #[must_use]
     pub fn partial(&self) -> &Path {
         &self.partial
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Record, RunReader, TopicSet};
+
+    #[test]
+    fn header_and_first_world_are_on_disk_before_the_run_ends() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run.mcap");
+        let mut w = RunWriter::create(&out).unwrap();
+        w.write_run(&proto::RunInfo {
+            schema_version: Some(crate::SCHEMA_VERSION),
+            seed: 42,
+            ..Default::default()
+        })
+        .unwrap();
+        w.write_world(&proto::World {
+            epoch: 3,
+            ..Default::default()
+        })
+        .unwrap();
+        // A frame that stays in the open chunk, as if the run were killed now.
+        w.write_frame(0, &proto::Frame::default()).unwrap();
+        let read: Vec<Record> = RunReader::open(w.partial(), TopicSet::ALL)
+            .unwrap()
+            .filter_map(Result::ok)
+            .map(|m| m.record)
+            .collect();
+        assert!(
+            matches!(&read[..], [Record::Run(r), Record::World(world)] if r.seed == 42 && world.epoch == 3),
+            "{read:?}"
+        );
+        w.finish().unwrap();
     }
 }

@@ -380,3 +380,16 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
         ExitCode::SUCCESS
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shares_of_counts_near_u32_max_do_not_overflow() {
+        // Summed in u32 these overflowed (a panic in debug builds, re-raised by the join).
+        assert_eq!(shares([u32::MAX, u32::MAX, 0, 0]), [0.5, 0.5, 0.0, 0.0]);
+        assert_eq!(shares([0u32; 4]), [0.0; 4]);
+        assert_eq!(shares([1, 3]), [0.25, 0.75]);
+    }
+}
