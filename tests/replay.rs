@@ -263,7 +263,16 @@ fn bad_input_is_named_with_its_exit_code() {
     let mcap = record(dir.path(), &[]);
     let bytes = std::fs::read(&mcap).unwrap();
     let cut = dir.path().join("cut.mcap.partial");
-    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    // Three quarters into the frames' chunk (the /run header and the world are chunks of
+    // their own): the reader streams the chunk's first zstd blocks.
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let frames_chunk = summary
+        .chunk_indexes
+        .iter()
+        .max_by_key(|c| c.uncompressed_size)
+        .unwrap();
+    let at = frames_chunk.chunk_start_offset + frames_chunk.chunk_length * 3 / 4;
+    std::fs::write(&cut, &bytes[..usize::try_from(at).unwrap()]).unwrap();
     let o = replay(&[s(&cut)]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");

@@ -246,7 +246,11 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
                 "kill {k}: {err}"
             );
         } else {
-            assert!(err.contains("no /epochs record"), "kill {k}: {err}");
+            // Killed before its first frame was on disk: nothing to analyze, and it says so.
+            assert!(
+                err.contains("no /epochs record") || err.contains("no frames yet"),
+                "kill {k}: {err}"
+            );
         }
         let (code, _, err) = output(&["analyze", "summary", s(&partial)]);
         assert_eq!(code, Some(3), "kill {k}: {err}");
@@ -265,7 +269,11 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
             );
             assert!(rrd.exists());
         } else {
-            assert!(err.contains("is not in the file"), "kill {k}: {err}");
+            // Its world may be on disk (an epoch with no frames yet) or not.
+            assert!(
+                err.contains("replayed 0 frames") || err.contains("is not in the file"),
+                "kill {k}: {err}"
+            );
         }
         std::fs::remove_file(&partial).unwrap();
         let _ = std::fs::remove_file(&rrd);

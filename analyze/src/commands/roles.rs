@@ -241,11 +241,15 @@ pub fn analyze(source: &RunSource, selection: Selection) -> anyhow::Result<Roles
             warnings.push(format!("{lost}; counted the frames of {key} before it"));
         }
         let (Some(first), Some(last)) = (frames.first_iteration, frames.last_iteration) else {
+            let none = if frames.integrity.is_clean() {
+                "no frames yet"
+            } else {
+                "no frames that passed validation"
+            };
             return Err(PartialError {
                 warnings,
                 message: format!(
-                    "{}: {key} has no /epochs summary ({why}) and no frames that passed \
-                     validation; nothing to analyze",
+                    "{}: {key} has no /epochs summary ({why}) and {none}; nothing to analyze",
                     path.display()
                 ),
             }
