@@ -293,7 +293,8 @@ fn hostile_worlds() {
     let cases: [(&str, fn(&mut proto::World), &str); 5] = [
         (
             "rock-past-world",
-            |w| w.valued_rock_cells.push(200 * 200 + 5),
+            // The last cell, so the cells stay ascending and as many as counted.
+            |w| *w.valued_rock_cells.last_mut().unwrap() = 200 * 200 + 5,
             "valued_rock_cells",
         ),
         (
@@ -422,6 +423,16 @@ fn hostile_summaries() {
     ];
     for (name, edit, field) in cases {
         case(name, h, "/epochs", 0, summary(edit), field, PARTIAL);
+        // The summary is left out: the roles come from the frames, over all 150 iterations.
+        let file = base().dir.path().join(name).join(format!("{name}.mcap"));
+        let o = redrock()
+            .args(["analyze", "roles", s(&file), "--format", "json"])
+            .output()
+            .unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["counts"]["source"], "frames", "{name}");
+        assert_eq!(v["counts"]["iterations"], serde_json::json!([0, 150]), "{name}");
+        assert_eq!(v["agents"].as_array().unwrap().len(), 20, "{name}");
     }
 }
 
