@@ -1,7 +1,8 @@
-//! The committed fuzz corpus (`fuzz/corpus/<target>/`, minimized with `cargo fuzz cmin`) and
-//! every input a fuzzer found a fault with (`fuzz/regressions/<target>/`), replayed on
-//! stable through the very entry points the nightly fuzz targets call (`fuzz/src/lib.rs`,
-//! included here): CI runs what the fuzzers ran, without nightly.
+//! The committed fuzz corpus (the shared seeds, `fuzz/corpus/seeds/`, and each target's
+//! minimized corpus, `fuzz/corpus/<target>/`) and every input a fuzzer found a fault with
+//! (`fuzz/regressions/<target>/`), replayed on stable through the very entry points the
+//! nightly fuzz targets call (`fuzz/src/lib.rs`, included here): CI runs what the fuzzers
+//! ran, without nightly.
 
 #[path = "../fuzz/src/lib.rs"]
 mod entries;
@@ -29,9 +30,11 @@ fn replay(target: &str, entry: fn(&[u8])) {
         "fuzz/corpus/{target} holds the minimized corpus ({} inputs)",
         corpus.len()
     );
+    let seeds = inputs(&fuzz.join("corpus").join("seeds"));
+    assert!(seeds.len() >= 10, "fuzz/corpus/seeds holds the seeds");
     let regressions = inputs(&fuzz.join("regressions").join(target));
     let mut failed = Vec::new();
-    for input in corpus.iter().chain(&regressions) {
+    for input in seeds.iter().chain(&corpus).chain(&regressions) {
         let data = std::fs::read(input).unwrap();
         if std::panic::catch_unwind(|| entry(&data)).is_err() {
             failed.push(input.display().to_string());
