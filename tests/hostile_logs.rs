@@ -431,7 +431,11 @@ fn hostile_summaries() {
             .unwrap();
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(v["counts"]["source"], "frames", "{name}");
-        assert_eq!(v["counts"]["iterations"], serde_json::json!([0, 150]), "{name}");
+        assert_eq!(
+            v["counts"]["iterations"],
+            serde_json::json!([0, 150]),
+            "{name}"
+        );
         assert_eq!(v["agents"].as_array().unwrap().len(), 20, "{name}");
     }
 }
