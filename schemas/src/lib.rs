@@ -27,9 +27,15 @@ mod fast;
 mod reader;
 pub mod roles;
 pub mod synthetic;
+pub mod validate;
 mod writer;
 
-pub use reader::{LogMessage, ReadError, Record, RunReader, TopicSet, last_message, read_run_info};
+pub use reader::{
+    LogMessage, MAX_EXPANSION, MIN_BYTES_ALLOWED, MIN_RECORD_LIMIT, RECORD_BYTES_PER_FILE_BYTE,
+    RECORD_LENGTH_LIMIT, ReadError, Record, RunReader, RunSource, TopicSet, last_message,
+    read_run_info, record_limit,
+};
+pub use validate::{Integrity, ValidatedReader, Validator};
 pub use writer::{RunWriter, WriteError, partial_path};
 
 /// Generated protobuf types of `redrock.v1`.

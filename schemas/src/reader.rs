@@ -8,8 +8,9 @@
 
 use std::collections::HashMap;
 use std::fs::File;
-use std::io::{Read, Seek, SeekFrom};
+use std::io::{Cursor, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use mcap::records::Record as McapRecord;
 use mcap::sans_io::indexed_reader::{
@@ -62,6 +63,17 @@ pub enum ReadError {
         found: String,
         /// Major version this build reads.
         supported: u32,
+    },
+    /// The `/run` header breaks a rule of the validation step: nothing in the file can be
+    /// checked against it (see [`crate::validate`]).
+    #[error(
+        "{path}: log integrity: {violation}; nothing in the file can be checked against this header"
+    )]
+    BadHeader {
+        /// File concerned.
+        path: PathBuf,
+        /// The rule it breaks.
+        violation: crate::validate::Violation,
     },
     /// A message did not decode as its schema.
     #[error("{path}: message {sequence} on {topic} does not decode: {source}")]
@@ -253,9 +265,84 @@ enum Source {
     },
 }
 
+/// Where a run is read from: a file, or its bytes in memory (tests, fuzzing).
+#[derive(Debug, Clone)]
+pub enum RunSource {
+    /// A file on disk.
+    File(PathBuf),
+    /// Bytes in memory, named `name` in messages.
+    Memory {
+        /// Name used in messages, as a path would be.
+        name: PathBuf,
+        /// The file's bytes.
+        bytes: Arc<[u8]>,
+    },
+}
+
+impl RunSource {
+    /// The file's path (or the name of bytes in memory), for messages.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        match self {
+            Self::File(path) | Self::Memory { name: path, .. } => path,
+        }
+    }
+
+    /// Opens the source, decoding only the topics in `filter` (and, with `log_time_nanos`,
+    /// only that range; see [`RunReader::open_range`]).
+    pub fn open(
+        &self,
+        filter: TopicSet,
+        log_time_nanos: Option<std::ops::Range<u64>>,
+    ) -> Result<RunReader, ReadError> {
+        RunReader::open_source(self, filter, log_time_nanos, Mode::Auto)
+    }
+
+    /// Opens the source and reads it record by record from its start, ignoring any summary
+    /// section: what a killed run's `.partial` gets (for tests and fuzzing of that path).
+    pub fn open_linear(&self, filter: TopicSet) -> Result<RunReader, ReadError> {
+        RunReader::open_source(self, filter, None, Mode::Linear)
+    }
+}
+
+impl From<&Path> for RunSource {
+    fn from(path: &Path) -> Self {
+        Self::File(path.to_path_buf())
+    }
+}
+
+impl From<&PathBuf> for RunSource {
+    fn from(path: &PathBuf) -> Self {
+        Self::File(path.clone())
+    }
+}
+
+impl From<PathBuf> for RunSource {
+    fn from(path: PathBuf) -> Self {
+        Self::File(path)
+    }
+}
+
+impl From<&RunSource> for RunSource {
+    fn from(source: &RunSource) -> Self {
+        source.clone()
+    }
+}
+
+/// How to read: through the summary when the file has a usable one, or linearly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    Auto,
+    Linear,
+}
+
+/// What a reader reads bytes from.
+trait ReadSeek: Read + Seek + Send {}
+impl<T: Read + Seek + Send> ReadSeek for T {}
+
 /// Streams the messages of one run file, in file order.
 pub struct RunReader {
-    file: File,
+    file: Box<dyn ReadSeek>,
     source: Source,
     state: State,
     done: bool,
@@ -270,7 +357,25 @@ struct State {
     messages_read: u64,
     chunks_loaded: u64,
     chunks_total: u64,
+    /// Record bytes the linear reader has produced (decompressed chunks included), and how
+    /// many it may produce: a crafted chunk must not make a small file decompress for ever.
+    bytes_produced: u64,
+    bytes_allowed: u64,
+    /// Bytes the linear reader may read (the file's size, or where its framing stops being
+    /// sound), and its position in them.
+    file_size: u64,
+    position: u64,
+    /// Why the linear reader stops before the end of the file, if it does.
+    framing_cut: Option<String>,
 }
+
+/// Decompressed bytes a file may produce per byte of its size (any file may produce
+/// [`MIN_BYTES_ALLOWED`]). redrock's zstd chunks expand 2-11x, 50x for a run of idle agents
+/// (docs/robustness.md); a file that expands 1024x is a zstd bomb, not a run.
+pub const MAX_EXPANSION: u64 = 1024;
+
+/// Decompressed bytes any file may produce, however small.
+pub const MIN_BYTES_ALLOWED: u64 = 1 << 20;
 
 impl RunReader {
     /// Opens `path`, decoding only the topics in `filter`.
@@ -287,11 +392,35 @@ impl RunReader {
         filter: TopicSet,
         log_time_nanos: Option<std::ops::Range<u64>>,
     ) -> Result<Self, ReadError> {
+        Self::open_source(
+            &RunSource::File(path.to_path_buf()),
+            filter,
+            log_time_nanos,
+            Mode::Auto,
+        )
+    }
+
+    fn open_source(
+        source: &RunSource,
+        filter: TopicSet,
+        log_time_nanos: Option<std::ops::Range<u64>>,
+        mode: Mode,
+    ) -> Result<Self, ReadError> {
+        let path = source.path();
         let io_err = |source| ReadError::Io {
             path: path.to_path_buf(),
             source,
         };
-        let mut file = File::open(path).map_err(io_err)?;
+        let (mut file, size): (Box<dyn ReadSeek>, u64) = match source {
+            RunSource::File(p) => {
+                let file = File::open(p).map_err(io_err)?;
+                let size = file.metadata().map_err(io_err)?.len();
+                (Box::new(file), size)
+            }
+            RunSource::Memory { bytes, .. } => {
+                (Box::new(Cursor::new(Arc::clone(bytes))), bytes.len() as u64)
+            }
+        };
         let mut magic = [0u8; 8];
         let n = read_full(&mut file, &mut magic).map_err(io_err)?;
         if n < magic.len() || magic != *mcap::MAGIC {
@@ -301,8 +430,12 @@ impl RunReader {
         }
         let mut channels = HashMap::new();
         let mut chunks_total = 0;
-        let source = match read_summary(&mut file) {
-            Some(summary) if !summary.chunk_indexes.is_empty() => {
+        let summary = match mode {
+            Mode::Auto => read_summary(&mut file, size).filter(|s| plausible(s, size)),
+            Mode::Linear => None,
+        };
+        let source = match summary {
+            Some(summary) => {
                 chunks_total = summary.chunk_indexes.len() as u64;
                 for schema in summary.schemas.values() {
                     check_schema_name(&schema.name).map_err(|found| {
@@ -323,7 +456,7 @@ impl RunReader {
                 let mut options = IndexedReaderOptions::new()
                     .with_order(ReadOrder::File)
                     .include_topics(filter.topic_names())
-                    .with_record_length_limit(RECORD_LENGTH_LIMIT);
+                    .with_record_length_limit(record_limit(size));
                 if let Some(range) = &log_time_nanos {
                     options = options.starting_at(range.start).ending_before(range.end);
                 }
@@ -332,10 +465,23 @@ impl RunReader {
                         reader: Box::new(reader),
                         buf: Vec::new(),
                     },
-                    Err(_) => linear_source(&mut file).map_err(io_err)?,
+                    Err(_) => {
+                        channels.clear();
+                        chunks_total = 0;
+                        linear_source(&mut file, size).map_err(io_err)?
+                    }
                 }
             }
-            _ => linear_source(&mut file).map_err(io_err)?,
+            None => linear_source(&mut file, size).map_err(io_err)?,
+        };
+        let (readable, framing_cut) = match source {
+            Source::Linear(_) => {
+                let framed = framing(file.as_mut(), size).map_err(io_err)?;
+                file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64))
+                    .map_err(io_err)?;
+                framed
+            }
+            Source::Indexed { .. } => (size, None),
         };
         Ok(Self {
             file,
@@ -348,9 +494,20 @@ impl RunReader {
                 messages_read: 0,
                 chunks_loaded: 0,
                 chunks_total,
+                bytes_produced: 0,
+                bytes_allowed: size.saturating_mul(MAX_EXPANSION).max(MIN_BYTES_ALLOWED),
+                file_size: readable,
+                position: mcap::MAGIC.len() as u64,
+                framing_cut,
             },
             done: false,
         })
+    }
+
+    /// Validates the messages before they are yielded (see [`crate::validate`]).
+    #[must_use]
+    pub fn validated(self, validator: crate::validate::Validator) -> crate::ValidatedReader {
+        crate::ValidatedReader::new(self, validator)
     }
 
     /// Chunks read and decompressed so far, and the file's chunk count (indexed reads only;
@@ -441,20 +598,39 @@ impl State {
     fn next_linear(
         &mut self,
         linear: &mut LinearReader,
-        file: &mut File,
+        file: &mut dyn ReadSeek,
     ) -> Option<Result<LogMessage, ReadError>> {
         loop {
             let event = match linear.next_event()? {
-                Err(e) => return Some(Err(self.truncated(e.to_string()))),
+                Err(e) => {
+                    // Reading stopped where the framing pre-scan found the data unsound: say
+                    // why, rather than what the MCAP layer saw at the artificial end.
+                    let detail = match &self.framing_cut {
+                        Some(cut) if self.position >= self.file_size => cut.clone(),
+                        _ => e.to_string(),
+                    };
+                    return Some(Err(self.truncated(detail)));
+                }
                 Ok(event) => event,
             };
             match event {
                 LinearReadEvent::ReadRequest(need) => {
+                    // The reader asks for what a record claims; the file has no more than
+                    // what is left of it, and a buffer for more would be zeroed for nothing.
+                    let left = self.file_size.saturating_sub(self.position);
+                    let need = need.min(usize::try_from(left).unwrap_or(usize::MAX));
                     let buf = linear.insert(need);
-                    match file.read(buf) {
-                        Ok(n) => linear.notify_read(n),
-                        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
-                            linear.notify_read(0);
+                    // A read of 0 bytes is the end of the file: retry interrupted reads.
+                    let n = loop {
+                        match file.read(buf) {
+                            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                            other => break other,
+                        }
+                    };
+                    match n {
+                        Ok(n) => {
+                            self.position += n as u64;
+                            linear.notify_read(n);
                         }
                         Err(source) => {
                             let path = self.path.clone();
@@ -463,6 +639,25 @@ impl State {
                     }
                 }
                 LinearReadEvent::Record { data, opcode } => {
+                    // Opcode and length prefix, then the record.
+                    self.bytes_produced = self.bytes_produced.saturating_add(9 + data.len() as u64);
+                    if self.bytes_produced > self.bytes_allowed {
+                        return Some(Err(self.truncated(format!(
+                            "its records expand past {} bytes, {MAX_EXPANSION} times the file's size: \
+                             a chunk that decompresses without end",
+                            self.bytes_allowed
+                        ))));
+                    }
+                    // Only schemas, channels and messages matter here; other records are
+                    // not parsed at all (mcap's parser sizes strings by their length prefix).
+                    if !matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE) {
+                        continue;
+                    }
+                    if !fields_fit(opcode, data) {
+                        return Some(Err(self.truncated(format!(
+                            "a record (opcode {opcode:#04x}) whose fields claim more bytes than it holds"
+                        ))));
+                    }
                     let record = match mcap::parse_record(opcode, data) {
                         Ok(r) => r,
                         Err(e) => return Some(Err(self.truncated(e.to_string()))),
@@ -497,7 +692,7 @@ impl State {
         &mut self,
         reader: &mut IndexedReader,
         buf: &mut Vec<u8>,
-        file: &mut File,
+        file: &mut dyn ReadSeek,
     ) -> Option<Result<LogMessage, ReadError>> {
         loop {
             let (offset, length) = match reader.next_event()? {
@@ -525,26 +720,256 @@ impl State {
     }
 }
 
-/// Largest record the reader accepts: a corrupt length field must not allocate gigabytes.
-const RECORD_LENGTH_LIMIT: usize = 1 << 30;
+/// Largest record the reader accepts (a message, or a chunk's compressed or decompressed
+/// data): a corrupt length field must not allocate gigabytes. redrock's chunks are 1 MiB and
+/// its largest messages (a 4096^2 world's rock cells) tens of MiB.
+pub const RECORD_LENGTH_LIMIT: usize = 256 << 20;
 
-fn linear_source(file: &mut File) -> std::io::Result<Source> {
+/// Largest record a file of `size` bytes may hold: [`RECORD_LENGTH_LIMIT`], and at most
+/// [`RECORD_BYTES_PER_FILE_BYTE`] times the file (at least [`MIN_RECORD_LIMIT`]). The mcap
+/// readers allocate a record's claimed length before reading it; this keeps a small file's
+/// claims small. A redrock record is at most a few times its compressed size.
+#[must_use]
+pub fn record_limit(size: u64) -> usize {
+    let by_size =
+        usize::try_from(size.saturating_mul(RECORD_BYTES_PER_FILE_BYTE)).unwrap_or(usize::MAX);
+    by_size.clamp(MIN_RECORD_LIMIT, RECORD_LENGTH_LIMIT)
+}
+
+/// See [`record_limit`].
+pub const RECORD_BYTES_PER_FILE_BYTE: u64 = 16;
+
+/// See [`record_limit`]: a 1 MiB chunk of idle agents compresses 50x, so a tiny file may
+/// still hold one.
+pub const MIN_RECORD_LIMIT: usize = 4 << 20;
+
+/// How far the top-level records of a file are soundly framed, and why not further: an
+/// uncompressed chunk whose records overrun it (mcap's linear reader would then read past
+/// the chunk, and its arithmetic underflow). redrock writes zstd chunks; other tools may
+/// rewrite a file without compression.
+fn framing(file: &mut dyn ReadSeek, size: u64) -> std::io::Result<(u64, Option<String>)> {
+    // Opcode and length of a record, then a chunk's fixed header up to its compression name.
+    const RECORD_HEAD: u64 = 9;
+    const CHUNK_HEAD: u64 = 8 + 8 + 8 + 4 + 4;
+    let mut pos = mcap::MAGIC.len() as u64;
+    while pos + RECORD_HEAD <= size {
+        let mut head = [0u8; RECORD_HEAD as usize];
+        file.seek(SeekFrom::Start(pos))?;
+        file.read_exact(&mut head)?;
+        let len = u64::from_le_bytes(head[1..].try_into().unwrap_or([0xff; 8]));
+        let end = (pos + RECORD_HEAD).checked_add(len);
+        // A chunk is checked even if the file ends inside it: the reader streams its records.
+        let body_at = pos + RECORD_HEAD + CHUNK_HEAD + 8;
+        if head[0] == CHUNK && len >= CHUNK_HEAD + 8 && body_at <= size {
+            let mut fixed = [0u8; CHUNK_HEAD as usize + 8];
+            file.read_exact(&mut fixed)?;
+            let name_len = u32::from_le_bytes(fixed[28..32].try_into().unwrap_or([0xff; 4]));
+            if name_len == 0 {
+                let declared = u64::from_le_bytes(fixed[32..40].try_into().unwrap_or([0xff; 8]));
+                let in_record = len - CHUNK_HEAD - 8;
+                // The reader takes a record's header from the file even where it runs past
+                // the chunk: look that far too.
+                let available = declared
+                    .min(in_record)
+                    .saturating_add(RECORD_HEAD)
+                    .min(size - body_at);
+                let mut body = vec![0u8; usize::try_from(available).unwrap_or(0)];
+                file.read_exact(&mut body)?;
+                if declared > in_record || !records_within(&body, declared) {
+                    let cut = format!(
+                        "the uncompressed chunk at byte {pos} holds records that overrun it"
+                    );
+                    return Ok((pos, Some(cut)));
+                }
+            }
+        }
+        match end.filter(|&end| end <= size) {
+            Some(end) => pos = end,
+            // Cut short: the MCAP layer says so itself.
+            None => break,
+        }
+    }
+    Ok((size, None))
+}
+
+/// Whether the records in `data` (the first bytes of a chunk's `declared` bytes of records;
+/// the file may end before the rest) each end within `declared`: a record the file holds
+/// whole but that ends past its chunk is what mcap's linear reader mishandles.
+fn records_within(data: &[u8], declared: u64) -> bool {
+    let mut at = 0u64;
+    while at < declared {
+        let Some(head) = usize::try_from(at)
+            .ok()
+            .and_then(|i| data.get(i..i.checked_add(9)?))
+        else {
+            // The file ends here: the reader stops at its end before it could overrun.
+            return true;
+        };
+        let len = u64::from_le_bytes(head[1..].try_into().unwrap_or([0xff; 8]));
+        match (at + 9).checked_add(len) {
+            Some(next) if next <= declared => at = next,
+            _ => return false,
+        }
+    }
+    true
+}
+
+/// The opcode of a chunk record.
+const CHUNK: u8 = 0x06;
+
+fn linear_source(file: &mut dyn ReadSeek, size: u64) -> std::io::Result<Source> {
     file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64))?;
     let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
         .with_skip_start_magic(true)
-        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+        .with_record_length_limit(record_limit(size));
     Ok(Source::Linear(Box::new(LinearReader::new_with_options(
         options,
     ))))
 }
 
+/// MCAP record opcodes.
+mod op {
+    pub const HEADER: u8 = 0x01;
+    pub const SCHEMA: u8 = 0x03;
+    pub const CHANNEL: u8 = 0x04;
+    pub const MESSAGE: u8 = 0x05;
+    pub const MESSAGE_INDEX: u8 = 0x07;
+    pub const CHUNK_INDEX: u8 = 0x08;
+    pub const ATTACHMENT: u8 = 0x09;
+    pub const ATTACHMENT_INDEX: u8 = 0x0A;
+    pub const STATISTICS: u8 = 0x0B;
+    pub const METADATA: u8 = 0x0C;
+    pub const METADATA_INDEX: u8 = 0x0D;
+    pub const FOOTER: u8 = 0x02;
+}
+
+/// A cursor over a record's fields that checks each length prefix against what is left.
+struct Fields<'a>(&'a [u8]);
+
+impl Fields<'_> {
+    fn skip(&mut self, n: u64) -> Option<()> {
+        self.0 = self.0.get(usize::try_from(n).ok()?..)?;
+        Some(())
+    }
+
+    fn len32(&mut self) -> Option<u64> {
+        let b: [u8; 4] = self.0.get(..4)?.try_into().ok()?;
+        self.0 = &self.0[4..];
+        Some(u64::from(u32::from_le_bytes(b)))
+    }
+
+    fn len64(&mut self) -> Option<u64> {
+        let b: [u8; 8] = self.0.get(..8)?.try_into().ok()?;
+        self.0 = &self.0[8..];
+        Some(u64::from_le_bytes(b))
+    }
+
+    /// A string or byte array with a u32 length prefix.
+    fn bytes(&mut self) -> Option<()> {
+        let n = self.len32()?;
+        self.skip(n)
+    }
+
+    /// A map of strings, with a u32 length prefix in bytes.
+    fn string_map(&mut self) -> Option<()> {
+        let n = self.len32()?;
+        let mut map = Fields(self.0.get(..usize::try_from(n).ok()?)?);
+        self.skip(n)?;
+        while !map.0.is_empty() {
+            map.bytes()?;
+            map.bytes()?;
+        }
+        Some(())
+    }
+}
+
+/// Whether every length-prefixed field of an MCAP record fits in the record: mcap's parser
+/// reserves a string's claimed length before reading it, so a 100-byte record claiming a
+/// 4 GB topic would allocate 4 GB.
+fn fields_fit(opcode: u8, data: &[u8]) -> bool {
+    let mut f = Fields(data);
+    let fits = match opcode {
+        op::HEADER => f.bytes().and_then(|()| f.bytes()),
+        op::SCHEMA => f
+            .skip(2)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes()),
+        op::CHANNEL => f
+            .skip(4)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.string_map()),
+        op::MESSAGE_INDEX => f.skip(2).and_then(|()| f.bytes()),
+        op::CHUNK_INDEX => f
+            .skip(32)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.skip(8))
+            .and_then(|()| f.bytes()),
+        op::ATTACHMENT => f
+            .skip(16)
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.bytes())
+            .and_then(|()| f.len64())
+            .and_then(|n| f.skip(n)),
+        op::ATTACHMENT_INDEX => f.skip(40).and_then(|()| f.bytes()).and_then(|()| f.bytes()),
+        op::STATISTICS => f.skip(42).and_then(|()| f.bytes()),
+        op::METADATA => f.bytes().and_then(|()| f.string_map()),
+        op::METADATA_INDEX => f.skip(16).and_then(|()| f.bytes()),
+        // Fixed-size records, and records no parser sizes by a prefix.
+        _ => Some(()),
+    };
+    fits.is_some()
+}
+
+/// Whether every record of the summary section (from the footer's `summary_start` to the
+/// footer) is whole and its fields fit (see [`fields_fit`]); read before mcap's summary
+/// reader parses them.
+fn summary_fits(file: &mut dyn ReadSeek, size: u64) -> Option<bool> {
+    // Footer record (opcode, length, 20 bytes) and the closing magic.
+    const FOOTER_BYTES: u64 = 1 + 8 + 20;
+    let footer_at = size.checked_sub(FOOTER_BYTES + mcap::MAGIC.len() as u64)?;
+    let mut footer = [0u8; FOOTER_BYTES as usize];
+    file.seek(SeekFrom::Start(footer_at)).ok()?;
+    file.read_exact(&mut footer).ok()?;
+    if footer[0] != op::FOOTER {
+        return Some(false);
+    }
+    let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?);
+    if summary_start == 0 {
+        return Some(true);
+    }
+    let len = footer_at.checked_sub(summary_start)?;
+    if len > RECORD_LENGTH_LIMIT as u64 {
+        return Some(false);
+    }
+    let mut section = vec![0u8; usize::try_from(len).ok()?];
+    file.seek(SeekFrom::Start(summary_start)).ok()?;
+    file.read_exact(&mut section).ok()?;
+    let mut rest = Fields(&section);
+    while !rest.0.is_empty() {
+        let opcode = *rest.0.first()?;
+        rest.skip(1)?;
+        let n = rest.len64()?;
+        let data = rest.0.get(..usize::try_from(n).ok()?)?;
+        if !fields_fit(opcode, data) {
+            return Some(false);
+        }
+        rest.skip(n)?;
+    }
+    Some(true)
+}
+
 /// The summary section of a complete file; `None` when there is none or it is damaged
 /// (the caller then reads linearly, which finds and reports any damage itself).
-fn read_summary(file: &mut File) -> Option<mcap::Summary> {
-    let size = file.metadata().ok()?.len();
+fn read_summary(file: &mut dyn ReadSeek, size: u64) -> Option<mcap::Summary> {
+    if summary_fits(file, size) != Some(true) {
+        return None;
+    }
+    file.seek(SeekFrom::Start(mcap::MAGIC.len() as u64)).ok()?;
     let options = SummaryReaderOptions::default()
         .with_file_size(size)
-        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+        .with_record_length_limit(record_limit(size));
     let mut reader = SummaryReader::new_with_options(options);
     while let Some(event) = reader.next_event() {
         match event.ok()? {
@@ -561,7 +986,33 @@ fn read_summary(file: &mut File) -> Option<mcap::Summary> {
     reader.finish()
 }
 
-fn read_full(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
+/// Whether the summary's chunk indexes describe chunks that can be in this file: each lies
+/// inside it, none overlaps another, and together they decompress to at most
+/// [`MAX_EXPANSION`] times the file. A crafted index could otherwise make the indexed reader
+/// load one chunk millions of times, or allocate what a chunk claims to expand to; the
+/// linear reader, which reads what is there, is used instead.
+fn plausible(summary: &mcap::Summary, size: u64) -> bool {
+    if summary.chunk_indexes.is_empty() {
+        return false;
+    }
+    let mut spans: Vec<(u64, u64)> = Vec::with_capacity(summary.chunk_indexes.len());
+    let mut decompressed = 0u64;
+    for c in &summary.chunk_indexes {
+        let Some(end) = c.chunk_start_offset.checked_add(c.chunk_length) else {
+            return false;
+        };
+        if end > size || c.compressed_size > c.chunk_length {
+            return false;
+        }
+        decompressed = decompressed.saturating_add(c.uncompressed_size);
+        spans.push((c.chunk_start_offset, end));
+    }
+    spans.sort_unstable();
+    let disjoint = spans.windows(2).all(|w| w[0].1 <= w[1].0);
+    disjoint && decompressed <= size.saturating_mul(MAX_EXPANSION).max(MIN_BYTES_ALLOWED)
+}
+
+fn read_full(file: &mut dyn ReadSeek, buf: &mut [u8]) -> std::io::Result<usize> {
     let mut filled = 0;
     while filled < buf.len() {
         match file.read(&mut buf[filled..]) {
@@ -597,8 +1048,10 @@ impl Iterator for RunReader {
             return None;
         }
         let item = match &mut self.source {
-            Source::Linear(linear) => self.state.next_linear(linear, &mut self.file),
-            Source::Indexed { reader, buf } => self.state.next_indexed(reader, buf, &mut self.file),
+            Source::Linear(linear) => self.state.next_linear(linear, self.file.as_mut()),
+            Source::Indexed { reader, buf } => {
+                self.state.next_indexed(reader, buf, self.file.as_mut())
+            }
         };
         // The stream ends at its end or at its first error.
         if !matches!(item, Some(Ok(_))) {
@@ -686,7 +1139,15 @@ fn last_message_counting(
         messages_read: 0,
         chunks_loaded: 0,
         chunks_total: 0,
+        bytes_produced: 0,
+        bytes_allowed: size.saturating_mul(MAX_EXPANSION).max(MIN_BYTES_ALLOWED),
+        file_size: size,
+        position: mcap::MAGIC.len() as u64,
+        framing_cut: None,
     };
+    // Records are bounded as the readers bound them (docs/robustness.md): a crafted header
+    // must not make this allocate what the file does not hold.
+    let limit = record_limit(size);
     // Pass 1: record headers. Channel and schema records outside chunks are read.
     let mut chunks: Vec<ScannedChunk> = Vec::new();
     // Where a chunk cut by the end of the file starts: the linear reader decompresses such a
@@ -734,11 +1195,16 @@ fn last_message_counting(
             }
             mcap::records::op::CHANNEL | mcap::records::op::SCHEMA => {
                 let length = usize::try_from(length).unwrap_or(usize::MAX);
-                if length > RECORD_LENGTH_LIMIT {
+                if length > limit {
                     break;
                 }
                 let mut buf = vec![0u8; length];
                 file.read_exact(&mut buf).map_err(io_err)?;
+                if !fields_fit(opcode, &buf) {
+                    return Err(truncated(format!(
+                        "record at byte {pos}: a field claims more than its record"
+                    )));
+                }
                 let record =
                     mcap::parse_record(opcode, &buf).map_err(|e| truncated(e.to_string()))?;
                 state.top_level(record)?;
@@ -765,7 +1231,7 @@ fn last_message_counting(
             break;
         }
         decompressed += 1;
-        for record in chunk_records(path, &mut file, &mut buf, chunk)? {
+        for record in chunk_records(path, &mut file, &mut buf, chunk, limit)? {
             state.top_level(record)?;
         }
     }
@@ -775,7 +1241,7 @@ fn last_message_counting(
     if let Some(from) = cut_chunk {
         decompressed += 1;
         let mut last = None;
-        for record in cut_chunk_records(path, &mut file, from)? {
+        for record in cut_chunk_records(path, &mut file, from, limit)? {
             match record {
                 McapRecord::Message { header, data } if wanted(&state, header.channel_id) => {
                     last = Some((header, data));
@@ -796,7 +1262,7 @@ fn last_message_counting(
         }
         decompressed += 1;
         let mut last = None;
-        for record in chunk_records(path, &mut file, &mut buf, chunk)? {
+        for record in chunk_records(path, &mut file, &mut buf, chunk, limit)? {
             match record {
                 McapRecord::Message { header, data } if wanted(&state, header.channel_id) => {
                     last = Some((header, data));
@@ -818,6 +1284,7 @@ fn cut_chunk_records(
     path: &Path,
     file: &mut File,
     from: u64,
+    limit: usize,
 ) -> Result<Vec<McapRecord<'static>>, ReadError> {
     let io_err = |source| ReadError::Io {
         path: path.to_path_buf(),
@@ -826,7 +1293,7 @@ fn cut_chunk_records(
     file.seek(SeekFrom::Start(from)).map_err(io_err)?;
     let options = mcap::sans_io::linear_reader::LinearReaderOptions::default()
         .with_skip_start_magic(true)
-        .with_record_length_limit(RECORD_LENGTH_LIMIT);
+        .with_record_length_limit(limit);
     let mut linear = LinearReader::new_with_options(options);
     let mut records = Vec::new();
     while let Some(event) = linear.next_event() {
@@ -858,6 +1325,7 @@ fn chunk_records(
     file: &mut File,
     buf: &mut Vec<u8>,
     chunk: &ScannedChunk,
+    limit: usize,
 ) -> Result<Vec<McapRecord<'static>>, ReadError> {
     let at = chunk.body_offset;
     let bad = |detail: String| ReadError::Truncated {
@@ -866,8 +1334,10 @@ fn chunk_records(
         detail: format!("chunk at byte {at}: {detail}"),
     };
     let length = usize::try_from(chunk.body_length).unwrap_or(usize::MAX);
-    if length > RECORD_LENGTH_LIMIT {
-        return Err(bad(format!("{length} bytes, over the record limit")));
+    if length > limit {
+        return Err(bad(format!(
+            "{length} bytes, over the record limit {limit}"
+        )));
     }
     buf.resize(length, 0);
     file.seek(SeekFrom::Start(at))
@@ -881,6 +1351,12 @@ fn chunk_records(
     else {
         return Err(bad("not a chunk".to_owned()));
     };
+    if usize::try_from(header.uncompressed_size).map_or(true, |n| n > limit) {
+        return Err(bad(format!(
+            "claims {} bytes uncompressed, over the record limit {limit}",
+            header.uncompressed_size
+        )));
+    }
     mcap::read::ChunkReader::new(header, &data)
         .map_err(|e| bad(e.to_string()))?
         .map(|r| {
@@ -1218,9 +1694,199 @@ mod tests {
     }
 
     #[test]
+    fn last_message_refuses_a_chunk_that_claims_more_than_the_file_can_hold() {
+        // A chunk header is a claim from the file: ChunkReader reserves the claimed
+        // uncompressed size, so an unbounded claim is an allocation failure (abort).
+        let dir = tempfile::tempdir().unwrap();
+        let whole = dir.path().join("e.mcap");
+        evolution_like(&whole, 20, 100, 4096);
+        let mut bytes = std::fs::read(&whole).unwrap();
+        // Every top-level chunk's uncompressed_size (body offset 16) set to u64::MAX.
+        let mut pos = mcap::MAGIC.len();
+        let mut chunks = 0;
+        while pos + 9 <= bytes.len() {
+            let opcode = bytes[pos];
+            let length = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap());
+            if opcode == mcap::records::op::DATA_END {
+                break;
+            }
+            if opcode == mcap::records::op::CHUNK {
+                bytes[pos + 9 + 16..pos + 9 + 24].copy_from_slice(&u64::MAX.to_le_bytes());
+                chunks += 1;
+            }
+            pos += 9 + usize::try_from(length).unwrap();
+        }
+        assert!(chunks > 2, "{chunks} chunks");
+        let hostile = dir.path().join("hostile.mcap.partial");
+        std::fs::write(&hostile, &bytes).unwrap();
+        let filter = TopicSet {
+            generations: true,
+            ..TopicSet::NONE
+        };
+        match last_message(&hostile, filter) {
+            Err(ReadError::Truncated { detail, .. }) => {
+                assert!(detail.contains("uncompressed"), "{detail}");
+            }
+            other => panic!("expected a refused chunk, got {other:?}"),
+        }
+    }
+
+    #[test]
     fn foreign_schema_name_is_refused() {
         assert!(check_schema_name("redrock.v1.Frame").is_ok());
         assert!(check_schema_name("redrock.v2.Frame").is_err());
         assert!(check_schema_name("other.Thing").is_ok());
+    }
+
+    /// An MCAP record: opcode, length, body.
+    fn record(opcode: u8, body: &[u8]) -> Vec<u8> {
+        let mut v = vec![opcode];
+        v.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        v.extend_from_slice(body);
+        v
+    }
+
+    fn string(s: &[u8]) -> Vec<u8> {
+        let mut v = (s.len() as u32).to_le_bytes().to_vec();
+        v.extend_from_slice(s);
+        v
+    }
+
+    #[test]
+    fn fields_claiming_more_than_their_record_are_not_parsed() {
+        // Found by fuzzing: a Metadata record whose name claims 4 GB made mcap's parser
+        // reserve 4 GB before reading it.
+        let mut metadata = (0xF8FF_FFFFu32).to_le_bytes().to_vec();
+        metadata.extend_from_slice(b"name");
+        assert!(!fields_fit(op::METADATA, &metadata));
+        let fine = [string(b"redrock.run"), 0u32.to_le_bytes().to_vec()].concat();
+        assert!(fields_fit(op::METADATA, &fine));
+        // A channel: id, schema id, topic, encoding, and a metadata map whose value overruns.
+        let mut channel = vec![1, 0, 1, 0];
+        channel.extend(string(b"/frames"));
+        channel.extend(string(b"protobuf"));
+        let map = [string(b"k"), (1000u32).to_le_bytes().to_vec()].concat();
+        channel.extend(string(&map));
+        assert!(!fields_fit(op::CHANNEL, &channel));
+        // Fixed-size records are not inspected.
+        assert!(fields_fit(op::MESSAGE, &[0; 3]));
+    }
+
+    /// A file with an uncompressed chunk holding a schema, a channel and an empty message
+    /// whose length field is `message_len` (its body is 22 bytes: the message header).
+    fn uncompressed_chunk_file(message_len: u64) -> Vec<u8> {
+        let schema = [
+            vec![1, 0],
+            string(b"redrock.v1.Frame"),
+            string(b"protobuf"),
+            string(b""),
+        ]
+        .concat();
+        let channel = [
+            vec![1, 0, 1, 0],
+            string(b"/frames"),
+            string(b"protobuf"),
+            0u32.to_le_bytes().to_vec(),
+        ]
+        .concat();
+        let mut message = record(
+            op::MESSAGE,
+            &[
+                1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+            ],
+        );
+        message[1..9].copy_from_slice(&message_len.to_le_bytes());
+        let records = [
+            record(op::SCHEMA, &schema),
+            record(op::CHANNEL, &channel),
+            message,
+        ]
+        .concat();
+        let mut chunk = vec![0; 24];
+        chunk.extend_from_slice(&0u32.to_le_bytes()); // no CRC
+        chunk.extend(string(b"")); // no compression
+        chunk.extend_from_slice(&(records.len() as u64).to_le_bytes());
+        chunk.extend(records);
+        let header = [string(b"redrock"), string(b"test")].concat();
+        [
+            mcap::MAGIC.to_vec(),
+            record(op::HEADER, &header),
+            record(CHUNK, &chunk),
+            record(0x0F, &[0; 4]), // data end
+            record(op::FOOTER, &[0; 20]),
+            mcap::MAGIC.to_vec(),
+        ]
+        .concat()
+    }
+
+    fn read_all(bytes: Vec<u8>) -> (usize, Option<ReadError>) {
+        let source = RunSource::Memory {
+            name: "test.mcap".into(),
+            bytes: bytes.into(),
+        };
+        let mut ok = 0;
+        let mut error = None;
+        for m in source.open_linear(TopicSet::ALL).unwrap() {
+            match m {
+                Ok(_) => ok += 1,
+                Err(e) => error = Some(e),
+            }
+        }
+        (ok, error)
+    }
+
+    #[test]
+    fn an_uncompressed_chunk_whose_records_overrun_it_ends_the_read() {
+        // Found by fuzzing: mcap's linear reader read past such a chunk, and its remaining
+        // count underflowed (a panic in debug builds, a wrap in release).
+        let (ok, error) = read_all(uncompressed_chunk_file(22));
+        assert_eq!((ok, error.is_none()), (1, true), "{error:?}");
+        let (ok, error) = read_all(uncompressed_chunk_file(23));
+        assert_eq!(ok, 0);
+        let error = error.expect("the read stops");
+        assert!(error.is_damage(), "{error}");
+        assert!(
+            error.to_string().contains("uncompressed chunk at byte"),
+            "{error}"
+        );
+        // Three empty records fill 27 bytes exactly; a record whose header straddles the end
+        // of the chunk overruns it; a file that ends inside the chunk is only cut short.
+        assert!(records_within(&[0; 27], 27));
+        assert!(!records_within(&[0; 30], 20));
+        assert!(records_within(&[0; 12], 27));
+    }
+
+    #[test]
+    fn records_are_bounded_by_the_file_and_decompression_by_its_size() {
+        assert_eq!(record_limit(0), MIN_RECORD_LIMIT);
+        assert_eq!(record_limit(1 << 20), 16 << 20);
+        assert_eq!(record_limit(u64::MAX), RECORD_LENGTH_LIMIT);
+        // 64 messages of 1 MiB of zeros: a file of a few kB that decompresses to 64 MiB.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bomb.mcap");
+        let mut w = RunWriter::create_with_chunk_size(&path, 1 << 20).unwrap();
+        w.write_run(&proto::RunInfo {
+            schema_version: Some(SCHEMA_VERSION),
+            ..Default::default()
+        })
+        .unwrap();
+        let frame = proto::Frame {
+            x_voxels: vec![0; 1 << 20],
+            ..Default::default()
+        };
+        for i in 0..64 {
+            w.write_frame(i, &frame).unwrap();
+        }
+        w.finish().unwrap();
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(size * MAX_EXPANSION < 64 << 20, "{size} bytes");
+        let bytes = std::fs::read(&path).unwrap();
+        let (ok, error) = read_all(bytes);
+        let error = error.expect("the read stops");
+        assert!(
+            error.to_string().contains("times the file's size"),
+            "{error}"
+        );
+        assert!(ok < 64, "{ok} messages before the bound");
     }
 }

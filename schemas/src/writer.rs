@@ -22,6 +22,17 @@ pub enum WriteError {
         /// Underlying error.
         source: std::io::Error,
     },
+    /// A message's global iteration is past the end of the simulated clock (its log time in
+    /// nanoseconds would not fit 64 bits).
+    #[error(
+        "cannot write {path}: global iteration {global_iteration} is past the end of the clock"
+    )]
+    Clock {
+        /// File concerned.
+        path: PathBuf,
+        /// The iteration.
+        global_iteration: u64,
+    },
     /// The MCAP layer failed.
     #[error("MCAP error writing {path}: {source}")]
     Mcap {
@@ -61,6 +72,7 @@ pub struct RunWriter {
     inner: mcap::Writer<BufWriter<File>>,
     channels: Channels,
     sequence: u32,
+    worlds_written: u64,
     buf: Vec<u8>,
     scratch: Vec<u8>,
 }
@@ -126,6 +138,7 @@ impl RunWriter {
             inner,
             channels,
             sequence: 0,
+            worlds_written: 0,
             buf: Vec::with_capacity(1 << 12),
             scratch: Vec::new(),
         })
@@ -153,7 +166,12 @@ impl RunWriter {
 
     /// Writes the message already encoded in `self.buf`.
     fn write_encoded(&mut self, channel_id: u16, global_iteration: u64) -> Result<(), WriteError> {
-        let log_time = global_iteration * LOG_TIME_NANOS_PER_ITERATION;
+        let log_time = global_iteration
+            .checked_mul(LOG_TIME_NANOS_PER_ITERATION)
+            .ok_or_else(|| WriteError::Clock {
+                path: self.partial.clone(),
+                global_iteration,
+            })?;
         let header = MessageHeader {
             channel_id,
             sequence: self.sequence,
@@ -167,8 +185,8 @@ impl RunWriter {
         result.map_err(|e| self.mcap_err(e))
     }
 
-    /// Writes `/run` (log time 0), the configuration attachment and the run metadata record.
-    /// Call first: readers check the schema version from it.
+    /// Writes `/run` (log time 0), the configuration attachment and the run metadata record,
+    /// and flushes them to disk. Call first: readers check the schema version from it.
     pub fn write_run(&mut self, run: &proto::RunInfo) -> Result<(), WriteError> {
         self.write(self.channels.run, 0, run)?;
         let attachment = mcap::Attachment {
@@ -199,12 +217,26 @@ impl RunWriter {
         };
         self.inner
             .write_metadata(&metadata)
-            .map_err(|e| self.mcap_err(e))
+            .map_err(|e| self.mcap_err(e))?;
+        // On disk at once: a run killed at any later moment leaves a `.partial` that says
+        // what it is (its /run header), not an empty file.
+        self.inner.flush().map_err(|e| self.mcap_err(e))
     }
 
-    /// Writes a `/world` record at the world's first global iteration.
+    /// Writes a `/world` record at the world's first global iteration. The first world is
+    /// flushed to disk at once, in a chunk of its own: a killed run's `.partial` says where
+    /// it ran, and the summaries of a run are read without decompressing its first frames.
     pub fn write_world(&mut self, world: &proto::World) -> Result<(), WriteError> {
-        self.write(self.channels.world, world.first_global_iteration, world)
+        self.world_at(world.first_global_iteration, world)
+    }
+
+    fn world_at(&mut self, global_iteration: u64, world: &proto::World) -> Result<(), WriteError> {
+        self.write(self.channels.world, global_iteration, world)?;
+        self.worlds_written += 1;
+        if self.worlds_written == 1 {
+            self.inner.flush().map_err(|e| self.mcap_err(e))?;
+        }
+        Ok(())
     }
 
     /// Writes a `/frames` record.
@@ -292,7 +324,8 @@ impl RunWriter {
         let at = msg.log_time_nanos / LOG_TIME_NANOS_PER_ITERATION;
         match &msg.record {
             crate::Record::Run(r) => self.write_run(r),
-            crate::Record::World(m) => self.write_world(m),
+            // At the message's own time (a copy keeps it as it was).
+            crate::Record::World(m) => self.world_at(at, m),
             crate::Record::Frame(m) => self.write_frame(at, m),
             crate::Record::Epoch(m) => self.write_epoch(at, m),
             crate::Record::Event(m) => self.write_event(at, m),
@@ -305,5 +338,41 @@ impl RunWriter {
     #[must_use]
     pub fn partial(&self) -> &Path {
         &self.partial
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Record, RunReader, TopicSet};
+
+    #[test]
+    fn header_and_first_world_are_on_disk_before_the_run_ends() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("run.mcap");
+        let mut w = RunWriter::create(&out).unwrap();
+        w.write_run(&proto::RunInfo {
+            schema_version: Some(crate::SCHEMA_VERSION),
+            seed: 42,
+            ..Default::default()
+        })
+        .unwrap();
+        w.write_world(&proto::World {
+            epoch: 3,
+            ..Default::default()
+        })
+        .unwrap();
+        // A frame that stays in the open chunk, as if the run were killed now.
+        w.write_frame(0, &proto::Frame::default()).unwrap();
+        let read: Vec<Record> = RunReader::open(w.partial(), TopicSet::ALL)
+            .unwrap()
+            .filter_map(Result::ok)
+            .map(|m| m.record)
+            .collect();
+        assert!(
+            matches!(&read[..], [Record::Run(r), Record::World(world)] if r.seed == 42 && world.epoch == 3),
+            "{read:?}"
+        );
+        w.finish().unwrap();
     }
 }

@@ -5,9 +5,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// The umbrella binary built by cargo for these tests.
+/// The umbrella binary built by cargo for these tests, or the one `REDROCK_TEST_BIN` names
+/// (to run the same tests against a release build).
 pub fn redrock() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_redrock"))
+    match std::env::var_os("REDROCK_TEST_BIN") {
+        Some(bin) => Command::new(bin),
+        None => Command::new(env!("CARGO_BIN_EXE_redrock")),
+    }
 }
 
 /// Runs `redrock sim <args>` and returns its output.
@@ -100,4 +104,65 @@ fn rewrite(src: &Path, dst: &Path, topic: &str, index: usize, payload: Option<&[
         src.display()
     );
     writer.finish().expect("finishes");
+}
+
+/// A `/run` header that passes the validation step: a heuristic run of `agents` explorers
+/// in a 10^3 world, recorded with frames at stride 1, of `iterations` iterations.
+pub fn valid_run_info(agents: u32, iterations: u32) -> redrock_schemas::proto::RunInfo {
+    use redrock_schemas::proto;
+    proto::RunInfo {
+        schema_version: Some(redrock_schemas::SCHEMA_VERSION),
+        method: proto::Method::Heuristic as i32,
+        group_type: "Q".to_owned(),
+        record_level: proto::RecordLevel::Frames as i32,
+        frame_stride: 1,
+        agent_count: agents,
+        world_size_voxels: 10,
+        iterations_per_epoch: iterations,
+        log_time_nanos_per_iteration: redrock_schemas::LOG_TIME_NANOS_PER_ITERATION,
+        ..Default::default()
+    }
+}
+
+/// The `/world` of the test simulation of [`valid_run_info`], starting at global iteration 0
+/// (no valued rocks).
+pub fn valid_world() -> redrock_schemas::proto::World {
+    redrock_schemas::proto::World {
+        test: true,
+        size_voxels: 10,
+        rock_count: 100,
+        ..Default::default()
+    }
+}
+
+/// Copies the run `src` to `dst` message by message with the typed writer (`RunWriter`, on
+/// `mcap::Writer`), letting `edit` change the `index`-th message on `topic` (or drop it, by
+/// returning false): a well-formed file with one hostile value.
+pub fn with_edited_message(
+    src: &Path,
+    dst: &Path,
+    topic: &str,
+    index: usize,
+    edit: impl FnOnce(&mut redrock_schemas::Record) -> bool,
+) {
+    use redrock_schemas::{RunReader, RunWriter, TopicSet};
+    let mut edit = Some(edit);
+    let mut seen = 0;
+    let mut w = RunWriter::create(dst).expect("destination");
+    for m in RunReader::open(src, TopicSet::ALL).expect("a run") {
+        let mut m = m.expect("the source reads");
+        if m.topic() == topic {
+            seen += 1;
+            if seen - 1 == index && !(edit.take().expect("once"))(&mut m.record) {
+                continue;
+            }
+        }
+        w.copy(&m).expect("writes");
+    }
+    assert!(
+        seen > index,
+        "{} has only {seen} {topic} messages",
+        src.display()
+    );
+    w.finish().expect("finishes");
 }
