@@ -24,6 +24,11 @@ struct Base {
     cone: PathBuf,
 }
 
+/// One hostile case: its name, the edit of one message, and the field the error must name.
+type Case<M> = (&'static str, fn(&mut M), &'static str);
+/// The same, for the message at an index of its topic.
+type IndexedCase<M> = (&'static str, usize, fn(&mut M), &'static str);
+
 fn base() -> &'static Base {
     static BASE: OnceLock<Base> = OnceLock::new();
     BASE.get_or_init(|| {
@@ -245,7 +250,7 @@ fn the_untouched_runs_pass_every_command() {
 #[test]
 fn hostile_run_headers_are_refused() {
     let h = &base().heuristic;
-    let cases: [(&str, fn(&mut proto::RunInfo), &str); 8] = [
+    let cases: [Case<proto::RunInfo>; 8] = [
         ("agents-max", |r| r.agent_count = u32::MAX, "agent_count"),
         ("agents-zero", |r| r.agent_count = 0, "agent_count"),
         (
@@ -290,7 +295,7 @@ fn a_run_header_contradicting_its_world() {
 #[test]
 fn hostile_worlds() {
     let h = &base().heuristic;
-    let cases: [(&str, fn(&mut proto::World), &str); 5] = [
+    let cases: [Case<proto::World>; 5] = [
         (
             "rock-past-world",
             // The last cell, so the cells stay ascending and as many as counted.
@@ -344,7 +349,7 @@ fn first_rock_event(file: &Path) -> usize {
 fn hostile_events() {
     let h = &base().heuristic;
     let rock = first_rock_event(h);
-    let cases: [(&str, usize, fn(&mut proto::Event), &str); 5] = [
+    let cases: [IndexedCase<proto::Event>; 5] = [
         (
             "rock-at-max",
             rock,
@@ -372,7 +377,7 @@ fn hostile_events() {
 #[test]
 fn hostile_frames() {
     let h = &base().heuristic;
-    let cases: [(&str, fn(&mut proto::Frame), &str); 7] = [
+    let cases: [Case<proto::Frame>; 7] = [
         ("frame-x", |f| f.x_voxels[3] = u32::MAX, "x_voxels"),
         ("frame-z", |f| f.z_voxels[0] = 200, "z_voxels"),
         ("frame-iteration", |f| f.iteration = u32::MAX, "iteration"),
@@ -397,7 +402,7 @@ fn hostile_frames() {
 #[test]
 fn hostile_summaries() {
     let h = &base().heuristic;
-    let cases: [(&str, fn(&mut proto::EpochSummary), &str); 8] = [
+    let cases: [Case<proto::EpochSummary>; 8] = [
         (
             "short-arrays",
             |e| e.iterations_detect.truncate(12),
@@ -463,7 +468,7 @@ fn a_missing_world() {
 #[test]
 fn hostile_generations() {
     let cone = &base().cone;
-    let cases: [(&str, fn(&mut proto::GenerationSummary), &str); 6] = [
+    let cases: [Case<proto::GenerationSummary>; 6] = [
         (
             "deployed-counts",
             |g| {

@@ -219,7 +219,7 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
         );
         let complete = messages_in_complete_chunks(&reference, bytes.len() as u64);
         assert!(
-            read.len() >= complete && read.len() >= 1,
+            read.len() >= complete && !read.is_empty(),
             "kill {k}: {} messages read, {complete} in finished chunks",
             read.len()
         );

@@ -172,6 +172,9 @@ pub fn ingest(data: &[u8]) {
         );
     }
     if let Ok((row, _)) = summary::row(&src) {
-        let _ = redrock_analyze::report::render(std::slice::from_ref(&row));
+        let _ = redrock_analyze::report::render(
+            std::slice::from_ref(&row),
+            redrock_analyze::claims::Options::default(),
+        );
     }
 }

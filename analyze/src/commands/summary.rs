@@ -395,6 +395,10 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(
+        clippy::float_cmp,
+        reason = "the expected shares are exact binary fractions"
+    )]
     fn shares_of_counts_near_u32_max_do_not_overflow() {
         // Summed in u32 these overflowed (a panic in debug builds, re-raised by the join).
         assert_eq!(shares([u32::MAX, u32::MAX, 0, 0]), [0.5, 0.5, 0.0, 0.0]);
