@@ -8,7 +8,7 @@
 #   1. the quick experiment under both readings of section 8.2 (model.discovery), compared;
 #   2. the medium slice (structures 1, 5, 9) under the default reading, reported;
 # then writes docs/findings.md. Finished runs are kept, so an interrupted call resumes.
-# Time on this 2-core machine: see BENCHMARKS.md ("findings"). QUICK_PRESET and MEDIUM_PRESET
+# Time on this 2-core machine: see BENCHMARKS.md ("scripts/findings.sh", about two hours). QUICK_PRESET and MEDIUM_PRESET
 # (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
 # leaves the medium slice out (its section then says so and how to add it).
 set -euo pipefail
