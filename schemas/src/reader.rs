@@ -1235,43 +1235,25 @@ fn last_message_counting(
             state.top_level(record)?;
         }
     }
-    let wanted = |state: &State, id: u16| state.channels.get(&id).is_some_and(|c| c.kind.is_some());
     // Pass 3: the cut chunk at the end, if any, then from the last complete chunk back, the
     // first holding a wanted channel (or not saying).
     if let Some(from) = cut_chunk {
         decompressed += 1;
-        let mut last = None;
-        for record in cut_chunk_records(path, &mut file, from, limit)? {
-            match record {
-                McapRecord::Message { header, data } if wanted(&state, header.channel_id) => {
-                    last = Some((header, data));
-                }
-                other => state.top_level(other)?,
-            }
-        }
-        if let Some((header, data)) = last {
-            let message = state.message(&header, &data).transpose()?;
+        if let Some(message) =
+            state.last_wanted(cut_chunk_records(path, &mut file, from, limit)?)?
+        {
             return Ok((message, decompressed));
         }
     }
     for chunk in chunks.iter().rev() {
-        let holds =
-            chunk.channels.is_empty() || chunk.channels.iter().any(|&id| wanted(&state, id));
+        let holds = chunk.channels.is_empty() || chunk.channels.iter().any(|&id| state.wanted(id));
         if !holds {
             continue;
         }
         decompressed += 1;
-        let mut last = None;
-        for record in chunk_records(path, &mut file, &mut buf, chunk, limit)? {
-            match record {
-                McapRecord::Message { header, data } if wanted(&state, header.channel_id) => {
-                    last = Some((header, data));
-                }
-                other => state.top_level(other)?,
-            }
-        }
-        if let Some((header, data)) = last {
-            let message = state.message(&header, &data).transpose()?;
+        if let Some(message) =
+            state.last_wanted(chunk_records(path, &mut file, &mut buf, chunk, limit)?)?
+        {
             return Ok((message, decompressed));
         }
     }
@@ -1367,6 +1349,35 @@ fn chunk_records(
 }
 
 impl State {
+    /// Whether channel `id` is known and of a wanted topic.
+    fn wanted(&self, id: u16) -> bool {
+        self.channels.get(&id).is_some_and(|c| c.kind.is_some())
+    }
+
+    /// The last wanted message among `records` (one chunk's), decoded, taking in the
+    /// schema and channel records on the way ([`last_message`]). Outer `None`: no wanted
+    /// message in these records (look further back); inner: what [`State::message`] gives.
+    #[allow(
+        clippy::option_option,
+        reason = "the two levels mean different things: found here, and decoded"
+    )]
+    fn last_wanted(
+        &mut self,
+        records: Vec<McapRecord<'static>>,
+    ) -> Result<Option<Option<LogMessage>>, ReadError> {
+        let mut last = None;
+        for record in records {
+            match record {
+                McapRecord::Message { header, data } if self.wanted(header.channel_id) => {
+                    last = Some((header, data));
+                }
+                other => self.top_level(other)?,
+            }
+        }
+        last.map(|(header, data)| self.message(&header, &data).transpose())
+            .transpose()
+    }
+
     /// Takes in a schema (checked) or channel record; ignores the others.
     fn top_level(&mut self, record: McapRecord<'_>) -> Result<(), ReadError> {
         match record {
