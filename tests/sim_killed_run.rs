@@ -85,14 +85,16 @@ impl Moments {
     }
 }
 
-/// Messages of the complete `reference` run in chunks that end within its first `len` bytes:
-/// what a `.partial` of that length must give back.
+/// Messages of the complete `reference` run in chunks that end before its first `len` bytes
+/// do: what a `.partial` of that length must give back. A chunk ending exactly at `len` may
+/// still be open: the writer streams the chunk's data to the end of the file, then seeks
+/// back to fill in its header, so a kill in between leaves the placeholder header.
 fn messages_in_complete_chunks(reference: &[u8], len: u64) -> usize {
     let summary = mcap::Summary::read(reference).unwrap().unwrap();
     summary
         .chunk_indexes
         .iter()
-        .filter(|c| c.chunk_start_offset + c.chunk_length <= len)
+        .filter(|c| c.chunk_start_offset + c.chunk_length < len)
         .map(|c| {
             summary
                 .read_message_indexes(reference, c)
@@ -104,14 +106,15 @@ fn messages_in_complete_chunks(reference: &[u8], len: u64) -> usize {
         .sum()
 }
 
-/// Where the first chunk of `reference` that does not end within `len` bytes starts (`len`
-/// if every chunk there is complete).
+/// Where the first chunk of `reference` that does not end before `len` bytes starts (`len`
+/// if every chunk there is complete). A chunk ending exactly at `len` counts as open (see
+/// [`messages_in_complete_chunks`]).
 fn open_chunk_start(reference: &[u8], len: u64) -> usize {
     let summary = mcap::Summary::read(reference).unwrap().unwrap();
     let start = summary
         .chunk_indexes
         .iter()
-        .filter(|c| c.chunk_start_offset + c.chunk_length > len)
+        .filter(|c| c.chunk_start_offset + c.chunk_length >= len)
         .map(|c| c.chunk_start_offset)
         .min()
         .unwrap_or(len)
@@ -284,4 +287,79 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
         sizes.len() >= KILLS / 2,
         "the kills landed at different moments: {sizes:?}"
     );
+}
+
+/// The moment the twenty random kills can only hit by chance: the writer has streamed a
+/// chunk's data to the end of the file and not yet sought back to fill in its header, so the
+/// file ends exactly where the chunk does while the chunk still carries the placeholder header
+/// (length and sizes all ones). Built from a finished run's bytes, so it is tested every time.
+#[test]
+fn killed_between_a_chunks_data_and_its_header() {
+    let dir = tmp();
+    let whole = dir.path().join("whole.mcap");
+    let o = redrock()
+        .args([
+            "sim",
+            "run",
+            "--group",
+            "Q",
+            "--structure",
+            "3",
+            "--seed",
+            "5",
+            "--iterations",
+            "20000",
+            "--set",
+            "agents.explorers=10",
+            "--out",
+            s(&whole),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reference = std::fs::read(&whole).unwrap();
+    let all: Vec<_> = RunReader::open(&whole, TopicSet::ALL)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let summary = mcap::Summary::read(&reference).unwrap().unwrap();
+    let chunks = &summary.chunk_indexes;
+    assert!(chunks.len() >= 4, "{} chunks", chunks.len());
+    for chunk in &chunks[1..chunks.len() - 1] {
+        let start = usize::try_from(chunk.chunk_start_offset).unwrap();
+        let end = usize::try_from(chunk.chunk_start_offset + chunk.chunk_length).unwrap();
+        let mut bytes = reference[..end].to_vec();
+        // Opcode, record length, then the chunk header: start and end time, uncompressed
+        // size, uncompressed CRC, compression name, compressed size (MCAP spec, "Chunk").
+        let ones = |b: &mut [u8]| b.fill(0xff);
+        ones(&mut bytes[start + 1..start + 9]);
+        bytes[start + 9..start + 25].fill(0);
+        ones(&mut bytes[start + 25..start + 37]);
+        let name_len =
+            u32::from_le_bytes(bytes[start + 37..start + 41].try_into().unwrap()) as usize;
+        ones(&mut bytes[start + 41 + name_len..start + 49 + name_len]);
+        let partial = dir.path().join("window.mcap.partial");
+        std::fs::write(&partial, &bytes).unwrap();
+
+        let mut read = Vec::new();
+        let mut cut = None;
+        for m in RunReader::open(&partial, TopicSet::ALL).unwrap() {
+            match m {
+                Ok(m) => read.push(m),
+                Err(e) => cut = Some(e),
+            }
+        }
+        assert!(
+            matches!(cut, Some(ReadError::Truncated { .. })),
+            "chunk at {start}: {cut:?}"
+        );
+        // Every message of the chunks before the open one, in order, and nothing else.
+        let before = messages_in_complete_chunks(&reference, chunk.chunk_start_offset + 1);
+        assert!(before > 0);
+        assert_eq!(read.len(), before, "chunk at {start}");
+        assert_eq!(read[..], all[..before], "chunk at {start}");
+        let (code, _, err) = output(&["analyze", "summary", s(&partial)]);
+        assert_eq!(code, Some(3), "chunk at {start}: {err}");
+        assert!(err.contains("truncated"), "chunk at {start}: {err}");
+    }
 }
