@@ -59,7 +59,7 @@ pub const QUICK_GENERATIONS: u32 = 30;
 /// Epoch length of the `quick` preset.
 pub const QUICK_EPOCH_ITERATIONS: u32 = 500;
 /// Generations of the `medium` preset, sized so that structures 1, 5 and 9 with 3 runs per
-/// method take about an hour on 2 idle cores: 18 NE runs x 80 generations x 5.35 M
-/// agent-steps at the 0.77-0.91 core-s per million measured on evolved quick runs
-/// (BENCHMARKS.md, "The medium slice").
-pub const MEDIUM_GENERATIONS: u32 = 80;
+/// method take about an hour on 2 cores: 18 NE runs x 130 generations x 5.35 M agent-steps at
+/// the 0.50 core-s per million measured on an idle machine (80 generations took 35 min 25 s;
+/// BENCHMARKS.md, "The medium slice", has the time of the 130-generation slice).
+pub const MEDIUM_GENERATIONS: u32 = 130;
