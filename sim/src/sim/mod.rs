@@ -209,8 +209,9 @@ struct Params {
     mem_targets: usize,
     mem_evals: usize,
     max_per_voxel: u8,
-    /// `pods * 2^32` per FOV index.
-    pods_u32: [u64; 4],
+    /// `ln(1 - q)` per FOV index, `q` the probability that a cell is misclassified (`1 -
+    /// pods`); `None` where `q = 0`.
+    ln_keep: [Option<f64>; 4],
     false_positives: bool,
     heading_change: f64,
     relay_targets: bool,
@@ -264,6 +265,9 @@ pub struct Simulation {
     view: Vec<f32>,
     view_cells: Vec<u32>,
     view_of: u32,
+    /// Per explorer and FOV index, the classified cells before the sensor's next
+    /// misclassification ([`sensing::flip_gap`]), or [`sensing::GAP_UNDRAWN`].
+    flip_gap: Vec<[u64; 4]>,
 }
 
 fn dist2(a: [u16; 3], b: [u16; 3]) -> f64 {
@@ -292,10 +296,10 @@ impl Simulation {
             structure,
             &mut rng_for(seed, generation, epoch, stream::WORLD),
         );
-        let pods_u32 = cfg
-            .detection
-            .pods
-            .map(|p| (p * 4_294_967_296.0).round() as u64);
+        let ln_keep = cfg.detection.pods.map(|pods| {
+            let q = 1.0 - pods;
+            (q > 0.0).then(|| libm::log1p(-q))
+        });
         let p = Params {
             size: size as u16,
             max_move: a.max_move_voxels,
@@ -307,7 +311,7 @@ impl Simulation {
             mem_targets: a.memory_targets as usize,
             mem_evals: a.memory_evaluations as usize,
             max_per_voxel: cfg.world.max_agents_per_voxel.min(255) as u8,
-            pods_u32,
+            ln_keep,
             false_positives: cfg.detection.false_positives,
             heading_change: a.heading_change_probability,
             relay_targets: a.relay_targets,
@@ -373,6 +377,7 @@ impl Simulation {
             view: Vec::with_capacity(49),
             view_cells: Vec::with_capacity(49),
             view_of: u32::MAX,
+            flip_gap: vec![[sensing::GAP_UNDRAWN; 4]; n],
             p,
         }
     }

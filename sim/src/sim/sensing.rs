@@ -6,16 +6,51 @@ use super::Simulation;
 use crate::memory::Target;
 use crate::world::{EVALUATED, VALUED};
 
+/// A flip gap not drawn yet (see [`Simulation::flip_gap`]).
+pub(super) const GAP_UNDRAWN: u64 = u64::MAX;
+
+/// Cells before the next misclassification, for `ln(1 - q)` = `ln_keep` of a sensor that
+/// misclassifies each cell with probability `q`: Geometric(q) on {0, 1, ...} by inversion,
+/// `floor(ln U / ln(1 - q))` with `U` uniform on (0, 1] in steps of 2^-53, so
+/// `P(gap >= k) = (1 - q)^k` to within 2^-53. `None` for `q = 0` (never misclassifies).
+pub(super) fn flip_gap(rng: &mut impl Rng, ln_keep: Option<f64>) -> u64 {
+    let Some(ln_keep) = ln_keep else {
+        return GAP_UNDRAWN - 1;
+    };
+    #[allow(clippy::cast_precision_loss, reason = "53-bit integer, exact in f64")]
+    let u = ((rng.next_u64() >> 11) + 1) as f64 * (1.0 / 9_007_199_254_740_992.0);
+    // `as` floors the non-negative quotient and saturates; -inf (q = 1) gives 0.
+    #[allow(
+        clippy::cast_possible_truncation,
+        clippy::cast_sign_loss,
+        reason = "non-negative, saturating"
+    )]
+    let gap = (libm::log(u) / ln_keep) as u64;
+    gap.min(GAP_UNDRAWN - 1)
+}
+
 impl Simulation {
     /// Samples `i`'s detection sensor: every not-yet-evaluated rock in the k x k patch is
     /// classified (valued with probability PODS; see `detection.false_positives`).
+    ///
+    /// Each classified cell is an independent Bernoulli trial that misclassifies with
+    /// probability `1 - PODS`. Rather than one draw per cell, the sensor keeps, per FOV, the
+    /// number of cells until its next misclassification (a geometric gap, [`flip_gap`]) and
+    /// draws only at misclassifications: about 0.5 draws per 49-cell view instead of 49. The
+    /// gap carries over from view to view, which is exact because the trials are
+    /// independent (the geometric law is memoryless), and each FOV has its own gap because
+    /// each has its own PODS.
     pub(super) fn sample_view(&mut self, i: u32) {
         let iu = i as usize;
         let [x, y, _] = self.pos[iu];
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
         let size = i32::from(self.p.size);
-        let pods = self.p.pods_u32[fov];
+        let ln_keep = self.p.ln_keep[fov];
+        let mut gap = self.flip_gap[iu][fov];
+        if gap == GAP_UNDRAWN {
+            gap = flip_gap(&mut self.rngs[iu], ln_keep);
+        }
         self.view.clear();
         self.view_cells.clear();
         for yy in i32::from(y) - half..=i32::from(y) + half {
@@ -27,11 +62,16 @@ impl Simulation {
                 let cell = (xx + yy * size) as u32;
                 let flags = self.world.rocks[cell as usize];
                 let seen_valued = flags & EVALUATED == 0 && {
-                    let draw = u64::from(self.rngs[iu].next_u32());
-                    if flags & VALUED != 0 {
-                        draw < pods
+                    let misclassified = gap == 0;
+                    gap = if misclassified {
+                        flip_gap(&mut self.rngs[iu], ln_keep)
                     } else {
-                        self.p.false_positives && draw >= pods
+                        gap - 1
+                    };
+                    if flags & VALUED != 0 {
+                        !misclassified
+                    } else {
+                        self.p.false_positives && misclassified
                     }
                 };
                 self.view.push(if seen_valued { 1.0 } else { 0.0 });
@@ -40,6 +80,7 @@ impl Simulation {
                 }
             }
         }
+        self.flip_gap[iu][fov] = gap;
         self.view_of = i;
     }
 

@@ -604,3 +604,188 @@ fn exploring_reflects_at_the_walls_and_stays_inside() {
         }
     }
 }
+
+/// Upper-tail p-value of Pearson's chi-square statistic of `observed` against `expected`
+/// counts, with `lost_dof` degrees of freedom lost besides the total.
+fn chi_square_p(observed: &[f64], expected: &[f64], lost_dof: usize) -> f64 {
+    use statrs::distribution::{ChiSquared, ContinuousCDF};
+    assert_eq!(observed.len(), expected.len());
+    assert!(expected.iter().all(|&e| e >= 5.0), "{expected:?}");
+    let stat: f64 = observed
+        .iter()
+        .zip(expected)
+        .map(|(o, e)| (o - e) * (o - e) / e)
+        .sum();
+    let dof = (observed.len() - 1 - lost_dof) as f64;
+    1.0 - ChiSquared::new(dof).unwrap().cdf(stat)
+}
+
+/// `counts[k]` of a sample against the pmf `pmf(k)`, with the cells of small expectation
+/// pooled into their neighbours (the tail into the last kept cell).
+fn chi_square_pmf(counts: &[u64], pmf: impl Fn(usize) -> f64) -> f64 {
+    let n = counts.iter().sum::<u64>() as f64;
+    let (mut obs, mut exp) = (vec![0.0], vec![0.0]);
+    for (k, &c) in counts.iter().enumerate() {
+        if *exp.last().unwrap() >= 5.0 {
+            obs.push(0.0);
+            exp.push(0.0);
+        }
+        *obs.last_mut().unwrap() += c as f64;
+        *exp.last_mut().unwrap() += n * pmf(k);
+    }
+    // Whatever the listed cells miss (the far tail) joins the last one.
+    let missing = n - exp.iter().sum::<f64>();
+    *exp.last_mut().unwrap() += missing.max(0.0);
+    if *exp.last().unwrap() < 5.0 && exp.len() > 1 {
+        let (o, e) = (obs.pop().unwrap(), exp.pop().unwrap());
+        *obs.last_mut().unwrap() += o;
+        *exp.last_mut().unwrap() += e;
+    }
+    chi_square_p(&obs, &exp, 0)
+}
+
+fn binomial_pmf(n: usize, q: f64, k: usize) -> f64 {
+    if k > n {
+        return 0.0;
+    }
+    let ln_choose = (1..=k).map(|j| ((n - k + j) as f64 / j as f64).ln()).sum::<f64>();
+    (ln_choose + k as f64 * q.ln() + (n - k) as f64 * (1.0 - q).ln()).exp()
+}
+
+/// The gaps between misclassifications follow the geometric law of their probability.
+#[test]
+fn flip_gaps_are_geometric() {
+    for q in [0.31, 0.21, 0.11, 0.01, 0.5] {
+        for seed in 0..3 {
+            let mut rng = rng_for(seed, 0, 0, 7);
+            let ln_keep = Some(libm::log1p(-q));
+            let mut counts = vec![0u64; 4000];
+            for _ in 0..100_000 {
+                let g = sensing::flip_gap(&mut rng, ln_keep) as usize;
+                counts[g.min(3999)] += 1;
+            }
+            let p = chi_square_pmf(&counts, |k| (1.0 - q).powi(k as i32) * q);
+            assert!(p > 1e-4, "q {q}, seed {seed}: chi-square p {p}");
+        }
+    }
+    // No misclassification at all, and one at every cell.
+    let mut rng = rng_for(0, 0, 0, 7);
+    assert!(sensing::flip_gap(&mut rng, None) > 1 << 60);
+    assert_eq!(sensing::flip_gap(&mut rng, Some(f64::NEG_INFINITY)), 0);
+}
+
+/// The sensor seen from outside: one explorer hovering over a hand-made patch of valued and
+/// worthless rocks, one already evaluated. Per view the misclassified cells (valued ones not
+/// seen, worthless ones seen) must be Binomial(cells, 1 - PODS) for each FOV, two
+/// consecutive views of one FOV Binomial(2 cells, 1 - PODS) (the gap carried from view to
+/// view must not correlate them), each cell misclassified at the same rate, and the
+/// histogram must match the old sampler's (one u32 draw per cell) by a two-sample test.
+#[test]
+fn sensor_misclassifies_binomially_per_view_and_cell() {
+    let mut cfg = Config::default();
+    cfg.agents.explorers = 1;
+    cfg.detection.false_positives = true;
+    cfg.detection.pods = [0.69, 0.79, 0.89, 0.9];
+    let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 49);
+    let size = sim.p.size as usize;
+    place(&mut sim, 0, [100, 100, 40]);
+    let patch = |half: usize| -> Vec<usize> {
+        let mut cells = Vec::new();
+        for y in 100 - half..=100 + half {
+            for x in 100 - half..=100 + half {
+                cells.push(x + y * size);
+            }
+        }
+        cells
+    };
+    let mut pattern = rng_for(9, 0, 0, 9);
+    for &c in &patch(3) {
+        sim.world.rocks[c] = if rand::RngExt::random_bool(&mut pattern, 0.4) { VALUED } else { 0 };
+    }
+    // Evaluated rocks are not classified: never seen, no trial.
+    sim.world.rocks[101 + 100 * size] = VALUED | EVALUATED;
+    let flips = |sim: &Simulation, half: usize| -> Vec<bool> {
+        patch(half)
+            .iter()
+            .zip(&sim.view)
+            .filter(|(c, _)| sim.world.rocks[**c] & EVALUATED == 0)
+            .map(|(c, &v)| (sim.world.rocks[*c] & VALUED != 0) != (v == 1.0))
+            .collect()
+    };
+    let views = 40_000;
+    // FOV 49 and 9 interleaved, so each keeps its own gap across the other's views.
+    let mut per_view = [vec![0u64; 50], vec![0u64; 50]];
+    let mut pairs = vec![0u64; 100];
+    let mut per_cell = vec![0u64; 48];
+    let mut last49 = None;
+    for v in 0..views {
+        let fov = if v % 3 == 2 { 1 } else { 3 };
+        sim.fov[0] = fov as u8;
+        sim.sample_view(0);
+        let f = flips(&sim, [0, 1, 2, 3][fov]);
+        let k = f.iter().filter(|&&b| b).count();
+        per_view[usize::from(fov == 3)][k] += 1;
+        if fov == 3 {
+            assert_eq!(f.len(), 48);
+            for (c, &b) in f.iter().enumerate() {
+                per_cell[c] += u64::from(b);
+            }
+            match last49.take() {
+                Some(prev) => pairs[prev + k] += 1,
+                None => last49 = Some(k),
+            }
+        }
+    }
+    let q49 = 1.0 - 0.9;
+    let q9 = 1.0 - 0.79;
+    let p = chi_square_pmf(&per_view[1], |k| binomial_pmf(48, q49, k));
+    assert!(p > 1e-4, "FOV 49 per view: p {p}, {:?}", &per_view[1][..15]);
+    let p = chi_square_pmf(&per_view[0], |k| binomial_pmf(8, q9, k));
+    assert!(p > 1e-4, "FOV 9 per view: p {p}, {:?}", &per_view[0][..10]);
+    let p = chi_square_pmf(&pairs, |k| binomial_pmf(96, q49, k));
+    assert!(p > 1e-4, "FOV 49 view pairs: p {p}, {:?}", &pairs[..20]);
+    let n49 = per_view[1].iter().sum::<u64>() as f64;
+    let stat: f64 = per_cell
+        .iter()
+        .map(|&o| (o as f64 - n49 * q49).powi(2) / (n49 * q49 * (1.0 - q49)))
+        .sum();
+    let p = {
+        use statrs::distribution::{ChiSquared, ContinuousCDF};
+        1.0 - ChiSquared::new(48.0).unwrap().cdf(stat)
+    };
+    assert!(p > 1e-4, "per cell: p {p}, {per_cell:?}");
+
+    // The old sampler: one uniform u32 per classified cell, misclassified at or above
+    // PODS * 2^32.
+    let threshold = (0.9f64 * 4_294_967_296.0).round() as u64;
+    let mut rng = rng_for(3, 0, 0, 3);
+    let mut old = vec![0u64; 50];
+    for _ in 0..per_view[1].iter().sum::<u64>() {
+        let k = (0..48)
+            .filter(|_| u64::from(rand::Rng::next_u32(&mut rng)) >= threshold)
+            .count();
+        old[k] += 1;
+    }
+    // Two-sample chi-square on the cells both samples fill.
+    let keep: Vec<usize> = (0..50)
+        .filter(|&k| old[k] + per_view[1][k] >= 20)
+        .collect();
+    let (na, nb) = (
+        keep.iter().map(|&k| old[k]).sum::<u64>() as f64,
+        keep.iter().map(|&k| per_view[1][k]).sum::<u64>() as f64,
+    );
+    let stat: f64 = keep
+        .iter()
+        .map(|&k| {
+            let (a, b) = (old[k] as f64, per_view[1][k] as f64);
+            let e_a = (a + b) * na / (na + nb);
+            let e_b = (a + b) * nb / (na + nb);
+            (a - e_a).powi(2) / e_a + (b - e_b).powi(2) / e_b
+        })
+        .sum();
+    let p = {
+        use statrs::distribution::{ChiSquared, ContinuousCDF};
+        1.0 - ChiSquared::new((keep.len() - 1) as f64).unwrap().cdf(stat)
+    };
+    assert!(p > 1e-4, "old vs new sampler: p {p}\nold {old:?}\nnew {:?}", per_view[1]);
+}
