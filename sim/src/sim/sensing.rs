@@ -43,40 +43,61 @@ impl Simulation {
     pub(super) fn sample_view(&mut self, i: u32) {
         let iu = i as usize;
         let [x, y, _] = self.pos[iu];
+        let (x, y) = (i32::from(x), i32::from(y));
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
+        let side = (2 * half + 1) as usize;
         let size = i32::from(self.p.size);
         let ln_keep = self.p.ln_keep[fov];
+        let false_positives = self.p.false_positives;
         let mut gap = self.flip_gap[iu][fov];
         if gap == GAP_UNDRAWN {
             gap = flip_gap(&mut self.rngs[iu], ln_keep);
         }
         self.view.clear();
+        self.view.resize(side * side, 0.0);
         self.view_cells.clear();
-        for yy in i32::from(y) - half..=i32::from(y) + half {
-            for xx in i32::from(x) - half..=i32::from(x) + half {
-                if xx < 0 || yy < 0 || xx >= size || yy >= size {
-                    self.view.push(0.0);
+        // The patch clipped to the world; cells outside it read 0.
+        let (x0, x1) = ((x - half).max(0), (x + half).min(size - 1));
+        let skip = (x0 - (x - half)) as usize;
+        for (row, yy) in (y - half..=y + half).enumerate() {
+            if yy < 0 || yy >= size {
+                continue;
+            }
+            let first = (x0 + yy * size) as usize;
+            let flags = &self.world.rocks[first..=(x1 + yy * size) as usize];
+            let view = &mut self.view[row * side + skip..][..flags.len()];
+            let classified = flags.iter().filter(|&&f| f & EVALUATED == 0).count() as u64;
+            if gap >= classified {
+                // No misclassification in this row (the common case): what is seen is what
+                // is there.
+                gap -= classified;
+                for (k, (&f, v)) in flags.iter().zip(view).enumerate() {
+                    if f & (VALUED | EVALUATED) == VALUED {
+                        *v = 1.0;
+                        self.view_cells.push((first + k) as u32);
+                    }
+                }
+                continue;
+            }
+            for (k, (&f, v)) in flags.iter().zip(view).enumerate() {
+                if f & EVALUATED != 0 {
                     continue;
                 }
-                let cell = (xx + yy * size) as u32;
-                let flags = self.world.rocks[cell as usize];
-                let seen_valued = flags & EVALUATED == 0 && {
-                    let misclassified = gap == 0;
-                    gap = if misclassified {
-                        flip_gap(&mut self.rngs[iu], ln_keep)
-                    } else {
-                        gap - 1
-                    };
-                    if flags & VALUED != 0 {
-                        !misclassified
-                    } else {
-                        self.p.false_positives && misclassified
-                    }
+                let misclassified = gap == 0;
+                gap = if misclassified {
+                    flip_gap(&mut self.rngs[iu], ln_keep)
+                } else {
+                    gap - 1
                 };
-                self.view.push(if seen_valued { 1.0 } else { 0.0 });
+                let seen_valued = if f & VALUED != 0 {
+                    !misclassified
+                } else {
+                    false_positives && misclassified
+                };
                 if seen_valued {
-                    self.view_cells.push(cell);
+                    *v = 1.0;
+                    self.view_cells.push((first + k) as u32);
                 }
             }
         }

@@ -648,7 +648,9 @@ fn binomial_pmf(n: usize, q: f64, k: usize) -> f64 {
     if k > n {
         return 0.0;
     }
-    let ln_choose = (1..=k).map(|j| ((n - k + j) as f64 / j as f64).ln()).sum::<f64>();
+    let ln_choose = (1..=k)
+        .map(|j| ((n - k + j) as f64 / j as f64).ln())
+        .sum::<f64>();
     (ln_choose + k as f64 * q.ln() + (n - k) as f64 * (1.0 - q).ln()).exp()
 }
 
@@ -700,7 +702,11 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
     };
     let mut pattern = rng_for(9, 0, 0, 9);
     for &c in &patch(3) {
-        sim.world.rocks[c] = if rand::RngExt::random_bool(&mut pattern, 0.4) { VALUED } else { 0 };
+        sim.world.rocks[c] = if rand::RngExt::random_bool(&mut pattern, 0.4) {
+            VALUED
+        } else {
+            0
+        };
     }
     // Evaluated rocks are not classified: never seen, no trial.
     sim.world.rocks[101 + 100 * size] = VALUED | EVALUATED;
@@ -767,9 +773,7 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
         old[k] += 1;
     }
     // Two-sample chi-square on the cells both samples fill.
-    let keep: Vec<usize> = (0..50)
-        .filter(|&k| old[k] + per_view[1][k] >= 20)
-        .collect();
+    let keep: Vec<usize> = (0..50).filter(|&k| old[k] + per_view[1][k] >= 20).collect();
     let (na, nb) = (
         keep.iter().map(|&k| old[k]).sum::<u64>() as f64,
         keep.iter().map(|&k| per_view[1][k]).sum::<u64>() as f64,
@@ -787,5 +791,9 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
         use statrs::distribution::{ChiSquared, ContinuousCDF};
         1.0 - ChiSquared::new((keep.len() - 1) as f64).unwrap().cdf(stat)
     };
-    assert!(p > 1e-4, "old vs new sampler: p {p}\nold {old:?}\nnew {:?}", per_view[1]);
+    assert!(
+        p > 1e-4,
+        "old vs new sampler: p {p}\nold {old:?}\nnew {:?}",
+        per_view[1]
+    );
 }
