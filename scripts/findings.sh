@@ -95,7 +95,7 @@ Not in this version of the page: the medium slice was not run when it was genera
 (about an hour on 2 cores, BENCHMARKS.md) and fills this section in.
 EOF
     else
-        section "$work/medium-report/report.md" "## Configuration" | grep -v '^| `'
+        section "$work/medium-report/report.md" "## Configuration"
         section "$work/medium-report/report.md" "## Learning curves" | grep -v '^!\['
         echo
         section "$work/medium-report/report.md" "## Tables 8 and 9"
