@@ -122,6 +122,59 @@ fn open_chunk_start(reference: &[u8], len: u64) -> usize {
     usize::try_from(start).unwrap()
 }
 
+/// Every message the reader gives back from `path`, and the error that ended the read.
+fn read_all(path: &std::path::Path) -> (Vec<redrock_schemas::LogMessage>, Option<ReadError>) {
+    let mut read = Vec::new();
+    let mut cut = None;
+    for m in RunReader::open(path, TopicSet::ALL).unwrap() {
+        match m {
+            Ok(m) => read.push(m),
+            Err(e) => cut = Some(e),
+        }
+    }
+    (read, cut)
+}
+
+/// The bytes and messages of an uninterrupted [`small_run`] of `iterations`.
+fn uninterrupted(
+    dir: &std::path::Path,
+    iterations: &str,
+) -> (Vec<u8>, Vec<redrock_schemas::LogMessage>) {
+    let whole = dir.join("whole.mcap");
+    let o = redrock()
+        .args(small_run(iterations, s(&whole)))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let all = RunReader::open(&whole, TopicSet::ALL)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    (std::fs::read(&whole).unwrap(), all)
+}
+
+/// `sim run` of the killed-run tests: group Q, structure 3, seed 5, 10 explorers.
+fn small_run(iterations: &str, out: &str) -> Vec<String> {
+    [
+        "sim",
+        "run",
+        "--group",
+        "Q",
+        "--structure",
+        "3",
+        "--seed",
+        "5",
+        "--iterations",
+        iterations,
+        "--set",
+        "agents.explorers=10",
+        "--out",
+        out,
+    ]
+    .map(str::to_owned)
+    .to_vec()
+}
+
 fn output(args: &[&str]) -> (Option<i32>, String, String) {
     let o = redrock().args(args).output().unwrap();
     (
@@ -136,36 +189,10 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
     const KILLS: usize = 20;
     const STRIDE: u32 = 250;
     let dir = tmp();
-    let args = |out: &str| -> Vec<String> {
-        [
-            "sim",
-            "run",
-            "--group",
-            "Q",
-            "--structure",
-            "3",
-            "--seed",
-            "5",
-            "--iterations",
-            "100000",
-            "--set",
-            "agents.explorers=10",
-            "--out",
-            out,
-        ]
-        .map(str::to_owned)
-        .to_vec()
-    };
+    let args = |out: &str| small_run("100000", out);
     // The uninterrupted run: the writer is deterministic, so every killed run's bytes are a
     // prefix of these.
-    let whole = dir.path().join("whole.mcap");
-    let o = redrock().args(args(s(&whole))).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let reference = std::fs::read(&whole).unwrap();
-    let all: Vec<_> = RunReader::open(&whole, TopicSet::ALL)
-        .unwrap()
-        .map(Result::unwrap)
-        .collect();
+    let (reference, all) = uninterrupted(dir.path(), "100000");
     // The writer flushes /run to disk at once, in a chunk of its own: a run killed at any
     // later moment says what it is.
     let summary = mcap::Summary::read(&reference).unwrap().unwrap();
@@ -208,14 +235,7 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
             "kill {k}: the .partial is the run up to its open chunk"
         );
         // The reader gives back every message of every finished chunk, and nothing else.
-        let mut read = Vec::new();
-        let mut cut = None;
-        for m in RunReader::open(&partial, TopicSet::ALL).unwrap() {
-            match m {
-                Ok(m) => read.push(m),
-                Err(e) => cut = Some(e),
-            }
-        }
+        let (read, cut) = read_all(&partial);
         assert!(
             matches!(cut, Some(ReadError::Truncated { .. })),
             "kill {k}: {cut:?}"
@@ -296,32 +316,7 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
 #[test]
 fn killed_between_a_chunks_data_and_its_header() {
     let dir = tmp();
-    let whole = dir.path().join("whole.mcap");
-    let o = redrock()
-        .args([
-            "sim",
-            "run",
-            "--group",
-            "Q",
-            "--structure",
-            "3",
-            "--seed",
-            "5",
-            "--iterations",
-            "20000",
-            "--set",
-            "agents.explorers=10",
-            "--out",
-            s(&whole),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let reference = std::fs::read(&whole).unwrap();
-    let all: Vec<_> = RunReader::open(&whole, TopicSet::ALL)
-        .unwrap()
-        .map(Result::unwrap)
-        .collect();
+    let (reference, all) = uninterrupted(dir.path(), "20000");
     let summary = mcap::Summary::read(&reference).unwrap().unwrap();
     let chunks = &summary.chunk_indexes;
     assert!(chunks.len() >= 4, "{} chunks", chunks.len());
@@ -341,14 +336,7 @@ fn killed_between_a_chunks_data_and_its_header() {
         let partial = dir.path().join("window.mcap.partial");
         std::fs::write(&partial, &bytes).unwrap();
 
-        let mut read = Vec::new();
-        let mut cut = None;
-        for m in RunReader::open(&partial, TopicSet::ALL).unwrap() {
-            match m {
-                Ok(m) => read.push(m),
-                Err(e) => cut = Some(e),
-            }
-        }
+        let (read, cut) = read_all(&partial);
         assert!(
             matches!(cut, Some(ReadError::Truncated { .. })),
             "chunk at {start}: {cut:?}"
