@@ -68,7 +68,7 @@ mod tests {
         let obs = Observation {
             last_evaluation_value: 0.0,
             fov_index: 1,
-            view: &[],
+            valued: &[],
         };
         for (agent, expect) in [(0u32, cfg.detector), (1, cfg.communicator)] {
             let mut counts = [0u32; 4];

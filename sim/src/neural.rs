@@ -105,14 +105,41 @@ impl Network {
         let n_in = inputs.len().min(INPUTS);
         let mut hidden = [0.0f32; HIDDEN];
         for (k, &x) in inputs[..n_in].iter().enumerate() {
-            if x == 0.0 {
-                continue;
-            }
-            let w = &self.w_in[k * HIDDEN..(k + 1) * HIDDEN];
-            for (acc, &wk) in hidden.iter_mut().zip(w) {
-                *acc += wk * x;
+            if x != 0.0 {
+                self.add_input(&mut hidden, k, x);
             }
         }
+        self.outputs(&hidden)
+    }
+
+    /// [`Self::forward`] for a sparse view: the non-visual inputs SI0..SI4, then visual
+    /// inputs that are 1 at the ascending patch positions `valued` and 0 elsewhere. The
+    /// same sums in the same order as the dense pass (a weight times 1.0 is the weight),
+    /// so the same bits, without visiting the zeros.
+    #[must_use]
+    pub fn forward_sparse(&self, non_visual: &[f32; NON_VISUAL], valued: &[u8]) -> [f32; OUTPUTS] {
+        let mut hidden = [0.0f32; HIDDEN];
+        for (k, &x) in non_visual.iter().enumerate() {
+            if x != 0.0 {
+                self.add_input(&mut hidden, k, x);
+            }
+        }
+        for &v in valued {
+            self.add_input(&mut hidden, NON_VISUAL + usize::from(v), 1.0);
+        }
+        self.outputs(&hidden)
+    }
+
+    /// Adds input `k` with value `x` to every hidden sum.
+    fn add_input(&self, hidden: &mut [f32; HIDDEN], k: usize, x: f32) {
+        let w = &self.w_in[k * HIDDEN..(k + 1) * HIDDEN];
+        for (acc, &wk) in hidden.iter_mut().zip(w) {
+            *acc += wk * x;
+        }
+    }
+
+    /// The output layer on the hidden sums.
+    fn outputs(&self, hidden: &[f32; HIDDEN]) -> [f32; OUTPUTS] {
         let mut sums = [0.0f32; OUTPUTS];
         for (h, a) in hidden.iter().enumerate() {
             let act = sigmoid(*a);
@@ -145,7 +172,6 @@ pub fn winner(outputs: &[f32; OUTPUTS]) -> usize {
 pub struct NeuralTeam {
     networks: Vec<Network>,
     previous: Vec<[f32; OUTPUTS]>,
-    inputs: Vec<f32>,
     adaptive_fov: bool,
 }
 
@@ -157,7 +183,6 @@ impl NeuralTeam {
         Self {
             networks,
             previous: vec![[0.0; OUTPUTS]; n],
-            inputs: Vec::with_capacity(INPUTS),
             adaptive_fov: true,
         }
     }
@@ -174,11 +199,9 @@ impl NeuralTeam {
 impl Controller for NeuralTeam {
     fn decide(&mut self, agent: u32, obs: &Observation<'_>, _rng: &mut SimRng) -> Decision {
         let a = agent as usize;
-        self.inputs.clear();
-        self.inputs.extend_from_slice(&self.previous[a]);
-        self.inputs.push(obs.last_evaluation_value);
-        self.inputs.extend_from_slice(obs.view);
-        let out = self.networks[a].forward(&self.inputs);
+        let [p0, p1, p2, p3] = self.previous[a];
+        let non_visual = [p0, p1, p2, p3, obs.last_evaluation_value];
+        let out = self.networks[a].forward_sparse(&non_visual, obs.valued);
         self.previous[a] = out;
         let k = winner(&out);
         Decision {
@@ -246,6 +269,41 @@ mod tests {
         assert_eq!(winner(&out), 1);
     }
 
+    /// The sparse pass must give the dense pass's bits: random networks, views of every
+    /// FOV at several densities, non-visual inputs that are sometimes exactly 0.
+    #[test]
+    fn sparse_forward_gives_the_dense_bits() {
+        use rand::RngExt;
+        let mut rng = crate::rng::rng_for(7, 0, 0, 0);
+        let mut checked = 0;
+        for _ in 0..200 {
+            let neurons: Vec<Neuron> = (0..HIDDEN)
+                .map(|_| std::array::from_fn(|_| rng.random_range(-WEIGHT_LIMIT..WEIGHT_LIMIT)))
+                .collect();
+            let net = Network::from_neurons(&neurons);
+            for &fov in &FOV_SIZES {
+                let density = rng.random::<f64>();
+                let non_visual: [f32; NON_VISUAL] = std::array::from_fn(|_| {
+                    if rng.random_bool(0.3) {
+                        0.0
+                    } else {
+                        rng.random::<f32>()
+                    }
+                });
+                let valued: Vec<u8> = (0..fov as u8)
+                    .filter(|_| rng.random_bool(density))
+                    .collect();
+                let mut dense = non_visual.to_vec();
+                dense.extend((0..fov as u8).map(|p| f32::from(u8::from(valued.contains(&p)))));
+                let want = net.forward(&dense).map(f32::to_bits);
+                let got = net.forward_sparse(&non_visual, &valued).map(f32::to_bits);
+                assert_eq!(got, want, "fov {fov}, valued {valued:?}");
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 800);
+    }
+
     #[test]
     #[allow(
         clippy::float_cmp,
@@ -261,11 +319,10 @@ mod tests {
         neurons[1][INPUTS] = 4.0;
         neurons[2][INPUTS + 1] = -10.0;
         let mut team = NeuralTeam::new(vec![Network::from_neurons(&neurons)]);
-        let view = [0.0; 9];
         let obs = Observation {
             last_evaluation_value: 0.0,
             fov_index: 1,
-            view: &view,
+            valued: &[],
         };
         let mut rng = crate::rng::rng_for(1, 0, 0, 0);
         let before = team.decide(0, &obs, &mut rng);
@@ -292,11 +349,10 @@ mod tests {
             n[INPUTS] = 5.0; // strong MO0
         }
         let mut team = NeuralTeam::new(vec![Network::from_neurons(&neurons)]);
-        let view = [0.0; 9];
         let obs = Observation {
             last_evaluation_value: 0.0,
             fov_index: 1,
-            view: &view,
+            valued: &[],
         };
         let d = team.decide(0, &obs, &mut crate::rng::rng_for(1, 0, 0, 0));
         assert_eq!(d.activity, Activity::Detect);

@@ -81,10 +81,12 @@ pub struct Observation<'a> {
     pub last_evaluation_value: f32,
     /// Current FOV index (0..4 for 1, 9, 25, 49 voxels).
     pub fov_index: usize,
-    /// The detection sensor's view, one entry per FOV voxel in row-major k x k order
-    /// (1 where a rock is classified valued, 0 elsewhere and off the base); empty unless
-    /// the controller asks for it ([`Controller::wants_view`]).
-    pub view: &'a [f32],
+    /// The detection sensor's view, sparse: the positions, in row-major k x k order and
+    /// ascending, of the FOV voxels where a rock is classified valued (every other voxel,
+    /// and any off the base, reads 0). Empty unless the controller asks for it
+    /// ([`Controller::wants_view`]). Sparse because a view holds a few valued cells out of
+    /// up to 49, and the network's input layer then adds only their weights.
+    pub valued: &'a [u8],
 }
 
 /// A controller's decision.
@@ -262,7 +264,7 @@ pub struct Simulation {
     scratch: Vec<u32>,
     /// The last sensor sample: view per FOV voxel, cells seen valued, and whose it is
     /// (valid for the current action only).
-    view: Vec<f32>,
+    view_valued: Vec<u8>,
     view_cells: Vec<u32>,
     view_of: u32,
     /// Per explorer and FOV index, the classified cells before the sensor's next
@@ -374,7 +376,7 @@ impl Simulation {
             record_events: false,
             events: Vec::new(),
             scratch: Vec::new(),
-            view: Vec::with_capacity(49),
+            view_valued: Vec::with_capacity(49),
             view_cells: Vec::with_capacity(49),
             view_of: u32::MAX,
             flip_gap: vec![[sensing::GAP_UNDRAWN; 4]; n],
@@ -519,7 +521,7 @@ impl Simulation {
         } else {
             let view_len = if controller.wants_view() {
                 self.sample_view(i);
-                self.view.len()
+                self.view_valued.len()
             } else {
                 self.view_of = u32::MAX;
                 0
@@ -527,7 +529,7 @@ impl Simulation {
             let obs = Observation {
                 last_evaluation_value: self.last_eval[iu],
                 fov_index: fov_now,
-                view: &self.view[..view_len],
+                valued: &self.view_valued[..view_len],
             };
             let d = controller.decide(i, &obs, &mut self.rngs[iu]);
             if let Some(f) = d.fov_index {

@@ -54,8 +54,7 @@ impl Simulation {
         if gap == GAP_UNDRAWN {
             gap = flip_gap(&mut self.rngs[iu], ln_keep);
         }
-        self.view.clear();
-        self.view.resize(side * side, 0.0);
+        self.view_valued.clear();
         self.view_cells.clear();
         // The patch clipped to the world; cells outside it read 0.
         let (x0, x1) = ((x - half).max(0), (x + half).min(size - 1));
@@ -66,21 +65,25 @@ impl Simulation {
             }
             let first = (x0 + yy * size) as usize;
             let flags = &self.world.rocks[first..=(x1 + yy * size) as usize];
-            let view = &mut self.view[row * side + skip..][..flags.len()];
+            #[allow(
+                clippy::cast_possible_truncation,
+                reason = "a patch position is below 49"
+            )]
+            let at = |k: usize| (row * side + skip + k) as u8;
             let classified = flags.iter().filter(|&&f| f & EVALUATED == 0).count() as u64;
             if gap >= classified {
                 // No misclassification in this row (the common case): what is seen is what
                 // is there.
                 gap -= classified;
-                for (k, (&f, v)) in flags.iter().zip(view).enumerate() {
+                for (k, &f) in flags.iter().enumerate() {
                     if f & (VALUED | EVALUATED) == VALUED {
-                        *v = 1.0;
+                        self.view_valued.push(at(k));
                         self.view_cells.push((first + k) as u32);
                     }
                 }
                 continue;
             }
-            for (k, (&f, v)) in flags.iter().zip(view).enumerate() {
+            for (k, &f) in flags.iter().enumerate() {
                 if f & EVALUATED != 0 {
                     continue;
                 }
@@ -96,7 +99,7 @@ impl Simulation {
                     false_positives && misclassified
                 };
                 if seen_valued {
-                    *v = 1.0;
+                    self.view_valued.push(at(k));
                     self.view_cells.push((first + k) as u32);
                 }
             }

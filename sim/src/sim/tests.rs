@@ -713,9 +713,12 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
     let flips = |sim: &Simulation, half: usize| -> Vec<bool> {
         patch(half)
             .iter()
-            .zip(&sim.view)
-            .filter(|(c, _)| sim.world.rocks[**c] & EVALUATED == 0)
-            .map(|(c, &v)| (sim.world.rocks[*c] & VALUED != 0) != (v == 1.0))
+            .enumerate()
+            .filter(|(_, c)| sim.world.rocks[**c] & EVALUATED == 0)
+            .map(|(k, c)| {
+                let seen_valued = sim.view_valued.contains(&(k as u8));
+                (sim.world.rocks[*c] & VALUED != 0) != seen_valued
+            })
             .collect()
     };
     let views = 40_000;
