@@ -17,6 +17,8 @@ pub struct TargetMemory {
     far_dist: Vec<f32>,
     far_at: Vec<[i32; 2]>,
     far_valid: Vec<bool>,
+    /// Scratch for [`Self::learn_each`]: squared plane distances of one agent's targets.
+    dist2: Vec<i32>,
 }
 
 /// One known target.
@@ -50,6 +52,7 @@ impl TargetMemory {
             far_dist: vec![0.0; agents],
             far_at: vec![[0, 0]; agents],
             far_valid: vec![false; agents],
+            dist2: Vec::with_capacity(capacity),
         }
     }
 
@@ -170,10 +173,76 @@ impl TargetMemory {
         true
     }
 
-    /// Offers every target of a broadcast to `agent` (at plane position `(px, py)`).
-    /// `bbox` = `[min_x, min_y, max_x, max_y]` of the targets: a full memory whose farthest
-    /// target is nearer than the whole box rejects the broadcast in O(1), and otherwise the
-    /// farthest-target bound is computed once per broadcast, not per target.
+    /// Offers `targets`, in order, to `agent` at plane position `(px, py)`: the same
+    /// outcome as [`Self::learn`] on each in turn (same targets kept, in the same slots), in
+    /// one pass. The receiver does not move during the pass, so once the memory is full the
+    /// squared distances of what it holds are computed once, and an offer is rejected with
+    /// one comparison against the farthest; only an accepted offer rescans. Returns how many
+    /// were added.
+    pub fn learn_each(
+        &mut self,
+        agent: u32,
+        targets: impl IntoIterator<Item = Target>,
+        px: i32,
+        py: i32,
+    ) -> usize {
+        let a = agent as usize;
+        let start = a * self.capacity;
+        let d2 = |x: i32, y: i32| (x - px) * (x - px) + (y - py) * (y - py);
+        let mut dist2 = std::mem::take(&mut self.dist2);
+        // The farthest squared distance, once the memory is full and `dist2` holds it.
+        let mut far: Option<i32> = None;
+        let mut added = 0;
+        for t in targets {
+            let len = self.len[a] as usize;
+            if len < self.capacity {
+                if !self.contains(agent, t.cell) {
+                    self.put(start + len, t);
+                    self.len[a] += 1;
+                    added += 1;
+                }
+                continue;
+            }
+            let f = *far.get_or_insert_with(|| {
+                dist2.clear();
+                dist2.extend(
+                    self.x[start..start + len]
+                        .iter()
+                        .zip(&self.y[start..start + len])
+                        .map(|(&x, &y)| d2(x, y)),
+                );
+                dist2.iter().copied().fold(i32::MIN, i32::max)
+            });
+            let dt = d2(t.x, t.y);
+            // Not nearer than the farthest: `learn` forgets the new one (a known target is
+            // at most as far, so it is rejected either way).
+            if dt >= f || self.contains(agent, t.cell) {
+                continue;
+            }
+            let k = dist2
+                .iter()
+                .position(|&d| d == f)
+                .expect("the maximum is in the slice");
+            self.put(start + k, t);
+            dist2[k] = dt;
+            far = Some(dist2.iter().copied().fold(i32::MIN, i32::max));
+            added += 1;
+        }
+        if let Some(f) = far {
+            // What `refresh_far` would compute here.
+            self.far_dist[a] = (f.max(0) as f32).sqrt();
+            self.far_at[a] = [px, py];
+            self.far_valid[a] = true;
+        }
+        self.dist2 = dist2;
+        added
+    }
+
+    /// Offers every target of a broadcast to `agent` (at plane position `(px, py)`), as
+    /// [`Self::learn_each`] does, marked `shared`. `bbox` = `[min_x, min_y, max_x, max_y]` of
+    /// the targets: a full memory whose farthest target is nearer than the whole box rejects
+    /// the broadcast in O(1) (most do: they come from anywhere within the communication
+    /// range).
     pub fn learn_all(
         &mut self,
         agent: u32,
@@ -184,35 +253,29 @@ impl TargetMemory {
         py: i32,
     ) {
         let a = agent as usize;
-        let d2 = |x: i32, y: i32| ((x - px) * (x - px) + (y - py) * (y - py)) as f32;
-        if self.len(agent) >= self.capacity && !self.far_valid[a] {
-            self.refresh_far(agent, px, py);
+        if targets.is_empty() {
+            return;
         }
-        let mut bound2 = f32::INFINITY;
-        for (k, t) in targets.iter().enumerate() {
-            if !self.far_valid[a] || self.len(agent) < self.capacity {
-                bound2 = f32::INFINITY;
-            } else if bound2.is_infinite() {
-                let [fx, fy] = self.far_at[a];
-                let b = self.far_dist[a] + d2(fx, fy).sqrt() + 1e-3;
-                bound2 = b * b;
-                if k == 0 {
-                    // Nearest point of the box to the receiver.
-                    let nx = px.clamp(bbox[0], bbox[2]);
-                    let ny = py.clamp(bbox[1], bbox[3]);
-                    if d2(nx, ny) > bound2 {
-                        return;
-                    }
-                }
+        if self.len(agent) >= self.capacity {
+            if !self.far_valid[a] {
+                self.refresh_far(agent, px, py);
             }
-            if d2(t.x, t.y) > bound2 {
-                continue;
-            }
-            if self.learn(agent, Target { shared, ..*t }, px, py) {
-                // The farthest target changed: recompute the bound.
-                bound2 = f32::INFINITY;
+            let d2 = |x: i32, y: i32| ((x - px) * (x - px) + (y - py) * (y - py)) as f32;
+            let [fx, fy] = self.far_at[a];
+            let bound = self.far_dist[a] + d2(fx, fy).sqrt() + 1e-3;
+            // Nearest point of the box to the receiver.
+            let nx = px.clamp(bbox[0], bbox[2]);
+            let ny = py.clamp(bbox[1], bbox[3]);
+            if d2(nx, ny) > bound * bound {
+                return;
             }
         }
+        self.learn_each(
+            agent,
+            targets.iter().map(|t| Target { shared, ..*t }),
+            px,
+            py,
+        );
     }
 
     /// `[min_x, min_y, max_x, max_y]` of `targets` (for [`Self::learn_all`]).
@@ -286,6 +349,72 @@ mod tests {
             detector: 0,
             shared: false,
         }
+    }
+
+    fn slots(m: &TargetMemory, agent: u32) -> Vec<Target> {
+        (0..m.len(agent)).map(|k| m.get(agent, k)).collect()
+    }
+
+    /// `learn_each` and `learn_all` must keep what `learn`, one offer at a time, keeps, in
+    /// the same slots: random memories (empty to full, capacity 1 to 8) on a small grid so
+    /// that distances tie and offers repeat known cells, receivers that move between passes.
+    #[test]
+    fn batch_learning_keeps_what_one_at_a_time_keeps() {
+        use rand::RngExt;
+        let mut rng = crate::rng::rng_for(11, 0, 0, 0);
+        let mut rejected = 0;
+        let mut replaced = 0;
+        for case in 0..3000 {
+            let capacity = rng.random_range(1..=8usize);
+            let mut one = TargetMemory::new(2, capacity);
+            let offer = |rng: &mut crate::rng::SimRng| {
+                let (x, y) = (rng.random_range(0..6), rng.random_range(0..6));
+                Target {
+                    cell: (x + 6 * y) as u32,
+                    x,
+                    y,
+                    detector: rng.random_range(0..3),
+                    shared: false,
+                }
+            };
+            let mut batch = one.clone();
+            for _pass in 0..4 {
+                let n = rng.random_range(0..10);
+                let targets: Vec<Target> = (0..n).map(|_| offer(&mut rng)).collect();
+                let (px, py) = (rng.random_range(0..6), rng.random_range(0..6));
+                let mut added = 0;
+                for t in &targets {
+                    let full = one.len(1) == capacity;
+                    let before = slots(&one, 1);
+                    if one.learn(
+                        1,
+                        Target {
+                            shared: case % 2 == 0,
+                            ..*t
+                        },
+                        px,
+                        py,
+                    ) {
+                        added += 1;
+                        replaced += usize::from(full);
+                    } else {
+                        rejected += 1;
+                        assert_eq!(slots(&one, 1), before);
+                    }
+                }
+                if case % 2 == 0 {
+                    batch.learn_all(1, &targets, TargetMemory::bbox(&targets), true, px, py);
+                } else {
+                    assert_eq!(batch.learn_each(1, targets.iter().copied(), px, py), added);
+                }
+                assert_eq!(slots(&batch, 1), slots(&one, 1), "case {case}");
+                assert!(batch.is_empty(0));
+            }
+        }
+        assert!(
+            rejected > 10_000 && replaced > 1_000,
+            "{rejected} {replaced}"
+        );
     }
 
     #[test]

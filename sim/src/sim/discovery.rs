@@ -14,6 +14,7 @@
 
 use super::{EventKind, NO_COMMIT, Pending, Simulation};
 use crate::config::{CreditMode, Discovery};
+use crate::memory::Target;
 use crate::world::{EVALUATED, VALUED};
 
 impl Simulation {
@@ -42,11 +43,22 @@ impl Simulation {
         } else {
             None
         };
-        for &cell in &cells {
-            if Some(cell) != closest && self.learn_target(i, cell, i, false) {
-                self.stats[i as usize].rocks_detected += 1;
-            }
-        }
+        let size = u32::from(self.p.size);
+        let [px, py, _] = self.pos[i as usize];
+        let new_targets = cells
+            .iter()
+            .filter(|&&cell| Some(cell) != closest)
+            .map(|&cell| Target {
+                cell,
+                x: (cell % size) as i32,
+                y: (cell / size) as i32,
+                detector: i,
+                shared: false,
+            });
+        let added = self
+            .targets
+            .learn_each(i, new_targets, i32::from(px), i32::from(py));
+        self.stats[i as usize].rocks_detected += added as u32;
         if let Some(cell) = closest {
             self.commit_to(i, cell);
         }
