@@ -136,8 +136,11 @@ impl Simulation {
 
     pub(super) fn receive_data(&mut self, from: u32, j: u32, item: &Pending) {
         let ju = j as usize;
-        // Evaluation data also tells the receiver the rock is taken.
-        if let Some(k) = self.targets.position(j, item.cell) {
+        // Evaluation data also tells the receiver the rock is taken. (The vectorized
+        // `contains` first: most receivers do not hold the rock as a target.)
+        if self.targets.contains(j, item.cell)
+            && let Some(k) = self.targets.position(j, item.cell)
+        {
             self.targets.remove(j, k);
         }
         if self.commit_cell[ju] == item.cell {
