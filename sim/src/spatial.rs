@@ -110,86 +110,50 @@ fn sq(a: u16, b: u16) -> f64 {
     d * d
 }
 
-/// Explorers per voxel: dense bytes for worlds up to 2^24 voxels (256^3; L2-friendly), a hash map beyond.
+/// Explorers per voxel, occupied voxels only. A hash map of at most one entry per explorer
+/// stays in cache; a dense byte per voxel (8 MB at 200^3) missed the cache on most lookups
+/// and was zeroed for every epoch: the map made a NE run 6% faster (BENCHMARKS.md).
 #[derive(Debug, Clone)]
-pub enum Occupancy {
-    /// One byte per voxel.
-    Dense {
-        /// World edge.
-        size: u64,
-        /// Counts.
-        counts: Vec<u8>,
-    },
-    /// Occupied voxels only.
-    Sparse {
-        /// World edge.
-        size: u64,
-        /// Counts of occupied voxels.
-        counts: FxHashMap<u64, u8>,
-    },
+pub struct Occupancy {
+    /// World edge.
+    size: u64,
+    /// Counts of occupied voxels.
+    counts: FxHashMap<u64, u8>,
 }
 
 impl Occupancy {
     /// An empty occupancy map for a cubic world.
     #[must_use]
     pub fn new(size_voxels: u32) -> Self {
-        let size = u64::from(size_voxels);
-        let volume = size * size * size;
-        if volume <= 1 << 24 {
-            Self::Dense {
-                size,
-                counts: vec![0; volume as usize],
-            }
-        } else {
-            Self::Sparse {
-                size,
-                counts: FxHashMap::default(),
-            }
+        Self {
+            size: u64::from(size_voxels),
+            counts: FxHashMap::default(),
         }
     }
 
-    fn key(size: u64, p: [u16; 3]) -> u64 {
-        u64::from(p[0]) + size * (u64::from(p[1]) + size * u64::from(p[2]))
+    fn key(&self, p: [u16; 3]) -> u64 {
+        u64::from(p[0]) + self.size * (u64::from(p[1]) + self.size * u64::from(p[2]))
     }
 
     /// Explorers in voxel `p`.
     #[must_use]
     pub fn get(&self, p: [u16; 3]) -> u8 {
-        match self {
-            Self::Dense { size, counts } => counts[Self::key(*size, p) as usize],
-            Self::Sparse { size, counts } => counts.get(&Self::key(*size, p)).copied().unwrap_or(0),
-        }
+        self.counts.get(&self.key(p)).copied().unwrap_or(0)
     }
 
-    /// One more explorer in `p`.
+    /// One more explorer in `p` (saturating at 255).
     pub fn add(&mut self, p: [u16; 3]) {
-        match self {
-            Self::Dense { size, counts } => {
-                let c = &mut counts[Self::key(*size, p) as usize];
-                *c = c.saturating_add(1);
-            }
-            Self::Sparse { size, counts } => {
-                let c = counts.entry(Self::key(*size, p)).or_insert(0);
-                *c = c.saturating_add(1);
-            }
-        }
+        let c = self.counts.entry(self.key(p)).or_insert(0);
+        *c = c.saturating_add(1);
     }
 
-    /// One explorer fewer in `p`.
+    /// One explorer fewer in `p` (none stays none).
     pub fn remove(&mut self, p: [u16; 3]) {
-        match self {
-            Self::Dense { size, counts } => {
-                let c = &mut counts[Self::key(*size, p) as usize];
-                *c = c.saturating_sub(1);
-            }
-            Self::Sparse { size, counts } => {
-                let key = Self::key(*size, p);
-                if let Some(c) = counts.get_mut(&key) {
-                    *c -= 1;
-                    if *c == 0 {
-                        counts.remove(&key);
-                    }
-                }
+        let key = self.key(p);
+        if let Some(c) = self.counts.get_mut(&key) {
+            *c -= 1;
+            if *c == 0 {
+                self.counts.remove(&key);
             }
         }
     }
@@ -236,19 +200,33 @@ mod tests {
         assert!(!seen);
     }
 
+    /// Random adds and removes against a plain count per voxel of a small world: the same
+    /// counts, saturation at 255 and no count below zero.
     #[test]
-    fn occupancy_dense_and_sparse_agree() {
-        for size in [200u32, 1000] {
-            let mut o = Occupancy::new(size);
-            let p = [3, 4, 5];
-            o.add(p);
-            o.add(p);
-            assert_eq!(o.get(p), 2);
-            o.remove(p);
-            assert_eq!(o.get(p), 1);
-            o.remove(p);
-            assert_eq!(o.get(p), 0);
+    fn occupancy_counts_like_an_array() {
+        use rand::RngExt;
+        let size = 6u16;
+        let mut o = Occupancy::new(u32::from(size));
+        let mut want = vec![0u8; usize::from(size).pow(3)];
+        let mut rng = crate::rng::rng_for(3, 0, 0, 0);
+        let at = |p: [u16; 3]| usize::from(p[0] + size * (p[1] + size * p[2]));
+        for step in 0..200_000 {
+            let p = [0; 3].map(|_: u16| rng.random_range(0..size));
+            // Mostly adds early on, so some voxels reach the 255 cap; mostly removes later.
+            if rng.random_bool(if step < 100_000 { 0.99 } else { 0.2 }) {
+                o.add(p);
+                want[at(p)] = want[at(p)].saturating_add(1);
+            } else {
+                o.remove(p);
+                want[at(p)] = want[at(p)].saturating_sub(1);
+            }
+            assert_eq!(o.get(p), want[at(p)]);
         }
-        assert!(matches!(Occupancy::new(1000), Occupancy::Sparse { .. }));
+        assert!(want.iter().any(|&c| c == 0) && want.iter().any(|&c| c > 0));
+        for (k, &c) in want.iter().enumerate() {
+            let k = k as u16;
+            assert_eq!(o.get([k % size, k / size % size, k / size / size]), c);
+        }
+        assert_eq!(o.counts.len(), want.iter().filter(|&&c| c > 0).count());
     }
 }
