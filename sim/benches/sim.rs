@@ -160,7 +160,9 @@ fn world_generation(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("structure", structure), |b| {
             b.iter(|| {
                 let mut rng = rng_for(1, 0, 0, stream::WORLD);
-                World::generate(&cfg.world, structure, &mut rng).rocks.len()
+                World::generate(&cfg.world, structure, &mut rng)
+                    .rocks()
+                    .len()
             });
         });
     }

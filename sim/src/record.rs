@@ -115,7 +115,7 @@ impl EpochRecorder {
                     sigma_voxels: c.sigma_voxels,
                 })
                 .collect(),
-            rock_count: world.rocks.len() as u32,
+            rock_count: world.rocks().len() as u32,
             // 10 000 cells are ~26 KB per world: kept only where frames or events are.
             valued_rock_cells: if self.detail_on { valued } else { Vec::new() },
             first_global_iteration: self.next_global_iteration,

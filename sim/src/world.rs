@@ -32,7 +32,14 @@ pub struct World {
     /// Mixture components.
     pub centroids: Vec<Centroid>,
     /// Flags per base cell `x + y * size`.
-    pub rocks: Vec<u8>,
+    rocks: Vec<u8>,
+    /// Words per base row in the bit sets: one bit per cell, plus a word of padding so that
+    /// any run of up to 64 cells is read from two consecutive words.
+    row_words: usize,
+    /// Bit set of the rocks not evaluated (the ones a detection sensor classifies).
+    unevaluated: Vec<u64>,
+    /// Bit set of the valued rocks not evaluated.
+    valued_unevaluated: Vec<u64>,
 }
 
 /// libm's `exp(x)`, with the call skipped below -746, where libm returns exactly 0 after
@@ -92,18 +99,91 @@ impl World {
                 keys.push((key, (x + y * n) as u32));
             }
         }
-        let mut rocks = vec![0u8; cells];
+        let mut world = Self::from_flags(size, centroids, vec![0u8; cells]);
         if k > 0 {
             keys.select_nth_unstable_by(k - 1, |a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
             for &(_, cell) in &keys[..k] {
-                rocks[cell as usize] = VALUED;
+                world.set_flags(cell, VALUED);
             }
         }
-        Self {
-            size_voxels: size,
+        world
+    }
+
+    /// A world of the given rock flags (`size^2` of them, row-major).
+    ///
+    /// # Panics
+    /// If `rocks` does not hold `size^2` flags.
+    #[must_use]
+    pub fn from_flags(size_voxels: u32, centroids: Vec<Centroid>, rocks: Vec<u8>) -> Self {
+        let n = size_voxels as usize;
+        assert_eq!(
+            rocks.len(),
+            n * n,
+            "a world of edge {n} has {} rocks",
+            n * n
+        );
+        let row_words = n.div_ceil(64) + 1;
+        let mut world = Self {
+            size_voxels,
             centroids,
-            rocks,
+            rocks: vec![0; n * n],
+            row_words,
+            unevaluated: vec![0; row_words * n],
+            valued_unevaluated: vec![0; row_words * n],
+        };
+        for (cell, &flags) in rocks.iter().enumerate() {
+            world.set_flags(cell as u32, flags);
         }
+        world
+    }
+
+    /// The flags of every base cell, row-major.
+    #[must_use]
+    pub fn rocks(&self) -> &[u8] {
+        &self.rocks
+    }
+
+    /// The flags of `cell`.
+    #[must_use]
+    pub fn flags(&self, cell: u32) -> u8 {
+        self.rocks[cell as usize]
+    }
+
+    /// Sets the flags of `cell` (and its bits in the sets the sensor reads).
+    pub fn set_flags(&mut self, cell: u32, flags: u8) {
+        self.rocks[cell as usize] = flags;
+        let n = self.size_voxels as usize;
+        let (x, y) = (cell as usize % n, cell as usize / n);
+        let (word, bit) = (y * self.row_words + x / 64, x % 64);
+        let set = |words: &mut [u64], on: bool| {
+            words[word] = (words[word] & !(1 << bit)) | (u64::from(on) << bit);
+        };
+        set(&mut self.unevaluated, flags & EVALUATED == 0);
+        set(
+            &mut self.valued_unevaluated,
+            flags & (VALUED | EVALUATED) == VALUED,
+        );
+    }
+
+    /// Adds `flags` to those of `cell`.
+    pub fn insert_flags(&mut self, cell: u32, flags: u8) {
+        self.set_flags(cell, self.flags(cell) | flags);
+    }
+
+    /// Cells `x0..=x1` of row `y` (at most 64) as two bit masks, bit `k` for cell `x0 + k`:
+    /// the rocks not evaluated, and the valued rocks not evaluated.
+    #[must_use]
+    #[inline]
+    pub fn row_bits(&self, y: u32, x0: u32, x1: u32) -> (u64, u64) {
+        debug_assert!(x0 <= x1 && x1 < self.size_voxels && x1 - x0 < 64);
+        let start = y as usize * self.row_words + x0 as usize / 64;
+        let shift = x0 % 64;
+        let mask = u64::MAX >> (63 - (x1 - x0));
+        let read = |words: &[u64]| {
+            let two = u128::from(words[start]) | (u128::from(words[start + 1]) << 64);
+            ((two >> shift) as u64) & mask
+        };
+        (read(&self.unevaluated), read(&self.valued_unevaluated))
     }
 
     /// Base cells of valued rocks, ascending.
@@ -184,13 +264,44 @@ mod tests {
         assert!(d0 > d5 && d5 > d9, "{d0} {d5} {d9}");
     }
 
+    /// The bit sets must say what the flags say, for every run of cells, after random flag
+    /// changes (a world whose edge is not a multiple of 64, so runs cross words and the last
+    /// word of a row is partial).
+    #[test]
+    fn row_bits_follow_the_flags() {
+        let size = 131u32;
+        let mut rng = rng_for(5, 0, 0, 0);
+        let flags: Vec<u8> = (0..size * size).map(|_| rng.random_range(0..8u8)).collect();
+        let mut w = World::from_flags(size, Vec::new(), flags);
+        for round in 0..2000 {
+            let cell = rng.random_range(0..size * size);
+            if round % 2 == 0 {
+                w.set_flags(cell, rng.random_range(0..8u8));
+            } else {
+                w.insert_flags(cell, EVALUATED);
+            }
+            let y = rng.random_range(0..size);
+            let x0 = rng.random_range(0..size);
+            let x1 = rng.random_range(x0..size.min(x0 + 64));
+            let (unevaluated, valued) = w.row_bits(y, x0, x1);
+            for x in x0..=x1 {
+                let f = w.flags(x + y * size);
+                let k = x - x0;
+                assert_eq!(unevaluated >> k & 1 == 1, f & EVALUATED == 0, "{x} {y}");
+                assert_eq!(valued >> k & 1 == 1, f & (VALUED | EVALUATED) == VALUED);
+            }
+            assert_eq!(unevaluated >> (x1 - x0) >> 1, 0, "nothing beyond x1");
+            assert_eq!(valued >> (x1 - x0) >> 1, 0);
+        }
+    }
+
     #[test]
     fn same_seed_same_world_other_seed_other_world() {
         let cfg = WorldConfig::default();
         let a = World::generate(&cfg, 4, &mut rng_for(1, 0, 0, 0));
         let b = World::generate(&cfg, 4, &mut rng_for(1, 0, 0, 0));
         let c = World::generate(&cfg, 4, &mut rng_for(2, 0, 0, 0));
-        assert_eq!(a.rocks, b.rocks);
-        assert_ne!(a.rocks, c.rocks);
+        assert_eq!(a.rocks(), b.rocks());
+        assert_ne!(a.rocks(), c.rocks());
     }
 }

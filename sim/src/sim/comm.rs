@@ -16,11 +16,10 @@ impl Simulation {
     pub(super) fn deliver(&mut self, i: u32) {
         let items = std::mem::take(&mut self.pending[i as usize]);
         for item in items {
-            let flags = &mut self.world.rocks[item.cell as usize];
-            if *flags & DELIVERED != 0 {
+            if self.world.flags(item.cell) & DELIVERED != 0 {
                 continue;
             }
-            *flags |= DELIVERED;
+            self.world.insert_flags(item.cell, DELIVERED);
             self.rrvg += 1;
             self.stats[i as usize].rocks_delivered += 1;
             match self.p.credit {

@@ -139,7 +139,7 @@ impl Simulation {
     /// is left alone.
     fn contact_evaluate(&mut self, i: u32, cell: u32, detector: u32) {
         let iu = i as usize;
-        let flags = self.world.rocks[cell as usize];
+        let flags = self.world.flags(cell);
         if flags & EVALUATED != 0 {
             return;
         }
@@ -148,7 +148,7 @@ impl Simulation {
             self.stats[iu].rocks_rejected += 1;
             return;
         }
-        self.world.rocks[cell as usize] |= EVALUATED;
+        self.world.insert_flags(cell, EVALUATED);
         self.last_eval[iu] = 1.0;
         self.stats[iu].rocks_evaluated += 1;
         if self.p.credit == CreditMode::Evaluator {

@@ -64,25 +64,34 @@ impl Simulation {
                 continue;
             }
             let first = (x0 + yy * size) as usize;
-            let flags = &self.world.rocks[first..=(x1 + yy * size) as usize];
             #[allow(
                 clippy::cast_possible_truncation,
                 reason = "a patch position is below 49"
             )]
             let at = |k: usize| (row * side + skip + k) as u8;
-            let classified = flags.iter().filter(|&&f| f & EVALUATED == 0).count() as u64;
-            if gap >= classified {
+            #[allow(clippy::cast_sign_loss, reason = "clipped to the world")]
+            let (classified, valued) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
+            let len = (x1 - x0 + 1) as u32;
+            // Evaluated rocks are few: most rows are all classified, and the count is free.
+            let n_classified = u64::from(if classified == u64::MAX >> (64 - len) {
+                len
+            } else {
+                classified.count_ones()
+            });
+            if gap >= n_classified {
                 // No misclassification in this row (the common case): what is seen is what
                 // is there.
-                gap -= classified;
-                for (k, &f) in flags.iter().enumerate() {
-                    if f & (VALUED | EVALUATED) == VALUED {
-                        self.view_valued.push(at(k));
-                        self.view_cells.push((first + k) as u32);
-                    }
+                gap -= n_classified;
+                let mut seen = valued;
+                while seen != 0 {
+                    let k = seen.trailing_zeros() as usize;
+                    seen &= seen - 1;
+                    self.view_valued.push(at(k));
+                    self.view_cells.push((first + k) as u32);
                 }
                 continue;
             }
+            let flags = &self.world.rocks()[first..=(x1 + yy * size) as usize];
             for (k, &f) in flags.iter().enumerate() {
                 if f & EVALUATED != 0 {
                     continue;

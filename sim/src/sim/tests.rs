@@ -86,8 +86,8 @@ fn hand_made(discovery: &str, n: u32) -> Simulation {
     cfg.agents.explorers = n;
     cfg.detection.pods = [1.0; 4];
     let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 9);
-    for r in &mut sim.world.rocks {
-        *r = 0;
+    for cell in 0..sim.world.rocks().len() as u32 {
+        sim.world.set_flags(cell, 0);
     }
     sim.set_record_events(true);
     sim
@@ -160,7 +160,7 @@ fn delivery_by_relay_and_directly() {
     place(&mut sim, 1, [150, 150, 50]);
     place(&mut sim, 2, [0, 0, 199]);
     let cell = 7 + 3 * 200;
-    sim.world.rocks[cell as usize] = VALUED | EVALUATED;
+    sim.world.set_flags(cell, VALUED | EVALUATED);
     sim.pending[0].push(pending(cell, 2, 0));
     sim.communicate(0);
     assert_eq!(sim.rrvg(), 0, "lander out of range of agent 0");
@@ -205,7 +205,7 @@ fn algorithm_sends_evaluation_data_before_the_chosen_action() {
         place(&mut sim, 1, [150, 150, 50]);
         place(&mut sim, 2, [0, 0, 199]);
         let cell = 7 + 3 * 200;
-        sim.world.rocks[cell as usize] = VALUED | EVALUATED;
+        sim.world.set_flags(cell, VALUED | EVALUATED);
         sim.pending[0].push(pending(cell, 0, 0));
         // Everyone only ever chooses to explore.
         let mut c = Always::new(Activity::Move);
@@ -251,7 +251,7 @@ fn a_committing_detection_flies_to_the_closest_rock_and_evaluates_it() {
     // sqrt(2), (51, 50) at 1, the closest.
     let cell = |x: u32, y: u32| x + 200 * y;
     for c in [cell(49, 49), cell(51, 50), cell(51, 51)] {
-        sim.world.rocks[c as usize] = VALUED;
+        sim.world.set_flags(c, VALUED);
     }
     let mut c = Always::new(Activity::Detect);
     sim.step(&mut c);
@@ -282,7 +282,7 @@ fn a_committing_detection_flies_to_the_closest_rock_and_evaluates_it() {
         forced
     );
     assert_eq!(c.forced, vec![(0, Activity::Evaluate); forced as usize]);
-    assert_ne!(sim.world.rocks[cell(51, 50) as usize] & EVALUATED, 0);
+    assert_ne!(sim.world.flags(cell(51, 50)) & EVALUATED, 0);
     assert_eq!(sim.pending[0].len(), 1, "evaluation data kept for delivery");
     // The lander (100, 100, 0) is 70 voxels away: the next iteration sends the data first.
     sim.step(&mut c);
@@ -296,7 +296,7 @@ fn activities_reading_keeps_a_detection_a_one_iteration_activity() {
     let mut sim = hand_made("activities", 1);
     place(&mut sim, 0, [50, 50, 10]);
     let rock = 51 + 200 * 50;
-    sim.world.rocks[rock as usize] = VALUED;
+    sim.world.set_flags(rock, VALUED);
     let mut c = Always::new(Activity::Detect);
     for _ in 0..3 {
         sim.step(&mut c);
@@ -314,7 +314,7 @@ fn commitments_end_with_news_of_the_rock_or_a_recharge() {
     place(&mut sim, 0, [50, 50, 100]);
     place(&mut sim, 1, [60, 60, 100]);
     let rock = 50 + 200 * 50;
-    sim.world.rocks[rock as usize] = VALUED;
+    sim.world.set_flags(rock, VALUED);
     let mut c = Always::new(Activity::Move);
     // A fresh sensor sample per detect, as `act` ensures.
     let detect = |sim: &mut Simulation| {
@@ -324,13 +324,13 @@ fn commitments_end_with_news_of_the_rock_or_a_recharge() {
     detect(&mut sim);
     assert_eq!(sim.commit_cell[0], rock);
     // Someone else's evaluation data about the rock reaches agent 0: it is taken.
-    sim.world.rocks[rock as usize] |= EVALUATED;
+    sim.world.insert_flags(rock, EVALUATED);
     sim.pending[1].push(pending(rock, 1, 1));
     sim.communicate(1);
     assert_eq!(sim.commit_cell[0], NO_COMMIT);
     // A new commitment, then energy runs low: the rock is kept as a known target.
     let other = 51 + 200 * 50;
-    sim.world.rocks[other as usize] = VALUED;
+    sim.world.set_flags(other, VALUED);
     detect(&mut sim);
     assert_eq!(sim.commit_cell[0], other);
     sim.energy[0] = 499.0;
@@ -702,22 +702,24 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
     };
     let mut pattern = rng_for(9, 0, 0, 9);
     for &c in &patch(3) {
-        sim.world.rocks[c] = if rand::RngExt::random_bool(&mut pattern, 0.4) {
+        let flags = if rand::RngExt::random_bool(&mut pattern, 0.4) {
             VALUED
         } else {
             0
         };
+        sim.world.set_flags(c as u32, flags);
     }
     // Evaluated rocks are not classified: never seen, no trial.
-    sim.world.rocks[101 + 100 * size] = VALUED | EVALUATED;
+    sim.world
+        .set_flags((101 + 100 * size) as u32, VALUED | EVALUATED);
     let flips = |sim: &Simulation, half: usize| -> Vec<bool> {
         patch(half)
             .iter()
             .enumerate()
-            .filter(|(_, c)| sim.world.rocks[**c] & EVALUATED == 0)
+            .filter(|(_, c)| sim.world.rocks()[**c] & EVALUATED == 0)
             .map(|(k, c)| {
                 let seen_valued = sim.view_valued.contains(&(k as u8));
-                (sim.world.rocks[*c] & VALUED != 0) != seen_valued
+                (sim.world.rocks()[*c] & VALUED != 0) != seen_valued
             })
             .collect()
     };
