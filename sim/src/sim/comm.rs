@@ -14,8 +14,12 @@ impl Simulation {
 
     /// Hands all of `i`'s evaluation data to the lander.
     pub(super) fn deliver(&mut self, i: u32) {
-        let items = std::mem::take(&mut self.pending[i as usize]);
-        for item in items {
+        if self.pending[i as usize].is_empty() {
+            return;
+        }
+        let spare = std::mem::take(&mut self.spare_pending);
+        let mut items = std::mem::replace(&mut self.pending[i as usize], spare);
+        for item in items.drain(..) {
             if self.world.flags(item.cell) & DELIVERED != 0 {
                 continue;
             }
@@ -45,12 +49,13 @@ impl Simulation {
                     value: 1,
                     detector: item.detector,
                     evaluator: item.evaluator,
-                    relays: item.relays,
+                    relays: item.relays.to_vec(),
                     energy_units,
                     energy_reward_units: 0.0,
                 });
             }
         }
+        self.spare_pending = items;
     }
 
     /// Whether `i` carries evaluation data it has not passed on yet.

@@ -158,7 +158,7 @@ impl Simulation {
             cell,
             detector,
             evaluator: i,
-            relays: Vec::new(),
+            relays: smallvec::SmallVec::new(),
             forwarded: false,
         };
         self.store_pending(i, item, true);

@@ -122,7 +122,9 @@ struct Pending {
     cell: u32,
     detector: u32,
     evaluator: u32,
-    relays: Vec<u32>,
+    /// Inline up to 6: a chain of relays is short, and one heap allocation per reception
+    /// (each receiver extends its own copy) was 5% of a NE run.
+    relays: smallvec::SmallVec<[u32; 6]>,
     /// This holder has passed it on to the explorers in range.
     forwarded: bool,
 }
@@ -262,6 +264,9 @@ pub struct Simulation {
     record_events: bool,
     events: Vec<Event>,
     scratch: Vec<u32>,
+    /// An empty evaluation memory with capacity, swapped in for one being delivered so that
+    /// delivery does not leave the explorer a memory that must allocate again.
+    spare_pending: Vec<Pending>,
     /// The last sensor sample: view per FOV voxel, cells seen valued, and whose it is
     /// (valid for the current action only).
     view_valued: Vec<u8>,
@@ -376,6 +381,7 @@ impl Simulation {
             record_events: false,
             events: Vec::new(),
             scratch: Vec::new(),
+            spare_pending: Vec::new(),
             view_valued: Vec::with_capacity(49),
             view_cells: Vec::with_capacity(49),
             view_of: u32::MAX,
