@@ -123,18 +123,24 @@ impl World {
             n * n
         );
         let row_words = n.div_ceil(64) + 1;
-        let mut world = Self {
+        let mut unevaluated = vec![0; row_words * n];
+        let mut valued_unevaluated = vec![0; row_words * n];
+        for (y, row) in rocks.chunks_exact(n).enumerate() {
+            for (x, &flags) in row.iter().enumerate() {
+                let (word, bit) = (y * row_words + x / 64, x % 64);
+                unevaluated[word] |= u64::from(flags & EVALUATED == 0) << bit;
+                valued_unevaluated[word] |=
+                    u64::from(flags & (VALUED | EVALUATED) == VALUED) << bit;
+            }
+        }
+        Self {
             size_voxels,
             centroids,
-            rocks: vec![0; n * n],
+            rocks,
             row_words,
-            unevaluated: vec![0; row_words * n],
-            valued_unevaluated: vec![0; row_words * n],
-        };
-        for (cell, &flags) in rocks.iter().enumerate() {
-            world.set_flags(cell as u32, flags);
+            unevaluated,
+            valued_unevaluated,
         }
-        world
     }
 
     /// The flags of every base cell, row-major.

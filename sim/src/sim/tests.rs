@@ -74,7 +74,7 @@ fn pending(cell: u32, detector: u32, evaluator: u32) -> Pending {
         cell,
         detector,
         evaluator,
-        relays: Vec::new(),
+        relays: smallvec::SmallVec::new(),
         forwarded: false,
     }
 }
