@@ -7,6 +7,8 @@
 //! length is 10, 18, 34 or 58. The winning output is the action; when MO0 (detect) wins,
 //! its value sets the FOV for the next iterations.
 
+use wide::f32x4;
+
 use crate::config::FOV_SIZES;
 use crate::rng::SimRng;
 use crate::sim::{Activity, CHOICES, Controller, Decision, Observation};
@@ -23,6 +25,13 @@ pub const OUTPUTS: usize = 4;
 pub const GENES: usize = INPUTS + OUTPUTS;
 /// Hidden neurons per controller (Table 1).
 pub const HIDDEN: usize = 10;
+/// The hidden sums as three 4-lane vectors (10 neurons and two padding lanes, whose weights
+/// are zero and whose sums are never read). Explicit vectors: with a plain `[f32; 10]` the
+/// compiler kept each sum in its own register and shuffled them in and out of vectors for
+/// every input, 40 instructions per input. Each lane is a separate IEEE multiply and add,
+/// so the sums are bit for bit those of the scalar loop.
+const HIDDEN_VECTORS: usize = 3;
+type Hidden = [f32x4; HIDDEN_VECTORS];
 /// Weight bound (Table 1: [-10, 10]).
 pub const WEIGHT_LIMIT: f32 = 10.0;
 
@@ -67,9 +76,9 @@ pub fn sigmoid(x: f32) -> f32 {
 pub struct Network {
     /// The genes, neuron by neuron: neuron `h` is `weights[h * GENES..(h + 1) * GENES]`.
     pub weights: Vec<f32>,
-    /// Input weights transposed, input-major (`w_in[k * HIDDEN + h]`), so the forward pass
+    /// Input weights transposed, input-major (`w_in[k][h]`), so the forward pass
     /// updates all hidden sums per input: ten independent accumulators instead of one chain.
-    w_in: Vec<f32>,
+    w_in: Vec<Hidden>,
     /// Output weights, `w_out[h * OUTPUTS + j]`.
     w_out: [f32; HIDDEN * OUTPUTS],
 }
@@ -83,14 +92,18 @@ impl Network {
             HIDDEN,
             "a controller has {HIDDEN} hidden neurons"
         );
-        let mut w_in = vec![0.0; INPUTS * HIDDEN];
+        let mut w_in = vec![[0.0f32; 4 * HIDDEN_VECTORS]; INPUTS];
         let mut w_out = [0.0; HIDDEN * OUTPUTS];
         for (h, n) in neurons.iter().enumerate() {
             for k in 0..INPUTS {
-                w_in[k * HIDDEN + h] = n[k];
+                w_in[k][h] = n[k];
             }
             w_out[h * OUTPUTS..(h + 1) * OUTPUTS].copy_from_slice(&n[INPUTS..]);
         }
+        let w_in = w_in
+            .iter()
+            .map(|row| std::array::from_fn(|j| f32x4::new(std::array::from_fn(|l| row[4 * j + l]))))
+            .collect();
         Self {
             weights: neurons.iter().flatten().copied().collect(),
             w_in,
@@ -103,7 +116,7 @@ impl Network {
     #[must_use]
     pub fn forward(&self, inputs: &[f32]) -> [f32; OUTPUTS] {
         let n_in = inputs.len().min(INPUTS);
-        let mut hidden = [0.0f32; HIDDEN];
+        let mut hidden = [f32x4::ZERO; HIDDEN_VECTORS];
         for (k, &x) in inputs[..n_in].iter().enumerate() {
             if x != 0.0 {
                 self.add_input(&mut hidden, k, x);
@@ -118,7 +131,7 @@ impl Network {
     /// so the same bits, without visiting the zeros.
     #[must_use]
     pub fn forward_sparse(&self, non_visual: &[f32; NON_VISUAL], valued: &[u8]) -> [f32; OUTPUTS] {
-        let mut hidden = [0.0f32; HIDDEN];
+        let mut hidden = [f32x4::ZERO; HIDDEN_VECTORS];
         for (k, &x) in non_visual.iter().enumerate() {
             if x != 0.0 {
                 self.add_input(&mut hidden, k, x);
@@ -131,17 +144,21 @@ impl Network {
     }
 
     /// Adds input `k` with value `x` to every hidden sum.
-    fn add_input(&self, hidden: &mut [f32; HIDDEN], k: usize, x: f32) {
-        let w = &self.w_in[k * HIDDEN..(k + 1) * HIDDEN];
-        for (acc, &wk) in hidden.iter_mut().zip(w) {
-            *acc += wk * x;
+    #[inline]
+    fn add_input(&self, hidden: &mut Hidden, k: usize, x: f32) {
+        let x = f32x4::splat(x);
+        for (acc, &w) in hidden.iter_mut().zip(&self.w_in[k]) {
+            *acc += w * x;
         }
     }
 
-    /// The output layer on the hidden sums.
-    fn outputs(&self, hidden: &[f32; HIDDEN]) -> [f32; OUTPUTS] {
+    /// The output layer on the hidden sums. Not inlined: inlined into the passes, it
+    /// compiled to 60% more instructions (callgrind, BENCHMARKS.md).
+    #[inline(never)]
+    fn outputs(&self, hidden: &Hidden) -> [f32; OUTPUTS] {
+        let lanes: [[f32; 4]; HIDDEN_VECTORS] = hidden.map(f32x4::to_array);
         let mut sums = [0.0f32; OUTPUTS];
-        for (h, a) in hidden.iter().enumerate() {
+        for (h, a) in lanes.as_flattened()[..HIDDEN].iter().enumerate() {
             let act = sigmoid(*a);
             for (s, w) in sums
                 .iter_mut()
