@@ -75,16 +75,34 @@ impl World {
         } else {
             0.0
         };
+        // A Gaussian is separable: exp(-(dx^2 + dy^2) c) = exp(-dx^2 c) exp(-dy^2 c), so
+        // 2 n exps per centroid instead of n^2 (world generation was 8% of a NE run). The
+        // product differs from the exp of the sum by rounding only (a few ulps; a test
+        // bounds it and checks that the drawn worlds are the same).
+        let factors = |coordinate: fn(&Centroid) -> f64| -> Vec<Vec<f64>> {
+            centroids
+                .iter()
+                .map(|c| {
+                    (0..n)
+                        .map(|i| {
+                            let d = i as f64 + 0.5 - coordinate(c);
+                            exp_or_zero(-(d * d) * inv_two_var)
+                        })
+                        .collect()
+                })
+                .collect()
+        };
+        let (fx, fy) = if sigma > 0.0 {
+            (factors(|c| c.x_voxels), factors(|c| c.y_voxels))
+        } else {
+            (Vec::new(), Vec::new())
+        };
         for y in 0..n {
             for x in 0..n {
                 let w = if sigma > 0.0 {
-                    let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
-                    centroids
-                        .iter()
-                        .map(|c| {
-                            let (dx, dy) = (cx - c.x_voxels, cy - c.y_voxels);
-                            exp_or_zero(-(dx * dx + dy * dy) * inv_two_var)
-                        })
+                    fx.iter()
+                        .zip(&fy)
+                        .map(|(fx, fy)| fx[x] * fy[y])
                         .sum::<f64>()
                 } else {
                     1.0
@@ -299,6 +317,78 @@ mod tests {
             assert_eq!(unevaluated >> (x1 - x0) >> 1, 0, "nothing beyond x1");
             assert_eq!(valued >> (x1 - x0) >> 1, 0);
         }
+    }
+
+    /// The separable weights are the exp of the summed exponent to within rounding (the
+    /// exponent itself carries a relative rounding error, i.e. an absolute one of up to
+    /// |exponent| x 2^-53, which exp turns into a relative error of the same size: 1.6e-13
+    /// at the largest exponents of a 200-voxel world), and the worlds drawn with them are
+    /// the worlds the direct weights draw: 65 worlds over the clustered structures, the
+    /// whole draw redone with `exp` of the sum.
+    #[test]
+    fn separable_weights_draw_the_direct_worlds() {
+        let cfg = WorldConfig::default();
+        let n = cfg.size_voxels as usize;
+        let mut worst_relative = 0.0f64;
+        for structure in 1..=9u32 {
+            let sigma = cfg.structure_sigmas_voxels[structure as usize];
+            let inv_two_var = 1.0 / (2.0 * sigma * sigma);
+            for seed in 0..(if structure >= 7 { 10 } else { 5 }) {
+                let world = World::generate(&cfg, structure, &mut rng_for(seed, 3, 1, 0));
+                // The direct draw, from the same stream.
+                let mut rng = rng_for(seed, 3, 1, 0);
+                let centroids: Vec<(f64, f64)> = (0..cfg.centroids)
+                    .map(|_| {
+                        let x = rng.random::<f64>() * f64::from(cfg.size_voxels);
+                        (x, rng.random::<f64>() * f64::from(cfg.size_voxels))
+                    })
+                    .collect();
+                let mut keys = Vec::with_capacity(n * n);
+                for y in 0..n {
+                    for x in 0..n {
+                        let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
+                        let w: f64 = centroids
+                            .iter()
+                            .map(|&(px, py)| {
+                                let (dx, dy) = (cx - px, cy - py);
+                                exp_or_zero(-(dx * dx + dy * dy) * inv_two_var)
+                            })
+                            .sum();
+                        let sep: f64 = centroids
+                            .iter()
+                            .map(|&(px, py)| {
+                                let (dx, dy) = (cx - px, cy - py);
+                                exp_or_zero(-(dx * dx) * inv_two_var)
+                                    * exp_or_zero(-(dy * dy) * inv_two_var)
+                            })
+                            .sum();
+                        if w > 1e-300 {
+                            worst_relative = worst_relative.max((w - sep).abs() / w);
+                        }
+                        let u = 1.0 - rng.random::<f64>();
+                        let key = if w > 0.0 {
+                            libm::log(u) / w
+                        } else {
+                            f64::NEG_INFINITY
+                        };
+                        keys.push((key, (x + y * n) as u32));
+                    }
+                }
+                let k = cfg.valued_rocks as usize;
+                keys.select_nth_unstable_by(k - 1, |a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                let mut direct: Vec<u32> = keys[..k].iter().map(|&(_, c)| c).collect();
+                direct.sort_unstable();
+                assert_eq!(
+                    world.valued_cells(),
+                    direct,
+                    "structure {structure} seed {seed}"
+                );
+            }
+        }
+        assert!(
+            worst_relative < 2e-13,
+            "separable weights {worst_relative:e} from the direct"
+        );
     }
 
     #[test]
