@@ -7,7 +7,7 @@
 //! length is 10, 18, 34 or 58. The winning output is the action; when MO0 (detect) wins,
 //! its value sets the FOV for the next iterations.
 
-use wide::f32x4;
+use wide::{f32x4, i32x4};
 
 use crate::config::FOV_SIZES;
 use crate::rng::SimRng;
@@ -71,6 +71,59 @@ pub fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + libm::expf(-x))
 }
 
+/// [`sigmoid`] of four values at once, the same bits lane for lane.
+///
+/// libm's `expf` (FreeBSD's `e_expf.c`) is branchy scalar code: argument reduction
+/// `z = k ln2 + r` with `k` picked by one of three rules on `|z|`, a rational approximation
+/// on `r`, and `2^k` applied by `scalbnf`. Here every lane computes the three rules and
+/// selects, each operation the same IEEE single-precision operation in the same order, and
+/// `scalbnf` is one multiply by `2^k` (exactly what libm's `scalbn` does for `k` in
+/// -126..=127, which covers every `|z| < 87.34`). Lanes outside that range (or NaN) are
+/// rare: the whole vector then takes the scalar path. Checked against [`sigmoid`] on every
+/// finite `f32` (an ignored test) and on 16 million random ones (a regular one).
+#[must_use]
+pub fn sigmoid4(x: f32x4) -> f32x4 {
+    const LN2_HI: f32 = 6.931_457_5e-1; // 0x3f317200
+    const LN2_LO: f32 = 1.428_606_8e-6; // 0x35bfbe8e
+    const INV_LN2: f32 = 1.442_695_0; // 0x3fb8aa3b
+    const P1: f32 = 1.666_662_5e-1; // 0x3e2aaa8f
+    const P2: f32 = -2.766_733_3e-3; // 0xbb355215
+    let z = -x;
+    let bits: i32x4 = wide::bytemuck::cast(z);
+    let hx = bits & i32x4::splat(0x7fff_ffff);
+    if hx.simd_ge(i32x4::splat(0x42ae_ac50)).any() {
+        // |z| >= 87.33655 or NaN: libm's special cases (overflow, underflow, NaN).
+        return f32x4::new(x.to_array().map(sigmoid));
+    }
+    let negative = bits.simd_lt(i32x4::ZERO);
+    // |z| > 1.5 ln2: k = trunc(z / ln2 +- 0.5).
+    let half = negative.select(f32x4::splat(-0.5), f32x4::splat(0.5));
+    let k_far = (f32x4::splat(INV_LN2) * z + half).trunc_int();
+    // 0.5 ln2 < |z| <= 1.5 ln2: k = +-1; |z| <= 0.5 ln2: k = 0.
+    let k_near = negative.select(i32x4::splat(-1), i32x4::splat(1));
+    let k = hx.simd_gt(i32x4::splat(0x3f85_1592)).select(
+        k_far,
+        hx.simd_gt(i32x4::splat(0x3eb1_7218))
+            .select(k_near, i32x4::ZERO),
+    );
+    // With k = 0, hi = z - 0 = z and lo = 0: libm's third rule, bit for bit.
+    let kf = k.round_float();
+    let hi = z - kf * f32x4::splat(LN2_HI);
+    let lo = kf * f32x4::splat(LN2_LO);
+    let r = hi - lo;
+    let rr = r * r;
+    let c = r - rr * (f32x4::splat(P1) + rr * f32x4::splat(P2));
+    let one = f32x4::splat(1.0);
+    let y = one + ((r * c / (f32x4::splat(2.0) - c) - lo) + hi);
+    let scale: f32x4 = wide::bytemuck::cast((k + i32x4::splat(127)) << 23);
+    // |z| <= 2^-14: libm returns 1 + z.
+    let e = hx
+        .simd_le(i32x4::splat(0x3900_0000))
+        .select(one + z, y * scale);
+    // From 17 on the scalar sigmoid returns 1 without calling expf.
+    x.simd_ge(f32x4::splat(17.0)).select(one, one / (one + e))
+}
+
 /// A controller's weights: `HIDDEN` neurons.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Network {
@@ -79,8 +132,8 @@ pub struct Network {
     /// Input weights transposed, input-major (`w_in[k][h]`), so the forward pass
     /// updates all hidden sums per input: ten independent accumulators instead of one chain.
     w_in: Vec<Hidden>,
-    /// Output weights, `w_out[h * OUTPUTS + j]`.
-    w_out: [f32; HIDDEN * OUTPUTS],
+    /// Output weights, `w_out[h]` lane `j` for neuron `h` to output `j`.
+    w_out: [f32x4; HIDDEN],
 }
 
 impl Network {
@@ -93,12 +146,12 @@ impl Network {
             "a controller has {HIDDEN} hidden neurons"
         );
         let mut w_in = vec![[0.0f32; 4 * HIDDEN_VECTORS]; INPUTS];
-        let mut w_out = [0.0; HIDDEN * OUTPUTS];
+        let mut w_out = [f32x4::ZERO; HIDDEN];
         for (h, n) in neurons.iter().enumerate() {
             for k in 0..INPUTS {
                 w_in[k][h] = n[k];
             }
-            w_out[h * OUTPUTS..(h + 1) * OUTPUTS].copy_from_slice(&n[INPUTS..]);
+            w_out[h] = f32x4::new(std::array::from_fn(|j| n[INPUTS + j]));
         }
         let w_in = w_in
             .iter()
@@ -156,18 +209,13 @@ impl Network {
     /// compiled to 60% more instructions (callgrind, BENCHMARKS.md).
     #[inline(never)]
     fn outputs(&self, hidden: &Hidden) -> [f32; OUTPUTS] {
-        let lanes: [[f32; 4]; HIDDEN_VECTORS] = hidden.map(f32x4::to_array);
-        let mut sums = [0.0f32; OUTPUTS];
-        for (h, a) in lanes.as_flattened()[..HIDDEN].iter().enumerate() {
-            let act = sigmoid(*a);
-            for (s, w) in sums
-                .iter_mut()
-                .zip(&self.w_out[h * OUTPUTS..(h + 1) * OUTPUTS])
-            {
-                *s += w * act;
-            }
+        let act: [[f32; 4]; HIDDEN_VECTORS] = hidden.map(|h| sigmoid4(h).to_array());
+        // Output j sums over the hidden neurons in order, one lane per output.
+        let mut sums = f32x4::ZERO;
+        for (h, &a) in act.as_flattened()[..HIDDEN].iter().enumerate() {
+            sums += self.w_out[h] * f32x4::splat(a);
         }
-        sums.map(sigmoid)
+        sigmoid4(sums).to_array()
     }
 }
 
@@ -284,6 +332,83 @@ mod tests {
         assert!((out[1] - sigmoid(3.0 * h0)).abs() < 1e-6);
         assert!((out[0] - 0.5).abs() < 1e-6);
         assert_eq!(winner(&out), 1);
+    }
+
+    /// Compares `sigmoid4` with `sigmoid` on the `f32`s whose bits are `bits`, four at a time
+    /// (the lanes of one vector take different paths when their values differ).
+    fn check_sigmoid4(bits: impl Iterator<Item = u32>) -> u64 {
+        let mut checked = 0;
+        let mut lanes = [0u32; 4];
+        for (i, b) in bits.enumerate() {
+            lanes[i % 4] = b;
+            if i % 4 == 3 {
+                let x = lanes.map(f32::from_bits);
+                let got = sigmoid4(f32x4::new(x)).to_array().map(f32::to_bits);
+                let want = x.map(|v| sigmoid(v).to_bits());
+                assert_eq!(got, want, "inputs {x:?}");
+                checked += 4;
+            }
+        }
+        checked
+    }
+
+    /// 16 million inputs: uniform bit patterns (every magnitude and the special values),
+    /// uniform values on [-100, 100] (where the hidden and output sums live), and the
+    /// boundaries of libm's argument-reduction rules and of the 17 cut-off, mixed in lanes.
+    #[test]
+    fn sigmoid4_gives_the_scalar_bits() {
+        use rand::RngExt;
+        let mut rng = crate::rng::rng_for(13, 0, 0, 0);
+        let uniform_bits = (0..8_000_000)
+            .map(|_| rng.random::<u32>())
+            .collect::<Vec<_>>();
+        let mut rng = crate::rng::rng_for(14, 0, 0, 0);
+        let in_range = (0..8_000_000)
+            .map(|_| rng.random_range(-100.0f32..100.0).to_bits())
+            .collect::<Vec<_>>();
+        let mut edges = Vec::new();
+        for edge in [
+            0x42ae_ac50u32,
+            0x42b1_7218,
+            0x42cf_f1b5,
+            0x3f85_1592,
+            0x3eb1_7218,
+            0x3900_0000,
+            17.0f32.to_bits(),
+        ] {
+            for d in 0..64 {
+                for sign in [0, 0x8000_0000] {
+                    edges.push((edge - 32 + d) | sign);
+                }
+            }
+        }
+        edges.extend([
+            0,
+            0x8000_0000,
+            0x7f80_0000,
+            0xff80_0000,
+            0x7fc0_0000,
+            1,
+            0x8000_0001,
+        ]);
+        while edges.len() % 4 != 0 {
+            edges.push(0);
+        }
+        let n = check_sigmoid4(
+            uniform_bits
+                .into_iter()
+                .chain(in_range)
+                .chain(edges.iter().copied()),
+        );
+        assert!(n >= 16_000_000);
+    }
+
+    /// Every `f32` (about 4.3e9 inputs, a minute in a release build):
+    /// `cargo test --release -p redrock-sim --lib sigmoid4_on_every_f32 -- --ignored`.
+    #[test]
+    #[ignore = "exhaustive: a minute in a release build"]
+    fn sigmoid4_on_every_f32() {
+        assert_eq!(check_sigmoid4(0..=u32::MAX), 1 << 32);
     }
 
     /// The sparse pass must give the dense pass's bits: random networks, views of every
