@@ -78,8 +78,10 @@ pub fn sigmoid(x: f32) -> f32 {
 /// on `r`, and `2^k` applied by `scalbnf`. Here every lane computes the three rules and
 /// selects, each operation the same IEEE single-precision operation in the same order, and
 /// `scalbnf` is one multiply by `2^k` (exactly what libm's `scalbn` does for `k` in
-/// -126..=127, which covers every `|z| < 87.34`). Lanes outside that range (or NaN) are
-/// rare: the whole vector then takes the scalar path. Checked against [`sigmoid`] on every
+/// -126..=127, which covers every `|z| < 87.34`). Saturated lanes (`x >= 17`, where the
+/// scalar sigmoid returns 1, and `x <= -88.72`, where `expf` overflows and it returns 0)
+/// are selected; NaN and the narrow band -88.72 < x <= -87.34 are rare, and the whole
+/// vector then takes the scalar path. Checked against [`sigmoid`] on every
 /// finite `f32` (an ignored test) and on 16 million random ones (a regular one).
 #[must_use]
 pub fn sigmoid4(x: f32x4) -> f32x4 {
@@ -91,14 +93,22 @@ pub fn sigmoid4(x: f32x4) -> f32x4 {
     let z = -x;
     let bits: i32x4 = wide::bytemuck::cast(z);
     let hx = bits & i32x4::splat(0x7fff_ffff);
-    if hx.simd_ge(i32x4::splat(0x42ae_ac50)).any() {
-        // |z| >= 87.33655 or NaN: libm's special cases (overflow, underflow, NaN).
+    let negative = bits.simd_lt(i32x4::ZERO);
+    // z >= 88.72284 (up to +inf): libm's expf overflows to inf, and the sigmoid is 0.
+    let overflow = hx.simd_ge(i32x4::splat(0x42b1_7218)) & !negative;
+    // x >= 17 (z <= -17, with the underflow cases): 1, as the scalar sigmoid returns.
+    let saturated = x.simd_ge(f32x4::splat(17.0));
+    // Left to the scalar code: NaN, and 87.33655 <= z < 88.72284, where libm's scalbnf
+    // takes two steps.
+    let rare = hx.simd_gt(i32x4::splat(0x7f80_0000))
+        | (hx.simd_ge(i32x4::splat(0x42ae_ac50)) & !negative & !overflow);
+    if rare.any() {
         return f32x4::new(x.to_array().map(sigmoid));
     }
-    let negative = bits.simd_lt(i32x4::ZERO);
     // |z| > 1.5 ln2: k = trunc(z / ln2 +- 0.5).
     let half = negative.select(f32x4::splat(-0.5), f32x4::splat(0.5));
-    let k_far = (f32x4::splat(INV_LN2) * z + half).trunc_int();
+    // Out-of-range lanes (discarded below) may convert to anything: no saturation needed.
+    let k_far = (f32x4::splat(INV_LN2) * z + half).fast_trunc_int();
     // 0.5 ln2 < |z| <= 1.5 ln2: k = +-1; |z| <= 0.5 ln2: k = 0.
     let k_near = negative.select(i32x4::splat(-1), i32x4::splat(1));
     let k = hx.simd_gt(i32x4::splat(0x3f85_1592)).select(
@@ -120,8 +130,9 @@ pub fn sigmoid4(x: f32x4) -> f32x4 {
     let e = hx
         .simd_le(i32x4::splat(0x3900_0000))
         .select(one + z, y * scale);
-    // From 17 on the scalar sigmoid returns 1 without calling expf.
-    x.simd_ge(f32x4::splat(17.0)).select(one, one / (one + e))
+    let s = one / (one + e);
+    let s = overflow.select(f32x4::ZERO, s);
+    saturated.select(one, s)
 }
 
 /// A controller's weights: `HIDDEN` neurons.
