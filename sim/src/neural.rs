@@ -85,11 +85,12 @@ pub fn sigmoid(x: f32) -> f32 {
 /// finite `f32` (an ignored test) and on 16 million random ones (a regular one).
 #[must_use]
 pub fn sigmoid4(x: f32x4) -> f32x4 {
-    const LN2_HI: f32 = 6.931_457_5e-1; // 0x3f317200
-    const LN2_LO: f32 = 1.428_606_8e-6; // 0x35bfbe8e
-    const INV_LN2: f32 = 1.442_695_0; // 0x3fb8aa3b
-    const P1: f32 = 1.666_662_5e-1; // 0x3e2aaa8f
-    const P2: f32 = -2.766_733_3e-3; // 0xbb355215
+    // libm's constants, by their bits.
+    const LN2_HI: f32 = f32::from_bits(0x3f31_7200);
+    const LN2_LO: f32 = f32::from_bits(0x35bf_be8e);
+    const INV_LN2: f32 = f32::from_bits(0x3fb8_aa3b);
+    const P1: f32 = f32::from_bits(0x3e2a_aa8f);
+    const P2: f32 = f32::from_bits(0xbb35_5215);
     let z = -x;
     let bits: i32x4 = wide::bytemuck::cast(z);
     let hx = bits & i32x4::splat(0x7fff_ffff);

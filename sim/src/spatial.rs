@@ -222,7 +222,7 @@ mod tests {
             }
             assert_eq!(o.get(p), want[at(p)]);
         }
-        assert!(want.iter().any(|&c| c == 0) && want.iter().any(|&c| c > 0));
+        assert!(want.contains(&0) && want.iter().any(|&c| c > 0));
         for (k, &c) in want.iter().enumerate() {
             let k = k as u16;
             assert_eq!(o.get([k % size, k / size % size, k / size / size]), c);

@@ -46,7 +46,7 @@ impl Simulation {
         let (x, y) = (i32::from(x), i32::from(y));
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
-        let side = (2 * half + 1) as usize;
+        let width = (2 * half + 1) as usize;
         let size = i32::from(self.p.size);
         let ln_keep = self.p.ln_keep[fov];
         let false_positives = self.p.false_positives;
@@ -68,7 +68,7 @@ impl Simulation {
                 clippy::cast_possible_truncation,
                 reason = "a patch position is below 49"
             )]
-            let at = |k: usize| (row * side + skip + k) as u8;
+            let at = |k: usize| (row * width + skip + k) as u8;
             #[allow(clippy::cast_sign_loss, reason = "clipped to the world")]
             let (classified, valued) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
             let len = (x1 - x0 + 1) as u32;

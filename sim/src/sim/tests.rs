@@ -649,9 +649,9 @@ fn binomial_pmf(n: usize, q: f64, k: usize) -> f64 {
         return 0.0;
     }
     let ln_choose = (1..=k)
-        .map(|j| ((n - k + j) as f64 / j as f64).ln())
+        .map(|j| libm::log((n - k + j) as f64 / j as f64))
         .sum::<f64>();
-    (ln_choose + k as f64 * q.ln() + (n - k) as f64 * (1.0 - q).ln()).exp()
+    libm::exp(ln_choose + k as f64 * libm::log(q) + (n - k) as f64 * libm::log(1.0 - q))
 }
 
 /// The gaps between misclassifications follow the geometric law of their probability.
