@@ -19,6 +19,7 @@ impl Simulation {
         }
         let spare = std::mem::take(&mut self.spare_pending);
         let mut items = std::mem::replace(&mut self.pending[i as usize], spare);
+        self.pending_unsent[i as usize] = 0;
         for item in items.drain(..) {
             if self.world.flags(item.cell) & DELIVERED != 0 {
                 continue;
@@ -60,7 +61,14 @@ impl Simulation {
 
     /// Whether `i` carries evaluation data it has not passed on yet.
     pub(super) fn has_unsent_data(&self, i: u32) -> bool {
-        self.pending[i as usize].iter().any(|d| !d.forwarded)
+        let unsent = self.pending_unsent[i as usize] > 0;
+        #[cfg(test)]
+        assert_eq!(
+            unsent,
+            self.pending[i as usize].iter().any(|d| !d.forwarded),
+            "pending_unsent out of step with pending"
+        );
+        unsent
     }
 
     /// The active explorers within range of `i`, into `self.scratch`'s buffer (returned).
@@ -89,6 +97,7 @@ impl Simulation {
         for d in &mut self.pending[iu] {
             d.forwarded = true;
         }
+        self.pending_unsent[iu] = 0;
         for &j in neighbours {
             for item in &sent {
                 self.receive_data(i, j, item);
@@ -150,7 +159,7 @@ impl Simulation {
         if self.commit_cell[ju] == item.cell {
             self.commit_cell[ju] = super::NO_COMMIT;
         }
-        if self.pending[ju].iter().any(|d| d.cell == item.cell) {
+        if self.holds_pending(j, item.cell) {
             return;
         }
         let mut relays = item.relays.clone();
@@ -172,14 +181,38 @@ impl Simulation {
     /// Either drop is counted in `evaluations_lost` (a dropped copy may still be held by
     /// others: the count measures memory pressure, not value lost for certain).
     pub(super) fn store_pending(&mut self, j: u32, item: Pending, own: bool) {
+        let cap = self.p.mem_evals;
+        let base = j as usize * cap;
         let mem = &mut self.pending[j as usize];
-        if mem.len() >= self.p.mem_evals {
+        if mem.len() >= cap {
             self.evaluations_lost += 1;
             if !own {
                 return;
             }
-            mem.remove(0);
+            let oldest = mem.remove(0);
+            self.pending_unsent[j as usize] -= u32::from(!oldest.forwarded);
+            self.pending_cells.copy_within(base + 1..base + cap, base);
         }
+        self.pending_cells[base + mem.len()] = item.cell;
+        self.pending_unsent[j as usize] += u32::from(!item.forwarded);
         mem.push(item);
+    }
+
+    /// Whether `j` holds evaluation data of `cell` (branch-free, so the scan vectorizes).
+    #[allow(
+        clippy::needless_bitwise_bool,
+        reason = "branch-free so the scan vectorizes"
+    )]
+    pub(super) fn holds_pending(&self, j: u32, cell: u32) -> bool {
+        let len = self.pending[j as usize].len();
+        let cells = &self.pending_cells[j as usize * self.p.mem_evals..][..len];
+        let held = cells.iter().fold(false, |acc, &c| acc | (c == cell));
+        #[cfg(test)]
+        assert_eq!(
+            held,
+            self.pending[j as usize].iter().any(|d| d.cell == cell),
+            "pending_cells out of step with pending"
+        );
+        held
     }
 }

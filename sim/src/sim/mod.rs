@@ -246,6 +246,13 @@ pub struct Simulation {
     targets: TargetMemory,
     sent_targets: Vec<crate::memory::Target>,
     pending: Vec<Vec<Pending>>,
+    /// The cells of `pending[j]`, in order, at `pending_cells[j * mem_evals..][..len]`: the
+    /// duplicate check of a reception scans 4 bytes per item here instead of a 56-byte
+    /// `Pending` each (at 10 000 explorers that scan was half of all time, in cache misses).
+    pending_cells: Vec<u32>,
+    /// How many items of `pending[j]` are not forwarded yet: the top-of-iteration check
+    /// reads this count instead of scanning the items.
+    pending_unsent: Vec<u32>,
     /// The rock a detection committed the explorer to evaluate, or [`NO_COMMIT`].
     commit_cell: Vec<u32>,
     /// Whose detection made the committed rock a target.
@@ -365,6 +372,8 @@ impl Simulation {
             targets: TargetMemory::new(n, p.mem_targets),
             sent_targets: Vec::new(),
             pending: vec![Vec::new(); n],
+            pending_cells: vec![0; n * p.mem_evals],
+            pending_unsent: vec![0; n],
             commit_cell: vec![NO_COMMIT; n],
             commit_detector: vec![0; n],
             credit_since_recharge: vec![0.0; n],

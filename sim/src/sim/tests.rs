@@ -161,7 +161,7 @@ fn delivery_by_relay_and_directly() {
     place(&mut sim, 2, [0, 0, 199]);
     let cell = 7 + 3 * 200;
     sim.world.set_flags(cell, VALUED | EVALUATED);
-    sim.pending[0].push(pending(cell, 2, 0));
+    sim.store_pending(0, pending(cell, 2, 0), true);
     sim.communicate(0);
     assert_eq!(sim.rrvg(), 0, "lander out of range of agent 0");
     assert_eq!(
@@ -206,7 +206,7 @@ fn algorithm_sends_evaluation_data_before_the_chosen_action() {
         place(&mut sim, 2, [0, 0, 199]);
         let cell = 7 + 3 * 200;
         sim.world.set_flags(cell, VALUED | EVALUATED);
-        sim.pending[0].push(pending(cell, 0, 0));
+        sim.store_pending(0, pending(cell, 0, 0), true);
         // Everyone only ever chooses to explore.
         let mut c = Always::new(Activity::Move);
         sim.step(&mut c);
@@ -325,7 +325,7 @@ fn commitments_end_with_news_of_the_rock_or_a_recharge() {
     assert_eq!(sim.commit_cell[0], rock);
     // Someone else's evaluation data about the rock reaches agent 0: it is taken.
     sim.world.insert_flags(rock, EVALUATED);
-    sim.pending[1].push(pending(rock, 1, 1));
+    sim.store_pending(1, pending(rock, 1, 1), true);
     sim.communicate(1);
     assert_eq!(sim.commit_cell[0], NO_COMMIT);
     // A new commitment, then energy runs low: the rock is kept as a known target.
@@ -345,7 +345,7 @@ fn full_evaluation_memories_drop_and_count_what_they_cannot_keep() {
     let mut sim = hand_made("activities", 2);
     let cap = sim.p.mem_evals as u32;
     for k in 0..cap {
-        sim.pending[1].push(pending(k, 0, 0));
+        sim.store_pending(1, pending(k, 0, 0), true);
     }
     // A full receiver drops the new item, and the loss is counted.
     sim.receive_data(0, 1, &pending(1000, 0, 0));
