@@ -117,14 +117,37 @@ impl World {
                 keys.push((key, (x + y * n) as u32));
             }
         }
-        let mut world = Self::from_flags(size, centroids, vec![0u8; cells]);
+        let mut world = Self::blank(size, centroids);
         if k > 0 {
             keys.select_nth_unstable_by(k - 1, |a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
             for &(_, cell) in &keys[..k] {
-                world.set_flags(cell, VALUED);
+                world.rocks[cell as usize] = VALUED;
+                let (x, y) = (cell as usize % n, cell as usize / n);
+                world.valued_unevaluated[y * world.row_words + x / 64] |= 1 << (x % 64);
             }
         }
         world
+    }
+
+    /// A world of worthless rocks, none evaluated (the bit sets without a pass over cells).
+    fn blank(size_voxels: u32, centroids: Vec<Centroid>) -> Self {
+        let n = size_voxels as usize;
+        let row_words = n.div_ceil(64) + 1;
+        let row: Vec<u64> = (0..row_words)
+            .map(|w| match n.saturating_sub(64 * w) {
+                0 => 0,
+                left if left >= 64 => u64::MAX,
+                left => u64::MAX >> (64 - left),
+            })
+            .collect();
+        Self {
+            size_voxels,
+            centroids,
+            rocks: vec![0; n * n],
+            row_words,
+            unevaluated: row.repeat(n),
+            valued_unevaluated: vec![0; row_words * n],
+        }
     }
 
     /// A world of the given rock flags (`size^2` of them, row-major).
@@ -143,12 +166,16 @@ impl World {
         let row_words = n.div_ceil(64) + 1;
         let mut unevaluated = vec![0; row_words * n];
         let mut valued_unevaluated = vec![0; row_words * n];
+        // 64 cells at a time: one word of each set from a chunk of the row.
         for (y, row) in rocks.chunks_exact(n).enumerate() {
-            for (x, &flags) in row.iter().enumerate() {
-                let (word, bit) = (y * row_words + x / 64, x % 64);
-                unevaluated[word] |= u64::from(flags & EVALUATED == 0) << bit;
-                valued_unevaluated[word] |=
-                    u64::from(flags & (VALUED | EVALUATED) == VALUED) << bit;
+            for (w, chunk) in row.chunks(64).enumerate() {
+                let (mut unev, mut valued) = (0u64, 0u64);
+                for (bit, &flags) in chunk.iter().enumerate() {
+                    unev |= u64::from(flags & EVALUATED == 0) << bit;
+                    valued |= u64::from(flags & (VALUED | EVALUATED) == VALUED) << bit;
+                }
+                unevaluated[y * row_words + w] = unev;
+                valued_unevaluated[y * row_words + w] = valued;
             }
         }
         Self {
@@ -317,6 +344,28 @@ mod tests {
             assert_eq!(unevaluated >> (x1 - x0) >> 1, 0, "nothing beyond x1");
             assert_eq!(valued >> (x1 - x0) >> 1, 0);
         }
+        // A generated world's sets (built without a pass over its flags) say the same,
+        // on a world whose edge is not a multiple of 64 either.
+        let cfg = WorldConfig {
+            size_voxels: 131,
+            valued_rocks: 4000,
+            ..WorldConfig::default()
+        };
+        let g = World::generate(&cfg, 5, &mut rng_for(1, 0, 0, 0));
+        let mut valued_seen = 0;
+        for y in 0..131 {
+            for x0 in (0..131).step_by(40) {
+                let x1 = (x0 + 39).min(130);
+                let (unevaluated, valued) = g.row_bits(y, x0, x1);
+                assert_eq!(u64::from(unevaluated.count_ones()), u64::from(x1 - x0 + 1));
+                for x in x0..=x1 {
+                    let is_valued = g.flags(x + y * 131) == VALUED;
+                    assert_eq!(valued >> (x - x0) & 1 == 1, is_valued, "{x} {y}");
+                    valued_seen += u32::from(is_valued);
+                }
+            }
+        }
+        assert_eq!(valued_seen, 4000);
     }
 
     /// The separable weights are the exp of the summed exponent to within rounding (the
