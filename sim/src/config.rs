@@ -561,6 +561,12 @@ impl Config {
             "1..=4096",
         )?;
         check(
+            u64::from(a.explorers) * u64::from(a.memory_evaluations) <= 1 << 27,
+            "agents.memory_evaluations",
+            a.memory_evaluations,
+            "at most 2^27 / agents.explorers (the evaluation cells of all explorers, kept flat)",
+        )?;
+        check(
             (0.0..=1.0).contains(&a.heading_change_probability),
             "agents.heading_change_probability",
             a.heading_change_probability,
@@ -720,6 +726,18 @@ mod tests {
         c.set("heuristic.fov_voxels=7").unwrap();
         let err = c.validate().unwrap_err();
         assert!(err.to_string().contains("heuristic.fov_voxels"), "{err}");
+        // The flat evaluation cells of all explorers: 2^27 at most.
+        let mut c = Config::default();
+        c.set("agents.explorers=65536").unwrap();
+        c.set("agents.memory_targets=1").unwrap();
+        c.set("agents.memory_evaluations=2048").unwrap();
+        c.validate().unwrap();
+        c.set("agents.memory_evaluations=2049").unwrap();
+        let err = c.validate().unwrap_err();
+        assert!(
+            err.to_string().contains("agents.memory_evaluations"),
+            "{err}"
+        );
     }
 
     #[test]

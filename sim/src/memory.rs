@@ -357,20 +357,25 @@ mod tests {
 
     /// `learn_each` and `learn_all` must keep what `learn`, one offer at a time, keeps, in
     /// the same slots: random memories (empty to full, capacity 1 to 8) on a small grid so
-    /// that distances tie and offers repeat known cells, receivers that move between passes.
+    /// that distances tie and offers repeat known cells, and on a 4096-voxel one (the
+    /// largest world, where the cached bound's f32 slack is thinnest); receivers that move
+    /// between passes; after every pass a few single offers made to both memories, so that
+    /// the cached farthest distance each path leaves behind is used, and must not change
+    /// what `learn` decides.
     #[test]
     fn batch_learning_keeps_what_one_at_a_time_keeps() {
         use rand::RngExt;
         let mut rng = crate::rng::rng_for(11, 0, 0, 0);
         let mut rejected = 0;
         let mut replaced = 0;
-        for case in 0..3000 {
+        for case in 0..4000 {
             let capacity = rng.random_range(1..=8usize);
+            let side = if case % 4 == 3 { 4096 } else { 6 };
             let mut one = TargetMemory::new(2, capacity);
             let offer = |rng: &mut crate::rng::SimRng| {
-                let (x, y) = (rng.random_range(0..6), rng.random_range(0..6));
+                let (x, y) = (rng.random_range(0..side), rng.random_range(0..side));
                 Target {
-                    cell: (x + 6 * y) as u32,
+                    cell: (x + side * y) as u32,
                     x,
                     y,
                     detector: rng.random_range(0..3),
@@ -381,7 +386,7 @@ mod tests {
             for _pass in 0..4 {
                 let n = rng.random_range(0..10);
                 let targets: Vec<Target> = (0..n).map(|_| offer(&mut rng)).collect();
-                let (px, py) = (rng.random_range(0..6), rng.random_range(0..6));
+                let (px, py) = (rng.random_range(0..side), rng.random_range(0..side));
                 let mut added = 0;
                 for t in &targets {
                     let full = one.len(1) == capacity;
@@ -409,6 +414,12 @@ mod tests {
                 }
                 assert_eq!(slots(&batch, 1), slots(&one, 1), "case {case}");
                 assert!(batch.is_empty(0));
+                let (qx, qy) = (rng.random_range(0..side), rng.random_range(0..side));
+                for _ in 0..3 {
+                    let t = offer(&mut rng);
+                    assert_eq!(batch.learn(1, t, qx, qy), one.learn(1, t, qx, qy));
+                    assert_eq!(slots(&batch, 1), slots(&one, 1), "case {case}, single");
+                }
             }
         }
         assert!(

@@ -423,8 +423,31 @@ mod tests {
         assert_eq!(check_sigmoid4(0..=u32::MAX), 1 << 32);
     }
 
-    /// The sparse pass must give the dense pass's bits: random networks, views of every
-    /// FOV at several densities, non-visual inputs that are sometimes exactly 0.
+    /// The network as first written (main before issue 13): neuron by neuron from the
+    /// genes, scalar sums in input order, the scalar sigmoid. The reference for the
+    /// vectorized passes, which share their layout and lanes with each other.
+    fn scalar_forward(net: &Network, inputs: &[f32]) -> [f32; OUTPUTS] {
+        let w = |h: usize, k: usize| net.weights[h * GENES + k];
+        let mut hidden = [0.0f32; HIDDEN];
+        for (k, &x) in inputs.iter().enumerate().take(INPUTS) {
+            if x != 0.0 {
+                for (h, acc) in hidden.iter_mut().enumerate() {
+                    *acc += w(h, k) * x;
+                }
+            }
+        }
+        let mut sums = [0.0f32; OUTPUTS];
+        for (h, &a) in hidden.iter().enumerate() {
+            let act = sigmoid(a);
+            for (j, s) in sums.iter_mut().enumerate() {
+                *s += w(h, INPUTS + j) * act;
+            }
+        }
+        sums.map(sigmoid)
+    }
+
+    /// The dense and the sparse pass must give the scalar pass's bits: random networks,
+    /// views of every FOV at several densities, non-visual inputs sometimes exactly 0.
     #[test]
     fn sparse_forward_gives_the_dense_bits() {
         use rand::RngExt;
@@ -449,8 +472,13 @@ mod tests {
                     .collect();
                 let mut dense = non_visual.to_vec();
                 dense.extend((0..fov as u8).map(|p| f32::from(u8::from(valued.contains(&p)))));
-                let want = net.forward(&dense).map(f32::to_bits);
+                let want = scalar_forward(&net, &dense).map(f32::to_bits);
+                let dense_bits = net.forward(&dense).map(f32::to_bits);
                 let got = net.forward_sparse(&non_visual, &valued).map(f32::to_bits);
+                assert_eq!(
+                    dense_bits, want,
+                    "fov {fov}: dense pass against the scalar one"
+                );
                 assert_eq!(got, want, "fov {fov}, valued {valued:?}");
                 checked += 1;
             }

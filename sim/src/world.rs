@@ -50,6 +50,17 @@ pub fn exp_or_zero(x: f64) -> f64 {
     if x < -746.0 { 0.0 } else { libm::exp(x) }
 }
 
+/// Efraimidis-Spirakis key `ln(u) / w` of a cell of weight `w`, `u` uniform on (0, 1]; a
+/// zero weight (far underflow) never wins over positive ones.
+fn sampling_key(rng: &mut SimRng, w: f64) -> f64 {
+    let u = 1.0 - rng.random::<f64>();
+    if w > 0.0 {
+        libm::log(u) / w
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
 impl World {
     /// Generates the world for `structure` (0..=9) from `rng`.
     #[must_use]
@@ -107,14 +118,7 @@ impl World {
                 } else {
                     1.0
                 };
-                // u in (0, 1]; a zero weight (far underflow) never wins over positive ones.
-                let u = 1.0 - rng.random::<f64>();
-                let key = if w > 0.0 {
-                    libm::log(u) / w
-                } else {
-                    f64::NEG_INFINITY
-                };
-                keys.push((key, (x + y * n) as u32));
+                keys.push((sampling_key(rng, w), (x + y * n) as u32));
             }
         }
         let mut world = Self::blank(size, centroids);
@@ -344,6 +348,30 @@ mod tests {
             assert_eq!(unevaluated >> (x1 - x0) >> 1, 0, "nothing beyond x1");
             assert_eq!(valued >> (x1 - x0) >> 1, 0);
         }
+        // Every run of up to 64 cells of every row, for edges around word sizes.
+        for size in [8u32, 63, 64, 65, 128, 131] {
+            let mut rng = rng_for(6, 0, 0, u64::from(size));
+            let flags: Vec<u8> = (0..size * size).map(|_| rng.random_range(0..8u8)).collect();
+            let w = World::from_flags(size, Vec::new(), flags);
+            for y in 0..size {
+                for x0 in 0..size {
+                    for x1 in x0..size.min(x0 + 64) {
+                        let (unevaluated, valued) = w.row_bits(y, x0, x1);
+                        let (mut want_u, mut want_v) = (0u64, 0u64);
+                        for x in x0..=x1 {
+                            let f = w.flags(x + y * size);
+                            want_u |= u64::from(f & EVALUATED == 0) << (x - x0);
+                            want_v |= u64::from(f & (VALUED | EVALUATED) == VALUED) << (x - x0);
+                        }
+                        assert_eq!(
+                            (unevaluated, valued),
+                            (want_u, want_v),
+                            "{size}: {x0}..={x1}, {y}"
+                        );
+                    }
+                }
+            }
+        }
         // A generated world's sets (built without a pass over its flags) say the same,
         // on a world whose edge is not a multiple of 64 either.
         let cfg = WorldConfig {
@@ -414,17 +442,22 @@ mod tests {
                         if w > 1e-300 {
                             worst_relative = worst_relative.max((w - sep).abs() / w);
                         }
-                        let u = 1.0 - rng.random::<f64>();
-                        let key = if w > 0.0 {
-                            libm::log(u) / w
-                        } else {
-                            f64::NEG_INFINITY
-                        };
-                        keys.push((key, (x + y * n) as u32));
+                        keys.push((sampling_key(&mut rng, w), (x + y * n) as u32));
                     }
                 }
                 let k = cfg.valued_rocks as usize;
-                keys.select_nth_unstable_by(k - 1, |a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                keys.select_nth_unstable_by(k, |a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+                // Equal by margin, not by luck: the k-th and (k+1)-th keys lie farther apart
+                // than the weights' rounding (relative 2e-13) could move either.
+                let kth = keys[..k]
+                    .iter()
+                    .map(|&(key, _)| key)
+                    .fold(f64::INFINITY, f64::min);
+                let next = keys[k].0;
+                assert!(
+                    kth - next > 4e-13 * kth.abs(),
+                    "s {structure}, seed {seed}: {kth} {next}"
+                );
                 let mut direct: Vec<u32> = keys[..k].iter().map(|&(_, c)| c).collect();
                 direct.sort_unstable();
                 assert_eq!(

@@ -57,6 +57,8 @@ impl Simulation {
             }
         }
         self.spare_pending = items;
+        #[cfg(test)]
+        self.assert_pending_in_step(i);
     }
 
     /// Whether `i` carries evaluation data it has not passed on yet.
@@ -98,6 +100,8 @@ impl Simulation {
             d.forwarded = true;
         }
         self.pending_unsent[iu] = 0;
+        #[cfg(test)]
+        self.assert_pending_in_step(i);
         for &j in neighbours {
             for item in &sent {
                 self.receive_data(i, j, item);
@@ -196,6 +200,26 @@ impl Simulation {
         self.pending_cells[base + mem.len()] = item.cell;
         self.pending_unsent[j as usize] += u32::from(!item.forwarded);
         mem.push(item);
+        #[cfg(test)]
+        self.assert_pending_in_step(j);
+    }
+
+    /// The flat cells and the unsent count of `j` against its items (unit-test builds).
+    #[cfg(test)]
+    pub(super) fn assert_pending_in_step(&self, j: u32) {
+        let items = &self.pending[j as usize];
+        let cells: Vec<u32> = items.iter().map(|d| d.cell).collect();
+        let base = j as usize * self.p.mem_evals;
+        assert_eq!(
+            self.pending_cells[base..base + items.len()],
+            cells[..],
+            "pending_cells of {j}"
+        );
+        let unsent = items.iter().filter(|d| !d.forwarded).count();
+        assert_eq!(
+            self.pending_unsent[j as usize] as usize, unsent,
+            "unsent of {j}"
+        );
     }
 
     /// Whether `j` holds evaluation data of `cell` (branch-free, so the scan vectorizes).

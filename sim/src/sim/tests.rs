@@ -359,6 +359,31 @@ fn full_evaluation_memories_drop_and_count_what_they_cannot_keep() {
     assert_eq!(sim.pending[1].last().map(|d| d.cell), Some(1001));
 }
 
+/// Evicting an item already forwarded: the flat cells shift with the items and the unsent
+/// count follows (the cfg(test) checks in comm.rs compare every change with the items).
+#[test]
+fn evicting_a_forwarded_item_keeps_the_flat_cells_and_the_unsent_count() {
+    let mut sim = hand_made("algorithm", 2);
+    place(&mut sim, 0, [50, 50, 40]);
+    place(&mut sim, 1, [52, 50, 40]);
+    let cap = sim.p.mem_evals as u32;
+    for k in 0..cap {
+        sim.store_pending(1, pending(k, 0, 1), true);
+    }
+    sim.relay_data(1);
+    assert!(!sim.has_unsent_data(1), "all forwarded to agent 0");
+    assert_eq!(sim.pending[0].len(), cap as usize);
+    sim.store_pending(1, pending(5000, 0, 1), true);
+    assert!(sim.has_unsent_data(1), "the new item is unsent");
+    assert_eq!(sim.pending_unsent[1], 1);
+    assert!(!sim.holds_pending(1, 0), "the oldest is gone");
+    for cell in (1..cap).chain([5000]) {
+        assert!(sim.holds_pending(1, cell), "{cell}");
+    }
+    sim.assert_pending_in_step(0);
+    sim.assert_pending_in_step(1);
+}
+
 #[test]
 fn voxel_capacity_is_respected() {
     for discovery in ["algorithm", "activities"] {
@@ -801,4 +826,99 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
         "old vs new sampler: p {p}\nold {old:?}\nnew {:?}",
         per_view[1]
     );
+}
+
+/// The sensor cell by cell, as the model reads (docs/model.md): every cell of the k x k
+/// patch in row-major order, off-world cells skipped, each classified (not evaluated) cell
+/// one trial, misclassified when the gap reaches 0. The reference for `sample_view`'s
+/// clipping, row skipping and row masks; it draws gaps with the same `flip_gap`, whose law
+/// `flip_gaps_are_geometric` tests.
+fn naive_view(
+    sim: &Simulation,
+    i: usize,
+    rng: &mut crate::rng::SimRng,
+) -> (Vec<u8>, Vec<u32>, u64) {
+    let [x, y, _] = sim.pos[i].map(i32::from);
+    let fov = sim.fov[i] as usize;
+    let half = [0, 1, 2, 3][fov];
+    let width = 2 * half + 1;
+    let size = i32::from(sim.p.size);
+    let ln_keep = sim.p.ln_keep[fov];
+    let mut gap = sim.flip_gap[i][fov];
+    if gap == sensing::GAP_UNDRAWN {
+        gap = sensing::flip_gap(rng, ln_keep);
+    }
+    let (mut valued, mut cells) = (Vec::new(), Vec::new());
+    for (row, yy) in (y - half..=y + half).enumerate() {
+        for (col, xx) in (x - half..=x + half).enumerate() {
+            if xx < 0 || yy < 0 || xx >= size || yy >= size {
+                continue;
+            }
+            let cell = (xx + yy * size) as u32;
+            let f = sim.world.flags(cell);
+            if f & EVALUATED != 0 {
+                continue;
+            }
+            let misclassified = gap == 0;
+            gap = if misclassified {
+                sensing::flip_gap(rng, ln_keep)
+            } else {
+                gap - 1
+            };
+            let seen = if f & VALUED != 0 {
+                !misclassified
+            } else {
+                sim.p.false_positives && misclassified
+            };
+            if seen {
+                valued.push((row * width as usize + col) as u8);
+                cells.push(cell);
+            }
+        }
+    }
+    (valued, cells, gap)
+}
+
+/// `sample_view` against the cell-by-cell sensor, bit for bit (views, cells, the gap left
+/// for the next view and the random stream after it): corners, edges and the interior,
+/// every FOV, PODS 0.5, 0.9 and 1 with and without false positives, evaluated rocks about,
+/// thousands of consecutive views so that gaps carry across views and FOVs.
+#[test]
+fn sensor_matches_the_cell_by_cell_reading() {
+    use rand::{Rng, RngExt};
+    let mut checked = 0;
+    for (pods, false_positives) in [(0.5, true), (0.9, false), (0.9, true), (1.0, true)] {
+        let mut cfg = Config::default();
+        cfg.agents.explorers = 1;
+        cfg.detection.pods = [pods; 4];
+        cfg.detection.false_positives = false_positives;
+        let mut sim = Simulation::new(&cfg, 8, 2, 0, 0, 49);
+        let size = u32::from(sim.p.size);
+        let mut rng = rng_for(21, 0, 0, 0);
+        // Evaluate a tenth of the rocks, valued or not.
+        for _ in 0..size * size / 10 {
+            let cell = rng.random_range(0..size * size);
+            sim.world.insert_flags(cell, EVALUATED);
+        }
+        let spots = [0, 1, 2, 3, 100, 196, 197, 198, 199];
+        for view in 0..4000 {
+            let p = [
+                spots[rng.random_range(0..9)],
+                spots[rng.random_range(0..9)],
+                40,
+            ];
+            place(&mut sim, 0, p);
+            sim.fov[0] = rng.random_range(0..4u8);
+            let mut want_rng = sim.rngs[0].clone();
+            let (valued, cells, gap) = naive_view(&sim, 0, &mut want_rng);
+            sim.sample_view(0);
+            let fov = sim.fov[0] as usize;
+            assert_eq!(sim.view_valued, valued, "view {view} at {p:?}, fov {fov}");
+            assert_eq!(sim.view_cells, cells);
+            assert_eq!(sim.flip_gap[0][fov], gap);
+            assert_eq!(sim.rngs[0].clone().next_u64(), want_rng.next_u64());
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 16_000);
 }
