@@ -144,6 +144,21 @@ fn forward_pass(c: &mut Criterion) {
                 acc
             });
         });
+        // What a simulation step calls: the same inputs as non-visual values and the
+        // positions of the visual ones that are 1.
+        let non_visual: [f32; 5] = std::array::from_fn(|k| inputs[k]);
+        let valued: Vec<u8> = (0..fov as u8)
+            .filter(|&k| inputs[5 + usize::from(k)] == 1.0)
+            .collect();
+        group.bench_function(BenchmarkId::new("sparse_fov", fov), |b| {
+            b.iter(|| {
+                let mut acc = 0.0f32;
+                for net in &team {
+                    acc += net.forward_sparse(&non_visual, std::hint::black_box(&valued))[0];
+                }
+                acc
+            });
+        });
     }
     group.finish();
 }

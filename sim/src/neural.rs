@@ -217,8 +217,9 @@ impl Network {
         }
     }
 
-    /// The output layer on the hidden sums. Not inlined: inlined into the passes, it
-    /// compiled to 60% more instructions (callgrind, BENCHMARKS.md).
+    /// The output layer on the hidden sums. Not inlined: when it was (with the scalar
+    /// output layer, before the vector sums), the passes compiled to 60% more instructions
+    /// (callgrind); not measured again since.
     #[inline(never)]
     fn outputs(&self, hidden: &Hidden) -> [f32; OUTPUTS] {
         let act: [[f32; 4]; HIDDEN_VECTORS] = hidden.map(|h| sigmoid4(h).to_array());
