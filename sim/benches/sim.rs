@@ -148,7 +148,7 @@ fn forward_pass(c: &mut Criterion) {
         // positions of the visual ones that are 1.
         let non_visual: [f32; 5] = std::array::from_fn(|k| inputs[k]);
         let valued: Vec<u8> = (0..fov as u8)
-            .filter(|&k| inputs[5 + usize::from(k)] == 1.0)
+            .filter(|&k| inputs[5 + usize::from(k)] > 0.5)
             .collect();
         group.bench_function(BenchmarkId::new("sparse_fov", fov), |b| {
             b.iter(|| {
