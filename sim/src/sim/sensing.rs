@@ -29,6 +29,37 @@ pub(super) fn flip_gap(rng: &mut impl Rng, ln_keep: Option<f64>) -> u64 {
     gap.min(GAP_UNDRAWN - 1)
 }
 
+/// A view's buffer: 49 cells plus the 8 bytes a row writes past what it fills.
+const VIEW_SLOTS: usize = 49 + 8;
+
+/// For each mask of a row of up to 7 cells: the positions of its set bits, ascending, one
+/// per byte from the lowest, and their count in the top byte.
+static ROW_BITS: [u64; 128] = {
+    let mut table = [0u64; 128];
+    let mut mask = 0;
+    while mask < 128 {
+        let mut entry = 0u64;
+        let mut count = 0u64;
+        let mut k = 0;
+        while k < 7 {
+            if mask >> k & 1 == 1 {
+                entry |= (k as u64) << (8 * count);
+                count += 1;
+            }
+            k += 1;
+        }
+        table[mask] = entry | count << 56;
+        mask += 1;
+    }
+    table
+};
+
+/// Entry `mask` of [`ROW_BITS`] (for the tests).
+#[cfg(test)]
+pub(super) fn row_bits_entry(mask: usize) -> u64 {
+    ROW_BITS[mask]
+}
+
 impl Simulation {
     /// Samples `i`'s detection sensor: every not-yet-evaluated rock in the k x k patch is
     /// classified (valued with probability PODS; see `detection.false_positives`).
@@ -47,6 +78,7 @@ impl Simulation {
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
         let width = (2 * half + 1) as usize;
+        debug_assert!(width <= 7, "ROW_BITS covers rows of up to 7 cells");
         let size = i32::from(self.p.size);
         let ln_keep = self.p.ln_keep[fov];
         let false_positives = self.p.false_positives;
@@ -54,8 +86,12 @@ impl Simulation {
         if gap == GAP_UNDRAWN {
             gap = flip_gap(&mut self.rngs[iu], ln_keep);
         }
-        self.view_valued.clear();
-        self.view_cells.clear();
+        // Room for a whole view and one row's unconditional writes past it.
+        let mut valued_buf = std::mem::take(&mut self.view_valued);
+        let mut cells_buf = std::mem::take(&mut self.view_cells);
+        valued_buf.resize(VIEW_SLOTS, 0);
+        cells_buf.resize(VIEW_SLOTS, 0);
+        let mut n_seen = 0;
         // The patch clipped to the world; cells outside it read 0.
         let (x0, x1) = ((x - half).max(0), (x + half).min(size - 1));
         let skip = (x0 - (x - half)) as usize;
@@ -64,33 +100,41 @@ impl Simulation {
                 continue;
             }
             let first = (x0 + yy * size) as usize;
+            #[allow(clippy::cast_sign_loss, reason = "clipped to the world")]
+            let (classified, valued) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
+            // A row is at most 7 cells: its masks index the 128-entry table.
+            let (classified, valued) = (classified as usize, valued as usize);
+            // Evaluated rocks are few: most rows are all classified.
+            let n_classified = ROW_BITS[classified] >> 56;
+            if gap >= n_classified {
+                // No misclassification in this row (the common case): what is seen is what
+                // is there. Every slot a row can fill is written, and the length advances
+                // by the number seen, so that no branch depends on the rocks.
+                gap -= n_classified;
+                let entry = ROW_BITS[valued];
+                let seen = (entry >> 56) as usize;
+                #[allow(
+                    clippy::cast_possible_truncation,
+                    reason = "a patch position is below 49"
+                )]
+                let offset = (row * width + skip) as u64;
+                // Byte j of `entry` is the j-th valued position in the row (below 7), and
+                // adding `offset` (below 49) to each byte carries into none.
+                let positions = (entry & (u64::MAX >> 8)) + offset * 0x0001_0101_0101_0101;
+                valued_buf[n_seen..n_seen + 8].copy_from_slice(&positions.to_le_bytes());
+                for (j, cell) in cells_buf[n_seen..n_seen + 7].iter_mut().enumerate() {
+                    #[allow(clippy::cast_possible_truncation, reason = "a world cell is u32")]
+                    let k = (entry >> (8 * j)) as u8;
+                    *cell = (first + usize::from(k)) as u32;
+                }
+                n_seen += seen;
+                continue;
+            }
             #[allow(
                 clippy::cast_possible_truncation,
                 reason = "a patch position is below 49"
             )]
             let at = |k: usize| (row * width + skip + k) as u8;
-            #[allow(clippy::cast_sign_loss, reason = "clipped to the world")]
-            let (classified, valued) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
-            let len = (x1 - x0 + 1) as u32;
-            // Evaluated rocks are few: most rows are all classified, and the count is free.
-            let n_classified = u64::from(if classified == u64::MAX >> (64 - len) {
-                len
-            } else {
-                classified.count_ones()
-            });
-            if gap >= n_classified {
-                // No misclassification in this row (the common case): what is seen is what
-                // is there.
-                gap -= n_classified;
-                let mut seen = valued;
-                while seen != 0 {
-                    let k = seen.trailing_zeros() as usize;
-                    seen &= seen - 1;
-                    self.view_valued.push(at(k));
-                    self.view_cells.push((first + k) as u32);
-                }
-                continue;
-            }
             let flags = &self.world.rocks()[first..=(x1 + yy * size) as usize];
             for (k, &f) in flags.iter().enumerate() {
                 if f & EVALUATED != 0 {
@@ -108,11 +152,16 @@ impl Simulation {
                     false_positives && misclassified
                 };
                 if seen_valued {
-                    self.view_valued.push(at(k));
-                    self.view_cells.push((first + k) as u32);
+                    valued_buf[n_seen] = at(k);
+                    cells_buf[n_seen] = (first + k) as u32;
+                    n_seen += 1;
                 }
             }
         }
+        valued_buf.truncate(n_seen);
+        cells_buf.truncate(n_seen);
+        self.view_valued = valued_buf;
+        self.view_cells = cells_buf;
         self.flip_gap[iu][fov] = gap;
         self.view_of = i;
     }

@@ -922,3 +922,21 @@ fn sensor_matches_the_cell_by_cell_reading() {
     }
     assert_eq!(checked, 16_000);
 }
+
+/// The row table of the sensor: every 7-cell mask lists its set bits, ascending, and
+/// counts them.
+#[test]
+fn row_table_lists_the_set_bits() {
+    for mask in 0..128usize {
+        let entry = super::sensing::row_bits_entry(mask);
+        let want: Vec<u64> = (0..7).filter(|k| mask >> k & 1 == 1).collect();
+        assert_eq!(
+            entry >> 56,
+            u64::from(mask.count_ones()),
+            "count of {mask:#b}"
+        );
+        for (j, &k) in want.iter().enumerate() {
+            assert_eq!(entry >> (8 * j) & 0xff, k, "bit {j} of {mask:#b}");
+        }
+    }
+}
