@@ -56,13 +56,13 @@ pub fn lattice_step(want: [f64; 3], max_len: f64, lo: [i32; 3], hi: [i32; 3]) ->
     let r2 = max_len * max_len + 1e-9;
     // The lattice point nearest to `want` is its rounding; when that is feasible it is the
     // answer. Fractions near one half are left to the search, whose order breaks the tie.
-    let rounded = want.map(f64::round);
+    let rounded = want.map(round_to_int);
     if rounded
         .iter()
         .zip(&want)
-        .all(|(r, w)| ((r - w).abs() - 0.5).abs() > 1e-9)
+        .all(|(&r, w)| ((f64::from(r) - w).abs() - 0.5).abs() > 1e-9)
     {
-        let s = rounded.map(|c| c as i32);
+        let s = rounded;
         let len2 = f64::from(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
         if len2 <= r2 && (0..3).all(|a| lo[a] <= s[a] && s[a] <= hi[a]) {
             return s;
@@ -78,41 +78,55 @@ pub fn lattice_step(want: [f64; 3], max_len: f64, lo: [i32; 3], hi: [i32; 3]) ->
     } else {
         boxed
     };
-    let base = aim.map(|c| c.round() as i32 - 1);
-    let d2 = |s: [i32; 3]| {
-        let e = [0, 1, 2].map(|a| want[a] - f64::from(s[a]));
-        dot(e, e)
+    let base = aim.map(|c| round_to_int(c) - 1);
+    // Per axis, the candidates' squared offsets from `want`: the distance of a candidate is
+    // `(ex + ey) + ez`, the sum `dot` forms, so the same bits.
+    let sq = |a: usize, c: i32| {
+        let e = want[a] - f64::from(c);
+        e * e
     };
     let mut best = [0; 3];
-    let mut best_d2 = d2(best);
+    let mut best_d2 = (sq(0, 0) + sq(1, 0)) + sq(2, 0);
+    let ez = [0, 1, 2].map(|dz| sq(2, base[2] + dz));
     for dx in 0..3 {
         let x = base[0] + dx;
         if x < lo[0] || x > hi[0] {
             continue;
         }
+        let ex = sq(0, x);
         for dy in 0..3 {
             let y = base[1] + dy;
             if y < lo[1] || y > hi[1] {
                 continue;
             }
-            for dz in 0..3 {
-                let z = base[2] + dz;
-                if z < lo[2] || z > hi[2] {
+            let exy = ex + sq(1, y);
+            let xy2 = x * x + y * y;
+            for (z, &ez) in (base[2]..).zip(&ez) {
+                if z < lo[2] || z > hi[2] || f64::from(xy2 + z * z) > r2 {
                     continue;
                 }
-                let s = [x, y, z];
-                if f64::from(x * x + y * y + z * z) > r2 {
-                    continue;
-                }
-                let d = d2(s);
+                let d = exy + ez;
                 if d < best_d2 {
-                    best = s;
+                    best = [x, y, z];
                     best_d2 = d;
                 }
             }
         }
     }
     best
+}
+
+/// `x.round() as i32` (halves away from zero), without the libm call the baseline x86-64
+/// makes for `round`: adding the largest double below one half, with the sign of `x`, and
+/// truncating is exact for `|x| < 2^52` (LLVM's own lowering where the CPU can truncate).
+#[must_use]
+#[allow(
+    clippy::cast_possible_truncation,
+    reason = "a step component, far inside i32; NaN gives 0 as `round() as i32` does"
+)]
+pub fn round_to_int(x: f64) -> i32 {
+    const BELOW_HALF: f64 = 0.499_999_999_999_999_94;
+    (x + BELOW_HALF.copysign(x)) as i32
 }
 
 /// The carry after a move: what is left of `want` once `moved` was flown, with the part

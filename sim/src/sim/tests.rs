@@ -940,3 +940,56 @@ fn row_table_lists_the_set_bits() {
         }
     }
 }
+
+/// `round_to_int` is `f64::round` (halves away from zero) on random values, on every half
+/// and integer of the step range and the doubles either side of them, and on the edges.
+#[test]
+fn round_to_int_is_std_round() {
+    use rand::RngExt;
+    let mut values = vec![0.0, -0.0, f64::MIN_POSITIVE, -f64::MIN_POSITIVE, 0.5, -0.5];
+    for k in -4000..=4000 {
+        let half = f64::from(k) / 2.0;
+        let mut below = half;
+        let mut above = half;
+        for _ in 0..3 {
+            below = below.next_down();
+            above = above.next_up();
+            values.extend([below, above]);
+        }
+        values.push(half);
+    }
+    let mut rng = rng_for(23, 0, 0, 0);
+    values.extend((0..200_000).map(|_| rng.random_range(-3000.0..3000.0)));
+    for x in values {
+        #[allow(clippy::cast_possible_truncation, reason = "the reference")]
+        let want = x.round() as i32;
+        assert_eq!(flight::round_to_int(x), want, "{x:e}");
+    }
+}
+
+/// Ties between lattice points (a `want` of halves and integers, where distances are exact)
+/// go to the zero step if it is among the nearest, else to the first of the nearest in x-,
+/// then y-, then z-major order: checked against the whole ball.
+#[test]
+fn lattice_step_ties_follow_the_documented_order() {
+    use rand::RngExt;
+    let mut rng = rng_for(24, 0, 0, 0);
+    let all = ball(3.0);
+    let mut ties = 0;
+    for _ in 0..20_000 {
+        let want = [0; 3].map(|_: u8| f64::from(rng.random_range(-10..=10)) / 2.0);
+        let s = lattice_step(want, 3.0, [-100; 3], [100; 3]);
+        let best = all.iter().map(|&p| d2f(want, p)).fold(f64::INFINITY, f64::min);
+        let mut nearest: Vec<[i32; 3]> =
+            all.iter().copied().filter(|&p| d2f(want, p) == best).collect();
+        nearest.sort_unstable();
+        ties += usize::from(nearest.len() > 1);
+        let expected = if nearest.contains(&[0, 0, 0]) {
+            [0, 0, 0]
+        } else {
+            nearest[0]
+        };
+        assert_eq!(s, expected, "want {want:?}, nearest {nearest:?}");
+    }
+    assert!(ties > 5000, "only {ties} ties drawn");
+}
