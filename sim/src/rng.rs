@@ -50,9 +50,72 @@ pub fn rng_for(run_seed: u64, generation: u64, epoch: u64, stream: u64) -> SimRn
     SimRng::seed_from_u64(derive_seed(run_seed, generation, epoch, stream))
 }
 
+/// `x % d` for a fixed divisor `d` in `1..2^32`, by multiplication (Lemire, Kaser and Kurz,
+/// "Faster remainder by direct computation", 2019, with `M = ceil(2^128 / d)`, exact for
+/// every 64-bit `x`). The update-order shuffle takes one remainder of a 64-bit draw per
+/// explorer per iteration: five multiplications instead of a 64-bit `div` (tens of cycles).
+#[derive(Debug, Clone, Copy)]
+pub struct FastRem {
+    m: u128,
+    d: u64,
+}
+
+impl FastRem {
+    /// The remainder by `d`.
+    ///
+    /// # Panics
+    /// If `d` is 0.
+    #[must_use]
+    pub fn new(d: u32) -> Self {
+        assert!(d > 0, "remainder by zero");
+        // ceil(2^128 / d) = floor((2^128 - 1) / d) + 1 for d > 1; d = 1 is special-cased.
+        let m = if d == 1 {
+            0
+        } else {
+            u128::MAX / u128::from(d) + 1
+        };
+        Self { m, d: u64::from(d) }
+    }
+
+    /// `x % d` (named `of` so that it is not taken for `Rem::rem`).
+    #[must_use]
+    #[allow(clippy::cast_possible_truncation, reason = "the halves of a u128")]
+    pub fn of(self, x: u64) -> u64 {
+        let low = self.m.wrapping_mul(u128::from(x));
+        // (low * d) >> 128, from the halves of `low`.
+        let lo = (low as u64, (low >> 64) as u64);
+        let carry = (u128::from(lo.0) * u128::from(self.d)) >> 64;
+        ((u128::from(lo.1) * u128::from(self.d) + carry) >> 64) as u64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Against the `%` operator: every divisor up to 4096, powers of two and their
+    /// neighbours up to 2^32 - 1, random divisors; edge and random dividends.
+    #[test]
+    fn fast_remainder_is_the_remainder() {
+        use rand::RngExt;
+        let mut rng = rng_for(31, 0, 0, 0);
+        let mut divisors: Vec<u32> = (1..=4096).collect();
+        for k in 1..32 {
+            divisors.extend([(1u32 << k) - 1, 1 << k, (1 << k) + 1]);
+        }
+        divisors.push(u32::MAX);
+        divisors.extend((0..2000).map(|_| rng.random_range(1..=u32::MAX)));
+        for d in divisors {
+            let f = FastRem::new(d);
+            let d64 = u64::from(d);
+            let mut xs = vec![0, 1, d64 - 1, d64, d64 + 1, u64::MAX, u64::MAX - 1, 1 << 63];
+            xs.extend((1..4).map(|k| u64::MAX / d64 * d64 - k));
+            xs.extend((0..200).map(|_| rng.random::<u64>()));
+            for x in xs {
+                assert_eq!(f.of(x), x % d64, "{x} % {d}");
+            }
+        }
+    }
 
     #[test]
     fn seeds_differ_by_every_component() {

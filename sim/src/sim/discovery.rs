@@ -37,9 +37,10 @@ impl Simulation {
     /// closest of them (in the base plane, ties to the first in scan order) is instead the
     /// rock the detector now flies to and evaluates.
     pub(super) fn detect(&mut self, i: u32) {
-        let cells = self.scan(i);
+        let buffer = self.scan(i);
+        let cells = &buffer[..self.view_len];
         let closest = if self.p.discovery == Discovery::Algorithm {
-            self.closest_cell(i, &cells)
+            self.closest_cell(i, cells)
         } else {
             None
         };
@@ -62,7 +63,7 @@ impl Simulation {
         if let Some(cell) = closest {
             self.commit_to(i, cell);
         }
-        self.view_cells = cells;
+        self.view_cells = buffer;
     }
 
     fn closest_cell(&self, i: u32, cells: &[u32]) -> Option<u32> {

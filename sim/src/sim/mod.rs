@@ -263,6 +263,8 @@ pub struct Simulation {
     rngs: Vec<SimRng>,
     schedule_rng: SimRng,
     order: Vec<u32>,
+    /// Remainder by `k + 1` at `k`: the shuffle's divisors are the same every iteration.
+    shuffle_rem: Vec<crate::rng::FastRem>,
     grid: Grid,
     occupancy: Occupancy,
     rrvg: u32,
@@ -278,6 +280,9 @@ pub struct Simulation {
     /// (valid for the current action only).
     view_valued: Vec<u8>,
     view_cells: Vec<u32>,
+    /// Cells seen valued: the first `view_len` of `view_valued` and of `view_cells` (both
+    /// are `VIEW_SLOTS` long, so that the sensor writes a row without a branch per cell).
+    view_len: usize,
     view_of: u32,
     /// Per explorer and FOV index, the classified cells before the sensor's next
     /// misclassification ([`sensing::flip_gap`]), or [`sensing::GAP_UNDRAWN`].
@@ -382,6 +387,7 @@ impl Simulation {
             rngs,
             schedule_rng: rng_for(seed, generation, epoch, stream::SCHEDULE),
             order: (0..n as u32).collect(),
+            shuffle_rem: (1..=n as u32).map(crate::rng::FastRem::new).collect(),
             grid,
             occupancy,
             rrvg: 0,
@@ -391,8 +397,9 @@ impl Simulation {
             events: Vec::new(),
             scratch: Vec::new(),
             spare_pending: Vec::new(),
-            view_valued: Vec::with_capacity(49),
-            view_cells: Vec::with_capacity(49),
+            view_valued: vec![0; sensing::VIEW_SLOTS],
+            view_cells: vec![0; sensing::VIEW_SLOTS],
+            view_len: 0,
             view_of: u32::MAX,
             flip_gap: vec![[sensing::GAP_UNDRAWN; 4]; n],
             p,
@@ -499,7 +506,7 @@ impl Simulation {
         let n = self.order.len();
         // Fisher-Yates shuffle of the update order.
         for i in (1..n).rev() {
-            let j = (self.schedule_rng.next_u64() % (i as u64 + 1)) as usize;
+            let j = self.shuffle_rem[i].of(self.schedule_rng.next_u64()) as usize;
             self.order.swap(i, j);
         }
         for k in 0..n {
@@ -536,7 +543,7 @@ impl Simulation {
         } else {
             let view_len = if controller.wants_view() {
                 self.sample_view(i);
-                self.view_valued.len()
+                self.view_len
             } else {
                 self.view_of = u32::MAX;
                 0

@@ -30,7 +30,7 @@ pub(super) fn flip_gap(rng: &mut impl Rng, ln_keep: Option<f64>) -> u64 {
 }
 
 /// A view's buffer: 49 cells plus the 8 bytes a row writes past what it fills.
-const VIEW_SLOTS: usize = 49 + 8;
+pub(super) const VIEW_SLOTS: usize = 49 + 8;
 
 /// For each mask of a row of up to 7 cells: the positions of its set bits, ascending, one
 /// per byte from the lowest, and their count in the top byte.
@@ -86,11 +86,9 @@ impl Simulation {
         if gap == GAP_UNDRAWN {
             gap = flip_gap(&mut self.rngs[iu], ln_keep);
         }
-        // Room for a whole view and one row's unconditional writes past it.
-        let mut valued_buf = std::mem::take(&mut self.view_valued);
-        let mut cells_buf = std::mem::take(&mut self.view_cells);
-        valued_buf.resize(VIEW_SLOTS, 0);
-        cells_buf.resize(VIEW_SLOTS, 0);
+        // The buffers hold a whole view and one row's unconditional writes past it.
+        let valued_buf = &mut self.view_valued;
+        let cells_buf = &mut self.view_cells;
         let mut n_seen = 0;
         // The patch clipped to the world; cells outside it read 0.
         let (x0, x1) = ((x - half).max(0), (x + half).min(size - 1));
@@ -158,21 +156,31 @@ impl Simulation {
                 }
             }
         }
-        valued_buf.truncate(n_seen);
-        cells_buf.truncate(n_seen);
-        self.view_valued = valued_buf;
-        self.view_cells = cells_buf;
+        self.view_len = n_seen;
         self.flip_gap[iu][fov] = gap;
         self.view_of = i;
     }
 
     /// The rocks `i`'s sensor classifies as valued this iteration (sampling it if the
-    /// controller did not), in row-major scan order.
+    /// controller did not), in row-major scan order: the first [`Self::view_len`] of the
+    /// buffer returned (to be given back to `view_cells`).
     pub(super) fn scan(&mut self, i: u32) -> Vec<u32> {
         if self.view_of != i {
             self.sample_view(i);
         }
         std::mem::take(&mut self.view_cells)
+    }
+
+    /// Patch positions seen valued by the last sample.
+    #[cfg(test)]
+    pub(super) fn view_valued(&self) -> &[u8] {
+        &self.view_valued[..self.view_len]
+    }
+
+    /// Cells seen valued by the last sample.
+    #[cfg(test)]
+    pub(super) fn view_cells(&self) -> &[u32] {
+        &self.view_cells[..self.view_len]
     }
 
     /// Adds a target to `i`'s memory (see [`crate::memory::TargetMemory::learn`]).

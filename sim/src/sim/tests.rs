@@ -743,7 +743,7 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
             .enumerate()
             .filter(|(_, c)| sim.world.rocks()[**c] & EVALUATED == 0)
             .map(|(k, c)| {
-                let seen_valued = sim.view_valued.contains(&(k as u8));
+                let seen_valued = sim.view_valued().contains(&(k as u8));
                 (sim.world.rocks()[*c] & VALUED != 0) != seen_valued
             })
             .collect()
@@ -913,8 +913,8 @@ fn sensor_matches_the_cell_by_cell_reading() {
             let (valued, cells, gap) = naive_view(&sim, 0, &mut want_rng);
             sim.sample_view(0);
             let fov = sim.fov[0] as usize;
-            assert_eq!(sim.view_valued, valued, "view {view} at {p:?}, fov {fov}");
-            assert_eq!(sim.view_cells, cells);
+            assert_eq!(sim.view_valued(), valued, "view {view} at {p:?}, fov {fov}");
+            assert_eq!(sim.view_cells(), cells);
             assert_eq!(sim.flip_gap[0][fov], gap);
             assert_eq!(sim.rngs[0].clone().next_u64(), want_rng.next_u64());
             checked += 1;
@@ -971,6 +971,7 @@ fn round_to_int_is_std_round() {
 /// go to the zero step if it is among the nearest, else to the first of the nearest in x-,
 /// then y-, then z-major order: checked against the whole ball.
 #[test]
+#[allow(clippy::float_cmp, reason = "exact dyadic distances")]
 fn lattice_step_ties_follow_the_documented_order() {
     use rand::RngExt;
     let mut rng = rng_for(24, 0, 0, 0);
@@ -979,9 +980,15 @@ fn lattice_step_ties_follow_the_documented_order() {
     for _ in 0..20_000 {
         let want = [0; 3].map(|_: u8| f64::from(rng.random_range(-10..=10)) / 2.0);
         let s = lattice_step(want, 3.0, [-100; 3], [100; 3]);
-        let best = all.iter().map(|&p| d2f(want, p)).fold(f64::INFINITY, f64::min);
-        let mut nearest: Vec<[i32; 3]> =
-            all.iter().copied().filter(|&p| d2f(want, p) == best).collect();
+        let best = all
+            .iter()
+            .map(|&p| d2f(want, p))
+            .fold(f64::INFINITY, f64::min);
+        let mut nearest: Vec<[i32; 3]> = all
+            .iter()
+            .copied()
+            .filter(|&p| d2f(want, p) == best)
+            .collect();
         nearest.sort_unstable();
         ties += usize::from(nearest.len() > 1);
         let expected = if nearest.contains(&[0, 0, 0]) {
