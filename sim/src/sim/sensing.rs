@@ -4,7 +4,6 @@ use rand::Rng;
 
 use super::Simulation;
 use crate::memory::Target;
-use crate::world::{EVALUATED, VALUED};
 
 /// A flip gap not drawn yet (see [`Simulation::flip_gap`]).
 pub(super) const GAP_UNDRAWN: u64 = u64::MAX;
@@ -102,59 +101,48 @@ impl Simulation {
             let (classified, valued) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
             // A row is at most 7 cells: its masks index the 128-entry table.
             let (classified, valued) = (classified as usize, valued as usize);
-            // Evaluated rocks are few: most rows are all classified.
-            let n_classified = ROW_BITS[classified] >> 56;
-            if gap >= n_classified {
-                // No misclassification in this row (the common case): what is seen is what
-                // is there. Every slot a row can fill is written, and the length advances
-                // by the number seen, so that no branch depends on the rocks.
-                gap -= n_classified;
-                let entry = ROW_BITS[valued];
-                let seen = (entry >> 56) as usize;
-                #[allow(
-                    clippy::cast_possible_truncation,
-                    reason = "a patch position is below 49"
-                )]
-                let offset = (row * width + skip) as u64;
-                // Byte j of `entry` is the j-th valued position in the row (below 7), and
-                // adding `offset` (below 49) to each byte carries into none.
-                let positions = (entry & (u64::MAX >> 8)) + offset * 0x0001_0101_0101_0101;
-                valued_buf[n_seen..n_seen + 8].copy_from_slice(&positions.to_le_bytes());
-                for (j, cell) in cells_buf[n_seen..n_seen + 7].iter_mut().enumerate() {
-                    #[allow(clippy::cast_possible_truncation, reason = "a world cell is u32")]
-                    let k = (entry >> (8 * j)) as u8;
-                    *cell = (first + usize::from(k)) as u32;
+            // Each misclassification in the row flips what is seen of one classified cell:
+            // the gap-th of those not yet passed. Most rows have none (the loop ends at
+            // once); the random draws come in cell order, as a cell-by-cell sensor's would.
+            let mut seen = valued;
+            let mut ahead = classified;
+            loop {
+                let n_ahead = ROW_BITS[ahead] >> 56;
+                if gap >= n_ahead {
+                    gap -= n_ahead;
+                    break;
                 }
-                n_seen += seen;
-                continue;
+                let mut from = ahead;
+                for _ in 0..gap {
+                    from &= from - 1;
+                }
+                let cell = from & from.wrapping_neg();
+                if valued & cell != 0 {
+                    seen &= !cell;
+                } else if false_positives {
+                    seen |= cell;
+                }
+                ahead = from & !cell;
+                gap = flip_gap(&mut self.rngs[iu], ln_keep);
             }
+            // Every slot a row can fill is written, and the length advances by the number
+            // seen, so that no branch depends on the rocks.
+            let entry = ROW_BITS[seen];
             #[allow(
                 clippy::cast_possible_truncation,
                 reason = "a patch position is below 49"
             )]
-            let at = |k: usize| (row * width + skip + k) as u8;
-            let flags = &self.world.rocks()[first..=(x1 + yy * size) as usize];
-            for (k, &f) in flags.iter().enumerate() {
-                if f & EVALUATED != 0 {
-                    continue;
-                }
-                let misclassified = gap == 0;
-                gap = if misclassified {
-                    flip_gap(&mut self.rngs[iu], ln_keep)
-                } else {
-                    gap - 1
-                };
-                let seen_valued = if f & VALUED != 0 {
-                    !misclassified
-                } else {
-                    false_positives && misclassified
-                };
-                if seen_valued {
-                    valued_buf[n_seen] = at(k);
-                    cells_buf[n_seen] = (first + k) as u32;
-                    n_seen += 1;
-                }
+            let offset = (row * width + skip) as u64;
+            // Byte j of `entry` is the j-th seen position in the row (below 7), and adding
+            // `offset` (below 49) to each byte carries into none.
+            let positions = (entry & (u64::MAX >> 8)) + offset * 0x0001_0101_0101_0101;
+            valued_buf[n_seen..n_seen + 8].copy_from_slice(&positions.to_le_bytes());
+            for (j, cell) in cells_buf[n_seen..n_seen + 7].iter_mut().enumerate() {
+                #[allow(clippy::cast_possible_truncation, reason = "a world cell is u32")]
+                let k = (entry >> (8 * j)) as u8;
+                *cell = (first + usize::from(k)) as u32;
             }
+            n_seen += (entry >> 56) as usize;
         }
         self.view_len = n_seen;
         self.flip_gap[iu][fov] = gap;
