@@ -91,11 +91,9 @@ impl Simulation {
     /// Sends `i`'s evaluation data not yet passed on to `neighbours`, and marks it passed on.
     fn send_data(&mut self, i: u32, neighbours: &[u32]) {
         let iu = i as usize;
-        let sent: Vec<Pending> = self.pending[iu]
-            .iter()
-            .filter(|d| !d.forwarded)
-            .cloned()
-            .collect();
+        let mut sent = std::mem::take(&mut self.sent_data);
+        sent.clear();
+        sent.extend(self.pending[iu].iter().filter(|d| !d.forwarded).cloned());
         for d in &mut self.pending[iu] {
             d.forwarded = true;
         }
@@ -107,6 +105,7 @@ impl Simulation {
                 self.receive_data(i, j, item);
             }
         }
+        self.sent_data = sent;
     }
 
     /// Relays `i`'s unsent evaluation data to the explorers in range (nothing is marked
@@ -164,6 +163,12 @@ impl Simulation {
             self.commit_cell[ju] = super::NO_COMMIT;
         }
         if self.holds_pending(j, item.cell) {
+            return;
+        }
+        if self.pending[ju].len() >= self.p.mem_evals {
+            // A full receiver drops the new item (as `store_pending` would), before its
+            // relay chain is copied.
+            self.evaluations_lost += 1;
             return;
         }
         let mut relays = item.relays.clone();

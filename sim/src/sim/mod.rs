@@ -276,6 +276,8 @@ pub struct Simulation {
     /// An empty evaluation memory with capacity, swapped in for one being delivered so that
     /// delivery does not leave the explorer a memory that must allocate again.
     spare_pending: Vec<Pending>,
+    /// Scratch for the evaluation data of one send.
+    sent_data: Vec<Pending>,
     /// The last sensor sample: view per FOV voxel, cells seen valued, and whose it is
     /// (valid for the current action only).
     view_valued: Vec<u8>,
@@ -396,6 +398,7 @@ impl Simulation {
             record_events: false,
             events: Vec::new(),
             scratch: Vec::new(),
+            sent_data: Vec::new(),
             spare_pending: Vec::new(),
             view_valued: vec![0; sensing::VIEW_SLOTS],
             view_cells: vec![0; sensing::VIEW_SLOTS],
