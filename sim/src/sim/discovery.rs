@@ -14,7 +14,6 @@
 
 use super::{EventKind, NO_COMMIT, Pending, Simulation};
 use crate::config::{CreditMode, Discovery};
-use crate::memory::Target;
 use crate::world::{EVALUATED, VALUED};
 
 impl Simulation {
@@ -37,45 +36,25 @@ impl Simulation {
     /// closest of them (in the base plane, ties to the first in scan order) is instead the
     /// rock the detector now flies to and evaluates.
     pub(super) fn detect(&mut self, i: u32) {
-        let buffer = self.scan(i);
-        let cells = &buffer[..self.view_len];
+        let mut seen = std::mem::take(&mut self.view_targets);
+        self.scan(i, &mut seen);
+        let [px, py, _] = self.pos[i as usize];
+        let (px, py) = (i32::from(px), i32::from(py));
         let closest = if self.p.discovery == Discovery::Algorithm {
-            self.closest_cell(i, cells)
+            // min_by_key keeps the first of equal keys: scan order breaks ties.
+            seen.iter()
+                .min_by_key(|t| (t.x - px).pow(2) + (t.y - py).pow(2))
+                .map(|t| t.cell)
         } else {
             None
         };
-        let size = u32::from(self.p.size);
-        let [px, py, _] = self.pos[i as usize];
-        let new_targets = cells
-            .iter()
-            .filter(|&&cell| Some(cell) != closest)
-            .map(|&cell| Target {
-                cell,
-                x: (cell % size) as i32,
-                y: (cell / size) as i32,
-                detector: i,
-                shared: false,
-            });
-        let added = self
-            .targets
-            .learn_each(i, new_targets, i32::from(px), i32::from(py));
+        let new_targets = seen.iter().filter(|t| Some(t.cell) != closest).copied();
+        let added = self.targets.learn_each(i, new_targets, px, py);
         self.stats[i as usize].rocks_detected += added as u32;
         if let Some(cell) = closest {
             self.commit_to(i, cell);
         }
-        self.view_cells = buffer;
-    }
-
-    fn closest_cell(&self, i: u32, cells: &[u32]) -> Option<u32> {
-        let [x, y, _] = self.pos[i as usize];
-        let size = u32::from(self.p.size);
-        let d2 = |cell: u32| {
-            let dx = i64::from(cell % size) - i64::from(x);
-            let dy = i64::from(cell / size) - i64::from(y);
-            dx * dx + dy * dy
-        };
-        // min_by_key keeps the first of equal keys: scan order breaks ties.
-        cells.iter().copied().min_by_key(|&c| d2(c))
+        self.view_targets = seen;
     }
 
     /// Commits `i` to evaluate `cell`. A rock it already knew keeps the detector it came with

@@ -14,7 +14,7 @@ mod sensing;
 mod tests;
 
 use crate::config::{Config, CreditMode, Discovery, FOV_SIZES, fov_index};
-use crate::memory::TargetMemory;
+use crate::memory::{Target, TargetMemory};
 use crate::rng::{SimRng, rng_for, stream};
 use crate::spatial::{Grid, Occupancy};
 use crate::world::World;
@@ -281,10 +281,15 @@ pub struct Simulation {
     /// The last sensor sample: view per FOV voxel, cells seen valued, and whose it is
     /// (valid for the current action only).
     view_valued: Vec<u8>,
-    view_cells: Vec<u32>,
-    /// Cells seen valued: the first `view_len` of `view_valued` and of `view_cells` (both
-    /// are `VIEW_SLOTS` long, so that the sensor writes a row without a branch per cell).
+    /// Positions seen valued: the first `view_len` of `view_valued` (which is `VIEW_SLOTS`
+    /// long, so that the sensor writes a row without a branch per cell).
     view_len: usize,
+    /// World (x, y) of the patch's position 0 (it may lie outside the world), and the
+    /// patch's width, of the last sample.
+    view_corner: [i32; 2],
+    view_width: usize,
+    /// Scratch for the targets of one detection.
+    view_targets: Vec<Target>,
     view_of: u32,
     /// Per explorer and FOV index, the classified cells before the sensor's next
     /// misclassification ([`sensing::flip_gap`]), or [`sensing::GAP_UNDRAWN`].
@@ -401,8 +406,10 @@ impl Simulation {
             sent_data: Vec::new(),
             spare_pending: Vec::new(),
             view_valued: vec![0; sensing::VIEW_SLOTS],
-            view_cells: vec![0; sensing::VIEW_SLOTS],
             view_len: 0,
+            view_corner: [0, 0],
+            view_width: 1,
+            view_targets: Vec::with_capacity(49),
             view_of: u32::MAX,
             flip_gap: vec![[sensing::GAP_UNDRAWN; 4]; n],
             p,

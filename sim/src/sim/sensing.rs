@@ -53,6 +53,22 @@ static ROW_BITS: [u64; 128] = {
     table
 };
 
+/// For each patch width (index `width - 1`, odd widths used), (row, column) of each patch
+/// position: the detector turns a view into cells without a division.
+static VIEW_COLUMNS: [[(u8, u8); 49]; 7] = {
+    let mut table = [[(0u8, 0u8); 49]; 7];
+    let mut w = 1;
+    while w <= 7 {
+        let mut p = 0;
+        while p < w * w {
+            table[w - 1][p] = ((p / w) as u8, (p % w) as u8);
+            p += 1;
+        }
+        w += 1;
+    }
+    table
+};
+
 /// Entry `mask` of [`ROW_BITS`] (for the tests).
 #[cfg(test)]
 pub(super) fn row_bits_entry(mask: usize) -> u64 {
@@ -85,9 +101,8 @@ impl Simulation {
         if gap == GAP_UNDRAWN {
             gap = flip_gap(&mut self.rngs[iu], ln_keep);
         }
-        // The buffers hold a whole view and one row's unconditional writes past it.
+        // The buffer holds a whole view and one row's unconditional writes past it.
         let valued_buf = &mut self.view_valued;
-        let cells_buf = &mut self.view_cells;
         let mut n_seen = 0;
         // The patch clipped to the world; cells outside it read 0.
         let (x0, x1) = ((x - half).max(0), (x + half).min(size - 1));
@@ -96,7 +111,6 @@ impl Simulation {
             if yy < 0 || yy >= size {
                 continue;
             }
-            let first = (x0 + yy * size) as usize;
             #[allow(clippy::cast_sign_loss, reason = "clipped to the world")]
             let (classified, valued) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
             // A row is at most 7 cells: its masks index the 128-entry table.
@@ -137,38 +151,44 @@ impl Simulation {
             // `offset` (below 49) to each byte carries into none.
             let positions = (entry & (u64::MAX >> 8)) + offset * 0x0001_0101_0101_0101;
             valued_buf[n_seen..n_seen + 8].copy_from_slice(&positions.to_le_bytes());
-            for (j, cell) in cells_buf[n_seen..n_seen + 7].iter_mut().enumerate() {
-                #[allow(clippy::cast_possible_truncation, reason = "a world cell is u32")]
-                let k = (entry >> (8 * j)) as u8;
-                *cell = (first + usize::from(k)) as u32;
-            }
             n_seen += (entry >> 56) as usize;
         }
         self.view_len = n_seen;
+        self.view_corner = [x - half, y - half];
+        self.view_width = width;
         self.flip_gap[iu][fov] = gap;
         self.view_of = i;
     }
 
     /// The rocks `i`'s sensor classifies as valued this iteration (sampling it if the
-    /// controller did not), in row-major scan order: the first [`Self::view_len`] of the
-    /// buffer returned (to be given back to `view_cells`).
-    pub(super) fn scan(&mut self, i: u32) -> Vec<u32> {
+    /// controller did not), in row-major scan order, as targets detected by `i`, into `out`.
+    pub(super) fn scan(&mut self, i: u32, out: &mut Vec<Target>) {
         if self.view_of != i {
             self.sample_view(i);
         }
-        std::mem::take(&mut self.view_cells)
+        out.clear();
+        let size = i32::from(self.p.size);
+        let [cx, cy] = self.view_corner;
+        let cols = &VIEW_COLUMNS[self.view_width - 1];
+        out.extend(self.view_valued[..self.view_len].iter().map(|&p| {
+            let (row, col) = cols[usize::from(p)];
+            let (x, y) = (cx + i32::from(col), cy + i32::from(row));
+            #[allow(clippy::cast_sign_loss, reason = "a cell of the world")]
+            let cell = (x + y * size) as u32;
+            Target {
+                cell,
+                x,
+                y,
+                detector: i,
+                shared: false,
+            }
+        }));
     }
 
     /// Patch positions seen valued by the last sample.
     #[cfg(test)]
     pub(super) fn view_valued(&self) -> &[u8] {
         &self.view_valued[..self.view_len]
-    }
-
-    /// Cells seen valued by the last sample.
-    #[cfg(test)]
-    pub(super) fn view_cells(&self) -> &[u32] {
-        &self.view_cells[..self.view_len]
     }
 
     /// Adds a target to `i`'s memory (see [`crate::memory::TargetMemory::learn`]).

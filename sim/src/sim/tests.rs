@@ -914,7 +914,14 @@ fn sensor_matches_the_cell_by_cell_reading() {
             sim.sample_view(0);
             let fov = sim.fov[0] as usize;
             assert_eq!(sim.view_valued(), valued, "view {view} at {p:?}, fov {fov}");
-            assert_eq!(sim.view_cells(), cells);
+            let mut seen = Vec::new();
+            sim.scan(0, &mut seen);
+            let seen_cells: Vec<u32> = seen.iter().map(|t| t.cell).collect();
+            assert_eq!(seen_cells, cells);
+            assert!(
+                seen.iter()
+                    .all(|t| t.cell == (t.x + t.y * size as i32) as u32)
+            );
             assert_eq!(sim.flip_gap[0][fov], gap);
             assert_eq!(sim.rngs[0].clone().next_u64(), want_rng.next_u64());
             checked += 1;
