@@ -9,6 +9,8 @@ pub struct Grid {
     cell_voxels: f64,
     dims: usize,
     cells: Vec<Vec<u32>>,
+    /// Grid coordinate of each voxel coordinate (the division by the cell size, done once).
+    axis_of: Vec<u16>,
     /// Cell of each agent, or `usize::MAX` when not in the grid.
     agent_cell: Vec<usize>,
 }
@@ -20,16 +22,21 @@ impl Grid {
         // At most 64 cells per axis: a tiny range must not allocate a cell per voxel.
         let cell = range_voxels.max(f64::from(size_voxels) / 64.0).max(1.0);
         let dims = ((f64::from(size_voxels) / cell).ceil() as usize).max(1);
+        #[allow(clippy::cast_possible_truncation, reason = "at most 64 cells per axis")]
+        let axis_of = (0..=u16::try_from(size_voxels.saturating_sub(1)).unwrap_or(u16::MAX))
+            .map(|v| ((f64::from(v) / cell) as usize).min(dims - 1) as u16)
+            .collect();
         Self {
             cell_voxels: cell,
             dims,
+            axis_of,
             cells: vec![Vec::new(); dims * dims * dims],
             agent_cell: vec![usize::MAX; agents],
         }
     }
 
     fn axis(&self, v: u16) -> usize {
-        ((f64::from(v) / self.cell_voxels) as usize).min(self.dims - 1)
+        usize::from(self.axis_of[usize::from(v)])
     }
 
     fn cell_of(&self, p: [u16; 3]) -> usize {

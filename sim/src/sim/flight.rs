@@ -229,8 +229,13 @@ impl Simulation {
             return None;
         }
         for k in (1..=longest).rev() {
+            // The full step first, without the divisions of the shorter ones.
             let to = [0, 1, 2].map(|a| {
-                let s = step[a] * k / longest;
+                let s = if k == longest {
+                    step[a]
+                } else {
+                    step[a] * k / longest
+                };
                 (i32::from(from[a]) + s).clamp(0, max) as u16
             });
             if to == from {
