@@ -222,7 +222,11 @@ impl Network {
     /// (callgrind); not measured again since.
     #[inline(never)]
     fn outputs(&self, hidden: &Hidden) -> [f32; OUTPUTS] {
-        let act: [[f32; 4]; HIDDEN_VECTORS] = hidden.map(|h| sigmoid4(h).to_array());
+        // A loop, not `array::map`, which compiled to a call per array (callgrind).
+        let mut act = [[0.0f32; 4]; HIDDEN_VECTORS];
+        for (a, &h) in act.iter_mut().zip(hidden) {
+            *a = sigmoid4(h).to_array();
+        }
         // Output j sums over the hidden neurons in order, one lane per output.
         let mut sums = f32x4::ZERO;
         for (h, &a) in act.as_flattened()[..HIDDEN].iter().enumerate() {
