@@ -278,8 +278,8 @@ pub struct Simulation {
     spare_pending: Vec<Pending>,
     /// Scratch for the evaluation data of one send.
     sent_data: Vec<Pending>,
-    /// The last sensor sample: view per FOV voxel, cells seen valued, and whose it is
-    /// (valid for the current action only).
+    /// The last sensor sample: the patch positions seen valued, and whose it is (valid for
+    /// the current action only).
     view_valued: Vec<u8>,
     /// Positions seen valued: the first `view_len` of `view_valued` (which is `VIEW_SLOTS`
     /// long, so that the sensor writes a row without a branch per cell).

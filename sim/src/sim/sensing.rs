@@ -86,6 +86,10 @@ impl Simulation {
     /// gap carries over from view to view, which is exact because the trials are
     /// independent (the geometric law is memoryless), and each FOV has its own gap because
     /// each has its own PODS.
+    ///
+    /// A patch row is read as two bit masks (rocks not evaluated, and of those the valued);
+    /// a misclassification flips one bit of what is seen, and the positions seen are
+    /// written from a table of each mask's set bits.
     pub(super) fn sample_view(&mut self, i: u32) {
         let iu = i as usize;
         let [x, y, _] = self.pos[iu];
