@@ -1007,3 +1007,28 @@ fn lattice_step_ties_follow_the_documented_order() {
     }
     assert!(ties > 5000, "only {ties} ties drawn");
 }
+
+/// Equally close rocks: the detector commits to the first in the sensor's row-major scan
+/// (lowest y, then lowest x), whichever of the four around it are valued.
+#[test]
+fn a_detection_breaks_ties_in_scan_order() {
+    let cell = |x: u32, y: u32| x + 200 * y;
+    // The four rocks at plane distance 1 from (50, 50), in scan order.
+    let around = [cell(50, 49), cell(49, 50), cell(51, 50), cell(50, 51)];
+    for subset in 1..16u32 {
+        let mut sim = hand_made("algorithm", 1);
+        place(&mut sim, 0, [50, 50, 10]);
+        let valued: Vec<u32> = (0..4)
+            .filter(|k| subset >> k & 1 == 1)
+            .map(|k| around[k as usize])
+            .collect();
+        for &c in &valued {
+            sim.world.set_flags(c, VALUED);
+        }
+        sim.step(&mut Always::new(Activity::Detect));
+        assert_eq!(sim.commit_cell[0], valued[0], "valued {valued:?}");
+        for &c in &valued[1..] {
+            assert!(sim.targets.contains(0, c), "{c} a target");
+        }
+    }
+}

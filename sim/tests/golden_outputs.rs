@@ -1,0 +1,151 @@
+//! Whole runs against their recorded bytes. An optimization must leave a run's output
+//! byte-identical (BENCHMARKS.md, issue 13); `scripts/output-hashes.sh` checks 24 runs by
+//! hand, and this test checks five of them in every `cargo test`: each method, structures 2
+//! and 8, each record level, both readings of section 8.2. The expected hashes are FNV-1a
+//! (64-bit) of the files written by `510ce64`, computed with Python from those files, whose
+//! SHA-256 are the ones `scripts/output-hashes.sh` printed before the stop 17 work.
+//!
+//! A change that is meant to alter the outputs (the model, a random stream, or the version,
+//! which every file records) updates these values in the same commit, and says so.
+
+use std::path::Path;
+use std::process::Command;
+
+/// FNV-1a, 64-bit (a fixed, documented hash: std's hashers promise no stability).
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+fn run(dir: &Path, name: &str, args: &[&str]) -> Vec<u8> {
+    let out = dir.join(format!("{name}.mcap"));
+    let status = Command::new(env!("CARGO_BIN_EXE_redrock-sim"))
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .expect("redrock-sim runs");
+    assert!(status.success(), "{name}: {status}");
+    std::fs::read(&out).expect("the run's file")
+}
+
+#[test]
+fn runs_keep_their_recorded_bytes() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let cases: [(&str, &[&str], u64, usize); 5] = [
+        (
+            "heuristic-Q-s2-frames",
+            &[
+                "--method",
+                "heuristic",
+                "--group",
+                "Q",
+                "--structure",
+                "2",
+                "--seed",
+                "3",
+                "--record",
+                "frames",
+            ],
+            0x5ca9_e357_3d62_70a6,
+            967_676,
+        ),
+        (
+            "heuristic-F-s8-events-activities",
+            &[
+                "--method",
+                "heuristic",
+                "--group",
+                "F",
+                "--structure",
+                "8",
+                "--seed",
+                "3",
+                "--record",
+                "events",
+                "--set",
+                "model.discovery=activities",
+            ],
+            0x60ed_d5a0_d39d_636b,
+            285_306,
+        ),
+        (
+            "conventional-s2-summary",
+            &[
+                "--method",
+                "conventional",
+                "--structure",
+                "2",
+                "--seed",
+                "3",
+                "--preset",
+                "smoke",
+                "--record",
+                "summary",
+            ],
+            0xa35c_22a7_641a_f003,
+            792_420,
+        ),
+        (
+            "cone-s8-frames",
+            &[
+                "--method",
+                "cone",
+                "--structure",
+                "8",
+                "--seed",
+                "3",
+                "--preset",
+                "smoke",
+                "--record",
+                "frames",
+            ],
+            0xba67_ec65_9cdb_9feb,
+            5_025_985,
+        ),
+        (
+            "cone-s2-activities",
+            &[
+                "--method",
+                "cone",
+                "--structure",
+                "2",
+                "--seed",
+                "3",
+                "--preset",
+                "smoke",
+                "--set",
+                "model.discovery=activities",
+            ],
+            0xc190_5edd_f414_3412,
+            3_675_810,
+        ),
+    ];
+    let mut changed = Vec::new();
+    for (name, args, hash, len) in cases {
+        let bytes = run(dir.path(), name, args);
+        let got = fnv1a64(&bytes);
+        if got != hash || bytes.len() != len {
+            changed.push(format!(
+                "{name}: {} bytes, FNV-1a {got:#018x} (recorded: {len} bytes, {hash:#018x})",
+                bytes.len()
+            ));
+        }
+    }
+    assert!(
+        changed.is_empty(),
+        "outputs changed:\n{}",
+        changed.join("\n")
+    );
+}
+
+/// The hash itself, on the published FNV-1a test vectors.
+#[test]
+fn fnv1a64_matches_its_test_vectors() {
+    assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+    assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+    assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+}
