@@ -18,11 +18,11 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
     })
 }
 
-fn run(dir: &Path, name: &str, args: &[&str]) -> Vec<u8> {
+fn run(dir: &Path, name: &str, args: &str) -> Vec<u8> {
     let out = dir.join(format!("{name}.mcap"));
     let status = Command::new(env!("CARGO_BIN_EXE_redrock-sim"))
         .arg("run")
-        .args(args)
+        .args(args.split_whitespace())
         .arg("--out")
         .arg(&out)
         .stdout(std::process::Stdio::null())
@@ -35,91 +35,38 @@ fn run(dir: &Path, name: &str, args: &[&str]) -> Vec<u8> {
 #[test]
 fn runs_keep_their_recorded_bytes() {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let cases: [(&str, &[&str], u64, usize); 5] = [
+    // Name, arguments of `redrock-sim run` (as scripts/output-hashes.sh gives them), FNV-1a
+    // and length of the file.
+    let cases: [(&str, &str, u64, usize); 5] = [
         (
             "heuristic-Q-s2-frames",
-            &[
-                "--method",
-                "heuristic",
-                "--group",
-                "Q",
-                "--structure",
-                "2",
-                "--seed",
-                "3",
-                "--record",
-                "frames",
-            ],
+            "--method heuristic --group Q --structure 2 --seed 3 --record frames",
             0x5ca9_e357_3d62_70a6,
             967_676,
         ),
         (
             "heuristic-F-s8-events-activities",
-            &[
-                "--method",
-                "heuristic",
-                "--group",
-                "F",
-                "--structure",
-                "8",
-                "--seed",
-                "3",
-                "--record",
-                "events",
-                "--set",
-                "model.discovery=activities",
-            ],
+            "--method heuristic --group F --structure 8 --seed 3 --record events \
+             --set model.discovery=activities",
             0x60ed_d5a0_d39d_636b,
             285_306,
         ),
         (
             "conventional-s2-summary",
-            &[
-                "--method",
-                "conventional",
-                "--structure",
-                "2",
-                "--seed",
-                "3",
-                "--preset",
-                "smoke",
-                "--record",
-                "summary",
-            ],
+            "--method conventional --structure 2 --seed 3 --preset smoke --record summary",
             0xa35c_22a7_641a_f003,
             792_420,
         ),
         (
             "cone-s8-frames",
-            &[
-                "--method",
-                "cone",
-                "--structure",
-                "8",
-                "--seed",
-                "3",
-                "--preset",
-                "smoke",
-                "--record",
-                "frames",
-            ],
+            "--method cone --structure 8 --seed 3 --preset smoke --record frames",
             0xba67_ec65_9cdb_9feb,
             5_025_985,
         ),
         (
             "cone-s2-activities",
-            &[
-                "--method",
-                "cone",
-                "--structure",
-                "2",
-                "--seed",
-                "3",
-                "--preset",
-                "smoke",
-                "--set",
-                "model.discovery=activities",
-            ],
+            "--method cone --structure 2 --seed 3 --preset smoke \
+             --set model.discovery=activities",
             0xc190_5edd_f414_3412,
             3_675_810,
         ),

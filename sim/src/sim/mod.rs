@@ -284,10 +284,10 @@ pub struct Simulation {
     /// Positions seen valued: the first `view_len` of `view_valued` (which is `VIEW_SLOTS`
     /// long, so that the sensor writes a row without a branch per cell).
     view_len: usize,
-    /// World (x, y) of the patch's position 0 (it may lie outside the world), and the
-    /// patch's width, of the last sample.
+    /// World (x, y) of the patch's position 0 (it may lie outside the world), and the FOV
+    /// index, of the last sample (the controller may change the FOV after sampling).
     view_corner: [i32; 2],
-    view_width: usize,
+    view_fov: usize,
     /// Scratch for the targets of one detection.
     view_targets: Vec<Target>,
     view_of: u32,
@@ -408,7 +408,7 @@ impl Simulation {
             view_valued: vec![0; sensing::VIEW_SLOTS],
             view_len: 0,
             view_corner: [0, 0],
-            view_width: 1,
+            view_fov: 0,
             view_targets: Vec::with_capacity(49),
             view_of: u32::MAX,
             flip_gap: vec![[sensing::GAP_UNDRAWN; 4]; n],

@@ -53,18 +53,19 @@ static ROW_BITS: [u64; 128] = {
     table
 };
 
-/// For each patch width (index `width - 1`, odd widths used), (row, column) of each patch
-/// position: the detector turns a view into cells without a division.
-static VIEW_COLUMNS: [[(u8, u8); 49]; 7] = {
-    let mut table = [[(0u8, 0u8); 49]; 7];
-    let mut w = 1;
-    while w <= 7 {
+/// For each FOV index (patch widths 1, 3, 5, 7), (row, column) of each patch position: the
+/// detector turns a view into cells without a division.
+static VIEW_COLUMNS: [[(u8, u8); 49]; 4] = {
+    let mut table = [[(0u8, 0u8); 49]; 4];
+    let mut fov = 0;
+    while fov < 4 {
+        let w = 2 * fov + 1;
         let mut p = 0;
         while p < w * w {
-            table[w - 1][p] = ((p / w) as u8, (p % w) as u8);
+            table[fov][p] = ((p / w) as u8, (p % w) as u8);
             p += 1;
         }
-        w += 1;
+        fov += 1;
     }
     table
 };
@@ -159,7 +160,7 @@ impl Simulation {
         }
         self.view_len = n_seen;
         self.view_corner = [x - half, y - half];
-        self.view_width = width;
+        self.view_fov = fov;
         self.flip_gap[iu][fov] = gap;
         self.view_of = i;
     }
@@ -173,7 +174,7 @@ impl Simulation {
         out.clear();
         let size = i32::from(self.p.size);
         let [cx, cy] = self.view_corner;
-        let cols = &VIEW_COLUMNS[self.view_width - 1];
+        let cols = &VIEW_COLUMNS[self.view_fov];
         out.extend(self.view_valued[..self.view_len].iter().map(|&p| {
             let (row, col) = cols[usize::from(p)];
             let (x, y) = (cx + i32::from(col), cy + i32::from(row));

@@ -887,6 +887,7 @@ fn naive_view(
 fn sensor_matches_the_cell_by_cell_reading() {
     use rand::{Rng, RngExt};
     let mut checked = 0;
+    let (mut missed, mut false_seen) = (0, 0);
     for (pods, false_positives) in [(0.5, true), (0.9, false), (0.9, true), (1.0, true)] {
         let mut cfg = Config::default();
         cfg.agents.explorers = 1;
@@ -914,6 +915,8 @@ fn sensor_matches_the_cell_by_cell_reading() {
             sim.sample_view(0);
             let fov = sim.fov[0] as usize;
             assert_eq!(sim.view_valued(), valued, "view {view} at {p:?}, fov {fov}");
+            // The controller may change the FOV between the sample and the detection.
+            sim.fov[0] = (sim.fov[0] + 1) % 4;
             let mut seen = Vec::new();
             sim.scan(0, &mut seen);
             let seen_cells: Vec<u32> = seen.iter().map(|t| t.cell).collect();
@@ -922,12 +925,29 @@ fn sensor_matches_the_cell_by_cell_reading() {
                 seen.iter()
                     .all(|t| t.cell == (t.x + t.y * size as i32) as u32)
             );
+            assert!(seen.iter().all(|t| t.detector == 0 && !t.shared));
             assert_eq!(sim.flip_gap[0][fov], gap);
             assert_eq!(sim.rngs[0].clone().next_u64(), want_rng.next_u64());
+            // Both kinds of flip happen: valued rocks missed, unvalued ones seen valued.
+            let half = [0i32, 1, 2, 3][fov];
+            for yy in i32::from(p[1]) - half..=i32::from(p[1]) + half {
+                for xx in i32::from(p[0]) - half..=i32::from(p[0]) + half {
+                    if (0..size as i32).contains(&xx) && (0..size as i32).contains(&yy) {
+                        let c = (xx + yy * size as i32) as u32;
+                        let f = sim.world.flags(c);
+                        missed += usize::from(f == VALUED && !cells.contains(&c));
+                        false_seen += usize::from(f & VALUED == 0 && cells.contains(&c));
+                    }
+                }
+            }
             checked += 1;
         }
     }
     assert_eq!(checked, 16_000);
+    assert!(
+        missed > 100 && false_seen > 100,
+        "{missed} missed, {false_seen} false"
+    );
 }
 
 /// The row table of the sensor: every 7-cell mask lists its set bits, ascending, and
