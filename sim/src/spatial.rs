@@ -1,6 +1,8 @@
 //! Spatial structures: a uniform grid for range queries (communication is O(agents x
 //! neighbours), not O(agents^2)) and voxel occupancy for the 4-per-voxel limit.
 
+use rustc_hash::FxHashMap;
+
 /// Uniform grid over the world with cells of the communication range.
 #[derive(Debug, Clone)]
 pub struct Grid {
@@ -115,29 +117,16 @@ fn sq(a: u16, b: u16) -> f64 {
     d * d
 }
 
-/// Explorers per voxel, occupied voxels only. A table of at most one entry per explorer
+/// Explorers per voxel, occupied voxels only. A hash map of at most one entry per explorer
 /// stays in cache; a dense byte per voxel (8 MB at 200^3) missed the cache on most lookups
-/// and was zeroed for every epoch: a hash map made a NE run 6% faster (BENCHMARKS.md).
-///
-/// The table is open addressing with linear probing and backward-shift deletion, at most
-/// half full. Each slot packs `(voxel + 1) << 8 | count` (0 = empty), so one probe is one
-/// word: a move's add and remove take about half the instructions `FxHashMap`'s did
-/// (callgrind, 173 M -> 98 M in the NE run of BENCHMARKS.md).
+/// and was zeroed for every epoch: the map made a NE run 6% faster (BENCHMARKS.md).
 #[derive(Debug, Clone)]
 pub struct Occupancy {
     /// World edge.
     size: u64,
-    /// The slots; the length is a power of two.
-    slots: Vec<u64>,
-    /// Occupied slots.
-    len: usize,
-    /// `64 - log2(slots.len())`: a key's home slot is the top bits of its product with a
-    /// Fibonacci constant.
-    shift: u32,
+    /// Counts of occupied voxels.
+    counts: FxHashMap<u64, u8>,
 }
-
-/// Slots of a new table (grown by doubling when it would pass half full).
-const OCCUPANCY_SLOTS: usize = 256;
 
 impl Occupancy {
     /// An empty occupancy map for a cubic world.
@@ -145,104 +134,34 @@ impl Occupancy {
     pub fn new(size_voxels: u32) -> Self {
         Self {
             size: u64::from(size_voxels),
-            slots: vec![0; OCCUPANCY_SLOTS],
-            len: 0,
-            shift: 64 - OCCUPANCY_SLOTS.trailing_zeros(),
+            counts: FxHashMap::default(),
         }
     }
 
-    /// The tag of voxel `p` in a slot (above the count byte; never 0).
-    fn tag(&self, p: [u16; 3]) -> u64 {
-        let key = u64::from(p[0]) + self.size * (u64::from(p[1]) + self.size * u64::from(p[2]));
-        (key + 1) << 8
-    }
-
-    fn home(&self, tag: u64) -> usize {
-        #[allow(
-            clippy::cast_possible_truncation,
-            reason = "the top bits index the table"
-        )]
-        let slot = (tag.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> self.shift) as usize;
-        slot
-    }
-
-    /// The slot holding `tag`, or the empty slot where it would go.
-    fn find(&self, tag: u64) -> usize {
-        let mask = self.slots.len() - 1;
-        let mut k = self.home(tag);
-        loop {
-            let s = self.slots[k];
-            if s == 0 || s & !0xff == tag {
-                return k;
-            }
-            k = (k + 1) & mask;
-        }
+    fn key(&self, p: [u16; 3]) -> u64 {
+        u64::from(p[0]) + self.size * (u64::from(p[1]) + self.size * u64::from(p[2]))
     }
 
     /// Explorers in voxel `p`.
     #[must_use]
     pub fn get(&self, p: [u16; 3]) -> u8 {
-        (self.slots[self.find(self.tag(p))] & 0xff) as u8
+        self.counts.get(&self.key(p)).copied().unwrap_or(0)
     }
 
     /// One more explorer in `p` (saturating at 255).
     pub fn add(&mut self, p: [u16; 3]) {
-        let tag = self.tag(p);
-        let k = self.find(tag);
-        let s = self.slots[k];
-        if s != 0 {
-            if s & 0xff != 0xff {
-                self.slots[k] = s + 1;
-            }
-            return;
-        }
-        self.slots[k] = tag | 1;
-        self.len += 1;
-        if 2 * self.len > self.slots.len() {
-            self.grow();
-        }
+        let c = self.counts.entry(self.key(p)).or_insert(0);
+        *c = c.saturating_add(1);
     }
 
     /// One explorer fewer in `p` (none stays none).
     pub fn remove(&mut self, p: [u16; 3]) {
-        let mut hole = self.find(self.tag(p));
-        let s = self.slots[hole];
-        if s == 0 {
-            return;
-        }
-        if s & 0xff > 1 {
-            self.slots[hole] = s - 1;
-            return;
-        }
-        // Backward-shift deletion: move up each later entry of the run whose home is not
-        // between the hole and it, so every entry stays reachable from its home.
-        self.len -= 1;
-        let mask = self.slots.len() - 1;
-        let mut k = hole;
-        loop {
-            k = (k + 1) & mask;
-            let next = self.slots[k];
-            if next == 0 {
-                break;
+        let key = self.key(p);
+        if let Some(c) = self.counts.get_mut(&key) {
+            *c -= 1;
+            if *c == 0 {
+                self.counts.remove(&key);
             }
-            let next_home = self.home(next & !0xff);
-            // Cyclic distances from the home: the entry may fill the hole if the hole is no
-            // farther along its probe sequence than where it sits.
-            if (k.wrapping_sub(next_home) & mask) >= (k.wrapping_sub(hole) & mask) {
-                self.slots[hole] = next;
-                hole = k;
-            }
-        }
-        self.slots[hole] = 0;
-    }
-
-    fn grow(&mut self) {
-        let doubled = vec![0; 2 * self.slots.len()];
-        let old = std::mem::replace(&mut self.slots, doubled);
-        self.shift -= 1;
-        for s in old.into_iter().filter(|&s| s != 0) {
-            let k = self.find(s & !0xff);
-            self.slots[k] = s;
         }
     }
 }
@@ -288,83 +207,33 @@ mod tests {
         assert!(!seen);
     }
 
-    /// Random adds and removes against a plain count per voxel: the same counts, saturation
-    /// at 255 and no count below zero. The small world drives counts to the cap; the larger
-    /// one fills tens of thousands of voxels, so the table grows many times.
+    /// Random adds and removes against a plain count per voxel of a small world: the same
+    /// counts, saturation at 255 and no count below zero.
     #[test]
     fn occupancy_counts_like_an_array() {
         use rand::RngExt;
-        for (size, steps) in [(6u16, 200_000), (40, 400_000)] {
-            let mut o = Occupancy::new(u32::from(size));
-            let n = usize::from(size);
-            let mut want = vec![0u8; n.pow(3)];
-            let mut rng = crate::rng::rng_for(3, 0, 0, u64::from(size));
-            let at =
-                |p: [u16; 3]| usize::from(p[0]) + n * (usize::from(p[1]) + n * usize::from(p[2]));
-            for step in 0..steps {
-                let p = [0; 3].map(|_: u16| rng.random_range(0..size));
-                // Mostly adds in the first half, mostly removes in the second.
-                if rng.random_bool(if step < steps / 2 { 0.99 } else { 0.2 }) {
-                    o.add(p);
-                    want[at(p)] = want[at(p)].saturating_add(1);
-                } else {
-                    o.remove(p);
-                    want[at(p)] = want[at(p)].saturating_sub(1);
-                }
-                assert_eq!(o.get(p), want[at(p)], "size {size}, step {step}");
-            }
-            assert!(want.contains(&0) && want.iter().any(|&c| c > 0));
-            assert!(size < 10 || want.iter().filter(|&&c| c > 0).count() > 1000);
-            for x in 0..size {
-                for y in 0..size {
-                    for z in 0..size {
-                        assert_eq!(o.get([x, y, z]), want[at([x, y, z])], "size {size}");
-                    }
-                }
-            }
-            assert_eq!(o.len, want.iter().filter(|&&c| c > 0).count());
-        }
-    }
-
-    /// Churn on a few hundred random voxels of a 200^3 world, as explorers make it: entries
-    /// collide and sit away from their home slots (asserted), so removals shift probe runs.
-    /// Checked against a `HashMap` of counts.
-    #[test]
-    fn occupancy_survives_collisions_and_deletions() {
-        use rand::RngExt;
-        let mut rng = crate::rng::rng_for(4, 0, 0, 0);
-        let pool: Vec<[u16; 3]> = (0..400)
-            .map(|_| [0; 3].map(|_: u16| rng.random_range(0..200)))
-            .collect();
-        let mut o = Occupancy::new(200);
-        let mut want: std::collections::HashMap<[u16; 3], u8> = std::collections::HashMap::new();
-        let mut most_displaced = 0;
-        for step in 0..300_000 {
-            let p = pool[rng.random_range(0..pool.len())];
-            let c = want.entry(p).or_insert(0);
-            if rng.random_bool(if step % 20_000 < 10_000 { 0.6 } else { 0.4 }) {
+        let size = 6u16;
+        let mut o = Occupancy::new(u32::from(size));
+        let mut want = vec![0u8; usize::from(size).pow(3)];
+        let mut rng = crate::rng::rng_for(3, 0, 0, 0);
+        let at = |p: [u16; 3]| usize::from(p[0] + size * (p[1] + size * p[2]));
+        for step in 0..200_000 {
+            let p = [0; 3].map(|_: u16| rng.random_range(0..size));
+            // Mostly adds early on, so some voxels reach the 255 cap; mostly removes later.
+            if rng.random_bool(if step < 100_000 { 0.99 } else { 0.2 }) {
                 o.add(p);
-                *c = c.saturating_add(1);
+                want[at(p)] = want[at(p)].saturating_add(1);
             } else {
                 o.remove(p);
-                *c = c.saturating_sub(1);
+                want[at(p)] = want[at(p)].saturating_sub(1);
             }
-            assert_eq!(o.get(p), *c, "step {step}");
-            if step % 1000 == 0 {
-                let displaced = (0..o.slots.len())
-                    .filter(|&k| o.slots[k] != 0 && o.home(o.slots[k] & !0xff) != k)
-                    .count();
-                most_displaced = most_displaced.max(displaced);
-                assert!(o.slots.len().is_power_of_two() && 2 * o.len <= o.slots.len());
-            }
+            assert_eq!(o.get(p), want[at(p)]);
         }
-        assert!(
-            most_displaced >= 20,
-            "too few collisions to test: {most_displaced}"
-        );
-        for p in &pool {
-            assert_eq!(o.get(*p), want[p]);
+        assert!(want.contains(&0) && want.iter().any(|&c| c > 0));
+        for (k, &c) in want.iter().enumerate() {
+            let k = k as u16;
+            assert_eq!(o.get([k % size, k / size % size, k / size / size]), c);
         }
-        assert_eq!(o.len, want.values().filter(|&&c| c > 0).count());
+        assert_eq!(o.counts.len(), want.iter().filter(|&&c| c > 0).count());
     }
 }
