@@ -282,7 +282,7 @@ pub struct Simulation {
     /// the current action only).
     view_valued: Vec<u8>,
     /// Positions seen valued: the first `view_len` of `view_valued` (which is `VIEW_SLOTS`
-    /// long, so that the sensor writes a row without a branch per cell).
+    /// long, so that the sensor writes a chunk of the patch without a branch per rock).
     view_len: usize,
     /// World (x, y) of the patch's position 0 (it may lie outside the world), and the FOV
     /// index, of the last sample (the controller may change the FOV after sampling).

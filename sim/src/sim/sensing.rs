@@ -28,12 +28,12 @@ pub(super) fn flip_gap(rng: &mut impl Rng, ln_keep: Option<f64>) -> u64 {
     gap.min(GAP_UNDRAWN - 1)
 }
 
-/// A view's buffer: 49 cells plus the 8 bytes a row writes past what it fills.
+/// A view's buffer: 49 positions plus the 8 bytes a chunk writes past what it fills.
 pub(super) const VIEW_SLOTS: usize = 49 + 8;
 
-/// For each mask of a row of up to 7 cells: the positions of its set bits, ascending, one
-/// per byte from the lowest, and their count in the top byte.
-static ROW_BITS: [u64; 128] = {
+/// For each 7-bit mask: the positions of its set bits, ascending, one per byte from the
+/// lowest, and their count in the top byte.
+static CHUNK_BITS: [u64; 128] = {
     let mut table = [0u64; 128];
     let mut mask = 0;
     while mask < 128 {
@@ -53,6 +53,12 @@ static ROW_BITS: [u64; 128] = {
     table
 };
 
+/// Entry `mask` of [`CHUNK_BITS`] (for the tests).
+#[cfg(test)]
+pub(super) fn chunk_bits_entry(mask: usize) -> u64 {
+    CHUNK_BITS[mask]
+}
+
 /// For each FOV index (patch widths 1, 3, 5, 7), (row, column) of each patch position: the
 /// detector turns a view into cells without a division.
 static VIEW_COLUMNS: [[(u8, u8); 49]; 4] = {
@@ -70,12 +76,6 @@ static VIEW_COLUMNS: [[(u8, u8); 49]; 4] = {
     table
 };
 
-/// Entry `mask` of [`ROW_BITS`] (for the tests).
-#[cfg(test)]
-pub(super) fn row_bits_entry(mask: usize) -> u64 {
-    ROW_BITS[mask]
-}
-
 impl Simulation {
     /// Samples `i`'s detection sensor: every not-yet-evaluated rock in the k x k patch is
     /// classified (valued with probability PODS; see `detection.false_positives`).
@@ -88,49 +88,48 @@ impl Simulation {
     /// independent (the geometric law is memoryless), and each FOV has its own gap because
     /// each has its own PODS.
     ///
-    /// A patch row is read as two bit masks (rocks not evaluated, and of those the valued);
-    /// a misclassification flips one bit of what is seen, and the positions seen are
-    /// written from a table of each mask's set bits.
+    /// The patch is read as two bit masks, bit `p` for patch position `p` (row-major,
+    /// at most 49 bits): the rocks not evaluated, and of those the valued. A
+    /// misclassification flips one bit of what is seen: the gap-th classified cell not yet
+    /// passed, with the draws in cell order, as a cell-by-cell sensor's would be. Most
+    /// views have none, and then the whole patch costs one population count.
     pub(super) fn sample_view(&mut self, i: u32) {
         let iu = i as usize;
         let [x, y, _] = self.pos[iu];
         let (x, y) = (i32::from(x), i32::from(y));
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
-        let width = (2 * half + 1) as usize;
-        debug_assert!(width <= 7, "ROW_BITS covers rows of up to 7 cells");
+        let width = 2 * half + 1;
         let size = i32::from(self.p.size);
         let ln_keep = self.p.ln_keep[fov];
-        let false_positives = self.p.false_positives;
         let mut gap = self.flip_gap[iu][fov];
         if gap == GAP_UNDRAWN {
             gap = flip_gap(&mut self.rngs[iu], ln_keep);
         }
-        // The buffer holds a whole view and one row's unconditional writes past it.
-        let valued_buf = &mut self.view_valued;
-        let mut n_seen = 0;
         // The patch clipped to the world; cells outside it read 0.
         let (x0, x1) = ((x - half).max(0), (x + half).min(size - 1));
-        let skip = (x0 - (x - half)) as usize;
-        for (row, yy) in (y - half..=y + half).enumerate() {
-            if yy < 0 || yy >= size {
-                continue;
-            }
+        let (y0, y1) = ((y - half).max(0), (y + half).min(size - 1));
+        let (mut classified, mut valued) = (0u64, 0u64);
+        // Patch position of the row's first cell in the world.
+        #[allow(clippy::cast_sign_loss, reason = "clipped to the world")]
+        let mut at = ((y0 - (y - half)) * width + (x0 - (x - half))) as u32;
+        for yy in y0..=y1 {
             #[allow(clippy::cast_sign_loss, reason = "clipped to the world")]
-            let (classified, valued) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
-            // A row is at most 7 cells: its masks index the 128-entry table.
-            let (classified, valued) = (classified as usize, valued as usize);
-            // Each misclassification in the row flips what is seen of one classified cell:
-            // the gap-th of those not yet passed. Most rows have none (the loop ends at
-            // once); the random draws come in cell order, as a cell-by-cell sensor's would.
-            let mut seen = valued;
+            let (c, v) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
+            classified |= c << at;
+            valued |= v << at;
+            #[allow(clippy::cast_sign_loss, reason = "a width is 1 to 7")]
+            let step = width as u32;
+            at += step;
+        }
+        let mut seen = valued;
+        let n_classified = u64::from(classified.count_ones());
+        if gap >= n_classified {
+            gap -= n_classified;
+        } else {
             let mut ahead = classified;
+            // Invariant: gap < the number of cells ahead, so the gap-th of them exists.
             loop {
-                let n_ahead = ROW_BITS[ahead] >> 56;
-                if gap >= n_ahead {
-                    gap -= n_ahead;
-                    break;
-                }
                 let mut from = ahead;
                 for _ in 0..gap {
                     from &= from - 1;
@@ -138,24 +137,28 @@ impl Simulation {
                 let cell = from & from.wrapping_neg();
                 if valued & cell != 0 {
                     seen &= !cell;
-                } else if false_positives {
+                } else if self.p.false_positives {
                     seen |= cell;
                 }
                 ahead = from & !cell;
                 gap = flip_gap(&mut self.rngs[iu], ln_keep);
+                let n_ahead = u64::from(ahead.count_ones());
+                if gap >= n_ahead {
+                    gap -= n_ahead;
+                    break;
+                }
             }
-            // Every slot a row can fill is written, and the length advances by the number
-            // seen, so that no branch depends on the rocks.
-            let entry = ROW_BITS[seen];
-            #[allow(
-                clippy::cast_possible_truncation,
-                reason = "a patch position is below 49"
-            )]
-            let offset = (row * width + skip) as u64;
-            // Byte j of `entry` is the j-th seen position in the row (below 7), and adding
-            // `offset` (below 49) to each byte carries into none.
-            let positions = (entry & (u64::MAX >> 8)) + offset * 0x0001_0101_0101_0101;
-            valued_buf[n_seen..n_seen + 8].copy_from_slice(&positions.to_le_bytes());
+        }
+        // The positions seen, from each 7-bit chunk of the mask: every slot a chunk can fill
+        // is written and the length advances by the number seen, so no branch depends on
+        // the rocks, and a FOV's chunk count is fixed (1, 2, 4, 7).
+        let mut n_seen = 0;
+        for chunk in 0..[1, 2, 4, 7][fov] {
+            let entry = CHUNK_BITS[(seen >> (7 * chunk)) as usize & 127];
+            // Byte j of `entry` is the j-th set bit of the chunk (below 7), and adding the
+            // chunk's first position (below 49) to each byte carries into none.
+            let positions = (entry & (u64::MAX >> 8)) + 7 * chunk * 0x0001_0101_0101_0101;
+            self.view_valued[n_seen..n_seen + 8].copy_from_slice(&positions.to_le_bytes());
             n_seen += (entry >> 56) as usize;
         }
         self.view_len = n_seen;

@@ -950,12 +950,12 @@ fn sensor_matches_the_cell_by_cell_reading() {
     );
 }
 
-/// The row table of the sensor: every 7-cell mask lists its set bits, ascending, and
+/// The chunk table of the sensor: every 7-bit mask lists its set bits, ascending, and
 /// counts them.
 #[test]
-fn row_table_lists_the_set_bits() {
+fn chunk_table_lists_the_set_bits() {
     for mask in 0..128usize {
-        let entry = super::sensing::row_bits_entry(mask);
+        let entry = super::sensing::chunk_bits_entry(mask);
         let want: Vec<u64> = (0..7).filter(|k| mask >> k & 1 == 1).collect();
         assert_eq!(
             entry >> 56,
