@@ -831,7 +831,7 @@ fn sensor_misclassifies_binomially_per_view_and_cell() {
 /// The sensor cell by cell, as the model reads (docs/model.md): every cell of the k x k
 /// patch in row-major order, off-world cells skipped, each classified (not evaluated) cell
 /// one trial, misclassified when the gap reaches 0. The reference for `sample_view`'s
-/// clipping, row skipping and row masks; it draws gaps with the same `flip_gap`, whose law
+/// clipping and patch masks; it draws gaps with the same `flip_gap`, whose law
 /// `flip_gaps_are_geometric` tests.
 fn naive_view(
     sim: &Simulation,
@@ -881,17 +881,27 @@ fn naive_view(
 
 /// `sample_view` against the cell-by-cell sensor, bit for bit (views, cells, the gap left
 /// for the next view and the random stream after it): corners, edges and the interior,
-/// every FOV, PODS 0.5, 0.9 and 1 with and without false positives, evaluated rocks about,
-/// thousands of consecutive views so that gaps carry across views and FOVs.
+/// every FOV, PODS 0 (every cell misclassified), 0.5, 0.9 and 1 with and without false
+/// positives, and a different PODS per FOV, evaluated rocks about, thousands of consecutive
+/// views so that gaps carry across views and FOVs.
 #[test]
 fn sensor_matches_the_cell_by_cell_reading() {
     use rand::{Rng, RngExt};
     let mut checked = 0;
     let (mut missed, mut false_seen) = (0, 0);
-    for (pods, false_positives) in [(0.5, true), (0.9, false), (0.9, true), (1.0, true)] {
+    let cases = [
+        ([0.5; 4], true),
+        ([0.9; 4], false),
+        ([0.9; 4], true),
+        ([1.0; 4], true),
+        ([0.0; 4], true),
+        ([0.0; 4], false),
+        ([0.99, 0.79, 0.6, 0.5], false),
+    ];
+    for (pods, false_positives) in cases {
         let mut cfg = Config::default();
         cfg.agents.explorers = 1;
-        cfg.detection.pods = [pods; 4];
+        cfg.detection.pods = pods;
         cfg.detection.false_positives = false_positives;
         let mut sim = Simulation::new(&cfg, 8, 2, 0, 0, 49);
         let size = u32::from(sim.p.size);
@@ -943,7 +953,7 @@ fn sensor_matches_the_cell_by_cell_reading() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 16_000);
+    assert_eq!(checked, 28_000);
     assert!(
         missed > 100 && false_seen > 100,
         "{missed} missed, {false_seen} false"
