@@ -100,6 +100,8 @@ impl Simulation {
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
         let width = 2 * half + 1;
+        #[allow(clippy::cast_sign_loss, reason = "a width is 1 to 7")]
+        let width_u32 = width as u32;
         let size = i32::from(self.p.size);
         let ln_keep = self.p.ln_keep[fov];
         let mut gap = self.flip_gap[iu][fov];
@@ -118,9 +120,7 @@ impl Simulation {
             let (c, v) = self.world.row_bits(yy as u32, x0 as u32, x1 as u32);
             classified |= c << at;
             valued |= v << at;
-            #[allow(clippy::cast_sign_loss, reason = "a width is 1 to 7")]
-            let step = width as u32;
-            at += step;
+            at += width_u32;
         }
         let mut seen = valued;
         let n_classified = u64::from(classified.count_ones());
@@ -149,11 +149,11 @@ impl Simulation {
                 }
             }
         }
-        // The positions seen, from each 7-bit chunk of the mask: every slot a chunk can fill
-        // is written and the length advances by the number seen, so no branch depends on
-        // the rocks, and a FOV's chunk count is fixed (1, 2, 4, 7).
+        // The positions seen, from each 7-bit chunk of the patch's mask: every slot a chunk
+        // can fill is written and the length advances by the number seen, so no branch
+        // depends on the rocks (1, 2, 4 or 7 chunks, a count fixed by the FOV).
         let mut n_seen = 0;
-        for chunk in 0..[1, 2, 4, 7][fov] {
+        for chunk in 0..u64::from((width_u32 * width_u32).div_ceil(7)) {
             let entry = CHUNK_BITS[(seen >> (7 * chunk)) as usize & 127];
             // Byte j of `entry` is the j-th set bit of the chunk (below 7), and adding the
             // chunk's first position (below 49) to each byte carries into none.
