@@ -2,6 +2,7 @@
 
 mod common;
 
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use common::{redrock, s, tmp};
@@ -175,6 +176,56 @@ fn small_run(iterations: &str, out: &str) -> Vec<String> {
     .to_vec()
 }
 
+/// Starts `sim run` with `args`, kills it once its `.partial` has reached `target` bytes and
+/// returns what the kill left there. `None` when the run had finished writing before the
+/// signal arrived (the test thread can lose the CPU for longer than the last tenth of a run
+/// takes): the run exited, renamed its file, or was killed while syncing its complete
+/// `.partial`. Each of those files must then be the whole `reference` run.
+fn kill_at_size(args: &[String], out: &Path, target: u64, reference: &[u8]) -> Option<Vec<u8>> {
+    let partial = redrock_schemas::partial_path(out);
+    let mut child = redrock()
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let mut finished = None;
+    while std::fs::metadata(&partial).map_or(0, |m| m.len()) < target {
+        finished = child.try_wait().unwrap();
+        if let Some(status) = finished {
+            // It ended before the signal could be sent: it must have finished.
+            assert!(status.success(), "the run failed on its own: {status}");
+            break;
+        }
+        assert!(started.elapsed() < Duration::from_mins(2), "no progress");
+        std::thread::sleep(Duration::from_micros(200));
+    }
+    let status = finished.unwrap_or_else(|| {
+        child.kill().unwrap();
+        child.wait().unwrap()
+    });
+    if out.exists() {
+        // Renamed: only a finished run may look complete.
+        assert!(!partial.exists(), "{}: both names exist", out.display());
+        assert_eq!(
+            std::fs::read(out).unwrap(),
+            reference,
+            "{} looks complete but is not the whole run ({status})",
+            out.display()
+        );
+        std::fs::remove_file(out).unwrap();
+        return None;
+    }
+    assert!(!status.success(), "the run exited 0 without its output");
+    let bytes = std::fs::read(&partial).unwrap();
+    if bytes == reference {
+        std::fs::remove_file(&partial).unwrap();
+        return None;
+    }
+    Some(bytes)
+}
+
 fn output(args: &[&str]) -> (Option<i32>, String, String) {
     let o = redrock().args(args).output().unwrap();
     (
@@ -187,6 +238,7 @@ fn output(args: &[&str]) -> (Option<i32>, String, String) {
 #[test]
 fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
     const KILLS: usize = 20;
+    const ATTEMPTS: usize = 10;
     const STRIDE: u32 = 250;
     let dir = tmp();
     let args = |out: &str| small_run("100000", out);
@@ -199,6 +251,7 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
     let header_end = summary.chunk_indexes[1].chunk_start_offset;
     let mut moments = Moments(11);
     let mut sizes = Vec::new();
+    let mut late = 0;
     for k in 0..KILLS {
         // A moment chosen as the size the file has reached: the first kill right after the
         // header is on disk, the others anywhere up to 90% of the run.
@@ -209,22 +262,17 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
         };
         let out = dir.path().join(format!("killed-{k}.mcap"));
         let partial = redrock_schemas::partial_path(&out);
-        let mut child = redrock()
-            .args(args(s(&out)))
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        let started = Instant::now();
-        while std::fs::metadata(&partial).map_or(0, |m| m.len()) < target {
-            assert!(child.try_wait().unwrap().is_none(), "run {k} ended early");
-            assert!(started.elapsed() < Duration::from_mins(2), "no progress");
-            std::thread::sleep(Duration::from_micros(200));
-        }
-        child.kill().unwrap();
-        child.wait().unwrap();
-        assert!(!out.exists(), "a killed run never looks complete");
-        let bytes = std::fs::read(&partial).unwrap();
+        // A kill the busy machine delivered only after the run had written its last byte is
+        // no mid-run kill: try the same moment again.
+        let bytes = (0..ATTEMPTS)
+            .find_map(|_| {
+                let bytes = kill_at_size(&args(s(&out)), &out, target, &reference);
+                late += usize::from(bytes.is_none());
+                bytes
+            })
+            .unwrap_or_else(|| {
+                panic!("kill {k}: the run finished before each of {ATTEMPTS} kills arrived")
+            });
         sizes.push(bytes.len());
         // The writer streams a chunk and fills in its header when it closes it, so the
         // .partial is the uninterrupted run's bytes up to the chunk that was open.
@@ -305,7 +353,7 @@ fn killed_at_twenty_moments_loses_at_most_the_open_chunk() {
     sizes.dedup();
     assert!(
         sizes.len() >= KILLS / 2,
-        "the kills landed at different moments: {sizes:?}"
+        "the kills landed at different moments: {sizes:?} ({late} late kills retried)"
     );
 }
 
