@@ -310,6 +310,36 @@ fn ne_args<'a>(out: &'a str, generations: &'a str) -> Vec<&'a str> {
     ]
 }
 
+/// Starts `sim <args>` and kills it once at least two checkpoints of its `.partial` are on
+/// disk (the reader reads a file being written), or lets it end if it finishes first.
+fn kill_after_two_checkpoints(args: &[&str], partial: &std::path::Path) {
+    let mut child = redrock()
+        .arg("sim")
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    loop {
+        let checkpoints = RunReader::open(partial, TopicSet::ALL).map_or(0, |r| {
+            r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
+                .count()
+        });
+        if checkpoints >= 2 {
+            break;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            assert!(status.success(), "the run failed on its own: {status}");
+            return;
+        }
+        assert!(started.elapsed() < Duration::from_mins(2));
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
 #[test]
 fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     let dir = tmp();
@@ -318,33 +348,21 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
 
     let killed = dir.path().join("killed.mcap");
     let partial = redrock_schemas::partial_path(&killed);
-    let mut child = redrock()
-        .arg("sim")
-        .args(ne_args(s(&killed), "12"))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let started = Instant::now();
-    // Kill once at least two checkpoints are on disk (the reader reads a file being written).
-    loop {
-        let checkpoints = RunReader::open(&partial, TopicSet::ALL).map_or(0, |r| {
-            r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
-                .count()
-        });
-        if checkpoints >= 2 {
-            break;
+    // A kill that arrives after the run has finished (the test thread can lose the CPU on a
+    // busy machine) resumes nothing: start again.
+    let attempts = 5;
+    let killed_mid_run = (0..attempts).any(|_| {
+        kill_after_two_checkpoints(&ne_args(s(&killed), "12"), &partial);
+        if killed.exists() {
+            std::fs::remove_file(&killed).unwrap();
+            return false;
         }
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "run finished before it could be killed"
-        );
-        assert!(started.elapsed() < Duration::from_mins(2));
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    assert!(!killed.exists());
+        true
+    });
+    assert!(
+        killed_mid_run,
+        "the run finished before each of {attempts} kills"
+    );
     let o = sim(&["run", "--resume", s(&partial)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(killed.exists() && !partial.exists());
