@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{redrock, s, sim, tmp};
+use common::{redrock, s, sim, spawn_quiet, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
 fn generations(path: &Path) -> Vec<proto::GenerationSummary> {
@@ -313,13 +313,7 @@ fn ne_args<'a>(out: &'a str, generations: &'a str) -> Vec<&'a str> {
 /// Starts `sim <args>` and kills it once at least two checkpoints of its `.partial` are on
 /// disk (the reader reads a file being written), or lets it end if it finishes first.
 fn kill_after_two_checkpoints(args: &[&str], partial: &std::path::Path) {
-    let mut child = redrock()
-        .arg("sim")
-        .args(args)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_quiet(std::iter::once("sim").chain(args.iter().copied()));
     let started = Instant::now();
     loop {
         let checkpoints = RunReader::open(partial, TopicSet::ALL).map_or(0, |r| {

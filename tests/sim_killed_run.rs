@@ -5,7 +5,7 @@ mod common;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use common::{redrock, s, tmp};
+use common::{redrock, s, spawn_quiet, tmp};
 use redrock_schemas::{ReadError, Record, RunReader, TopicSet};
 
 #[test]
@@ -13,23 +13,7 @@ fn killed_run_leaves_readable_partial() {
     let dir = tmp();
     let out = dir.path().join("long.mcap");
     let partial = redrock_schemas::partial_path(&out);
-    let mut child = redrock()
-        .args([
-            "sim",
-            "run",
-            "--group",
-            "Q",
-            "--structure",
-            "3",
-            "--out",
-            s(&out),
-            "--iterations",
-            "2000000",
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_quiet(small_run("2000000", s(&out)));
     let started = Instant::now();
     // Wait until several compressed chunks are on disk.
     while std::fs::metadata(&partial).map_or(0, |m| m.len()) < 2_000_000 {
@@ -183,12 +167,7 @@ fn small_run(iterations: &str, out: &str) -> Vec<String> {
 /// `.partial`. Each of those files must then be the whole `reference` run.
 fn kill_at_size(args: &[String], out: &Path, target: u64, reference: &[u8]) -> Option<Vec<u8>> {
     let partial = redrock_schemas::partial_path(out);
-    let mut child = redrock()
-        .args(args)
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn_quiet(args);
     let started = Instant::now();
     let mut finished = None;
     while std::fs::metadata(&partial).map_or(0, |m| m.len()) < target {

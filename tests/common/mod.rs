@@ -14,6 +14,20 @@ pub fn redrock() -> Command {
     }
 }
 
+/// Starts `redrock <args>` with its output discarded: a run the test will kill.
+pub fn spawn_quiet<I, S>(args: I) -> std::process::Child
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    redrock()
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("redrock starts")
+}
+
 /// Runs `redrock sim <args>` and returns its output.
 pub fn sim(args: &[&str]) -> Output {
     redrock()
