@@ -6,9 +6,9 @@
 mod common;
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use common::{redrock, s, sim, spawn_quiet, tmp};
+use common::{kill_when, redrock, s, sim, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
 fn generations(path: &Path) -> Vec<proto::GenerationSummary> {
@@ -310,30 +310,6 @@ fn ne_args<'a>(out: &'a str, generations: &'a str) -> Vec<&'a str> {
     ]
 }
 
-/// Starts `sim <args>` and kills it once at least two checkpoints of its `.partial` are on
-/// disk (the reader reads a file being written), or lets it end if it finishes first.
-fn kill_after_two_checkpoints(args: &[&str], partial: &std::path::Path) {
-    let mut child = spawn_quiet(std::iter::once("sim").chain(args.iter().copied()));
-    let started = Instant::now();
-    loop {
-        let checkpoints = RunReader::open(partial, TopicSet::ALL).map_or(0, |r| {
-            r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
-                .count()
-        });
-        if checkpoints >= 2 {
-            break;
-        }
-        if let Some(status) = child.try_wait().unwrap() {
-            assert!(status.success(), "the run failed on its own: {status}");
-            return;
-        }
-        assert!(started.elapsed() < Duration::from_mins(2));
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-}
-
 #[test]
 fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     let dir = tmp();
@@ -342,15 +318,32 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
 
     let killed = dir.path().join("killed.mcap");
     let partial = redrock_schemas::partial_path(&killed);
-    // A kill that arrives after the run has finished (the test thread can lose the CPU on a
-    // busy machine) resumes nothing: start again.
+    let whole_bytes = std::fs::read(&whole).unwrap();
+    let checkpoints = || {
+        RunReader::open(&partial, TopicSet::ALL).map_or(0, |r| {
+            r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
+                .count()
+        })
+    };
+    // Killed once at least two checkpoints are on disk (the reader reads a file being
+    // written). A kill that arrives after the run has written its last byte resumes nothing:
+    // the file, under either name, must then be the whole run, and the run starts again.
     let attempts = 5;
     let killed_mid_run = (0..attempts).any(|_| {
-        kill_after_two_checkpoints(&ne_args(s(&killed), "12"), &partial);
-        if killed.exists() {
-            std::fs::remove_file(&killed).unwrap();
+        let args = std::iter::once("sim").chain(ne_args(s(&killed), "12"));
+        let status = kill_when(args, Duration::from_millis(10), || checkpoints() >= 2);
+        let left = if killed.exists() {
+            assert!(!partial.exists(), "both names exist");
+            &killed
+        } else {
+            assert!(status.is_some(), "the run exited 0 without its output");
+            &partial
+        };
+        if std::fs::read(left).unwrap() == whole_bytes {
+            std::fs::remove_file(left).unwrap();
             return false;
         }
+        assert!(!killed.exists(), "a killed run never looks complete");
         true
     });
     assert!(

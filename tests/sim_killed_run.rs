@@ -3,9 +3,9 @@
 mod common;
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use common::{redrock, s, spawn_quiet, tmp};
+use common::{kill_when, redrock, s, tmp};
 use redrock_schemas::{ReadError, Record, RunReader, TopicSet};
 
 #[test]
@@ -13,19 +13,13 @@ fn killed_run_leaves_readable_partial() {
     let dir = tmp();
     let out = dir.path().join("long.mcap");
     let partial = redrock_schemas::partial_path(&out);
-    let mut child = spawn_quiet(small_run("2000000", s(&out)));
-    let started = Instant::now();
-    // Wait until several compressed chunks are on disk.
-    while std::fs::metadata(&partial).map_or(0, |m| m.len()) < 2_000_000 {
-        assert!(
-            started.elapsed() < Duration::from_mins(2),
-            "run made no progress"
-        );
-        assert!(child.try_wait().unwrap().is_none(), "run ended early");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    // Killed once several compressed chunks are on disk: a twentieth of the run.
+    let killed = kill_when(
+        small_run("2000000", s(&out)),
+        Duration::from_millis(20),
+        || std::fs::metadata(&partial).map_or(0, |m| m.len()) >= 2_000_000,
+    );
+    assert!(killed.is_some(), "run ended early");
     assert!(!out.exists(), "a killed run never looks complete");
     let mut frames = 0u32;
     let mut last_iteration = None;
@@ -162,27 +156,12 @@ fn small_run(iterations: &str, out: &str) -> Vec<String> {
 
 /// Starts `sim run` with `args`, kills it once its `.partial` has reached `target` bytes and
 /// returns what the kill left there. `None` when the run had finished writing before the
-/// signal arrived (the test thread can lose the CPU for longer than the last tenth of a run
-/// takes): the run exited, renamed its file, or was killed while syncing its complete
+/// signal arrived: it exited, renamed its file, or was killed while syncing its complete
 /// `.partial`. Each of those files must then be the whole `reference` run.
 fn kill_at_size(args: &[String], out: &Path, target: u64, reference: &[u8]) -> Option<Vec<u8>> {
     let partial = redrock_schemas::partial_path(out);
-    let mut child = spawn_quiet(args);
-    let started = Instant::now();
-    let mut finished = None;
-    while std::fs::metadata(&partial).map_or(0, |m| m.len()) < target {
-        finished = child.try_wait().unwrap();
-        if let Some(status) = finished {
-            // It ended before the signal could be sent: it must have finished.
-            assert!(status.success(), "the run failed on its own: {status}");
-            break;
-        }
-        assert!(started.elapsed() < Duration::from_mins(2), "no progress");
-        std::thread::sleep(Duration::from_micros(200));
-    }
-    let status = finished.unwrap_or_else(|| {
-        child.kill().unwrap();
-        child.wait().unwrap()
+    let killed = kill_when(args, Duration::from_micros(200), || {
+        std::fs::metadata(&partial).map_or(0, |m| m.len()) >= target
     });
     if out.exists() {
         // Renamed: only a finished run may look complete.
@@ -190,13 +169,13 @@ fn kill_at_size(args: &[String], out: &Path, target: u64, reference: &[u8]) -> O
         assert_eq!(
             std::fs::read(out).unwrap(),
             reference,
-            "{} looks complete but is not the whole run ({status})",
+            "{} looks complete but is not the whole run (killed: {killed:?})",
             out.display()
         );
         std::fs::remove_file(out).unwrap();
         return None;
     }
-    assert!(!status.success(), "the run exited 0 without its output");
+    assert!(killed.is_some(), "the run exited 0 without its output");
     let bytes = std::fs::read(&partial).unwrap();
     if bytes == reference {
         std::fs::remove_file(&partial).unwrap();

@@ -14,18 +14,39 @@ pub fn redrock() -> Command {
     }
 }
 
-/// Starts `redrock <args>` with its output discarded: a run the test will kill.
-pub fn spawn_quiet<I, S>(args: I) -> std::process::Child
+/// Starts `redrock <args>` with its output discarded and kills it once `ready()` holds
+/// (polled every `poll`). `None` when the run ended first, which it must do successfully: on a
+/// busy machine the test thread can lose the CPU for longer than the rest of a run takes.
+/// Otherwise the status of the killed process.
+pub fn kill_when<I, S>(
+    args: I,
+    poll: std::time::Duration,
+    mut ready: impl FnMut() -> bool,
+) -> Option<std::process::ExitStatus>
 where
     I: IntoIterator<Item = S>,
     S: AsRef<std::ffi::OsStr>,
 {
-    redrock()
+    let mut child = redrock()
         .args(args)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
-        .expect("redrock starts")
+        .expect("redrock starts");
+    let started = std::time::Instant::now();
+    while !ready() {
+        if let Some(status) = child.try_wait().expect("the run's status") {
+            assert!(status.success(), "the run failed on its own: {status}");
+            return None;
+        }
+        assert!(
+            started.elapsed() < std::time::Duration::from_mins(2),
+            "no progress"
+        );
+        std::thread::sleep(poll);
+    }
+    child.kill().expect("the run is killed");
+    Some(child.wait().expect("the run's status"))
 }
 
 /// Runs `redrock sim <args>` and returns its output.
