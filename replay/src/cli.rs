@@ -74,6 +74,12 @@ pub struct ReplayArgs {
     /// reused, as rerun does).
     #[arg(long, default_value_t = 9876, requires = "spawn")]
     pub port: u16,
+    /// The address the viewer `--spawn` starts listens on. The default, loopback, keeps the
+    /// streamed swarm and the viewer's proxy on this machine; another address (`0.0.0.0`:
+    /// every interface) lets other machines connect, and anyone who can reach the port can
+    /// read the recording or log into the viewer.
+    #[arg(long, default_value_t = std::net::IpAddr::V4(std::net::Ipv4Addr::LOCALHOST), requires = "spawn")]
+    pub bind: std::net::IpAddr,
     /// Stream to a running viewer, e.g. `rerun+http://127.0.0.1:9876/proxy`.
     #[arg(long)]
     pub connect: Option<String>,

@@ -265,14 +265,19 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
             .save(partial)
             .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?,
         Sink::Spawn => {
-            let opts = rerun::SpawnOptions {
-                port: args.port,
-                ..rerun::SpawnOptions::default()
-            };
-            let rec = builder.spawn_opts(&opts)?;
+            let (opts, addr) = spawn_options(args.port, args.bind);
+            if !args.bind.is_loopback() {
+                eprintln!(
+                    "warning: the viewer listens on {}: it is reachable from the network, and \
+                     anyone who can reach that port can read this replay or log into the viewer",
+                    std::net::SocketAddr::new(args.bind, args.port)
+                );
+            }
+            // re_sdk's own `spawn_opts` would connect to 127.0.0.1 whatever the bind; connect
+            // to the address the viewer listens on instead.
+            rerun::spawn(&opts)?;
             // The viewer may start and die at once (no display); rerun's client would then
             // retry forever, so wait for it to listen.
-            let addr = opts.connect_addr();
             let started = std::time::Instant::now();
             while std::net::TcpStream::connect_timeout(&addr, Duration::from_millis(500)).is_err() {
                 if started.elapsed() > Duration::from_secs(15) {
@@ -283,7 +288,7 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
                 }
                 std::thread::sleep(Duration::from_millis(200));
             }
-            rec
+            builder.connect_grpc_opts(format!("rerun+http://{addr}/proxy"))?
         }
         Sink::Connect(url) => builder.connect_grpc_opts(url.clone())?,
     };
@@ -325,6 +330,25 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
         logged: streamed.logged,
         warnings,
     })
+}
+
+/// The spawn options for a viewer on `port` bound to `bind`, and the address to reach it at.
+///
+/// `re_sdk` passes the viewer only `--port`, and rerun's `--bind` defaults to every interface
+/// (`0.0.0.0`), so the bind is always passed, as an extra argument. An unspecified address
+/// (`0.0.0.0`, `::`) listens on loopback too, which is where the stream then goes.
+fn spawn_options(port: u16, bind: std::net::IpAddr) -> (rerun::SpawnOptions, std::net::SocketAddr) {
+    let opts = rerun::SpawnOptions {
+        port,
+        extra_args: vec![format!("--bind={bind}")],
+        ..rerun::SpawnOptions::default()
+    };
+    let reach = match bind {
+        std::net::IpAddr::V4(ip) if ip.is_unspecified() => std::net::Ipv4Addr::LOCALHOST.into(),
+        std::net::IpAddr::V6(ip) if ip.is_unspecified() => std::net::Ipv6Addr::LOCALHOST.into(),
+        ip => ip,
+    };
+    (opts, std::net::SocketAddr::new(reach, port))
 }
 
 fn progress(len: u64) -> ProgressBar {
