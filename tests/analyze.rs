@@ -423,3 +423,128 @@ fn compare_names_experiments_by_their_differences() {
     let o = analyze(&["compare", s(&inputs[0]), "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A run's test RRVG (from its `/epochs`) and its test world's valued rocks (the cells of
+/// its `/world`), read with the schemas' reader, not the analyzer.
+fn rrvg_and_supply(path: &std::path::Path) -> (f64, f64) {
+    use redrock_schemas::{Record, RunReader, TopicSet};
+    let filter = TopicSet {
+        world: true,
+        epochs: true,
+        ..TopicSet::NONE
+    };
+    let (mut rrvg, mut valued) = (None, None);
+    for m in RunReader::open(path, filter).unwrap() {
+        match m.unwrap().record {
+            Record::World(w) if w.test => valued = Some(w.valued_rock_cells.len() as f64),
+            Record::Epoch(e) if e.test => rrvg = Some(f64::from(e.rrvg)),
+            _ => {}
+        }
+    }
+    (rrvg.unwrap(), valued.unwrap())
+}
+
+#[test]
+fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
+    // 300 valued rocks on the base: both NE methods gather nearly all of them within three
+    // generations; the heuristic groups, many of them poor at it, do not on average.
+    let dir = tmp();
+    let exp = dir.path().join("exp");
+    let o = sim(&[
+        "experiment",
+        "--preset",
+        "smoke",
+        "--out",
+        s(&exp),
+        "--structures",
+        "1,4,7",
+        "--runs",
+        "1",
+        "--set",
+        "world.valued_rocks=300",
+        "--set",
+        "simulation.iterations=2500",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.path().join("report");
+    let o = analyze(&["report", s(&exp), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+
+    // The sets by the summary; every fraction from the files themselves.
+    let o = analyze(&["summary", s(&exp), "--format", "json"]);
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let mut sets: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
+    let mut by_cell: std::collections::BTreeMap<(u64, String), f64> = Default::default();
+    for r in rows.as_array().unwrap() {
+        let (rrvg, valued) = rrvg_and_supply(std::path::Path::new(r["file"].as_str().unwrap()));
+        assert_eq!(r["valued_rocks"].as_f64(), Some(valued));
+        let f = rrvg / valued;
+        let set = match (
+            r["method"].as_str().unwrap(),
+            r["specialized_group"].as_bool(),
+        ) {
+            ("heuristic", Some(true)) => "specialized",
+            ("heuristic", _) => "non-specialized",
+            (m, _) => m,
+        };
+        sets.entry(set).or_default().push(f);
+        by_cell.insert(
+            (
+                r["structure"].as_u64().unwrap(),
+                r["group"].as_str().unwrap().to_owned(),
+            ),
+            f,
+        );
+    }
+    let mean = |set: &str| sets[set].iter().sum::<f64>() / sets[set].len() as f64;
+
+    // Table 7: the best group's supply fraction, per structure.
+    let mut table7 = 0;
+    for line in md.lines() {
+        let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+        if cells.len() == 7
+            && let (Ok(structure), Some(f)) = (
+                cells[1].parse::<u64>(),
+                by_cell.get(&(cells[1].parse().unwrap_or(99), cells[2].to_owned())),
+            )
+        {
+            assert_eq!(cells[4], format!("{f:.2}"), "structure {structure}: {line}");
+            table7 += 1;
+        }
+    }
+    assert_eq!(table7, 3, "a Table 7 row per structure");
+    // A claim is at the ceiling exactly when both its sets reach 90% on average.
+    for (id, a, b) in [
+        ("C1", "specialized", "non-specialized"),
+        ("C2", "cone", "conventional"),
+        ("C3", "conventional", "specialized"),
+    ] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {id}: ")))
+            .unwrap();
+        let saturated = mean(a) >= 0.9 && mean(b) >= 0.9;
+        assert_eq!(
+            row.contains("| **at the ceiling** |"),
+            saturated,
+            "{row}: {a} {}, {b} {}",
+            mean(a),
+            mean(b)
+        );
+    }
+    assert!(
+        mean("cone") >= 0.9 && mean("conventional") >= 0.9,
+        "the NE runs saturate"
+    );
+    assert!(mean("non-specialized") < 0.9, "the heuristic groups do not");
+    assert!(
+        md.contains("both sets gather >= 90% of the valued rocks"),
+        "{md}"
+    );
+    // Tables 8 and 9 carry an "of supply" column beside each mean.
+    assert!(md.contains(
+        "| structure | specialized | of supply | paper | non-specialized | of supply | paper | \
+         conventional NE | of supply | paper | CONE | of supply | paper |"
+    ));
+}

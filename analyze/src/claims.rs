@@ -49,7 +49,15 @@ pub enum Verdict {
     NotShown,
     /// Too few results to test.
     NotEnoughData,
+    /// Both result sets gather nearly all the valued rocks there are
+    /// ([`CEILING`] of the supply or more): the task saturates, and no test can separate
+    /// them. The test is still run and reported.
+    AtCeiling,
 }
+
+/// The mean supply fraction (RRVG / valued rocks) from which a result set is at the
+/// ceiling: at or above it for both sets, a claim's verdict is [`Verdict::AtCeiling`].
+pub const CEILING: f64 = 0.9;
 
 impl Verdict {
     /// The verdict as the report spells it.
@@ -60,6 +68,7 @@ impl Verdict {
             Self::Contradicted => "contradicted",
             Self::NotShown => "not shown",
             Self::NotEnoughData => "not enough data",
+            Self::AtCeiling => "at the ceiling",
         }
     }
 }
@@ -87,6 +96,68 @@ pub struct ResultSets {
     pub conventional_teams: Vec<(u32, f64, Option<String>)>,
     /// CONE runs' (structure, RRVG, caste of the test team).
     pub cone_teams: Vec<(u32, f64, Option<String>)>,
+    /// The supply fraction (RRVG / valued rocks) of each run of the four sets above, by
+    /// structure; a run whose supply is unknown is not in it.
+    pub supply: SupplyFractions,
+}
+
+/// Supply fractions of the runs of each result set, by structure.
+#[derive(Debug, Clone, Default)]
+pub struct SupplyFractions {
+    /// Specialized heuristic groups.
+    pub specialized: BTreeMap<u32, Vec<f64>>,
+    /// Non-specialized heuristic groups.
+    pub non_specialized: BTreeMap<u32, Vec<f64>>,
+    /// Conventional NE.
+    pub conventional: BTreeMap<u32, Vec<f64>>,
+    /// CONE.
+    pub cone: BTreeMap<u32, Vec<f64>>,
+}
+
+/// The mean supply fraction of the runs of `set` at `structures`; `None` when any of those
+/// structures has none (a supply unknown for part of the set decides nothing).
+#[must_use]
+pub fn mean_supply(set: &BTreeMap<u32, Vec<f64>>, structures: &[u32]) -> Option<f64> {
+    let mut all = Vec::new();
+    for s in structures {
+        let v = set.get(s).filter(|v| !v.is_empty())?;
+        all.extend_from_slice(v);
+    }
+    (!all.is_empty()).then(|| stats::mean(&all))
+}
+
+/// Turns a two-set claim's verdict into [`Verdict::AtCeiling`] when both sets' mean supply
+/// fractions over the claim's structures reach [`CEILING`]; the test's p and g stay, and
+/// the reason keeps what the test alone would say.
+fn ceiling(
+    c: &mut ClaimResult,
+    a: &BTreeMap<u32, Vec<f64>>,
+    b: &BTreeMap<u32, Vec<f64>>,
+    names: (&str, &str),
+) {
+    if c.verdict == Verdict::NotEnoughData {
+        return;
+    }
+    let (Some(fa), Some(fb)) = (mean_supply(a, &c.structures), mean_supply(b, &c.structures))
+    else {
+        return;
+    };
+    // A mean of fractions that are exactly 0.9 can round below it.
+    let reaches = |f: f64| f >= CEILING - 1e-12;
+    if reaches(fa) && reaches(fb) {
+        c.reason = format!(
+            "both sets gather >= {:.0}% of the valued rocks ({} {:.1}%, {} {:.1}%); the test \
+             cannot separate them. The test alone: {}, {}",
+            100.0 * CEILING,
+            names.0,
+            100.0 * fa,
+            names.1,
+            100.0 * fb,
+            c.verdict,
+            c.reason
+        );
+        c.verdict = Verdict::AtCeiling;
+    }
 }
 
 /// Settings of the claim tests.
@@ -338,11 +409,13 @@ fn c1(sets: &ResultSets) -> ClaimResult {
         "specialized heuristic groups gather more than non-specialized ones",
         "Table 8; t-test p = 0.00003",
     );
-    directional(
+    let names = ("specialized groups", "non-specialized groups");
+    directional(&mut c, &sets.specialized, &sets.non_specialized, names);
+    ceiling(
         &mut c,
-        &sets.specialized,
-        &sets.non_specialized,
-        ("specialized groups", "non-specialized groups"),
+        &sets.supply.specialized,
+        &sets.supply.non_specialized,
+        names,
     );
     c
 }
@@ -372,6 +445,12 @@ fn c2(sets: &ResultSets) -> ClaimResult {
             " (the claim is about every structure)"
         });
     }
+    ceiling(
+        &mut c,
+        &sets.supply.cone,
+        &sets.supply.conventional,
+        ("CONE", "conventional NE"),
+    );
     c
 }
 
@@ -434,6 +513,12 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
         );
     }
     write_missing(&mut c);
+    ceiling(
+        &mut c,
+        &sets.supply.conventional,
+        &sets.supply.specialized,
+        ("conventional NE", "specialized groups"),
+    );
     c
 }
 
@@ -824,5 +909,83 @@ mod tests {
         assert!(c.reason.contains("CONE"));
         sets.cone = set(0..3, |_| 4500.0);
         assert_eq!(claim(&sets, "C7").verdict, Verdict::NotEnoughData);
+    }
+
+    /// Supply fractions of a set's runs against `valued` rocks, from their RRVG.
+    fn fractions(set: &BTreeMap<u32, Vec<f64>>, valued: f64) -> BTreeMap<u32, Vec<f64>> {
+        set.iter()
+            .map(|(s, v)| (*s, v.iter().map(|x| x / valued).collect()))
+            .collect()
+    }
+
+    #[test]
+    fn saturated_sets_are_at_the_ceiling_with_the_test_still_shown() {
+        // Specialized groups gather 4700 and non-specialized 4550 of 5000 valued rocks on
+        // average (94% and 91%): C1's test would say "holds", but the task saturates.
+        let all = 0..10;
+        let mut sets = ResultSets {
+            specialized: set(all.clone(), |s| 4700.0 + wobble(s)),
+            non_specialized: set(all.clone(), |s| 4550.0 + wobble(s)),
+            ..ResultSets::default()
+        };
+        let c = claim(&sets, "C1");
+        assert_eq!(
+            c.verdict,
+            Verdict::Holds,
+            "no supply known: the test decides"
+        );
+        let p = c.p_value;
+        sets.supply.specialized = fractions(&sets.specialized, 5000.0);
+        sets.supply.non_specialized = fractions(&sets.non_specialized, 5000.0);
+        let c = claim(&sets, "C1");
+        assert_eq!(c.verdict, Verdict::AtCeiling, "{}", c.reason);
+        assert_eq!(c.verdict.word(), "at the ceiling");
+        assert_eq!(c.p_value, p, "the test's p is kept");
+        assert!(c.effect.is_some(), "and its g");
+        assert!(
+            c.reason
+                .starts_with("both sets gather >= 90% of the valued rocks")
+                && c.reason.contains("94.0%")
+                && c.reason.contains("91.0%")
+                && c.reason.contains("the test cannot separate them")
+                && c.reason.contains("The test alone: holds"),
+            "{}",
+            c.reason
+        );
+        // 4550 of 5100 is 89.2%: one set below the ceiling, the test decides again.
+        sets.supply.non_specialized = fractions(&sets.non_specialized, 5100.0);
+        assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+        // Exactly 90% counts.
+        sets.supply.non_specialized = (0..10).map(|s| (s, vec![0.9; 5])).collect();
+        let c = claim(&sets, "C1");
+        assert_eq!(c.verdict, Verdict::AtCeiling, "{}", c.reason);
+        // A structure whose supply is unknown for one set: nothing is decided by the supply.
+        sets.supply.non_specialized.remove(&4);
+        assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+
+        // C2 and C3 read their own sets' supplies.
+        let mut sets = ResultSets {
+            cone: set(all.clone(), |s| 4800.0 + wobble(s)),
+            conventional: set(all.clone(), |s| 4900.0 + wobble(s)),
+            specialized: set(all.clone(), |s| 2000.0 + wobble(s)),
+            ..ResultSets::default()
+        };
+        sets.supply.cone = fractions(&sets.cone, 5000.0);
+        sets.supply.conventional = fractions(&sets.conventional, 5000.0);
+        sets.supply.specialized = fractions(&sets.specialized, 5000.0);
+        let c2 = claim(&sets, "C2");
+        assert_eq!(c2.verdict, Verdict::AtCeiling, "{}", c2.reason);
+        assert!(
+            c2.reason.contains("The test alone: contradicted"),
+            "{}",
+            c2.reason
+        );
+        // Conventional NE at 98%, the heuristic at 40%: C3 is decided by its test.
+        let c3 = claim(&sets, "C3");
+        assert_eq!(c3.verdict, Verdict::Contradicted, "{}", c3.reason);
+        sets.specialized = set(all, |s| 4600.0 + wobble(s));
+        sets.supply.specialized = fractions(&sets.specialized, 5000.0);
+        let c3 = claim(&sets, "C3");
+        assert_eq!(c3.verdict, Verdict::AtCeiling, "{}", c3.reason);
     }
 }

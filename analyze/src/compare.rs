@@ -120,25 +120,60 @@ fn fmt_p(p: f64) -> String {
     }
 }
 
-/// Best heuristic group type per structure (highest mean test RRVG).
-fn best_groups(rows: &[Row]) -> BTreeMap<u32, (String, f64)> {
-    let mut by: BTreeMap<u32, BTreeMap<&str, Vec<f64>>> = BTreeMap::new();
+/// Best heuristic group type per structure (highest mean test RRVG), with its mean RRVG
+/// and mean supply fraction.
+fn best_groups(rows: &[Row]) -> BTreeMap<u32, (String, f64, String)> {
+    type Runs = (Vec<f64>, Vec<Option<f64>>);
+    let mut by: BTreeMap<u32, BTreeMap<&str, Runs>> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.method == "heuristic") {
         if let Some(v) = r.rrvg {
-            by.entry(r.structure)
+            let g = by
+                .entry(r.structure)
                 .or_default()
                 .entry(r.group.as_str())
-                .or_default()
-                .push(f64::from(v));
+                .or_default();
+            g.0.push(f64::from(v));
+            g.1.push(r.supply_fraction);
         }
     }
     by.into_iter()
         .filter_map(|(s, groups)| {
             groups
                 .into_iter()
-                .map(|(g, v)| (g.to_owned(), stats::mean(&v)))
+                .map(|(g, (v, f))| (g.to_owned(), stats::mean(&v), crate::report::fmt_supply(&f)))
                 .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
                 .map(|best| (s, best))
+        })
+        .collect()
+}
+
+/// Mean RRVG and mean supply fraction of each result set over all its runs.
+fn set_means(rows: &[Row]) -> Vec<String> {
+    let sets: [&dyn Fn(&Row) -> bool; 4] = [
+        &|r| r.method == "heuristic" && r.specialized_group == Some(true),
+        &|r| r.method == "heuristic" && r.specialized_group == Some(false),
+        &|r| r.method == "conventional",
+        &|r| r.method == "cone",
+    ];
+    sets.iter()
+        .map(|pred| {
+            let runs: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.rrvg.is_some() && pred(r))
+                .collect();
+            if runs.is_empty() {
+                return "-".to_owned();
+            }
+            let rrvg: Vec<f64> = runs
+                .iter()
+                .map(|r| f64::from(r.rrvg.unwrap_or(0)))
+                .collect();
+            let f: Vec<Option<f64>> = runs.iter().map(|r| r.supply_fraction).collect();
+            format!(
+                "{:.0} ({})",
+                stats::mean(&rrvg),
+                crate::report::fmt_supply(&f)
+            )
         })
         .collect()
 }
@@ -203,14 +238,27 @@ pub fn markdown(experiments: &[Experiment], options: Options) -> String {
         }
         md.push('\n');
     }
-    md.push_str("\n## Best heuristic group type per structure\n\n| structure | paper |");
+    md.push_str(
+        "\n## Mean RRVG and supply fraction per result set\n\nMean test RRVG over all runs of \
+         the set, and in brackets the mean share of the valued rocks they gathered (RRVG / \
+         valued rocks on the test world's base): where two sets both reach 0.90, a claim \
+         comparing them is at the ceiling.\n\n| experiment | specialized | non-specialized | \
+         conventional NE | CONE |\n|---|---|---|---|---|\n",
+    );
+    for e in experiments {
+        let _ = writeln!(md, "| `{}` | {} |", e.name, set_means(&e.rows).join(" | "));
+    }
+    md.push_str(
+        "\n## Best heuristic group type per structure\n\nThe best group here, its mean RRVG \
+         and its supply fraction.\n\n| structure | paper |",
+    );
     for e in experiments {
         let _ = write!(md, " `{}` |", e.name);
     }
     md.push_str("\n|---|---|");
     md.push_str(&"---|".repeat(experiments.len()));
     md.push('\n');
-    let best: Vec<BTreeMap<u32, (String, f64)>> =
+    let best: Vec<BTreeMap<u32, (String, f64, String)>> =
         experiments.iter().map(|e| best_groups(&e.rows)).collect();
     for s in 0..10u32 {
         let _ = write!(md, "| {s} | {} |", claims::PAPER_BEST_GROUPS[s as usize]);
@@ -219,7 +267,7 @@ pub fn markdown(experiments: &[Experiment], options: Options) -> String {
                 md,
                 " {} |",
                 b.get(&s)
-                    .map_or("-".to_owned(), |(g, m)| format!("{g} ({m:.0})"))
+                    .map_or("-".to_owned(), |(g, m, f)| format!("{g} ({m:.0}, {f})"))
             );
         }
         md.push('\n');

@@ -57,6 +57,21 @@ fn fmt_ms(v: &[f64]) -> String {
     }
 }
 
+/// What the supply columns mean, before the tables that have them.
+const SUPPLY_NOTE: &str = "\"Of supply\" is the mean share of the valued rocks on the test \
+    world's base that the runs gathered (RRVG / valued rocks). Where two sets both reach 90%, \
+    the task saturates and a claim comparing them is **at the ceiling**: no test can separate \
+    them.\n\n";
+
+/// The mean supply fraction of runs, or "-" when any run's supply is unknown.
+pub(crate) fn fmt_supply(fractions: &[Option<f64>]) -> String {
+    let known: Option<Vec<f64>> = fractions.iter().copied().collect();
+    match known {
+        Some(v) if !v.is_empty() => format!("{:.2}", stats::mean(&v)),
+        _ => "-".to_owned(),
+    }
+}
+
 fn fmt_paper(p: Option<&(Option<f64>, Option<f64>, String)>) -> String {
     match p {
         Some((Some(m), Some(sd), _)) => format!("{m:.0} ({sd:.0})"),
@@ -353,17 +368,25 @@ pub fn result_sets(rows: &[Row]) -> ResultSets {
         let Some(rrvg) = r.rrvg.map(f64::from) else {
             continue;
         };
-        let push = |m: &mut BTreeMap<u32, Vec<f64>>| m.entry(r.structure).or_default().push(rrvg);
+        let push = |m: &mut BTreeMap<u32, Vec<f64>>, supply: &mut BTreeMap<u32, Vec<f64>>| {
+            m.entry(r.structure).or_default().push(rrvg);
+            if let Some(f) = r.supply_fraction {
+                supply.entry(r.structure).or_default().push(f);
+            }
+        };
+        let supply = &mut sets.supply;
         match (r.method.as_str(), r.specialized_group) {
-            ("heuristic", Some(true)) => push(&mut sets.specialized),
-            ("heuristic", Some(false)) => push(&mut sets.non_specialized),
+            ("heuristic", Some(true)) => push(&mut sets.specialized, &mut supply.specialized),
+            ("heuristic", Some(false)) => {
+                push(&mut sets.non_specialized, &mut supply.non_specialized);
+            }
             ("conventional", _) => {
-                push(&mut sets.conventional);
+                push(&mut sets.conventional, &mut supply.conventional);
                 sets.conventional_teams
                     .push((r.structure, rrvg, r.caste.clone()));
             }
             ("cone", _) => {
-                push(&mut sets.cone);
+                push(&mut sets.cone, &mut supply.cone);
                 sets.cone_teams.push((r.structure, rrvg, r.caste.clone()));
             }
             _ => {}
@@ -397,6 +420,12 @@ pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
             .map(|r| f64::from(r.rrvg.unwrap_or(0)))
             .collect()
     };
+    let supply = |pred: &dyn Fn(&Row) -> bool, s: u32| -> Vec<Option<f64>> {
+        done.iter()
+            .filter(|r| r.structure == s && pred(r))
+            .map(|r| r.supply_fraction)
+            .collect()
+    };
     let heuristic = |r: &Row| r.method == "heuristic";
     let spec = |r: &Row| heuristic(r) && r.specialized_group == Some(true);
     let nonspec = |r: &Row| heuristic(r) && r.specialized_group == Some(false);
@@ -419,51 +448,53 @@ pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
     // Table 7.
     let _ = writeln!(
         md,
-        "## Table 7: best heuristic group type per structure\n\n| structure | best here | mean RRVG | paper |\n|---|---|---|---|"
+        "{SUPPLY_NOTE}## Table 7: best heuristic group type per structure\n\n| structure | best here | mean RRVG | of supply | paper |\n|---|---|---|---|---|"
     );
     for &s in &structures {
-        let mut by_group: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+        let mut by_group: BTreeMap<&str, (Vec<f64>, Vec<Option<f64>>)> = BTreeMap::new();
         for r in done.iter().filter(|r| r.structure == s && heuristic(r)) {
-            by_group
-                .entry(r.group.as_str())
-                .or_default()
-                .push(f64::from(r.rrvg.unwrap_or(0)));
+            let g = by_group.entry(r.group.as_str()).or_default();
+            g.0.push(f64::from(r.rrvg.unwrap_or(0)));
+            g.1.push(r.supply_fraction);
         }
         let best = by_group
             .iter()
-            .map(|(g, v)| (*g, stats::mean(v)))
+            .map(|(g, (v, f))| (*g, stats::mean(v), f))
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)));
         let p = paper.get(&("table7".to_owned(), s, "heuristic_best".to_owned()));
-        if let Some((g, m)) = best {
-            let _ = writeln!(md, "| {s} | {g} | {m:.0} | {} |", fmt_paper(p));
+        if let Some((g, m, f)) = best {
+            let _ = writeln!(
+                md,
+                "| {s} | {g} | {m:.0} | {} | {} |",
+                fmt_supply(f),
+                fmt_paper(p)
+            );
         }
     }
     // Table 8 and 9.
     let _ = writeln!(
         md,
-        "\n## Tables 8 and 9: mean RRVG (sd) per structure\n\n| structure | specialized | paper | non-specialized | paper | conventional NE | paper | CONE | paper |\n|---|---|---|---|---|---|---|---|---|"
+        "\n## Tables 8 and 9: mean RRVG (sd) per structure\n\n| structure | specialized | of supply | paper | non-specialized | of supply | paper | conventional NE | of supply | paper | CONE | of supply | paper |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for &s in &structures {
-        let cols = [
-            ("spec", rrvg(&spec, s)),
-            ("nonspec", rrvg(&nonspec, s)),
-            ("conv", rrvg(&conventional, s)),
-            ("cone", rrvg(&collective, s)),
+        type Set<'a> = (&'a dyn Fn(&Row) -> bool, &'a str, &'a str);
+        let sets: [Set; 4] = [
+            (&spec, "table8", "heuristic_specialized"),
+            (&nonspec, "table8", "heuristic_nonspecialized"),
+            (&conventional, "table9", "conventional_ne"),
+            (&collective, "table9", "cone"),
         ];
-        let pp =
-            |t: &str, series: &str| fmt_paper(paper.get(&(t.to_owned(), s, series.to_owned())));
-        let _ = writeln!(
-            md,
-            "| {s} | {} | {} | {} | {} | {} | {} | {} | {} |",
-            fmt_ms(&cols[0].1),
-            pp("table8", "heuristic_specialized"),
-            fmt_ms(&cols[1].1),
-            pp("table8", "heuristic_nonspecialized"),
-            fmt_ms(&cols[2].1),
-            pp("table9", "conventional_ne"),
-            fmt_ms(&cols[3].1),
-            pp("table9", "cone")
-        );
+        let _ = write!(md, "| {s} |");
+        for (pred, table, series) in sets {
+            let _ = write!(
+                md,
+                " {} | {} | {} |",
+                fmt_ms(&rrvg(pred, s)),
+                fmt_supply(&supply(pred, s)),
+                fmt_paper(paper.get(&(table.to_owned(), s, series.to_owned())))
+            );
+        }
+        md.push('\n');
     }
     // Table 10.
     let _ = writeln!(
@@ -518,16 +549,22 @@ fn learning_curves(rows: &[Row]) -> String {
          (`evolution.test_every`) runs a test simulation on its run's test world, the same \
          world each generation and the final test's. A method is still improving where the \
          run stops when the slope over the last half of its tested generations is above zero \
-         with 95% confidence.\n\n\
+         with 95% confidence; it is at the ceiling when its last tested generation gathers \
+         90% or more of the valued rocks, where a flat curve says nothing about learning.\n\n\
          | method | runs | tested generations | first: mean test RRVG | last: mean test RRVG | \
          slope, last half (RRVG per generation) [95% CI] | at the end |\n|---|---|---|---|---|---|---|\n",
     );
     let mut any = false;
     for (method, label) in [("conventional", "conventional NE"), ("cone", "CONE")] {
-        let runs: Vec<&Vec<f64>> = rows
+        let with_curve: Vec<&Row> = rows
             .iter()
             .filter(|r| r.method == method && r.test_rrvg.iter().any(|v| v.is_finite()))
-            .map(|r| &r.test_rrvg)
+            .collect();
+        let runs: Vec<&Vec<f64>> = with_curve.iter().map(|r| &r.test_rrvg).collect();
+        // The test world's valued rocks, the most a tested generation can reach.
+        let supply: Option<Vec<f64>> = with_curve
+            .iter()
+            .map(|r| r.valued_rocks.filter(|&v| v > 0).map(f64::from))
             .collect();
         let generations = runs.iter().map(|v| v.len()).min().unwrap_or(0);
         let tested: Vec<usize> = (0..generations)
@@ -555,6 +592,20 @@ fn learning_curves(rows: &[Row]) -> String {
                 },
             ),
             Err(_) => ("-".to_owned(), "too few tested generations"),
+        };
+        // Within 10% of the supply, a flat curve says nothing about learning.
+        let last_share = supply.as_ref().map(|v| {
+            let shares: Vec<f64> = runs.iter().zip(v).map(|(r, s)| r[last] / s).collect();
+            stats::mean(&shares)
+        });
+        let verdict = match last_share {
+            Some(f) if f >= claims::CEILING => format!(
+                "at the ceiling: {:.1}% of the valued rocks (>= {:.0}%), nothing left to learn",
+                100.0 * f,
+                100.0 * claims::CEILING
+            ),
+            Some(f) => format!("{verdict} ({:.1}% of the valued rocks)", 100.0 * f),
+            None => verdict.to_owned(),
         };
         let _ = writeln!(
             md,
@@ -597,7 +648,9 @@ fn claims_section(claims: &[ClaimResult], options: Options) -> String {
          structures both sets have, paired by structure (alpha {alpha}). A directional claim \
          **holds** when the one-sided paired t-test in its direction is significant, is \
          **contradicted** when the one in the other direction is, and is otherwise **not \
-         shown**; **not enough data** when fewer than three structures have both sets. C3 \
+         shown**; **not enough data** when fewer than three structures have both sets; **at \
+         the ceiling** when both sets gather 90% or more of the valued rocks on average \
+         (the task saturates: no test can separate them; its p and g are still shown). C3 \
          (\"no better than\") holds when conventional NE is significantly worse, or \
          equivalent within +-{margin:.0}% of the specialized heuristic's mean (paired TOST). \
          The paper's own test (independent t on the per-structure means) is reported beside, \

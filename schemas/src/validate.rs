@@ -352,6 +352,9 @@ pub struct EpochFacts {
     /// Whether frames and events were recorded for the epoch (within the record level):
     /// its world lists its valued rocks.
     pub detail: bool,
+    /// Valued rocks on the base (the world's `valued_rock_count`): the most RRVG the epoch
+    /// can reach, its valued supply.
+    pub valued_rocks: u32,
 }
 
 impl EpochFacts {
@@ -365,6 +368,7 @@ impl EpochFacts {
             first_global_iteration: world.first_global_iteration,
             iterations: None,
             detail: !world.valued_rocks_omitted,
+            valued_rocks: world.valued_rock_count,
         }
     }
 

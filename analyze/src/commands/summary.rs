@@ -43,6 +43,12 @@ pub struct Row {
     pub seed: u64,
     /// RRVG of the test simulation (heuristic: the run).
     pub rrvg: Option<u32>,
+    /// Valued rocks on the test simulation's base (from its `/world`): the most RRVG it
+    /// could reach.
+    pub valued_rocks: Option<u32>,
+    /// `rrvg / valued_rocks`: the share of the valued supply the team gathered (near 1, the
+    /// task saturates and methods cannot be told apart).
+    pub supply_fraction: Option<f64>,
     /// Composition of the test simulation.
     pub detectors: Option<f64>,
     /// Share of evaluators.
@@ -144,6 +150,15 @@ fn config_id(text: &str) -> String {
     format!("{:08x}", h >> 32)
 }
 
+/// `rrvg / valued`, where both are known and the supply is not empty.
+#[must_use]
+pub fn supply_fraction(rrvg: Option<u32>, valued: Option<u32>) -> Option<f64> {
+    match (rrvg, valued) {
+        (Some(r), Some(v)) if v > 0 => Some(f64::from(r) / f64::from(v)),
+        _ => None,
+    }
+}
+
 /// A run's row and the warnings about it, or why it could not be read.
 pub type RowResult = Result<(Row, Vec<String>), String>;
 
@@ -152,6 +167,9 @@ pub fn row(source: &RunSource) -> RowResult {
     let path = source.path();
     let data = read_run(source).map_err(|e| e.to_string())?;
     let test = data.test();
+    let valued_rocks = test
+        .and_then(|e| data.world(crate::ingest::key_of(e)))
+        .map(|w| w.valued_rocks);
     let comp = test.map(|e| {
         let agents: Vec<_> = iterations_of(e)
             .iter()
@@ -187,6 +205,8 @@ pub fn row(source: &RunSource) -> RowResult {
             structure: data.run.structure,
             seed: data.run.seed,
             rrvg: test.map(|e| e.rrvg),
+            valued_rocks,
+            supply_fraction: supply_fraction(test.map(|e| e.rrvg), valued_rocks),
             detectors: comp.map(|c| c.detectors),
             evaluators: comp.map(|c| c.evaluators),
             communicators: comp.map(|c| c.communicators),
@@ -242,6 +262,11 @@ pub fn frame(rows: &[Row]) -> polars::prelude::PolarsResult<DataFrame> {
                 "rrvg".into(),
                 rows.iter().map(|r| r.rrvg).collect::<Vec<_>>(),
             ),
+            Column::new(
+                "valued_rocks".into(),
+                rows.iter().map(|r| r.valued_rocks).collect::<Vec<_>>(),
+            ),
+            o("supply_fraction", |r| r.supply_fraction),
             o("detectors", |r| r.detectors),
             o("evaluators", |r| r.evaluators),
             o("communicators", |r| r.communicators),
@@ -358,8 +383,19 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
         Format::Csv => super::print_csv(&mut frame(&rows)?)?,
         Format::Table => {
             println!(
-                "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>5} {:>5} {:>5} {:>5}  caste",
-                "file", "exp", "method", "group", "s", "rrvg", "det", "eval", "comm", "unsp"
+                "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  caste",
+                "file",
+                "exp",
+                "method",
+                "group",
+                "s",
+                "rrvg",
+                "valued",
+                "supply",
+                "det",
+                "eval",
+                "comm",
+                "unsp"
             );
             let f = |v: Option<f64>| v.map_or("-".to_owned(), |x| format!("{x:.2}"));
             for r in &rows {
@@ -367,13 +403,15 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
                     .file_name()
                     .map_or(r.file.clone(), |n| n.to_string_lossy().into_owned());
                 println!(
-                    "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>5} {:>5} {:>5} {:>5}  {}",
+                    "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  {}",
                     name,
                     r.experiment,
                     r.method,
                     r.group,
                     r.structure,
                     r.rrvg.map_or("-".to_owned(), |v| v.to_string()),
+                    r.valued_rocks.map_or("-".to_owned(), |v| v.to_string()),
+                    f(r.supply_fraction),
                     f(r.detectors),
                     f(r.evaluators),
                     f(r.communicators),
