@@ -61,6 +61,11 @@ pub struct ExperimentArgs {
     /// What heuristic runs record.
     #[arg(long, value_enum, default_value_t = RecordLevel::Events)]
     heuristic_record: RecordLevel,
+    /// Sweep an open parameter: one experiment per value under `DIR/KEY=VALUE/`, e.g.
+    /// `--vary world.valued_rocks=2500,10000`. Repeatable: the points are the cartesian
+    /// product, the first `--vary` outermost.
+    #[arg(long, value_name = "KEY=V1,V2[,...]")]
+    vary: Vec<String>,
     #[command(flatten)]
     source: ConfigSource,
 }
@@ -108,10 +113,212 @@ pub struct ExperimentFile {
     pub structures: Vec<u32>,
     /// Runs per cell.
     pub runs: u32,
+    /// A sweep's point: the `KEY=VALUE` settings (one per `--vary`) this experiment applies
+    /// on top of the sweep's config; empty outside a sweep.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub point: Vec<String>,
     /// The effective configuration of every run.
     pub config: Config,
     /// Every run of the grid, in grid order.
     pub grid: Vec<GridRun>,
+}
+
+/// `DIR/sweep.toml`: what a sweep varies and where each point's experiment is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepFile {
+    /// Preset of every point.
+    pub preset: Preset,
+    /// Experiment seed of every point (so every point faces the same worlds).
+    pub seed: u64,
+    /// The varied keys with their values, in `--vary` order.
+    pub vary: Vec<Varied>,
+    /// The points, in sweep order (the first key outermost).
+    pub points: Vec<SweepPoint>,
+}
+
+/// One `--vary`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Varied {
+    /// Config key, e.g. `world.valued_rocks`.
+    pub key: String,
+    /// Its values, as given.
+    pub values: Vec<String>,
+}
+
+/// One point of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// Its experiment directory, relative to the sweep's.
+    pub dir: String,
+    /// Its `KEY=VALUE` settings, one per varied key.
+    pub settings: Vec<String>,
+}
+
+/// Splits `KEY=V1,V2,...` into the key and its values; commas inside brackets, braces or
+/// quotes belong to a value (`world.lander_voxels=[0,0,0],[100,100,0]`).
+fn parse_vary(arg: &str) -> Result<Varied, UsageError> {
+    let bad = |why: &str| UsageError(format!("--vary {arg}: {why}; expected KEY=V1,V2[,...]"));
+    let (key, list) = arg.split_once('=').ok_or_else(|| bad("no '='"))?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(bad("no key"));
+    }
+    let mut values = Vec::new();
+    let (mut depth, mut quote, mut current) = (0i32, None::<char>, String::new());
+    for ch in list.chars() {
+        match (quote, ch) {
+            (Some(q), c) if c == q => quote = None,
+            (None, '"' | '\'') => quote = Some(ch),
+            (None, '[' | '{') => depth += 1,
+            (None, ']' | '}') => depth -= 1,
+            (None, ',') if depth == 0 => {
+                values.push(std::mem::take(&mut current).trim().to_owned());
+                continue;
+            }
+            _ => {}
+        }
+        current.push(ch);
+    }
+    values.push(current.trim().to_owned());
+    if depth != 0 || quote.is_some() {
+        return Err(bad("unbalanced brackets or quotes"));
+    }
+    if values.iter().any(String::is_empty) {
+        return Err(bad("an empty value"));
+    }
+    for (k, v) in values.iter().enumerate() {
+        if values[..k].contains(v) {
+            return Err(bad(&format!("the value {v} is given twice")));
+        }
+    }
+    Ok(Varied {
+        key: key.to_owned(),
+        values,
+    })
+}
+
+/// A point's directory name: `name=value` per key, joined by `,`; the name is the key's
+/// last part (`valued_rocks`) unless two varied keys share it. Characters a shell or a file
+/// system would trip on become `-` or are dropped.
+fn point_dir(names: &[String], values: &[&str]) -> String {
+    let clean = |v: &str| -> String {
+        v.chars()
+            .filter_map(|c| match c {
+                c if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-' | '+') => Some(c),
+                ',' | ' ' | '/' | ':' => Some('-'),
+                _ => None,
+            })
+            .collect()
+    };
+    names
+        .iter()
+        .zip(values)
+        .map(|(n, v)| format!("{n}={}", clean(v)))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The points of `vary` (cartesian product, the first key outermost), with their dirs.
+fn sweep_points(vary: &[Varied]) -> Result<Vec<SweepPoint>, UsageError> {
+    for (k, v) in vary.iter().enumerate() {
+        if vary[..k].iter().any(|w| w.key == v.key) {
+            return Err(UsageError(format!(
+                "--vary {}: the key is varied twice; give all its values in one --vary",
+                v.key
+            )));
+        }
+    }
+    let short = |key: &str| key.rsplit('.').next().unwrap_or(key).to_owned();
+    let names: Vec<String> = vary
+        .iter()
+        .map(|v| {
+            let n = short(&v.key);
+            if vary.iter().filter(|w| short(&w.key) == n).count() > 1 {
+                v.key.clone()
+            } else {
+                n
+            }
+        })
+        .collect();
+    let mut combos: Vec<Vec<&str>> = vec![Vec::new()];
+    for v in vary {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                v.values.iter().map(move |x| {
+                    let mut c = c.clone();
+                    c.push(x.as_str());
+                    c
+                })
+            })
+            .collect();
+    }
+    let points: Vec<SweepPoint> = combos
+        .iter()
+        .map(|c| SweepPoint {
+            dir: point_dir(&names, c),
+            settings: vary
+                .iter()
+                .zip(c)
+                .map(|(v, x)| format!("{}={x}", v.key))
+                .collect(),
+        })
+        .collect();
+    for (k, p) in points.iter().enumerate() {
+        if let Some(q) = points[..k].iter().find(|q| q.dir == p.dir) {
+            return Err(UsageError(format!(
+                "--vary: the points {} and {} would share the directory {}",
+                q.settings.join(" "),
+                p.settings.join(" "),
+                p.dir
+            )));
+        }
+    }
+    Ok(points)
+}
+
+/// Writes `DIR/sweep.toml`, or checks that the one there is this sweep's.
+fn write_or_check_sweep(dir: &Path, sweep: &SweepFile) -> Result<(), UsageError> {
+    let path = dir.join("sweep.toml");
+    if dir.join("experiment.toml").exists() {
+        return Err(UsageError(format!(
+            "{}: this directory holds an experiment, not a sweep; use a new --out for --vary",
+            dir.display()
+        )));
+    }
+    match std::fs::read_to_string(&path) {
+        Ok(existing) => match toml::from_str::<SweepFile>(&existing) {
+            Ok(theirs) if theirs == *sweep => Ok(()),
+            Ok(_) => Err(UsageError(format!(
+                "{}: this directory holds another sweep (its preset, seed or --vary differ); use a new --out or the same settings",
+                path.display()
+            ))),
+            Err(e) => Err(UsageError(format!(
+                "{}: unreadable sweep file: {e}",
+                path.display()
+            ))),
+        },
+        Err(_) => write_atomic(
+            dir,
+            "sweep.toml",
+            &toml::to_string(sweep).expect("sweep serializes"),
+        ),
+    }
+}
+
+/// Writes `dir/name` through a temporary file and a rename: shards starting together must
+/// not see a half-written file. The temporary name carries host and pid: shards on
+/// different nodes can have the same pid.
+fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<(), UsageError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_owned())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.{host}.{}", std::process::id()));
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, dir.join(name)))
+        .map_err(|e| UsageError(format!("--out {}: cannot write {name}: {e}", dir.display())))
 }
 
 fn parse_structures(s: &str) -> Result<Vec<u32>, UsageError> {
@@ -221,31 +428,14 @@ fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), 
                 ))),
             }
         }
-        Err(_) => {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
-            // Atomic: shards starting together must not see a half-written file. The name
-            // carries host and pid: shards on different nodes can have the same pid.
-            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-                .map(|h| h.trim().to_owned())
-                .unwrap_or_default();
-            let tmp = dir.join(format!(".experiment.toml.{host}.{}", std::process::id()));
-            std::fs::write(&tmp, &text)
-                .and_then(|()| std::fs::rename(&tmp, &path))
-                .map_err(|e| {
-                    UsageError(format!(
-                        "--out {}: cannot write experiment.toml: {e}",
-                        dir.display()
-                    ))
-                })
-        }
+        Err(_) => write_atomic(dir, "experiment.toml", &text),
     }
 }
 
 /// The runs of shard `shard` (0-based) of `shards`: every `shards`-th run of the grid from
 /// the `shard`-th, so each shard gets a mix of methods and structures and the shards' sizes
 /// differ by at most one.
-fn shard_runs(all: Vec<GridRun>, shard: usize, shards: usize) -> Vec<GridRun> {
+fn shard_runs<T>(all: Vec<T>, shard: usize, shards: usize) -> Vec<T> {
     all.into_iter()
         .enumerate()
         .filter(|(k, _)| k % shards == shard)
@@ -253,7 +443,85 @@ fn shard_runs(all: Vec<GridRun>, shard: usize, shards: usize) -> Vec<GridRun> {
         .collect()
 }
 
-/// Runs the experiment (or this shard of it).
+/// One experiment of the command: the whole grid, or one point of a sweep.
+struct Point {
+    /// Its directory.
+    dir: PathBuf,
+    /// Its `KEY=VALUE` settings (empty outside a sweep).
+    settings: Vec<String>,
+    /// Its effective config.
+    config: Config,
+}
+
+/// The experiments this command runs: `DIR` itself, or one per point of the `--vary`
+/// sweep under it. Every point's config is loaded and validated here, before anything is
+/// written.
+fn points(
+    args: &ExperimentArgs,
+    preset: Preset,
+    dir: &Path,
+) -> Result<(Vec<Point>, Option<SweepFile>), UsageError> {
+    if args.vary.is_empty() {
+        if dir.join("sweep.toml").exists() {
+            return Err(UsageError(format!(
+                "{}: this directory holds a sweep; run it with the same --vary, or use a new --out",
+                dir.display()
+            )));
+        }
+        let config = args.source.load_with_preset(Some(preset))?;
+        return Ok((
+            vec![Point {
+                dir: dir.to_path_buf(),
+                settings: Vec::new(),
+                config,
+            }],
+            None,
+        ));
+    }
+    let vary: Vec<Varied> = args
+        .vary
+        .iter()
+        .map(|v| parse_vary(v))
+        .collect::<Result<_, _>>()?;
+    for v in &vary {
+        let set_key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_owned());
+        if args
+            .source
+            .set
+            .iter()
+            .filter_map(set_key)
+            .any(|k| k == v.key)
+        {
+            return Err(UsageError(format!(
+                "--vary {}: the key is also given with --set; give it once",
+                v.key
+            )));
+        }
+    }
+    let sweep_points = sweep_points(&vary)?;
+    let mut out = Vec::new();
+    for p in &sweep_points {
+        let mut source = args.source.clone();
+        source.set.extend(p.settings.iter().cloned());
+        let config = source
+            .load_with_preset(Some(preset))
+            .map_err(|e| UsageError(format!("--vary point {}: {}", p.settings.join(" "), e.0)))?;
+        out.push(Point {
+            dir: dir.join(&p.dir),
+            settings: p.settings.clone(),
+            config,
+        });
+    }
+    let sweep = SweepFile {
+        preset,
+        seed: args.seed,
+        vary,
+        points: sweep_points,
+    };
+    Ok((out, Some(sweep)))
+}
+
+/// Runs the experiment (or this shard of it), or every point of a sweep.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     if let Some(ExperimentAction::Status(status)) = &args.action {
         return super::status::run(status);
@@ -261,28 +529,38 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     let (Some(preset), Some(dir)) = (args.preset, args.out.as_deref()) else {
         unreachable!("clap requires --preset and --out without a subcommand");
     };
-    let config = args.source.load_with_preset(Some(preset))?;
     let structures = parse_structures(&args.structures)?;
     let (shard, shards) = match &args.shard {
         Some(s) => parse_shard(s)?,
         None => (0, 1),
     };
+    let (points, sweep) = points(args, preset, dir)?;
     let runs = args.runs.unwrap_or_else(|| preset.runs());
     let all = grid(&args.methods, &structures, runs, args.seed);
-    let manifest = ExperimentFile {
-        preset,
-        seed: args.seed,
-        record: level_name(args.record),
-        heuristic_record: level_name(args.heuristic_record),
-        structures: structures.clone(),
-        runs,
-        config: config.clone(),
-        grid: all.clone(),
-    };
-    write_or_check_manifest(dir, &manifest)?;
-    let mine: Vec<(GridRun, RunSpec)> = shard_runs(all, shard, shards)
+    if let Some(sweep) = &sweep {
+        write_or_check_sweep(dir, sweep)?;
+    }
+    // Every run of every point, point by point; shards split this whole list, so the
+    // points' runs spread over all shards.
+    let mut every = Vec::new();
+    for p in &points {
+        let manifest = ExperimentFile {
+            preset,
+            seed: args.seed,
+            record: level_name(args.record),
+            heuristic_record: level_name(args.heuristic_record),
+            structures: structures.clone(),
+            runs,
+            point: p.settings.clone(),
+            config: p.config.clone(),
+            grid: all.clone(),
+        };
+        write_or_check_manifest(&p.dir, &manifest)?;
+        every.extend(all.iter().map(|r| (p, r.clone())));
+    }
+    let mine: Vec<(GridRun, RunSpec, PathBuf)> = shard_runs(every, shard, shards)
         .into_iter()
-        .map(|r| {
+        .map(|(p, r)| {
             let record = if r.method == Method::Heuristic {
                 args.heuristic_record
             } else {
@@ -294,19 +572,19 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                 group,
                 r.structure,
                 r.seed,
-                config.clone(),
+                p.config.clone(),
                 record,
                 1,
                 None,
             )?;
-            Ok((r, spec))
+            let out = p.dir.join(&r.file);
+            Ok((r, spec, out))
         })
         .collect::<Result<_, UsageError>>()?;
     // Decide what to do with each run before starting any.
     let mut todo = Vec::new();
     let mut skipped = 0usize;
-    for (r, spec) in mine {
-        let out = dir.join(&r.file);
+    for (r, spec, out) in mine {
         let partial = redrock_schemas::partial_path(&out);
         if out.exists() || partial.exists() {
             if !args.resume {
@@ -352,7 +630,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
             scope.spawn(|| {
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some((r, spec, out)) = todo.get(k) else {
+                    let Some((_, spec, out)) = todo.get(k) else {
                         break;
                     };
                     let run_started = Instant::now();
@@ -375,7 +653,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                         Err(e) => failures
                             .lock()
                             .expect("no poisoning")
-                            .push(format!("{}: {e:#}", r.file)),
+                            .push(format!("{}: {e:#}", out.display())),
                     }
                 }
             });

@@ -636,13 +636,67 @@ pub fn table(s: &Status) -> String {
     out
 }
 
-/// Prints the status; exit code 0 when complete, 3 when not.
-pub fn run(args: &StatusArgs) -> anyhow::Result<ExitCode> {
-    let s = status(&args.dir)?;
+/// One point of a sweep and its status.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointStatus {
+    /// The point's `KEY=VALUE` settings.
+    pub settings: Vec<String>,
+    /// Its experiment's status.
+    pub status: Status,
+}
+
+/// A sweep's status (`--format json` prints it for a sweep directory).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepStatus {
+    /// The sweep directory.
+    pub dir: String,
+    /// True when every run of every point is finished.
+    pub complete: bool,
+    /// Runs of all points.
+    pub runs: usize,
+    /// Finished runs.
+    pub done: usize,
+    /// Partial runs.
+    pub partial: usize,
+    /// Missing runs.
+    pub missing: usize,
+    /// Every point, in sweep order.
+    pub points: Vec<PointStatus>,
+}
+
+/// The status of every point of the sweep in `dir` (which holds `sweep.toml`).
+pub fn sweep_status(dir: &Path) -> Result<SweepStatus, UsageError> {
+    let path = dir.join("sweep.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| usage(&path, e))?;
+    let sweep: super::experiment::SweepFile = toml::from_str(&text)
+        .map_err(|e| usage(&path, format!("not a readable sweep file: {e}")))?;
+    let points = sweep
+        .points
+        .iter()
+        .map(|p| {
+            Ok(PointStatus {
+                settings: p.settings.clone(),
+                status: status(&dir.join(&p.dir))?,
+            })
+        })
+        .collect::<Result<Vec<_>, UsageError>>()?;
+    let sum = |f: fn(&Status) -> usize| points.iter().map(|p| f(&p.status)).sum();
+    Ok(SweepStatus {
+        dir: dir.display().to_string(),
+        complete: points.iter().all(|p| p.status.complete),
+        runs: sum(|s| s.runs),
+        done: sum(|s| s.done),
+        partial: sum(|s| s.partial),
+        missing: sum(|s| s.missing),
+        points,
+    })
+}
+
+fn warn_about(dir: &Path, s: &Status) {
     if !s.foreign_files.is_empty() {
         eprintln!(
             "warning: {}: {} MCAP file(s) not in this experiment's grid, not counted (e.g. {})",
-            args.dir.display(),
+            dir.display(),
             s.foreign_files.len(),
             s.foreign_files[0]
         );
@@ -652,11 +706,49 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<ExitCode> {
             eprintln!("warning: {}.partial: generation unknown: {why}", p.file);
         }
     }
-    let text = match args.format {
-        Format::Table => table(&s),
-        Format::Json => serde_json::to_string_pretty(&s).expect("status serializes") + "\n",
+}
+
+/// Prints the status; exit code 0 when complete, 3 when not.
+pub fn run(args: &StatusArgs) -> anyhow::Result<ExitCode> {
+    let (text, complete) = if args.dir.join("sweep.toml").is_file() {
+        let sw = sweep_status(&args.dir)?;
+        for p in &sw.points {
+            warn_about(Path::new(&p.status.dir), &p.status);
+        }
+        let text = match args.format {
+            Format::Table => {
+                let mut t = format!(
+                    "sweep {}: {} points, {} runs, {} done, {} partial, {} missing\n",
+                    sw.dir,
+                    sw.points.len(),
+                    sw.runs,
+                    sw.done,
+                    sw.partial,
+                    sw.missing
+                );
+                for p in &sw.points {
+                    let _ = write!(
+                        t,
+                        "\n== point {}\n{}",
+                        p.settings.join(" "),
+                        table(&p.status)
+                    );
+                }
+                t
+            }
+            Format::Json => serde_json::to_string_pretty(&sw).expect("status serializes") + "\n",
+        };
+        (text, sw.complete)
+    } else {
+        let s = status(&args.dir)?;
+        warn_about(&args.dir, &s);
+        let text = match args.format {
+            Format::Table => table(&s),
+            Format::Json => serde_json::to_string_pretty(&s).expect("status serializes") + "\n",
+        };
+        (text, s.complete)
     };
-    let code = if s.complete {
+    let code = if complete {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(EXIT_INCOMPLETE)
