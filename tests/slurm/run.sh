@@ -13,7 +13,8 @@
 #     its .partial holds a checkpoint, checks `experiment status` reports it partial (exit
 #     3), resubmits the same array, and checks the resumed directory is byte-identical to
 #     a single-process run too;
-#  3. shuts the cluster down by the PIDs it started and removes the temporary directory.
+#  3. (all in a network namespace with loopback only, so no daemon is reachable from
+#     another machine) shuts the cluster down by the PIDs it started and removes the temporary directory.
 #
 # Usage: bash tests/slurm/run.sh            (as root; REDROCK=path overrides the binary)
 # Every wait has a timeout; on failure the daemons' logs and the tasks' output are printed.
@@ -21,7 +22,7 @@ set -euo pipefail
 
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 redrock=${REDROCK:-$repo/target/debug/redrock}
-started_at=$(date +%s)
+started_at=${REDROCK_SLURM_STARTED_AT:-$(date +%s)}
 
 say() { printf '[slurm-test %3ss] %s\n' "$(($(date +%s) - started_at))" "$*"; }
 die() {
@@ -59,6 +60,25 @@ for tool in munged mungekey slurmctld slurmd sbatch squeue scancel scontrol sinf
     command -v "$tool" >/dev/null || die "$tool not found after installing ${packages[*]}"
 done
 say "$(slurmctld -V)"
+
+# --- a network of its own ----------------------------------------------------------------
+# slurmctld and slurmd listen on every interface (Slurm has no bind address that does not
+# depend on what the host name resolves to), and munge's credentials are all that guards
+# them. So the cluster runs in a network namespace with loopback only: nothing this test
+# starts can be reached from another machine. The install above needed the network; the
+# script starts again inside the namespace, where the packages are found installed.
+if [ -z "${REDROCK_SLURM_NETNS:-}" ]; then
+    say "starting again in a network namespace with loopback only (unshare --net)"
+    exec unshare --net -- env REDROCK_SLURM_NETNS=1 REDROCK_SLURM_STARTED_AT="$started_at" \
+        REDROCK="$redrock" bash "$0" "$@"
+fi
+ip link set lo up
+# slurmctld looks its listening address up with AI_ADDRCONFIG, which glibc answers only when
+# an IPv4 address other than 127.0.0.1 is configured ("Name or service not known" on bare
+# loopback). A second loopback address is one, and is still loopback.
+ip addr add 127.0.0.2/8 dev lo
+others=$(ip -o link show | awk -F': ' '$2 != "lo" { print $2 }')
+[ -z "$others" ] || die "the namespace has interfaces besides loopback: $others"
 
 # --- the cluster -------------------------------------------------------------------------
 work=$(mktemp -d "${TMPDIR:-/tmp}/redrock-slurm.XXXXXX")
