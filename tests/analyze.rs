@@ -279,7 +279,13 @@ fn report_tables_and_claims_from_an_experiment() {
         assert!(md.contains(table), "{table} in report");
     }
     // One summary row per claim, with one of the four verdict words, then a section each.
-    let words = ["holds", "contradicted", "not shown", "not enough data"];
+    let words = [
+        "holds",
+        "contradicted",
+        "not shown",
+        "not enough data",
+        "at the ceiling",
+    ];
     for id in ["C1", "C2", "C3", "C4", "C5", "C6", "C7"] {
         let row = md
             .lines()
@@ -390,7 +396,13 @@ fn compare_names_experiments_by_their_differences() {
         "| claim | `model.discovery=algorithm` | `model.discovery=activities` |"
     );
     assert!(!md.contains("simulation.iterations="), "{md}");
-    let words = ["holds", "contradicted", "not shown", "not enough data"];
+    let words = [
+        "holds",
+        "contradicted",
+        "not shown",
+        "not enough data",
+        "at the ceiling",
+    ];
     for id in ["C1", "C2", "C3", "C4", "C5", "C6", "C7"] {
         let row = md
             .lines()
@@ -474,8 +486,8 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
     // The sets by the summary; every fraction from the files themselves.
     let o = analyze(&["summary", s(&exp), "--format", "json"]);
     let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let mut sets: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
-    let mut by_cell: std::collections::BTreeMap<(u64, String), f64> = Default::default();
+    let mut sets = std::collections::BTreeMap::<&str, Vec<f64>>::new();
+    let mut by_cell = std::collections::BTreeMap::<(u64, String), f64>::new();
     for r in rows.as_array().unwrap() {
         let (rrvg, valued) = rrvg_and_supply(std::path::Path::new(r["file"].as_str().unwrap()));
         assert_eq!(r["valued_rocks"].as_f64(), Some(valued));
@@ -538,6 +550,31 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
         "the NE runs saturate"
     );
     assert!(mean("non-specialized") < 0.9, "the heuristic groups do not");
+    // The verdicts of this experiment, pinned (its runs' bytes are deterministic): C1 and C3
+    // decided by their paired t on three structures, C2 at the ceiling, C4 and C7 without
+    // enough structures, C5 and C6 on one run at their structure.
+    for (id, word) in [
+        ("C1", "contradicted"),
+        ("C2", "at the ceiling"),
+        ("C3", "contradicted"),
+        ("C4", "not enough data"),
+        ("C5", "not shown"),
+        ("C6", "not shown"),
+        ("C7", "not enough data"),
+    ] {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {id}: ")))
+            .unwrap();
+        assert!(
+            row.contains(&format!("| **{word}** |")),
+            "{id} {word}: {row}"
+        );
+    }
+    assert!(
+        md.contains("0 of 1 CONE runs at structure 7 show a detector caste"),
+        "{md}"
+    );
     assert!(
         md.contains("both sets gather >= 90% of the valued rocks"),
         "{md}"

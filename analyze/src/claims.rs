@@ -11,7 +11,12 @@
 //!   equivalent within a stated margin (paired TOST); it is contradicted when it is
 //!   significantly better;
 //! - run-level evidence: per structure, a one-sided Mann-Whitney U on the runs, Holm-corrected
-//!   across structures.
+//!   across structures;
+//! - C4 tests the paper's best group against every other group (Holm over the 26
+//!   alternatives, then across structures), not against the best one chosen on the same runs;
+//! - C5 and C6 are decided on the runs at the structure they name, by the share showing the
+//!   caste and its exact (Clopper-Pearson) 95% interval;
+//! - a claim whose two sets both gather 90% or more of the valued rocks is *at the ceiling*.
 //!
 //! ```
 //! use std::collections::BTreeMap;
@@ -506,7 +511,7 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
         c.verdict = Verdict::NotShown;
         c.p_value = Some(p_better);
         c.reason = format!(
-            "conventional NE is not shown better (one-sided p = {p_better:.3}), nor worse \
+            "conventional NE is not shown better (paired t, one-sided p = {p_better:.3}), nor worse \
              (p = {p_worse:.3}), nor equivalent within +-{margin:.0} RRVG (TOST p = {}): \
              absence of a difference is not evidence of none",
             tost.map_or("undefined".to_owned(), |t| format!("{:.3}", t.p_value))
@@ -528,7 +533,12 @@ fn c4(sets: &ResultSets) -> ClaimResult {
         "the best heuristic group types are P, U, R, R, O, R, P, Q, R, Q for structures 0..9",
         "Table 7",
     );
-    // Per structure: our best group, and whether the paper's is significantly worse.
+    // Per structure: our best group, and whether the paper's group is significantly worse
+    // than any of the other 26. Choosing the best group and then testing it against the
+    // paper's on the same runs would favour "worse"; instead every alternative is tested
+    // (one-sided Mann-Whitney U, alternative > paper's), Holm-corrected over the
+    // alternatives at the structure, and the structures' smallest adjusted p again across
+    // the structures tested.
     let mut matches = 0;
     let mut mismatched = Vec::new();
     for s in 0..10u32 {
@@ -546,16 +556,36 @@ fn c4(sets: &ResultSets) -> ClaimResult {
         let paper = PAPER_BEST_GROUPS[s as usize];
         if best == paper {
             matches += 1;
-        } else if let Some(theirs) = groups.get(paper) {
-            let mut ours = BTreeMap::new();
-            ours.insert(s, groups[&best].clone());
-            let mut their = BTreeMap::new();
-            their.insert(s, theirs.clone());
-            mismatched.extend(per_structure(&[s], &ours, &their, Alternative::Greater));
+            continue;
+        }
+        let Some(theirs) = groups.get(paper) else {
+            continue;
+        };
+        let mut their = BTreeMap::new();
+        their.insert(s, theirs.clone());
+        let alternatives: Vec<StructureTest> = groups
+            .iter()
+            .filter(|(g, _)| g.as_str() != paper)
+            .filter_map(|(_, v)| {
+                let mut ours = BTreeMap::new();
+                ours.insert(s, v.clone());
+                per_structure(&[s], &ours, &their, Alternative::Greater).pop()
+            })
+            .collect();
+        let adjusted = stats::holm(&alternatives.iter().map(|r| r.p_value).collect::<Vec<_>>());
+        if let Some((k, p)) = adjusted
+            .iter()
+            .copied()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+        {
+            let mut row = alternatives[k].clone();
+            row.p_holm = p;
+            mismatched.push(row);
         }
     }
     // Holm across the structures whose best group differs from the paper's.
-    let adjusted = stats::holm(&mismatched.iter().map(|r| r.p_value).collect::<Vec<_>>());
+    let adjusted = stats::holm(&mismatched.iter().map(|r| r.p_holm).collect::<Vec<_>>());
     for (r, p) in mismatched.iter_mut().zip(adjusted) {
         r.p_holm = p;
     }
@@ -567,8 +597,9 @@ fn c4(sets: &ResultSets) -> ClaimResult {
         c.verdict = Verdict::Contradicted;
         let _ = write!(
             c.reason,
-            "; in {worse} the paper's group gathers significantly less than the best here \
-             (Mann-Whitney U, one-sided, Holm-corrected)"
+            "; in {worse} the paper's group gathers significantly less than another group \
+             (Mann-Whitney U, one-sided, Holm-corrected over the 26 alternatives and across \
+             the structures)"
         );
     } else if n == 10 && matches == 10 {
         c.verdict = Verdict::Holds;
@@ -580,7 +611,8 @@ fn c4(sets: &ResultSets) -> ClaimResult {
     } else {
         c.verdict = Verdict::NotShown;
         c.reason.push_str(
-            "; where they differ the paper's group is not significantly worse than the best here",
+            "; where they differ the paper's group is not significantly worse than any other \
+             (Holm-corrected over the 26 alternatives and across the structures)",
         );
     }
     c
@@ -598,37 +630,94 @@ fn castes_among(teams: &[(u32, f64, Option<String>)], caste: Option<&str>) -> (u
     )
 }
 
+fn caste_words(caste: Option<&str>) -> String {
+    caste.map_or("no caste".to_owned(), |c| format!("a {c} caste"))
+}
+
+/// A caste claim, decided on the runs at the structure its statement names: the share of
+/// them whose test team is `caste` (`None`: no caste), with its exact 95% interval. It
+/// holds when most runs show it with the interval above one half, is contradicted when the
+/// interval is below one half, and is otherwise not shown. The single best run at any
+/// structure, the paper's illustration, is reported beside.
+fn caste_claim(
+    c: &mut ClaimResult,
+    teams: &[(u32, f64, Option<String>)],
+    structure: u32,
+    caste: Option<&str>,
+    method: &str,
+) {
+    let at: Vec<_> = teams.iter().filter(|t| t.0 == structure).cloned().collect();
+    let (k, n) = castes_among(&at, caste);
+    let shows = caste_words(caste);
+    let Some(share) = stats::clopper_pearson(k, n, 0.95) else {
+        c.verdict = Verdict::NotEnoughData;
+        c.missing.push(structure);
+        c.reason = format!("no {method} runs at structure {structure}");
+        return;
+    };
+    c.structures.push(structure);
+    let greater = stats::binomial_test(k, n, 0.5, true).unwrap_or(1.0);
+    let less = stats::binomial_test(k, n, 0.5, false).unwrap_or(1.0);
+    c.tests.push(TestLine {
+        name: format!(
+            "exact binomial, one-sided: more than half of the runs at structure {structure} show {shows}"
+        ),
+        statistic: share.share,
+        p_value: greater,
+    });
+    c.tests.push(TestLine {
+        name: format!(
+            "exact binomial, one-sided: fewer than half of the runs at structure {structure} show {shows}"
+        ),
+        statistic: share.share,
+        p_value: less,
+    });
+    let interval = format!(
+        "{k} of {n} {method} runs at structure {structure} show {shows} ({:.0}%, exact 95% \
+         interval [{:.2}, {:.2}])",
+        100.0 * share.share,
+        share.ci_low,
+        share.ci_high
+    );
+    if 2 * k > n && share.ci_low > 0.5 {
+        c.verdict = Verdict::Holds;
+        c.p_value = Some(greater);
+        c.reason = format!("{interval}: most do, the interval above one half");
+    } else if share.ci_high < 0.5 {
+        c.verdict = Verdict::Contradicted;
+        c.p_value = Some(less);
+        c.reason = format!("{interval}: the interval is below one half");
+    } else {
+        c.verdict = Verdict::NotShown;
+        c.p_value = Some(greater);
+        c.reason = format!(
+            "{interval}: the interval holds one half, so neither most nor few are shown{}",
+            if n < 6 {
+                " (with fewer than 6 runs the interval always holds one half: even 5 of 5 \
+                 leave its low end at 0.48)"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some((s, rrvg, best)) = best_team(teams) {
+        let (k_all, n_all) = castes_among(teams, caste);
+        let _ = write!(
+            c.reason,
+            ". The paper's illustration, the best {method} run at any structure (structure {s}, \
+             RRVG {rrvg:.0}), is {}; {k_all} of {n_all} {method} runs at any structure show {shows}",
+            caste_words(best.as_deref())
+        );
+    }
+}
+
 fn c5(sets: &ResultSets) -> ClaimResult {
     let mut c = ClaimResult::new(
         "C5",
         "CONE's best team (structure 7) is a caste of detectors, like group type Q",
         "Table 10: 52% detectors, 25% evaluators, 22% communicators, 1% unspecialized",
     );
-    let Some((s, rrvg, caste)) = best_team(&sets.cone_teams) else {
-        "no CONE runs".clone_into(&mut c.reason);
-        return c;
-    };
-    let (k, n) = castes_among(&sets.cone_teams, Some("detector"));
-    let at7: Vec<_> = sets
-        .cone_teams
-        .iter()
-        .filter(|t| t.0 == 7)
-        .cloned()
-        .collect();
-    let (k7, n7) = castes_among(&at7, Some("detector"));
-    c.structures.push(*s);
-    c.verdict = if caste.as_deref() == Some("detector") {
-        Verdict::Holds
-    } else {
-        Verdict::Contradicted
-    };
-    c.reason = format!(
-        "the best CONE run (structure {s}, RRVG {rrvg:.0}) is {}; {k} of {n} CONE runs form a \
-         detector caste ({k7} of {n7} at structure 7)",
-        caste
-            .as_deref()
-            .map_or("no caste".to_owned(), |c| format!("a {c} caste"))
-    );
+    caste_claim(&mut c, &sets.cone_teams, 7, Some("detector"), "CONE");
     c
 }
 
@@ -638,24 +727,7 @@ fn c6(sets: &ResultSets) -> ClaimResult {
         "conventional NE's best team (structure 4) is no caste",
         "Table 10: 37% / 36% / 15% / 12%",
     );
-    let Some((s, rrvg, caste)) = best_team(&sets.conventional_teams) else {
-        "no conventional NE runs".clone_into(&mut c.reason);
-        return c;
-    };
-    let (k, n) = castes_among(&sets.conventional_teams, None);
-    c.structures.push(*s);
-    c.verdict = if caste.is_none() {
-        Verdict::Holds
-    } else {
-        Verdict::Contradicted
-    };
-    c.reason = format!(
-        "the best conventional run (structure {s}, RRVG {rrvg:.0}) is {}; {k} of {n} \
-         conventional runs form no caste",
-        caste
-            .as_deref()
-            .map_or("no caste".to_owned(), |c| format!("a {c} caste"))
-    );
+    caste_claim(&mut c, &sets.conventional_teams, 4, None, "conventional NE");
     c
 }
 
@@ -830,6 +902,12 @@ mod tests {
         assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
     }
 
+    /// The 24 group types other than A, B and O.
+    const OTHER_GROUPS: [&str; 24] = [
+        "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "M", "N", "P", "Q", "R", "S", "T", "U",
+        "V", "W", "X", "Y", "Z", "ZA",
+    ];
+
     #[test]
     fn c4_holds_only_over_all_ten_structures() {
         let mut sets = ResultSets::default();
@@ -857,6 +935,26 @@ mod tests {
             (0..20).map(|k| 4000.0 + f64::from(k)).collect(),
         );
         assert_eq!(claim(&sets, "C4").verdict, Verdict::Contradicted);
+        // Five runs each, B's all above O's: one-sided exact U p = 1/252. Against two
+        // alternatives (Holm: 2/252) that contradicts the paper; against 26 (26/252 = 0.10)
+        // it does not: the correction counts every alternative.
+        let g4 = sets.groups.get_mut(&4).unwrap();
+        g4.insert("B".to_owned(), runs(6000.0, 50.0));
+        g4.insert("O".to_owned(), runs(4000.0, 50.0));
+        let c = claim(&sets, "C4");
+        assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+        let row = c.per_structure.iter().find(|r| r.structure == 4).unwrap();
+        assert!((row.p_value - 1.0 / 252.0).abs() < 1e-12, "{row:?}");
+        assert!((row.p_holm - 2.0 / 252.0).abs() < 1e-12, "{row:?}");
+        let g4 = sets.groups.get_mut(&4).unwrap();
+        for name in OTHER_GROUPS {
+            g4.insert(name.to_owned(), runs(3000.0, 50.0));
+        }
+        assert_eq!(g4.len(), 27);
+        let c = claim(&sets, "C4");
+        assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+        let row = c.per_structure.iter().find(|r| r.structure == 4).unwrap();
+        assert!((row.p_holm - 26.0 / 252.0).abs() < 1e-12, "{row:?}");
         // Structures missing, and nothing contradicts: not enough data.
         sets.groups.retain(|s, _| *s < 5 && *s != 4);
         let c = claim(&sets, "C4");
@@ -864,19 +962,61 @@ mod tests {
     }
 
     #[test]
-    fn caste_claims_read_the_best_teams() {
+    fn caste_claims_are_decided_on_the_runs_at_their_structure() {
         let mut sets = ResultSets::default();
         assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
         assert_eq!(claim(&sets, "C6").verdict, Verdict::NotEnoughData);
-        sets.cone_teams = vec![(7, 5000.0, Some("detector".into())), (3, 4000.0, None)];
-        sets.conventional_teams = vec![(4, 4000.0, None), (2, 3000.0, Some("evaluator".into()))];
-        assert_eq!(claim(&sets, "C5").verdict, Verdict::Holds);
-        assert_eq!(claim(&sets, "C6").verdict, Verdict::Holds);
-        sets.cone_teams.push((1, 6000.0, Some("evaluator".into())));
+        let teams = |s: u32, caste: Option<&str>, n: usize, rrvg: f64| {
+            vec![(s, rrvg, caste.map(str::to_owned)); n]
+        };
+        // 9 of 10 CONE runs at structure 7 are detector castes: [0.555, 0.997] (9/10's exact
+        // interval), above one half. The best run elsewhere, an evaluator caste, changes
+        // nothing: it is the illustration.
+        sets.cone_teams = teams(7, Some("detector"), 9, 4000.0);
+        sets.cone_teams.extend(teams(7, None, 1, 3000.0));
+        sets.cone_teams
+            .extend(teams(2, Some("evaluator"), 3, 6000.0));
+        let c = claim(&sets, "C5");
+        assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+        assert!(
+            c.reason.contains("9 of 10 CONE runs at structure 7"),
+            "{}",
+            c.reason
+        );
+        assert!(c.reason.contains("[0.55, 1.00]"), "{}", c.reason);
+        assert!(
+            c.reason
+                .contains("(structure 2, RRVG 6000), is a evaluator caste"),
+            "{}",
+            c.reason
+        );
+        // p = P(X >= 9 | 10, 1/2) = 11/1024.
+        assert!((c.p_value.unwrap() - 11.0 / 1024.0).abs() < 1e-12);
+        // 5 of 5: the interval's low end is 0.025^(1/5) = 0.478: not shown.
+        sets.cone_teams = teams(7, Some("detector"), 5, 4000.0);
+        let c = claim(&sets, "C5");
+        assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+        assert!(c.reason.contains("with fewer than 6 runs"), "{}", c.reason);
+        // 1 of 10: [0.003, 0.445], below one half.
+        sets.cone_teams = teams(7, Some("detector"), 1, 4000.0);
+        sets.cone_teams
+            .extend(teams(7, Some("communicator"), 9, 4000.0));
+        let c = claim(&sets, "C5");
+        assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+        // No runs at structure 7, many elsewhere: not enough data.
+        sets.cone_teams = teams(3, Some("detector"), 10, 4000.0);
+        assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
+
+        // C6 counts the runs at structure 4 with no caste: 10 of 10 hold ([0.69, 1]); 8 of
+        // 10 do not show it ([0.44, 0.97]).
+        sets.conventional_teams = teams(4, None, 10, 3000.0);
         sets.conventional_teams
-            .push((5, 4500.0, Some("detector".into())));
-        assert_eq!(claim(&sets, "C5").verdict, Verdict::Contradicted);
-        assert_eq!(claim(&sets, "C6").verdict, Verdict::Contradicted);
+            .extend(teams(5, Some("detector"), 10, 9000.0));
+        assert_eq!(claim(&sets, "C6").verdict, Verdict::Holds);
+        sets.conventional_teams = teams(4, None, 8, 3000.0);
+        sets.conventional_teams
+            .extend(teams(4, Some("evaluator"), 2, 3000.0));
+        assert_eq!(claim(&sets, "C6").verdict, Verdict::NotShown);
     }
 
     #[test]

@@ -653,6 +653,14 @@ fn claims_section(claims: &[ClaimResult], options: Options) -> String {
          (the task saturates: no test can separate them; its p and g are still shown). C3 \
          (\"no better than\") holds when conventional NE is significantly worse, or \
          equivalent within +-{margin:.0}% of the specialized heuristic's mean (paired TOST). \
+         C4 asks, where the paper's best group is not the best here, whether it gathers \
+         significantly less than any of the other 26 (one-sided Mann-Whitney U on the runs, \
+         Holm-corrected over the 26 alternatives and across the structures: choosing the best \
+         group and testing it on the same runs would favour \"contradicted\"). C5 and C6 are \
+         decided on the runs at the structure they name: they hold when most of those runs \
+         show the caste with the exact 95% interval of the share above one half, are \
+         contradicted when the interval is below one half; the best run, the paper's \
+         illustration, is reported beside. \
          The paper's own test (independent t on the per-structure means) is reported beside, \
          labelled \"as in the paper\".\n\n\
          | claim | the paper | verdict here | deciding p | Hedges' g [95% CI] |\n|---|---|---|---|---|\n",

@@ -1,16 +1,18 @@
 //! The statistics of section 10 and the report: t-tests (Student, Welch, paired, and TOST
 //! equivalence), rank tests (Mann-Whitney U, Wilcoxon signed-rank), normality (the paper's
 //! plain Kolmogorov-Smirnov, Lilliefors, Shapiro-Wilk), Hedges' g with a confidence
-//! interval, and Holm's correction. Distribution functions come from statrs; the tests are
+//! interval, Holm's correction, and the exact (Clopper-Pearson) interval of a proportion. Distribution functions come from statrs; the tests are
 //! here, following the definitions of scipy and statsmodels so results can be checked
 //! against them (golden tests in `tests/stats_golden.rs`, values made by
 //! `tests/golden/make_stats_golden.py`).
 
+mod binomial;
 mod effect;
 mod normality;
 mod rank;
 mod t;
 
+pub use binomial::{Proportion, binomial_test, clopper_pearson};
 pub use effect::hedges_g;
 pub use normality::{kolmogorov_cdf, ks_normal, lilliefors, shapiro_wilk};
 pub use rank::{mann_whitney_u, mann_whitney_u_alt, wilcoxon_signed_rank};
