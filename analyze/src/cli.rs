@@ -58,6 +58,9 @@ pub enum AnalyzeCommand {
     Report(commands::report::ReportArgs),
     /// Claims C1-C7 on several experiments side by side (compare.md, .csv, .svg).
     Compare(commands::compare::CompareArgs),
+    /// Result sets and claims C1-C7 over the points of a `--vary` sweep (sensitivity.md,
+    /// tables/, plots/).
+    Sensitivity(commands::sensitivity::SensitivityArgs),
 }
 
 /// Runs a parsed command.
@@ -67,6 +70,7 @@ pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
         AnalyzeCommand::Summary(args) => commands::summary::run(&args),
         AnalyzeCommand::Report(args) => commands::report::run(&args),
         AnalyzeCommand::Compare(args) => commands::compare::run(&args),
+        AnalyzeCommand::Sensitivity(args) => commands::sensitivity::run(&args),
     }
 }
 

@@ -3,7 +3,8 @@
 //! the statistics of section 10 and the report (t-tests, rank tests, normality tests,
 //! Hedges' g, Holm's correction; checked against scipy, statsmodels and pingouin), the
 //! paper's claims tested with verdicts a reviewer can defend (`claims`), and experiments
-//! compared side by side (`compare`).
+//! compared side by side (`compare`), and a `--vary` sweep's points with the verdicts that
+//! change along each varied key (`sensitivity`).
 //!
 //! ```
 //! use redrock_analyze::stats;
@@ -24,4 +25,5 @@ pub mod ingest;
 pub mod plots;
 pub mod report;
 pub mod roles;
+pub mod sensitivity;
 pub mod stats;

@@ -32,6 +32,45 @@ pub fn mean_sd_chart(
     series: &[Series],
     bars: bool,
 ) -> anyhow::Result<()> {
+    chart_with(
+        path,
+        title,
+        (x_desc, &|x| format!("{x:.0}")),
+        y_desc,
+        series,
+        bars,
+    )
+}
+
+/// As [`mean_sd_chart`] with error bars, on categories: the series' x is an index into
+/// `labels` (a swept parameter's values, in sweep order).
+pub fn category_chart(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    labels: &[String],
+    y_desc: &str,
+    series: &[Series],
+) -> anyhow::Result<()> {
+    let label = |x: f64| {
+        let k = x.round();
+        if (x - k).abs() < 1e-6 && k >= 0.0 {
+            labels.get(k as usize).cloned().unwrap_or_default()
+        } else {
+            String::new()
+        }
+    };
+    chart_with(path, title, (x_desc, &label), y_desc, series, true)
+}
+
+fn chart_with(
+    path: &Path,
+    title: &str,
+    (x_desc, x_label): (&str, &dyn Fn(f64) -> String),
+    y_desc: &str,
+    series: &[Series],
+    bars: bool,
+) -> anyhow::Result<()> {
     // A point that is not a number (a fitness of -inf in a log: no genotype was evaluated)
     // has no place on the chart; the rest are drawn.
     let finite: Vec<Series> = series
@@ -76,7 +115,7 @@ pub fn mean_sd_chart(
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_label_formatter(&|x| x_label(*x))
         .y_label_formatter(&|y| {
             if y_max > 20.0 {
                 format!("{y:.0}")
@@ -247,6 +286,84 @@ pub fn effect_chart(
         .border_style(BLACK)
         .draw()
         .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+/// A claims x points map of verdicts: one coloured cell per (claim, point), the verdict's
+/// word in it; `points` are the column headings, each a list of lines.
+pub fn verdict_map(
+    path: &Path,
+    title: &str,
+    claims: &[String],
+    points: &[Vec<String>],
+    verdicts: &[Vec<String>],
+) -> anyhow::Result<()> {
+    if claims.is_empty() || points.is_empty() {
+        return Ok(());
+    }
+    let color = |w: &str| match w {
+        "holds" => RGBColor(120, 190, 120),
+        "contradicted" => RGBColor(225, 120, 110),
+        "not shown" => RGBColor(225, 225, 225),
+        "at the ceiling" => RGBColor(150, 170, 230),
+        _ => RGBColor(250, 250, 250),
+    };
+    let heading_lines = points.iter().map(Vec::len).max().unwrap_or(1) as f64;
+    let (n, m) = (points.len() as f64, claims.len() as f64);
+    // Cells are 1 x 1; the heading takes 0.45 per line above them, the claims' names 0.6 on
+    // the left.
+    let top = m + 0.45 * heading_lines + 0.2;
+    let cell_w = 150.0;
+    let cell_h = 44.0;
+    let width = (cell_w * (n + 0.6)) as u32 + 28;
+    let height = (cell_h * top) as u32 + 60;
+    let root = SVGBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(14)
+        .build_cartesian_2d(-0.6f64..n, 0f64..top)
+        .map_err(err)?;
+    let font = ("sans-serif", 14);
+    for (col, lines) in points.iter().enumerate() {
+        for (k, line) in lines.iter().enumerate() {
+            let y = top - 0.15 - 0.45 * k as f64;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    line.clone(),
+                    (col as f64 + 0.06, y),
+                    font,
+                )))
+                .map_err(err)?;
+        }
+    }
+    for (row, (claim, words)) in claims.iter().zip(verdicts).enumerate() {
+        let y = m - 1.0 - row as f64;
+        chart
+            .draw_series(std::iter::once(Text::new(
+                claim.clone(),
+                (-0.55, y + 0.62),
+                font,
+            )))
+            .map_err(err)?;
+        for (col, w) in words.iter().enumerate() {
+            let x = col as f64;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x + 0.03, y + 0.06), (x + 0.97, y + 0.94)],
+                    color(w).filled(),
+                )))
+                .map_err(err)?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    w.clone(),
+                    (x + 0.08, y + 0.62),
+                    font,
+                )))
+                .map_err(err)?;
+        }
+    }
     root.present().map_err(err)?;
     Ok(())
 }

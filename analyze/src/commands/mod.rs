@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod report;
 pub mod roles;
+pub mod sensitivity;
 pub mod summary;
 
 use std::io::Write;

@@ -1,0 +1,337 @@
+//! `redrock-analyze sensitivity SWEEP_DIR... --out OUT`: how the result sets and every
+//! claim's verdict move over the points of a `--vary` sweep (`sensitivity.md`, tables as
+//! CSV and Parquet, plots).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
+
+use super::summary::read_rows;
+use crate::claims::Options;
+use crate::cli::{EXIT_PARTIAL, UsageError};
+use crate::plots::{Series, category_chart, verdict_map};
+use crate::sensitivity::{self, PointResult, SETS};
+
+/// Arguments of `sensitivity`.
+#[derive(Debug, clap::Args)]
+pub struct SensitivityArgs {
+    /// Sweep directories (`sim experiment --vary ... --out DIR`) over the same points, e.g.
+    /// one of heuristic runs and one of NE runs; a point's runs are those of all of them.
+    #[arg(required = true, num_args = 1..)]
+    dirs: Vec<PathBuf>,
+    /// Directory for sensitivity.md, tables/ and plots/.
+    #[arg(long)]
+    out: PathBuf,
+    /// C3's equivalence margin (TOST), as a fraction of the specialized heuristic's mean.
+    #[arg(long, default_value_t = 0.1, value_parser = super::report::margin)]
+    equivalence_margin: f64,
+}
+
+/// One row per (point, result set).
+fn points_frame(keys: &[String], points: &[PointResult]) -> anyhow::Result<DataFrame> {
+    let rows: Vec<(&PointResult, usize)> = points
+        .iter()
+        .flat_map(|p| {
+            (0..SETS.len())
+                .filter(|&k| p.sets[k].is_some())
+                .map(move |k| (p, k))
+        })
+        .collect();
+    let mut cols: Vec<Column> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, key)| {
+            Column::new(
+                key.as_str().into(),
+                rows.iter()
+                    .map(|(p, _)| p.values[i].clone())
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    let set = |f: &dyn Fn(&sensitivity::SetSummary) -> Option<f64>| -> Vec<Option<f64>> {
+        rows.iter()
+            .map(|(p, k)| p.sets[*k].as_ref().and_then(f))
+            .collect()
+    };
+    cols.push(Column::new(
+        "set".into(),
+        rows.iter().map(|(_, k)| SETS[*k]).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "runs".into(),
+        rows.iter()
+            .map(|(p, k)| p.sets[*k].map_or(0, |s| s.runs as u64))
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new("mean_rrvg".into(), set(&|s| Some(s.mean))));
+    cols.push(Column::new(
+        "sd_rrvg".into(),
+        set(&|s| s.sd.is_finite().then_some(s.sd)),
+    ));
+    cols.push(Column::new("supply_fraction".into(), set(&|s| s.supply)));
+    Ok(DataFrame::new(rows.len(), cols)?)
+}
+
+/// One row per (point, claim).
+fn verdicts_frame(keys: &[String], points: &[PointResult]) -> anyhow::Result<DataFrame> {
+    let rows: Vec<(&PointResult, usize)> = points
+        .iter()
+        .flat_map(|p| (0..p.claims.len()).map(move |c| (p, c)))
+        .collect();
+    let mut cols: Vec<Column> = keys
+        .iter()
+        .enumerate()
+        .map(|(i, key)| {
+            Column::new(
+                key.as_str().into(),
+                rows.iter()
+                    .map(|(p, _)| p.values[i].clone())
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect();
+    let num = |f: &dyn Fn(&crate::claims::ClaimResult) -> Option<f64>| -> Vec<Option<f64>> {
+        rows.iter().map(|(p, c)| f(&p.claims[*c])).collect()
+    };
+    cols.push(Column::new(
+        "claim".into(),
+        rows.iter()
+            .map(|(p, c)| p.claims[*c].id)
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "verdict".into(),
+        rows.iter()
+            .map(|(p, c)| p.claims[*c].verdict.word())
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "hedges_g".into(),
+        num(&|c| c.effect.map(|e| e.g)),
+    ));
+    cols.push(Column::new(
+        "ci_low".into(),
+        num(&|c| c.effect.map(|e| e.ci_low)),
+    ));
+    cols.push(Column::new(
+        "ci_high".into(),
+        num(&|c| c.effect.map(|e| e.ci_high)),
+    ));
+    cols.push(Column::new("p_value".into(), num(&|c| c.p_value)));
+    Ok(DataFrame::new(rows.len(), cols)?)
+}
+
+fn write_table(dir: &std::path::Path, name: &str, df: &mut DataFrame) -> anyhow::Result<()> {
+    CsvWriter::new(std::fs::File::create(dir.join(format!("{name}.csv")))?)
+        .include_header(true)
+        .finish(df)?;
+    ParquetWriter::new(std::fs::File::create(dir.join(format!("{name}.parquet")))?).finish(df)?;
+    Ok(())
+}
+
+/// A file-name part from settings: `discovery=algorithm`, joined by `__`.
+fn file_part(settings: &[String]) -> String {
+    settings
+        .iter()
+        .map(|kv| {
+            kv.rsplit_once('.')
+                .map_or(kv.as_str(), |(_, short)| short)
+                .chars()
+                .map(|c| {
+                    if c.is_ascii_alphanumeric() || "=._-".contains(c) {
+                        c
+                    } else {
+                        '-'
+                    }
+                })
+                .collect::<String>()
+        })
+        .collect::<Vec<_>>()
+        .join("__")
+}
+
+/// Mean RRVG and supply fraction against each varied key (one line per result set; one
+/// plot per combination of the other keys' values), and the verdict map. Returns the
+/// plots' file names.
+fn plots(
+    dir: &std::path::Path,
+    vary: &[sensitivity::Varied],
+    points: &[PointResult],
+) -> anyhow::Result<Vec<String>> {
+    let mut names = Vec::new();
+    for (k, v) in vary.iter().enumerate() {
+        let short = v.key.rsplit('.').next().unwrap_or(&v.key);
+        for (rest, along) in sensitivity::along_key(points, k) {
+            let labels: Vec<String> = along.iter().map(|p| p.values[k].clone()).collect();
+            let at = if rest.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", rest.join(", "))
+            };
+            let suffix = if rest.is_empty() {
+                String::new()
+            } else {
+                format!("__{}", file_part(&rest))
+            };
+            for (what, y_desc, pick) in [
+                (
+                    "rrvg",
+                    "mean test RRVG (+-1 sd)",
+                    (|s: &sensitivity::SetSummary| (s.mean, s.sd)) as fn(&_) -> (f64, f64),
+                ),
+                ("supply", "supply fraction (RRVG / valued rocks)", |s| {
+                    (s.supply.unwrap_or(f64::NAN), f64::NAN)
+                }),
+            ] {
+                let series: Vec<Series> = SETS
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| along.iter().any(|p| p.sets[*j].is_some()))
+                    .map(|(j, name)| Series {
+                        name: (*name).to_owned(),
+                        points: along
+                            .iter()
+                            .enumerate()
+                            .filter_map(|(x, p)| {
+                                p.sets[j].as_ref().map(|s| {
+                                    let (y, sd) = pick(s);
+                                    (x as f64, y, sd)
+                                })
+                            })
+                            .collect(),
+                    })
+                    .collect();
+                let name = format!("{what}_vs_{short}{suffix}.svg");
+                category_chart(
+                    &dir.join(&name),
+                    &format!(
+                        "{} against {}{at}",
+                        if what == "rrvg" {
+                            "Mean RRVG"
+                        } else {
+                            "Supply fraction"
+                        },
+                        v.key
+                    ),
+                    &v.key,
+                    &labels,
+                    y_desc,
+                    &series,
+                )?;
+                names.push(name);
+            }
+        }
+    }
+    let claims: Vec<String> = points
+        .first()
+        .map(|p| p.claims.iter().map(|c| c.id.to_owned()).collect())
+        .unwrap_or_default();
+    let headings: Vec<Vec<String>> = points.iter().map(|p| p.values.clone()).collect();
+    let verdicts: Vec<Vec<String>> = (0..claims.len())
+        .map(|c| {
+            points
+                .iter()
+                .map(|p| p.claims[c].verdict.word().to_owned())
+                .collect()
+        })
+        .collect();
+    verdict_map(
+        &dir.join("verdicts.svg"),
+        "Verdicts of the paper's claims at each point",
+        &claims,
+        &headings,
+        &verdicts,
+    )?;
+    names.push("verdicts.svg".to_owned());
+    Ok(names)
+}
+
+/// Writes the sensitivity analysis of the sweep(s) in `dirs`.
+pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
+    let options = Options {
+        equivalence_margin: args.equivalence_margin,
+    };
+    for d in &args.dirs {
+        if !d.is_dir() {
+            return Err(UsageError(format!("{}: no such directory", d.display())).into());
+        }
+    }
+    let manifest = sensitivity::same_points(&args.dirs).map_err(|e| UsageError(e.to_string()))?;
+    let mut points = Vec::new();
+    let mut problems = 0usize;
+    for p in &manifest.points {
+        let dirs: Vec<PathBuf> = args
+            .dirs
+            .iter()
+            .map(|d| d.join(&p.dir))
+            .filter(|d| d.is_dir())
+            .collect();
+        let expected: Option<usize> = args
+            .dirs
+            .iter()
+            .map(|d| sensitivity::expected_runs(&d.join(&p.dir)))
+            .sum();
+        let has_runs = dirs.iter().any(|d| {
+            std::fs::read_dir(d).is_ok_and(|mut it| {
+                it.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().contains(".mcap")))
+            })
+        });
+        let (rows, bad) = if has_runs {
+            read_rows(&dirs, None)?
+        } else {
+            eprintln!("warning: point {}: no runs yet", p.settings.join(" "));
+            (Vec::new(), 1)
+        };
+        problems += bad;
+        let result = sensitivity::point(
+            &p.settings,
+            &rows,
+            options,
+            expected.unwrap_or(usize::MAX),
+            bad == 0 && expected.is_some(),
+        );
+        if !result.complete {
+            eprintln!(
+                "warning: point {}: {} of {} runs (its figures are partial)",
+                p.settings.join(" "),
+                result.runs,
+                expected.map_or("?".to_owned(), |n| n.to_string())
+            );
+        }
+        points.push(result);
+    }
+    let out = &args.out;
+    for sub in ["tables", "plots"] {
+        std::fs::create_dir_all(out.join(sub))
+            .map_err(|e| UsageError(format!("--out {}: {e}", out.display())))?;
+    }
+    let keys: Vec<String> = manifest.vary.iter().map(|v| v.key.clone()).collect();
+    write_table(
+        &out.join("tables"),
+        "points",
+        &mut points_frame(&keys, &points)?,
+    )?;
+    write_table(
+        &out.join("tables"),
+        "verdicts",
+        &mut verdicts_frame(&keys, &points)?,
+    )?;
+    let plot_names = plots(&out.join("plots"), &manifest.vary, &points)?;
+    let sources: Vec<String> = args.dirs.iter().map(|d| d.display().to_string()).collect();
+    let mut md = sensitivity::markdown(&manifest.vary, &points, &sources);
+    md.push_str("\n## Plots\n\n");
+    for name in &plot_names {
+        let _ = write!(md, "![{name}](plots/{name})\n\n");
+    }
+    std::fs::write(out.join("sensitivity.md"), md)?;
+    println!("{}", out.join("sensitivity.md").display());
+    let incomplete = points.iter().any(|p| !p.complete);
+    Ok(if incomplete || problems > 0 {
+        ExitCode::from(EXIT_PARTIAL)
+    } else {
+        ExitCode::SUCCESS
+    })
+}

@@ -1,0 +1,460 @@
+//! Sweeps (`redrock sim experiment --vary`): each point's result sets (mean RRVG, sd, supply
+//! fraction) and every claim's verdict, and which verdicts change along each varied key.
+//!
+//! A sweep directory holds `sweep.toml` (the varied keys, their values and the points'
+//! directories) and one experiment per point. Several sweep directories over the same
+//! points (say heuristic runs in one, NE runs in another) are read as one: a point's runs are
+//! those of every directory.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::claims::{self, ClaimResult, Options};
+use crate::commands::summary::Row;
+use crate::report::result_sets;
+use crate::stats;
+
+/// Errors reading a sweep.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// `sweep.toml` is missing or unreadable.
+    #[error("{path}: {why}")]
+    Manifest {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
+    /// Two sweep directories vary different keys or values.
+    #[error("{a} and {b} are not sweeps of the same points (their --vary differ)")]
+    Mismatch {
+        /// One directory.
+        a: PathBuf,
+        /// The other.
+        b: PathBuf,
+    },
+}
+
+/// What `sweep.toml` says (the fields analysis needs).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct SweepManifest {
+    /// The varied keys and values, in `--vary` order.
+    pub vary: Vec<Varied>,
+    /// The points, in sweep order.
+    pub points: Vec<SweepPoint>,
+}
+
+/// One varied key.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct Varied {
+    /// Config key.
+    pub key: String,
+    /// Its values.
+    pub values: Vec<String>,
+}
+
+/// One point.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct SweepPoint {
+    /// Its directory, relative to the sweep's.
+    pub dir: String,
+    /// `KEY=VALUE` per varied key.
+    pub settings: Vec<String>,
+}
+
+/// Only the grid's length of a point's `experiment.toml`: how many runs it should have.
+#[derive(Deserialize)]
+struct ExperimentGrid {
+    // Its seeds are u64 beyond toml::Value's i64: not read.
+    grid: Vec<serde::de::IgnoredAny>,
+}
+
+/// Reads `DIR/sweep.toml`.
+pub fn read_manifest(dir: &Path) -> Result<SweepManifest, SweepError> {
+    let path = dir.join("sweep.toml");
+    let text = std::fs::read_to_string(&path).map_err(|e| SweepError::Manifest {
+        path: path.clone(),
+        why: if e.kind() == std::io::ErrorKind::NotFound {
+            "not found: not a sweep directory (`sim experiment --vary ... --out DIR` writes it)"
+                .to_owned()
+        } else {
+            e.to_string()
+        },
+    })?;
+    toml::from_str(&text).map_err(|e| SweepError::Manifest {
+        path,
+        why: format!("not a readable sweep file: {e}"),
+    })
+}
+
+/// The runs a point's experiment should have (its grid), or `None` if its
+/// `experiment.toml` cannot be read (the point has not started).
+#[must_use]
+pub fn expected_runs(point_dir: &Path) -> Option<usize> {
+    let text = std::fs::read_to_string(point_dir.join("experiment.toml")).ok()?;
+    toml::from_str::<ExperimentGrid>(&text)
+        .ok()
+        .map(|g| g.grid.len())
+}
+
+/// Checks that `dirs` are sweeps of the same points; returns the first's manifest.
+pub fn same_points(dirs: &[PathBuf]) -> Result<SweepManifest, SweepError> {
+    let mut first: Option<(PathBuf, SweepManifest)> = None;
+    for d in dirs {
+        let m = read_manifest(d)?;
+        match &first {
+            None => first = Some((d.clone(), m)),
+            Some((a, f)) if f.vary != m.vary || f.points != m.points => {
+                return Err(SweepError::Mismatch {
+                    a: a.clone(),
+                    b: d.clone(),
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    first.map(|(_, m)| m).ok_or_else(|| SweepError::Manifest {
+        path: PathBuf::from("sweep.toml"),
+        why: "no sweep directory given".to_owned(),
+    })
+}
+
+/// The result sets, in the report's order.
+pub const SETS: [&str; 4] = ["specialized", "non-specialized", "conventional NE", "CONE"];
+
+/// One result set at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SetSummary {
+    /// Runs with a test simulation.
+    pub runs: usize,
+    /// Mean test RRVG over the runs.
+    pub mean: f64,
+    /// Its sd over the runs.
+    pub sd: f64,
+    /// Mean supply fraction, where every run's supply is known.
+    pub supply: Option<f64>,
+}
+
+/// One point's results.
+#[derive(Debug, Clone)]
+pub struct PointResult {
+    /// `KEY=VALUE` per varied key.
+    pub settings: Vec<String>,
+    /// The value per varied key (the part after `=`).
+    pub values: Vec<String>,
+    /// Per set of [`SETS`]: its summary, if it has runs.
+    pub sets: [Option<SetSummary>; 4],
+    /// Every claim, C1 to C7.
+    pub claims: Vec<ClaimResult>,
+    /// Runs read with a test simulation.
+    pub runs: usize,
+    /// Runs the point's grids hold (all its directories).
+    pub expected_runs: usize,
+    /// Whether every run is there and was read whole.
+    pub complete: bool,
+}
+
+fn summary(rrvg: &BTreeMap<u32, Vec<f64>>, supply: &BTreeMap<u32, Vec<f64>>) -> Option<SetSummary> {
+    let all: Vec<f64> = rrvg.values().flatten().copied().collect();
+    if all.is_empty() {
+        return None;
+    }
+    let fractions: Vec<f64> = supply.values().flatten().copied().collect();
+    Some(SetSummary {
+        runs: all.len(),
+        mean: stats::mean(&all),
+        sd: if all.len() > 1 {
+            stats::variance(&all).sqrt()
+        } else {
+            f64::NAN
+        },
+        supply: (fractions.len() == all.len()).then(|| stats::mean(&fractions)),
+    })
+}
+
+/// A point's results from its rows.
+#[must_use]
+pub fn point(
+    settings: &[String],
+    rows: &[Row],
+    options: Options,
+    expected_runs: usize,
+    whole: bool,
+) -> PointResult {
+    let sets = result_sets(rows);
+    let s = &sets.supply;
+    let runs = rows.iter().filter(|r| r.rrvg.is_some()).count();
+    PointResult {
+        settings: settings.to_vec(),
+        values: settings
+            .iter()
+            .map(|kv| kv.split_once('=').map_or(kv.clone(), |(_, v)| v.to_owned()))
+            .collect(),
+        sets: [
+            summary(&sets.specialized, &s.specialized),
+            summary(&sets.non_specialized, &s.non_specialized),
+            summary(&sets.conventional, &s.conventional),
+            summary(&sets.cone, &s.cone),
+        ],
+        claims: claims::evaluate(&sets, options),
+        runs,
+        expected_runs,
+        complete: whole && runs == expected_runs,
+    }
+}
+
+fn label(p: &PointResult) -> String {
+    p.values.join(", ")
+}
+
+fn fmt_p(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
+fn cell(c: &ClaimResult) -> String {
+    let g = c
+        .effect
+        .map_or(String::new(), |e| format!(", g = {:.2}", e.g));
+    let p = c
+        .p_value
+        .map_or(String::new(), |p| format!(", p = {}", fmt_p(p)));
+    format!("**{}**{g}{p}", c.verdict)
+}
+
+/// The points grouped by the values of every key but the `k`-th (in sweep order): each
+/// group is a line along key `k`.
+#[must_use]
+pub fn along_key(points: &[PointResult], k: usize) -> Vec<(Vec<String>, Vec<&PointResult>)> {
+    let mut groups: Vec<(Vec<String>, Vec<&PointResult>)> = Vec::new();
+    for p in points {
+        let mut rest = p.settings.clone();
+        if k < rest.len() {
+            rest.remove(k);
+        }
+        match groups.iter_mut().find(|(r, _)| *r == rest) {
+            Some((_, v)) => v.push(p),
+            None => groups.push((rest, vec![p])),
+        }
+    }
+    groups
+}
+
+/// For each varied key, the claims whose verdict changes along it (the other keys held at
+/// each of their combinations): one line each, with the verdict at every value.
+#[must_use]
+pub fn changes(vary: &[Varied], points: &[PointResult]) -> Vec<(String, Vec<String>)> {
+    let mut out = Vec::new();
+    let ids: Vec<&str> = points
+        .first()
+        .map(|p| p.claims.iter().map(|c| c.id).collect())
+        .unwrap_or_default();
+    for (k, v) in vary.iter().enumerate() {
+        let mut lines = Vec::new();
+        for (rest, along) in &along_key(points, k) {
+            let at = if rest.is_empty() {
+                String::new()
+            } else {
+                format!(" (at {})", rest.join(", "))
+            };
+            for (c, id) in ids.iter().enumerate() {
+                let words: Vec<&str> = along.iter().map(|p| p.claims[c].verdict.word()).collect();
+                if words.windows(2).any(|w| w[0] != w[1]) {
+                    let steps: Vec<String> = along
+                        .iter()
+                        .zip(&words)
+                        .map(|(p, w)| format!("{} {w}", p.values[k]))
+                        .collect();
+                    lines.push(format!("{id}{at}: {}", steps.join("; ")));
+                }
+            }
+        }
+        out.push((v.key.clone(), lines));
+    }
+    out
+}
+
+/// `sensitivity.md`.
+#[must_use]
+pub fn markdown(vary: &[Varied], points: &[PointResult], sources: &[String]) -> String {
+    let mut md = String::from("# redrock sensitivity\n\n");
+    let keys: Vec<String> = vary
+        .iter()
+        .map(|v| format!("`{}` ({})", v.key, v.values.join(", ")))
+        .collect();
+    let _ = writeln!(
+        md,
+        "A sweep of {}: {} points, read from {}. Every point runs the same seeds, so its runs \
+         face the same worlds. \"Of supply\" is the mean share of the valued rocks gathered \
+         (RRVG / valued rocks); where both sets of a claim reach 0.90 it is **at the ceiling**.\n",
+        keys.join(" x "),
+        points.len(),
+        sources.join(", ")
+    );
+    let incomplete: Vec<String> = points
+        .iter()
+        .filter(|p| !p.complete)
+        .map(|p| format!("{} ({} of {} runs)", label(p), p.runs, p.expected_runs))
+        .collect();
+    if !incomplete.is_empty() {
+        let _ = writeln!(
+            md,
+            "**Incomplete points** (their figures are partial): {}.\n",
+            incomplete.join("; ")
+        );
+    }
+    let _ = writeln!(
+        md,
+        "## Results per point\n\nMean test RRVG (sd over runs) and supply fraction, per result \
+         set.\n"
+    );
+    let names: Vec<String> = vary
+        .iter()
+        .map(|v| v.key.rsplit('.').next().unwrap_or(&v.key).to_owned())
+        .collect();
+    let _ = writeln!(
+        md,
+        "| {} | runs | {} |\n|{}---|{}",
+        names.join(" | "),
+        SETS.join(" | "),
+        "---|".repeat(names.len()),
+        "---|".repeat(SETS.len())
+    );
+    for p in points {
+        let sets: Vec<String> = p
+            .sets
+            .iter()
+            .map(|s| {
+                s.map_or("-".to_owned(), |s| {
+                    format!(
+                        "{:.0} ({}), {}",
+                        s.mean,
+                        if s.sd.is_finite() {
+                            format!("{:.0}", s.sd)
+                        } else {
+                            "-".to_owned()
+                        },
+                        s.supply.map_or("-".to_owned(), |f| format!("{f:.2}"))
+                    )
+                })
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} |",
+            p.values.join(" | "),
+            p.runs,
+            sets.join(" | ")
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n## Verdicts\n\nEach claim at each point, with Hedges' g and the deciding p (the \
+         report's tests; see a report's claims section).\n"
+    );
+    let _ = write!(md, "| claim |");
+    for p in points {
+        let _ = write!(md, " {} |", label(p));
+    }
+    let _ = writeln!(md, "\n|---|{}", "---|".repeat(points.len()));
+    if let Some(first) = points.first() {
+        for (c, claim) in first.claims.iter().enumerate() {
+            let _ = write!(md, "| {}: {} |", claim.id, claim.statement);
+            for p in points {
+                let _ = write!(md, " {} |", cell(&p.claims[c]));
+            }
+            md.push('\n');
+        }
+    }
+    md.push_str("\n## What changes along each key\n");
+    for (key, lines) in changes(vary, points) {
+        let _ = writeln!(md, "\n### `{key}`\n");
+        if lines.is_empty() {
+            md.push_str("No verdict changes along it.\n");
+        }
+        for l in lines {
+            let _ = writeln!(md, "- {l}");
+        }
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::claims::Verdict;
+
+    fn fake(settings: &[&str], words: &[Verdict]) -> PointResult {
+        let sets = crate::claims::ResultSets::default();
+        let mut claims = claims::evaluate(&sets, Options::default());
+        for (c, w) in claims.iter_mut().zip(words) {
+            c.verdict = *w;
+        }
+        PointResult {
+            settings: settings.iter().map(|s| (*s).to_owned()).collect(),
+            values: settings
+                .iter()
+                .map(|s| s.split_once('=').unwrap().1.to_owned())
+                .collect(),
+            sets: [None; 4],
+            claims,
+            runs: 0,
+            expected_runs: 0,
+            complete: true,
+        }
+    }
+
+    #[test]
+    fn changes_are_listed_along_each_key_at_each_combination_of_the_others() {
+        use Verdict::{AtCeiling, Contradicted, Holds, NotShown};
+        let vary = vec![
+            Varied {
+                key: "world.valued_rocks".into(),
+                values: vec!["1000".into(), "9000".into()],
+            },
+            Varied {
+                key: "model.discovery".into(),
+                values: vec!["algorithm".into(), "activities".into()],
+            },
+        ];
+        let points = vec![
+            fake(
+                &["world.valued_rocks=1000", "model.discovery=algorithm"],
+                &[Contradicted, Holds],
+            ),
+            fake(
+                &["world.valued_rocks=1000", "model.discovery=activities"],
+                &[Contradicted, NotShown],
+            ),
+            fake(
+                &["world.valued_rocks=9000", "model.discovery=algorithm"],
+                &[AtCeiling, Holds],
+            ),
+            fake(
+                &["world.valued_rocks=9000", "model.discovery=activities"],
+                &[Contradicted, NotShown],
+            ),
+        ];
+        let ch = changes(&vary, &points);
+        assert_eq!(ch[0].0, "world.valued_rocks");
+        assert_eq!(
+            ch[0].1,
+            vec!["C1 (at model.discovery=algorithm): 1000 contradicted; 9000 at the ceiling"]
+        );
+        assert_eq!(ch[1].0, "model.discovery");
+        assert_eq!(
+            ch[1].1,
+            vec![
+                "C2 (at world.valued_rocks=1000): algorithm holds; activities not shown",
+                "C1 (at world.valued_rocks=9000): algorithm at the ceiling; activities contradicted",
+                "C2 (at world.valued_rocks=9000): algorithm holds; activities not shown",
+            ]
+        );
+    }
+}
