@@ -58,6 +58,8 @@ pub enum AnalyzeCommand {
     Report(commands::report::ReportArgs),
     /// Claims C1-C7 on several experiments side by side (compare.md, .csv, .svg).
     Compare(commands::compare::CompareArgs),
+    /// Where each delivered rock's time goes in a run's test simulation.
+    Cycle(commands::cycle::CycleArgs),
     /// Result sets and claims C1-C7 over the points of a `--vary` sweep (sensitivity.md,
     /// tables/, plots/).
     Sensitivity(commands::sensitivity::SensitivityArgs),
@@ -71,6 +73,7 @@ pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
         AnalyzeCommand::Report(args) => commands::report::run(&args),
         AnalyzeCommand::Compare(args) => commands::compare::run(&args),
         AnalyzeCommand::Sensitivity(args) => commands::sensitivity::run(&args),
+        AnalyzeCommand::Cycle(args) => commands::cycle::run(&args),
     }
 }
 

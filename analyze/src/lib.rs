@@ -21,6 +21,7 @@ pub mod cli;
 pub mod commands;
 pub mod compare;
 pub mod config_diff;
+pub mod cycle;
 pub mod ingest;
 pub mod plots;
 pub mod report;

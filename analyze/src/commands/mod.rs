@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod compare;
+pub mod cycle;
 pub mod report;
 pub mod roles;
 pub mod sensitivity;

@@ -1,0 +1,265 @@
+//! `redrock analyze cycle` on recorded runs, checked against what the raw `/events`,
+//! `/frames` and `/world` of the same files say, read with the schemas' reader.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use common::{redrock, s, sim, tmp};
+use redrock_schemas::{Record, RunReader, TopicSet, proto};
+
+/// Nearest-rank quantile of `v` (sorted here).
+fn quantile(mut v: Vec<u32>, q: f64) -> u32 {
+    v.sort_unstable();
+    let k = (q * v.len() as f64).ceil() as usize;
+    v[k.max(1) - 1]
+}
+
+struct Raw {
+    to_delivery: Vec<u32>,
+    to_evaluation: Vec<u32>,
+    direct: usize,
+    delivered: usize,
+    detect_iterations: u64,
+    valued: Vec<(u32, u32)>,
+}
+
+/// The test simulation's raw facts.
+fn raw(path: &Path) -> Raw {
+    let all = TopicSet {
+        world: true,
+        events: true,
+        frames: true,
+        ..TopicSet::NONE
+    };
+    let mut evaluated: BTreeMap<(u32, u32), proto::Event> = BTreeMap::new();
+    let mut deliveries = Vec::new();
+    let mut detects: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    let mut detect_iterations = 0;
+    let mut valued = Vec::new();
+    for m in RunReader::open(path, all).unwrap() {
+        match m.unwrap().record {
+            Record::World(w) if w.test => {
+                let size = w.size_voxels;
+                valued = w
+                    .valued_rock_cells
+                    .iter()
+                    .map(|c| (c % size, c / size))
+                    .collect();
+            }
+            Record::Event(e) if e.test && e.kind() == proto::EventKind::Evaluation => {
+                evaluated.insert((e.rock_x_voxels, e.rock_y_voxels), e);
+            }
+            Record::Event(e) if e.test && e.kind() == proto::EventKind::Delivery => {
+                deliveries.push(e);
+            }
+            Record::Frame(f) if f.test => {
+                for (a, act) in f.activity.iter().enumerate() {
+                    if *act == proto::Activity::Detect as i32 {
+                        detects.entry(a as u32).or_default().push(f.iteration);
+                        detect_iterations += 1;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out = Raw {
+        to_delivery: Vec::new(),
+        to_evaluation: Vec::new(),
+        direct: 0,
+        delivered: deliveries.len(),
+        detect_iterations,
+        valued,
+    };
+    for d in &deliveries {
+        if d.relays.is_empty() && d.agent == d.evaluator {
+            out.direct += 1;
+        }
+        let e = &evaluated[&(d.rock_x_voxels, d.rock_y_voxels)];
+        out.to_delivery.push(d.iteration - e.iteration);
+        if e.detector == e.evaluator {
+            let t = detects[&e.detector]
+                .iter()
+                .filter(|&&t| t <= e.iteration)
+                .max()
+                .unwrap();
+            out.to_evaluation.push(e.iteration - t);
+        }
+    }
+    out
+}
+
+/// Base cells (x, y) of a `size`^2 base within `range` of a lander at (lx, ly, 0), counted
+/// column by column: y runs over ly +- floor(sqrt(range^2 - dx^2)).
+fn cells_in_range(size: i64, (lx, ly): (i64, i64), range: i64) -> i64 {
+    (0..size)
+        .map(|x| {
+            let dx = x - lx;
+            if dx * dx > range * range {
+                return 0;
+            }
+            let h = ((range * range - dx * dx) as f64).sqrt().floor() as i64;
+            (ly - h).max(0).min(size) - (ly + h + 1).min(size).max(0)
+        })
+        .map(|neg| -neg)
+        .sum()
+}
+
+#[test]
+fn cycle_agrees_with_the_raw_log() {
+    let dir = tmp();
+    let heuristic = dir.path().join("q.mcap");
+    let cone = dir.path().join("cone.mcap");
+    let corner = dir.path().join("corner.mcap");
+    for (out, extra) in [
+        (&heuristic, vec!["--group", "Q", "--iterations", "800"]),
+        (&cone, vec!["--method", "cone", "--preset", "smoke"]),
+        (
+            &corner,
+            vec![
+                "--group",
+                "U",
+                "--iterations",
+                "800",
+                "--set",
+                "world.lander_voxels=[0,0,0]",
+            ],
+        ),
+    ] {
+        let mut args = vec![
+            "run",
+            "--structure",
+            "5",
+            "--seed",
+            "3",
+            "--record",
+            "frames",
+        ];
+        args.extend(extra);
+        args.extend(["--out", s(out)]);
+        let o = sim(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let o = redrock()
+        .args([
+            "analyze",
+            "cycle",
+            s(&heuristic),
+            s(&cone),
+            s(&corner),
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (k, (path, lander)) in [
+        (&heuristic, (100, 100)),
+        (&cone, (100, 100)),
+        (&corner, (0, 0)),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let c = &got[k];
+        let r = raw(path);
+        let what = path.display().to_string();
+        assert!(
+            r.delivered > 100,
+            "{what}: enough deliveries to mean something"
+        );
+        assert_eq!(c["delivered"], r.delivered, "{what}");
+        assert_eq!(
+            c["rrvg"], r.delivered,
+            "{what}: one delivery per unit of RRVG"
+        );
+        assert_eq!(c["direct"], r.direct, "{what}");
+        assert_eq!(c["relayed"], r.delivered - r.direct, "{what}");
+        let d = &c["evaluation_to_delivery"];
+        assert_eq!(d["median"], quantile(r.to_delivery.clone(), 0.5), "{what}");
+        assert_eq!(d["p90"], quantile(r.to_delivery.clone(), 0.9), "{what}");
+        let e = &c["detection_to_evaluation"];
+        assert_eq!(e["n"], r.to_evaluation.len(), "{what}");
+        assert_eq!(
+            e["median"],
+            quantile(r.to_evaluation.clone(), 0.5),
+            "{what}"
+        );
+        assert_eq!(e["p90"], quantile(r.to_evaluation.clone(), 0.9), "{what}");
+        // Detect iterations per delivered rock, from the frames.
+        let per = c["per_rock"]["detect"].as_f64().unwrap();
+        let want = r.detect_iterations as f64 / r.delivered as f64;
+        assert!((per - want).abs() < 1e-9, "{what}: {per} vs {want}");
+        // The base within range 100 of the lander, by columns.
+        let cells = cells_in_range(200, lander, 100);
+        let share = c["base_in_range"].as_f64().unwrap();
+        assert!(
+            (share - cells as f64 / 40_000.0).abs() < 1e-12,
+            "{what}: {share}"
+        );
+        let valued_in = r
+            .valued
+            .iter()
+            .filter(|(x, y)| {
+                let (dx, dy) = (i64::from(*x) - lander.0, i64::from(*y) - lander.1);
+                dx * dx + dy * dy <= 100 * 100
+            })
+            .count();
+        let v = c["valued_in_range"].as_f64().unwrap();
+        assert!(
+            (v - valued_in as f64 / r.valued.len() as f64).abs() < 1e-12,
+            "{what}"
+        );
+    }
+    // The lander at the centre reaches a disc of radius 100: Gauss's count of 31 417 lattice
+    // points, less the two at x = 200 and y = 200, off the base (78.5%); in a corner a
+    // quarter of it.
+    assert_eq!(cells_in_range(200, (100, 100), 100), 31_415);
+    assert!((got[0]["base_in_range"].as_f64().unwrap() - 0.785_375).abs() < 1e-9);
+    assert!(got[2]["base_in_range"].as_f64().unwrap() < 0.21);
+
+    // The table names the parts.
+    let o = redrock()
+        .args(["analyze", "cycle", s(&heuristic)])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    for part in [
+        "detection -> evaluation",
+        "evaluation -> delivery",
+        "relayed",
+        "base within the lander's range",
+        "agent-iterations per delivered rock",
+        "evaluate (committed flight)",
+    ] {
+        assert!(text.contains(part), "{part} in\n{text}");
+    }
+
+    // A run recorded without events cannot be decomposed: exit 2, saying why.
+    let bare = dir.path().join("bare.mcap");
+    let o = sim(&[
+        "run",
+        "--group",
+        "Q",
+        "--structure",
+        "5",
+        "--seed",
+        "3",
+        "--iterations",
+        "300",
+        "--record",
+        "summary",
+        "--out",
+        s(&bare),
+    ]);
+    assert!(o.status.success());
+    let o = redrock()
+        .args(["analyze", "cycle", s(&bare)])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--record events"));
+}
