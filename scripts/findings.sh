@@ -7,10 +7,17 @@
 # Runs, with the release binary (cargo build --release first):
 #   1. the quick experiment under both readings of section 8.2 (model.discovery), compared;
 #   2. the medium slice (structures 1, 5, 9) under the default reading, reported;
+#   3. the sensitivity sweep: the heuristic grid (27 groups x 10 structures x 5 runs) and
+#      short NE runs (2 generations of 10 x 1000 iterations, 3 runs) at every point of
+#      world.valued_rocks x model.discovery, then `analyze sensitivity`;
+#   4. `analyze cycle` on one run of each method of the quick experiment (a heuristic one
+#      recorded again with frames, for its detection times);
 # then writes docs/findings.md. Finished runs are kept, so an interrupted call resumes.
 # Time on this 2-core machine: see BENCHMARKS.md ("scripts/findings.sh", about two hours). QUICK_PRESET and MEDIUM_PRESET
 # (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
-# leaves the medium slice out (its section then says so and how to add it).
+# leaves the medium slice out (its section then says so and how to add it); MEDIUM=keep
+# copies that section from the page as it is, saying from which commit. SWEEP=skip leaves
+# the sweep out.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-target/findings}
@@ -25,14 +32,36 @@ compare="redrock analyze compare $work/quick-algorithm $work/quick-activities --
 medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,5,9 --out $work/medium --jobs 2 --resume"
 medium_report="redrock analyze report $work/medium --out $work/medium-report"
 quick_report="redrock analyze report $work/quick-algorithm --out $work/quick-report"
+vary="--vary world.valued_rocks=1250,2500,5000,10000,20000,40000 --vary model.discovery=algorithm,activities"
+sweep_heuristic="redrock sim experiment --preset ${QUICK_PRESET:-quick} --methods heuristic --runs 5 --heuristic-record summary $vary --out $work/sweep-heuristic --jobs 2 --resume"
+sweep_ne="redrock sim experiment --preset ${QUICK_PRESET:-quick} --methods conventional,cone --runs 3 --record summary --set evolution.generations=2 --set evolution.epochs=10 --set evolution.epoch_iterations=1000 --set evolution.test_every=1 $vary --out $work/sweep-ne --jobs 2 --resume"
+sensitivity="redrock analyze sensitivity $work/sweep-heuristic $work/sweep-ne --out $work/sensitivity"
+cycle_run="redrock sim run --group U --structure 5 --seed 1 --record frames --out $work/cycle-U-s5.mcap"
+cycle="redrock analyze cycle $work/cycle-U-s5.mcap $work/quick-algorithm/conventional-s5-r00.mcap $work/quick-algorithm/cone-s5-r00.mcap"
 
-commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report")
-[ "${MEDIUM:-run}" = skip ] || commands+=("$medium" "$medium_report")
+commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$cycle_run" "$cycle")
+case "${MEDIUM:-run}" in skip | keep) ;; *) commands+=("$medium" "$medium_report") ;; esac
+[ "${SWEEP:-run}" = skip ] || commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity")
+timings=$work/timings.txt
+: >"$timings"
 for c in "${commands[@]}"; do
     echo "+ $c" >&2
+    started=$(date +%s)
+    status=0
     # shellcheck disable=SC2086 # the commands are split into words on purpose
-    "$redrock" ${c#redrock } >&2
+    "$redrock" ${c#redrock } >"$work/last.out" || status=$?
+    # An analysis of damaged or partial runs says so with exit 3 and is still reported.
+    [ "$status" = 0 ] || [ "$status" = 3 ] || exit "$status"
+    case "$c" in
+        "$cycle") cp "$work/last.out" "$work/cycle.txt" ;;
+        *) cat "$work/last.out" >&2 ;;
+    esac
+    printf '%s\t%s\n' "$(($(date +%s) - started))" "$c" >>"$timings"
 done
+wall() { # the wall time of a command in this call ("not run in this call" when resumed)
+    awk -F'\t' -v c="$1" '$2 == c { s = $1 } END { if (s == "") print "not timed"; else printf "%d min %d s", s / 60, s % 60 }' "$timings"
+}
+previous_commit=$(git log -1 --format=%h -- docs/findings.md)
 
 # A section of a markdown file: from the line starting with $2 up to the next heading of the
 # same level (exclusive), its headings one level down (they sit under this page's sections).
@@ -88,7 +117,16 @@ EOF
 \`$medium\`, then \`$medium_report\`:
 
 EOF
-    if [ "${MEDIUM:-run}" = skip ]; then
+    if [ "${MEDIUM:-run}" = keep ]; then
+        cat <<EOF
+Kept from the page of commit $previous_commit: the medium slice was not run again for this
+version (\`MEDIUM=keep scripts/findings.sh\`), so its tables are in that commit's report
+format (without the supply columns) and its claims were decided by that commit's tests.
+
+EOF
+        git show "$previous_commit:docs/findings.md" |
+            awk '/^## Neuro-evolution at the paper/ { on = 1; next } on && /^## / { exit } on'
+    elif [ "${MEDIUM:-run}" = skip ]; then
         cat <<EOF
 Not in this version of the page: the medium slice was not run when it was generated
 (\`MEDIUM=skip scripts/findings.sh\`). \`scripts/findings.sh\` without \`MEDIUM=skip\` runs it
@@ -102,6 +140,30 @@ EOF
         echo
         section "$work/medium-report/report.md" "## The paper's claims on this data" |
             awk '/^#### /{stop = 1} !stop'
+    fi
+    cat <<EOF
+
+## Where a rock's time goes (one run of each method, structure 5)
+
+\`$cycle_run\`, then \`$cycle\`:
+
+\`\`\`
+EOF
+    cat "$work/cycle.txt"
+    echo '```'
+    if [ "${SWEEP:-run}" != skip ]; then
+        cat <<EOF
+
+## Sensitivity: the valued supply and the reading of section 8.2
+
+\`$sweep_heuristic\` (wall time: $(wall "$sweep_heuristic")), \`$sweep_ne\` (wall time: $(wall "$sweep_ne")), then \`$sensitivity\`:
+
+EOF
+        section "$work/sensitivity/sensitivity.md" "## Results per point"
+        echo
+        section "$work/sensitivity/sensitivity.md" "## Verdicts"
+        echo
+        section "$work/sensitivity/sensitivity.md" "## What changes along each key"
     fi
 } >"$out"
 echo "$out" >&2

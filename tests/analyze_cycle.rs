@@ -20,6 +20,7 @@ struct Raw {
     to_delivery: Vec<u32>,
     to_evaluation: Vec<u32>,
     direct: usize,
+    not_found: usize,
     delivered: usize,
     detect_iterations: u64,
     valued: Vec<(u32, u32)>,
@@ -35,7 +36,8 @@ fn raw(path: &Path) -> Raw {
     };
     let mut evaluated: BTreeMap<(u32, u32), proto::Event> = BTreeMap::new();
     let mut deliveries = Vec::new();
-    let mut detects: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    // Per agent: (iteration, x, y, fov) of its detect frames.
+    let mut detects: BTreeMap<u32, Vec<(u32, u32, u32, u32)>> = BTreeMap::new();
     let mut detect_iterations = 0;
     let mut valued = Vec::new();
     for m in RunReader::open(path, all).unwrap() {
@@ -57,7 +59,12 @@ fn raw(path: &Path) -> Raw {
             Record::Frame(f) if f.test => {
                 for (a, act) in f.activity.iter().enumerate() {
                     if *act == proto::Activity::Detect as i32 {
-                        detects.entry(a as u32).or_default().push(f.iteration);
+                        detects.entry(a as u32).or_default().push((
+                            f.iteration,
+                            f.x_voxels[a],
+                            f.y_voxels[a],
+                            f.fov_voxels[a],
+                        ));
                         detect_iterations += 1;
                     }
                 }
@@ -69,6 +76,7 @@ fn raw(path: &Path) -> Raw {
         to_delivery: Vec::new(),
         to_evaluation: Vec::new(),
         direct: 0,
+        not_found: 0,
         delivered: deliveries.len(),
         detect_iterations,
         valued,
@@ -79,13 +87,27 @@ fn raw(path: &Path) -> Raw {
         }
         let e = &evaluated[&(d.rock_x_voxels, d.rock_y_voxels)];
         out.to_delivery.push(d.iteration - e.iteration);
-        if e.detector == e.evaluator {
-            let t = detects[&e.detector]
-                .iter()
-                .filter(|&&t| t <= e.iteration)
-                .max()
-                .unwrap();
-            out.to_evaluation.push(e.iteration - t);
+        // The first detect of the rock's detector whose patch (FOV 1, 9, 25, 49: widths 1,
+        // 3, 5, 7) held the rock.
+        let half = |fov: u32| match fov {
+            1 => 0,
+            9 => 1,
+            25 => 2,
+            49 => 3,
+            other => panic!("FOV {other}"),
+        };
+        let first = detects[&e.detector]
+            .iter()
+            .filter(|(t, x, y, fov)| {
+                *t <= e.iteration
+                    && (i64::from(*x) - i64::from(e.rock_x_voxels)).abs() <= half(*fov)
+                    && (i64::from(*y) - i64::from(e.rock_y_voxels)).abs() <= half(*fov)
+            })
+            .map(|d| d.0)
+            .min();
+        match first {
+            Some(t) => out.to_evaluation.push(e.iteration - t),
+            None => out.not_found += 1,
         }
     }
     out
@@ -181,6 +203,11 @@ fn cycle_agrees_with_the_raw_log() {
         let d = &c["evaluation_to_delivery"];
         assert_eq!(d["median"], quantile(r.to_delivery.clone(), 0.5), "{what}");
         assert_eq!(d["p90"], quantile(r.to_delivery.clone(), 0.9), "{what}");
+        assert_eq!(c["detection_not_found"], r.not_found, "{what}");
+        assert!(
+            r.not_found * 20 < r.delivered,
+            "{what}: nearly every detection is in the frames"
+        );
         let e = &c["detection_to_evaluation"];
         assert_eq!(e["n"], r.to_evaluation.len(), "{what}");
         assert_eq!(

@@ -6,8 +6,8 @@
 //!
 //! Everything comes from the stored log: `/run` (the comm range, from its config),
 //! `/world` (base size, lander, valued rocks), `/epochs` (activity counts), `/events`
-//! (evaluations and deliveries) and, where recorded, `/frames` (when the detector last
-//! detected before the evaluation).
+//! (evaluations and deliveries) and, where recorded, `/frames` (when the rock's detector
+//! first detected with the rock in its field of view).
 
 use std::collections::BTreeMap;
 
@@ -84,11 +84,14 @@ pub struct Cycle {
     pub delivered: usize,
     /// Valued rocks on the base.
     pub valued_rocks: u32,
-    /// Per delivered rock whose detector evaluated it: iterations from the detector's last
-    /// detect at or before the evaluation to the evaluation (`None` without frames).
+    /// Per delivered rock: iterations from its first detection (the first detect iteration
+    /// of the event's detector whose field-of-view patch covered the rock) to its
+    /// evaluation (`None` without frames).
     pub detection_to_evaluation: Option<Spread>,
-    /// Delivered rocks evaluated by an agent other than their detector (a shared target):
-    /// their detection time is not in the log.
+    /// Delivered rocks whose detection is not in the frames (no detect of their detector
+    /// covered them before the evaluation: frames thinned by a stride, or none recorded).
+    pub detection_not_found: usize,
+    /// Delivered rocks evaluated by an agent other than their detector (a shared target).
     pub evaluated_by_another: usize,
     /// Per delivered rock: iterations from its evaluation to its delivery.
     pub evaluation_to_delivery: Spread,
@@ -159,8 +162,9 @@ pub fn cycle(source: &RunSource) -> CycleResult {
     let mut reader = source.open(filter, None)?.validated(Validator::new());
     let (mut run, mut world, mut summary) = (None, None, None);
     let (mut evaluations, mut deliveries) = (Vec::new(), Vec::new());
-    // Per agent, the iterations of its detect activity in the test simulation.
-    let mut detects: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    // Per agent, its detect iterations in the test simulation: (iteration, x, y, half the
+    // patch width). The patch is the k x k base cells centred under the agent, k^2 its FOV.
+    let mut detects: BTreeMap<u32, Vec<(u32, u32, u32, u32)>> = BTreeMap::new();
     let mut frames = false;
     let mut warnings = Vec::new();
     for msg in reader.by_ref() {
@@ -176,9 +180,17 @@ pub fn cycle(source: &RunSource) -> CycleResult {
                 },
                 Record::Frame(f) if f.test => {
                     frames = true;
-                    for (a, act) in (0u32..).zip(&f.activity) {
+                    for (k, act) in f.activity.iter().enumerate() {
                         if *act == proto::Activity::Detect as i32 {
-                            detects.entry(a).or_default().push(f.iteration);
+                            let at = |v: &[u32]| v.get(k).copied().unwrap_or(0);
+                            let half =
+                                (f64::from(at(&f.fov_voxels)).sqrt() as u32).saturating_sub(1) / 2;
+                            detects.entry(k as u32).or_default().push((
+                                f.iteration,
+                                at(&f.x_voxels),
+                                at(&f.y_voxels),
+                                half,
+                            ));
                         }
                     }
                 }
@@ -212,7 +224,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
         evaluations.iter().map(|e| (cell(e), e)).collect();
     let mut to_delivery = Vec::new();
     let mut to_evaluation = Vec::new();
-    let (mut direct, mut relayed, mut hops, mut by_another) = (0, 0, 0usize, 0);
+    let (mut direct, mut relayed, mut hops, mut by_another, mut not_found) = (0, 0, 0usize, 0, 0);
     for d in &deliveries {
         let hop = d.relays.len() + usize::from(d.agent != d.evaluator);
         hops += hop;
@@ -223,15 +235,20 @@ pub fn cycle(source: &RunSource) -> CycleResult {
         }
         if let Some(e) = evaluated.get(&cell(d)) {
             to_delivery.push(d.iteration.saturating_sub(e.iteration));
-            if e.detector == e.evaluator {
-                let last = detects
-                    .get(&e.detector)
-                    .and_then(|its| its.iter().rev().find(|&&t| t <= e.iteration));
-                if let Some(t) = last {
-                    to_evaluation.push(e.iteration - t);
-                }
-            } else {
+            if e.detector != e.evaluator {
                 by_another += 1;
+            }
+            let covers = |&&(t, x, y, half): &&(u32, u32, u32, u32)| {
+                t <= e.iteration
+                    && x.abs_diff(e.rock_x_voxels) <= half
+                    && y.abs_diff(e.rock_y_voxels) <= half
+            };
+            match detects
+                .get(&e.detector)
+                .and_then(|its| its.iter().find(covers))
+            {
+                Some(&(t, ..)) => to_evaluation.push(e.iteration - t),
+                None => not_found += 1,
             }
         }
     }
@@ -291,6 +308,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             delivered,
             valued_rocks: world.valued_rock_count,
             detection_to_evaluation: frames.then(|| Spread::of(to_evaluation)),
+            detection_not_found: if frames { not_found } else { 0 },
             evaluated_by_another: by_another,
             evaluation_to_delivery: Spread::of(to_delivery),
             direct,

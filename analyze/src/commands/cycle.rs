@@ -65,8 +65,9 @@ pub fn table(c: &Cycle) -> String {
         (
             "detection -> evaluation (iterations)".to_owned(),
             format!(
-                "{}; {} evaluated by another agent than their detector",
+                "{}; {} not found in the frames; {} evaluated by another agent than their detector",
                 spread(c.detection_to_evaluation.as_ref()),
+                c.detection_not_found,
                 c.evaluated_by_another
             ),
         ),
