@@ -42,11 +42,9 @@ cycle="redrock analyze cycle $work/cycle-U-s5.mcap $work/quick-algorithm/convent
 commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$cycle_run" "$cycle")
 case "${MEDIUM:-run}" in skip | keep) ;; *) commands+=("$medium" "$medium_report") ;; esac
 [ "${SWEEP:-run}" = skip ] || commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity")
-timings=$work/timings.txt
-: >"$timings"
+
 for c in "${commands[@]}"; do
     echo "+ $c" >&2
-    started=$(date +%s)
     status=0
     # shellcheck disable=SC2086 # the commands are split into words on purpose
     "$redrock" ${c#redrock } >"$work/last.out" || status=$?
@@ -56,10 +54,12 @@ for c in "${commands[@]}"; do
         "$cycle") cp "$work/last.out" "$work/cycle.txt" ;;
         *) cat "$work/last.out" >&2 ;;
     esac
-    printf '%s\t%s\n' "$(($(date +%s) - started))" "$c" >>"$timings"
 done
-wall() { # the wall time of a command in this call ("not run in this call" when resumed)
-    awk -F'\t' -v c="$1" '$2 == c { s = $1 } END { if (s == "") print "not timed"; else printf "%d min %d s", s / 60, s % 60 }' "$timings"
+span() { # an experiment's wall time from its run files: the first created to the last written
+    find "$1" -name '*.mcap' -exec stat -c '%W %Y' {} + |
+        awk 'NR == 1 { lo = ($1 > 0 ? $1 : $2); hi = $2 }
+             { b = ($1 > 0 ? $1 : $2); if (b < lo) lo = b; if ($2 > hi) hi = $2 }
+             END { printf "%d min %d s, from its run files", (hi - lo) / 60, (hi - lo) % 60 }'
 }
 previous_commit=$(git log -1 --format=%h -- docs/findings.md)
 
@@ -156,7 +156,7 @@ EOF
 
 ## Sensitivity: the valued supply and the reading of section 8.2
 
-\`$sweep_heuristic\` (wall time: $(wall "$sweep_heuristic")), \`$sweep_ne\` (wall time: $(wall "$sweep_ne")), then \`$sensitivity\`:
+\`$sweep_heuristic\` (wall time $(span "$work/sweep-heuristic")), \`$sweep_ne\` (wall time $(span "$work/sweep-ne")), then \`$sensitivity\`:
 
 EOF
         section "$work/sensitivity/sensitivity.md" "## Results per point"
