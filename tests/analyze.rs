@@ -436,26 +436,6 @@ fn compare_names_experiments_by_their_differences() {
     assert_eq!(o.status.code(), Some(2));
 }
 
-/// A run's test RRVG (from its `/epochs`) and its test world's valued rocks (the cells of
-/// its `/world`), read with the schemas' reader, not the analyzer.
-fn rrvg_and_supply(path: &std::path::Path) -> (f64, f64) {
-    use redrock_schemas::{Record, RunReader, TopicSet};
-    let filter = TopicSet {
-        world: true,
-        epochs: true,
-        ..TopicSet::NONE
-    };
-    let (mut rrvg, mut valued) = (None, None);
-    for m in RunReader::open(path, filter).unwrap() {
-        match m.unwrap().record {
-            Record::World(w) if w.test => valued = Some(w.valued_rock_cells.len() as f64),
-            Record::Epoch(e) if e.test => rrvg = Some(f64::from(e.rrvg)),
-            _ => {}
-        }
-    }
-    (rrvg.unwrap(), valued.unwrap())
-}
-
 #[test]
 fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
     // 300 valued rocks on the base: both NE methods gather nearly all of them within three
@@ -489,7 +469,8 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
     let mut sets = std::collections::BTreeMap::<&str, Vec<f64>>::new();
     let mut by_cell = std::collections::BTreeMap::<(u64, String), f64>::new();
     for r in rows.as_array().unwrap() {
-        let (rrvg, valued) = rrvg_and_supply(std::path::Path::new(r["file"].as_str().unwrap()));
+        let (rrvg, valued) =
+            common::test_rrvg_and_supply(std::path::Path::new(r["file"].as_str().unwrap()));
         assert_eq!(r["valued_rocks"].as_f64(), Some(valued));
         let f = rrvg / valued;
         let set = match (

@@ -9,30 +9,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use common::{redrock, s, sim, tmp};
-use redrock_schemas::{Record, RunReader, TopicSet};
 
 const POINTS: [&str; 2] = ["valued_rocks=300", "valued_rocks=30000"];
 
 fn analyze(args: &[&str]) -> std::process::Output {
     redrock().arg("analyze").args(args).output().unwrap()
-}
-
-/// Test RRVG (from `/epochs`) and valued rocks (the cells of `/world`) of a run.
-fn rrvg_and_supply(path: &Path) -> (f64, f64) {
-    let filter = TopicSet {
-        world: true,
-        epochs: true,
-        ..TopicSet::NONE
-    };
-    let (mut rrvg, mut valued) = (None, None);
-    for m in RunReader::open(path, filter).unwrap() {
-        match m.unwrap().record {
-            Record::World(w) if w.test => valued = Some(w.valued_rock_cells.len() as f64),
-            Record::Epoch(e) if e.test => rrvg = Some(f64::from(e.rrvg)),
-            _ => {}
-        }
-    }
-    (rrvg.unwrap(), valued.unwrap())
 }
 
 /// Per result set of a point directory: (RRVG, supply fraction) of every run.
@@ -42,7 +23,7 @@ fn by_set(dir: &Path) -> BTreeMap<String, Vec<(f64, f64)>> {
     let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let mut out: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for r in rows.as_array().unwrap() {
-        let (rrvg, valued) = rrvg_and_supply(Path::new(r["file"].as_str().unwrap()));
+        let (rrvg, valued) = common::test_rrvg_and_supply(Path::new(r["file"].as_str().unwrap()));
         let set = match (
             r["method"].as_str().unwrap(),
             r["specialized_group"].as_bool(),

@@ -9,7 +9,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use common::{s, sim, tmp};
-use redrock_schemas::{Record, RunReader, TopicSet};
 
 /// The sweep's arguments: heuristic runs of two groups' worth of structures, smoke preset.
 fn sweep_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
@@ -71,24 +70,6 @@ fn ok(o: &std::process::Output) {
         o.status,
         String::from_utf8_lossy(&o.stderr)
     );
-}
-
-/// The valued rocks of a run's test world, counted from its `/world` cells.
-fn valued_in_world(path: &Path) -> usize {
-    let filter = TopicSet {
-        world: true,
-        ..TopicSet::NONE
-    };
-    let mut n = None;
-    for m in RunReader::open(path, filter).unwrap() {
-        if let Record::World(w) = m.unwrap().record
-            && w.test
-        {
-            assert!(!w.valued_rocks_omitted, "heuristic worlds list their rocks");
-            n = Some(w.valued_rock_cells.len());
-        }
-    }
-    n.expect("a test world")
 }
 
 #[test]
@@ -160,7 +141,9 @@ fn a_sweep_is_its_points_run_alone() {
         }
         // The supply is the point's: in /world, and as analyze reports it.
         let one = sweep.join(p).join("heuristic-Q-s2-r00.mcap");
-        assert_eq!(valued_in_world(&one), n.parse::<usize>().unwrap());
+        // Counts of cells, exact in f64.
+        let valued_cells = common::test_rrvg_and_supply(&one).1 as u64;
+        assert_eq!(valued_cells, n.parse::<u64>().unwrap());
         let o = common::redrock()
             .args(["analyze", "summary", s(&one), "--format", "json"])
             .output()

@@ -135,15 +135,6 @@ fn comm_range(config_toml: &str) -> Option<f64> {
     t.get("agents")?.get("comm_range_voxels")?.as_float()
 }
 
-fn method_name(m: proto::Method) -> &'static str {
-    match m {
-        proto::Method::Heuristic => "heuristic",
-        proto::Method::Conventional => "conventional",
-        proto::Method::Cone => "cone",
-        proto::Method::Unspecified => "unknown",
-    }
-}
-
 /// The decomposition of `source`'s test simulation.
 pub fn cycle(source: &RunSource) -> CycleResult {
     let file = source.path().display().to_string();
@@ -301,7 +292,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
     Ok((
         Cycle {
             file,
-            method: method_name(run.method()).to_owned(),
+            method: crate::commands::summary::method_name(run.method()).to_owned(),
             group: run.group_type.clone(),
             structure: run.structure,
             rrvg: summary.rrvg,

@@ -201,3 +201,30 @@ pub fn with_edited_message(
     );
     w.finish().expect("finishes");
 }
+
+/// A run's test RRVG (from its `/epochs`) and its test world's valued rocks (the cells its
+/// `/world` lists), read with the schemas' reader, not the analyzer.
+pub fn test_rrvg_and_supply(path: &Path) -> (f64, f64) {
+    use redrock_schemas::{Record, RunReader, TopicSet};
+    let filter = TopicSet {
+        world: true,
+        epochs: true,
+        ..TopicSet::NONE
+    };
+    let (mut rrvg, mut valued) = (None, None);
+    for m in RunReader::open(path, filter).unwrap() {
+        match m.unwrap().record {
+            Record::World(w) if w.test => {
+                assert!(
+                    !w.valued_rocks_omitted,
+                    "{}: the test world lists its rocks",
+                    path.display()
+                );
+                valued = Some(w.valued_rock_cells.len() as f64);
+            }
+            Record::Epoch(e) if e.test => rrvg = Some(f64::from(e.rrvg)),
+            _ => {}
+        }
+    }
+    (rrvg.unwrap(), valued.unwrap())
+}

@@ -29,6 +29,19 @@ pub struct SensitivityArgs {
     equivalence_margin: f64,
 }
 
+/// One column per varied key: each row's point's value.
+fn key_columns(keys: &[String], rows: &[&PointResult]) -> Vec<Column> {
+    keys.iter()
+        .enumerate()
+        .map(|(i, key)| {
+            Column::new(
+                key.as_str().into(),
+                rows.iter().map(|p| p.values[i].clone()).collect::<Vec<_>>(),
+            )
+        })
+        .collect()
+}
+
 /// One row per (point, result set).
 fn points_frame(keys: &[String], points: &[PointResult]) -> anyhow::Result<DataFrame> {
     let rows: Vec<(&PointResult, usize)> = points
@@ -39,18 +52,7 @@ fn points_frame(keys: &[String], points: &[PointResult]) -> anyhow::Result<DataF
                 .map(move |k| (p, k))
         })
         .collect();
-    let mut cols: Vec<Column> = keys
-        .iter()
-        .enumerate()
-        .map(|(i, key)| {
-            Column::new(
-                key.as_str().into(),
-                rows.iter()
-                    .map(|(p, _)| p.values[i].clone())
-                    .collect::<Vec<_>>(),
-            )
-        })
-        .collect();
+    let mut cols = key_columns(keys, &rows.iter().map(|(p, _)| *p).collect::<Vec<_>>());
     let set = |f: &dyn Fn(&sensitivity::SetSummary) -> Option<f64>| -> Vec<Option<f64>> {
         rows.iter()
             .map(|(p, k)| p.sets[*k].as_ref().and_then(f))
@@ -81,18 +83,7 @@ fn verdicts_frame(keys: &[String], points: &[PointResult]) -> anyhow::Result<Dat
         .iter()
         .flat_map(|p| (0..p.claims.len()).map(move |c| (p, c)))
         .collect();
-    let mut cols: Vec<Column> = keys
-        .iter()
-        .enumerate()
-        .map(|(i, key)| {
-            Column::new(
-                key.as_str().into(),
-                rows.iter()
-                    .map(|(p, _)| p.values[i].clone())
-                    .collect::<Vec<_>>(),
-            )
-        })
-        .collect();
+    let mut cols = key_columns(keys, &rows.iter().map(|(p, _)| *p).collect::<Vec<_>>());
     let num = |f: &dyn Fn(&crate::claims::ClaimResult) -> Option<f64>| -> Vec<Option<f64>> {
         rows.iter().map(|(p, c)| f(&p.claims[*c])).collect()
     };

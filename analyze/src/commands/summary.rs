@@ -86,7 +86,9 @@ pub struct Row {
     pub deployed_fov: Vec<[f64; 4]>,
 }
 
-fn method_name(m: proto::Method) -> &'static str {
+/// The method as the tables spell it.
+#[must_use]
+pub fn method_name(m: proto::Method) -> &'static str {
     match m {
         proto::Method::Heuristic => "heuristic",
         proto::Method::Conventional => "conventional",
