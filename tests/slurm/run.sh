@@ -7,6 +7,7 @@
 #     its shared directory replaced by a temporary one): the smoke experiment as a 4-task
 #     array of contrib/slurm/experiment.sbatch with --resume and `sbatch --wait`, then
 #     `experiment status`; the directory must be byte-identical to a single-process run;
+#  1b. runs a --vary sweep (4 points) as a 3-task array and compares it with one process;
 #  2. submits a longer experiment the same way (quick preset, structure 3, one run per
 #     cell: 27 heuristic runs and two NE runs of 30 generations, about 15 s each, so a
 #     task is reliably mid-run), scancels the task running the conventional NE run once
@@ -284,6 +285,25 @@ diff -r "$work/exp/smoke-single" "$smoke" >"$work/log/diff-smoke" ||
 n=$(find "$smoke" -type f | wc -l)
 [ "$n" = 291 ] || die "smoke experiment has $n files, expected 291 (experiment.toml and 290 runs)"
 say "4 Slurm tasks == single process: $n files byte-identical"
+
+# --- 1b: a --vary sweep as a job array ------------------------------------------------------
+# The shards split all runs of all points: 3 tasks, 4 points of 28 runs each.
+sweep=(--preset smoke --methods heuristic,conventional --structures 2
+    --vary world.valued_rocks=800,3000 --vary model.discovery=algorithm,activities)
+say "single-process reference: sweep ${sweep[*]}"
+bg "$work/log/sweep-single.log" timeout 600 "$redrock" sim experiment "${sweep[@]}" \
+    --out "$work/exp/sweep-single" --jobs "$cpus" || die "the single-process sweep failed"
+cd "$work/submit"
+bg "$work/log/sweep-array.out" timeout 600 sbatch --wait --array=1-3 --cpus-per-task=1 \
+    contrib/slurm/experiment.sbatch "$work/exp/sweep" "${sweep[@]}" ||
+    { cat "$work/log/sweep-array.out"; die "the sweep's array failed"; }
+diff -r "$work/exp/sweep-single" "$work/exp/sweep" >"$work/log/diff-sweep" ||
+    { head -20 "$work/log/diff-sweep"; die "the sharded sweep differs from the single-process run"; }
+"$redrock" sim experiment status "$work/exp/sweep" >"$work/log/sweep-status.out" ||
+    die "experiment status says the sweep is not complete"
+n=$(find "$work/exp/sweep" -name '*.mcap' | wc -l)
+[ "$n" = 112 ] || die "the sweep has $n runs, expected 112 (4 points x 28)"
+say "a sweep as 3 Slurm tasks == single process: $n runs byte-identical, status complete"
 
 # --- 2: kill one task mid-run, resubmit ----------------------------------------------------
 long=(--preset quick --structures 3 --runs 1)
