@@ -624,6 +624,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     let done = AtomicU64::new(0);
     let next = AtomicUsize::new(0);
     let failures = Mutex::new(Vec::new());
+    let held: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
     let started = Instant::now();
     std::thread::scope(|scope| {
         for _ in 0..jobs {
@@ -633,6 +634,30 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                     let Some((_, spec, out)) = todo.get(k) else {
                         break;
                     };
+                    // One writer per run, whichever process or shard gets there first.
+                    let lock = match lock_run(out) {
+                        Ok(Some(lock)) => lock,
+                        Ok(None) => {
+                            bar.println(format!(
+                                "{}: held by another process, skipped",
+                                out.display()
+                            ));
+                            held.lock().expect("no poisoning").push(out.clone());
+                            continue;
+                        }
+                        Err(e) => {
+                            failures
+                                .lock()
+                                .expect("no poisoning")
+                                .push(format!("{}: cannot lock the run: {e}", out.display()));
+                            continue;
+                        }
+                    };
+                    // Finished by another process between the first look and the lock.
+                    if out.exists() {
+                        held.lock().expect("no poisoning").push(out.clone());
+                        continue;
+                    }
                     let run_started = Instant::now();
                     let mut last = 0u64;
                     let result = execute_one(spec, out, args.resume, &mut |d, _| {
@@ -655,6 +680,8 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                             .expect("no poisoning")
                             .push(format!("{}: {e:#}", out.display())),
                     }
+                    // The finished name is in place (or the run failed): release it.
+                    drop(lock);
                 }
             });
         }
@@ -664,18 +691,69 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     for f in &failures {
         eprintln!("error: {f}");
     }
+    let held = held.into_inner().expect("no poisoning");
+    let unfinished: Vec<&PathBuf> = held.iter().filter(|o| !o.exists()).collect();
     eprintln!(
-        "experiment {}: {} runs done, {} failed, wall {:.1}s",
+        "experiment {}: {} runs done, {} failed, {} held by another process, wall {:.1}s",
         dir.display(),
-        todo.len() - failures.len(),
+        todo.len() - failures.len() - held.len(),
         failures.len(),
+        held.len(),
         started.elapsed().as_secs_f64()
     );
-    Ok(if failures.is_empty() {
+    if !unfinished.is_empty() {
+        eprintln!(
+            "warning: {} runs held by another process are not finished yet (run experiment status, or --resume once it has ended): {}",
+            unfinished.len(),
+            unfinished
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(if !failures.is_empty() {
+        ExitCode::FAILURE
+    } else if unfinished.is_empty() {
         ExitCode::SUCCESS
     } else {
-        ExitCode::FAILURE
+        ExitCode::from(super::status::EXIT_INCOMPLETE)
     })
+}
+
+/// This process's claim on one run: an advisory lock (`flock`, through std's
+/// `File::try_lock`) on `.NAME.lock` beside the run's file, held from the decision to write
+/// the run until its file has its finished name. Another process that finds the run locked
+/// skips it. Dropping the claim removes the lock file while still holding it, then closes
+/// it, which releases the lock; a killed writer's lock is released by the kernel, and its
+/// `.partial` is resumed by whoever claims the run next.
+struct RunLock {
+    path: PathBuf,
+    _file: std::fs::File,
+}
+
+impl Drop for RunLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Claims the run written to `out`: `None` when another process holds it.
+fn lock_run(out: &Path) -> std::io::Result<Option<RunLock>> {
+    let name = out
+        .file_name()
+        .map_or_else(|| "run".into(), |n| n.to_string_lossy().into_owned());
+    let path = out.with_file_name(format!(".{name}.lock"));
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)?;
+    match file.try_lock() {
+        Ok(()) => Ok(Some(RunLock { path, _file: file })),
+        Err(std::fs::TryLockError::WouldBlock) => Ok(None),
+        Err(std::fs::TryLockError::Error(e)) => Err(e),
+    }
 }
 
 fn execute_one(
