@@ -39,6 +39,7 @@ fn raw(path: &Path) -> Raw {
     // Per agent: (iteration, x, y, fov) of its detect frames.
     let mut detects: BTreeMap<u32, Vec<(u32, u32, u32, u32)>> = BTreeMap::new();
     let mut detect_iterations = 0;
+    let mut previous_fov: Option<Vec<u32>> = None;
     let mut valued = Vec::new();
     for m in RunReader::open(path, all).unwrap() {
         match m.unwrap().record {
@@ -57,17 +58,21 @@ fn raw(path: &Path) -> Raw {
                 deliveries.push(e);
             }
             Record::Frame(f) if f.test => {
+                // The FOV a detect scanned with is the one the agent had before this
+                // iteration's choice: the previous frame's (frames at every iteration).
+                let fov_before = previous_fov.clone().unwrap_or_else(|| f.fov_voxels.clone());
                 for (a, act) in f.activity.iter().enumerate() {
                     if *act == proto::Activity::Detect as i32 {
                         detects.entry(a as u32).or_default().push((
                             f.iteration,
                             f.x_voxels[a],
                             f.y_voxels[a],
-                            f.fov_voxels[a],
+                            fov_before[a],
                         ));
                         detect_iterations += 1;
                     }
                 }
+                previous_fov = Some(f.fov_voxels.clone());
             }
             _ => {}
         }

@@ -199,6 +199,26 @@ fn spawned_viewer_listens_on_loopback_unless_bound_elsewhere() {
         "{stderr}"
     );
 
+    // Something already on the port would be reused with its own bind: refused with
+    // another --bind, before any viewer starts.
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let o = common::redrock()
+        .args([
+            "replay",
+            s(&mcap),
+            "--spawn",
+            "--port",
+            &port,
+            "--bind",
+            "0.0.0.0",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("already listens on port"));
+    drop(taken);
+
     // An address that is not one is a usage error.
     let o = common::redrock()
         .args(["replay", s(&mcap), "--spawn", "--bind", "localhost-ish"])

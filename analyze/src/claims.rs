@@ -12,8 +12,9 @@
 //!   significantly better;
 //! - run-level evidence: per structure, a one-sided Mann-Whitney U on the runs, Holm-corrected
 //!   across structures;
-//! - C4 tests the paper's best group against every other group (Holm over the 26
-//!   alternatives, then across structures), not against the best one chosen on the same runs;
+//! - C4 tests the paper's best group against every other group run at the structure (Holm
+//!   over those alternatives, then across structures), not against the best one chosen on
+//!   the same runs;
 //! - C5 and C6 are decided on the runs at the structure they name, by the share showing the
 //!   caste and its exact (Clopper-Pearson) 95% interval;
 //! - a claim whose two sets both gather 90% or more of the valued rocks is *at the ceiling*.
@@ -131,16 +132,28 @@ pub fn mean_supply(set: &BTreeMap<u32, Vec<f64>>, structures: &[u32]) -> Option<
     (!all.is_empty()).then(|| stats::mean(&all))
 }
 
+/// Values of a result set's runs by structure.
+type BySet = BTreeMap<u32, Vec<f64>>;
+
 /// Turns a two-set claim's verdict into [`Verdict::AtCeiling`] when both sets' mean supply
 /// fractions over the claim's structures reach [`CEILING`]; the test's p and g stay, and
 /// the reason keeps what the test alone would say.
 fn ceiling(
     c: &mut ClaimResult,
-    a: &BTreeMap<u32, Vec<f64>>,
-    b: &BTreeMap<u32, Vec<f64>>,
+    (a, ra): (&BySet, &BySet),
+    (b, rb): (&BySet, &BySet),
     names: (&str, &str),
 ) {
     if c.verdict == Verdict::NotEnoughData {
+        return;
+    }
+    // A supply known for only some runs decides nothing (as the report's tables show "-").
+    let known = |f: &BySet, r: &BySet| {
+        c.structures
+            .iter()
+            .all(|s| f.get(s).map_or(0, Vec::len) == r.get(s).map_or(0, Vec::len))
+    };
+    if !known(a, ra) || !known(b, rb) {
         return;
     }
     let (Some(fa), Some(fb)) = (mean_supply(a, &c.structures), mean_supply(b, &c.structures))
@@ -418,8 +431,8 @@ fn c1(sets: &ResultSets) -> ClaimResult {
     directional(&mut c, &sets.specialized, &sets.non_specialized, names);
     ceiling(
         &mut c,
-        &sets.supply.specialized,
-        &sets.supply.non_specialized,
+        (&sets.supply.specialized, &sets.specialized),
+        (&sets.supply.non_specialized, &sets.non_specialized),
         names,
     );
     c
@@ -452,8 +465,8 @@ fn c2(sets: &ResultSets) -> ClaimResult {
     }
     ceiling(
         &mut c,
-        &sets.supply.cone,
-        &sets.supply.conventional,
+        (&sets.supply.cone, &sets.cone),
+        (&sets.supply.conventional, &sets.conventional),
         ("CONE", "conventional NE"),
     );
     c
@@ -520,8 +533,8 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
     write_missing(&mut c);
     ceiling(
         &mut c,
-        &sets.supply.conventional,
-        &sets.supply.specialized,
+        (&sets.supply.conventional, &sets.conventional),
+        (&sets.supply.specialized, &sets.specialized),
         ("conventional NE", "specialized groups"),
     );
     c
@@ -554,13 +567,15 @@ fn c4(sets: &ResultSets) -> ClaimResult {
             .map(|(g, _)| g.to_owned())
             .unwrap_or_default();
         let paper = PAPER_BEST_GROUPS[s as usize];
-        if best == paper {
-            matches += 1;
-            continue;
-        }
         let Some(theirs) = groups.get(paper) else {
+            // The paper's group was not run here: nothing to test at this structure.
+            c.structures.pop();
+            c.missing.push(s);
             continue;
         };
+        if best == paper {
+            matches += 1;
+        }
         let mut their = BTreeMap::new();
         their.insert(s, theirs.clone());
         let alternatives: Vec<StructureTest> = groups
@@ -584,12 +599,24 @@ fn c4(sets: &ResultSets) -> ClaimResult {
             mismatched.push(row);
         }
     }
-    // Holm across the structures whose best group differs from the paper's.
+    // Holm across every structure tested (choosing only those whose best group differs
+    // from the paper's would pick the family from the same data).
     let adjusted = stats::holm(&mismatched.iter().map(|r| r.p_holm).collect::<Vec<_>>());
     for (r, p) in mismatched.iter_mut().zip(adjusted) {
         r.p_holm = p;
     }
     let worse = mismatched.iter().filter(|r| r.p_holm < ALPHA).count();
+    // The table lists the structures where the paper's group is not the best here.
+    mismatched.retain(|r| {
+        sets.groups.get(&r.structure).is_some_and(|g| {
+            let best = g
+                .iter()
+                .map(|(name, v)| (name.as_str(), stats::mean(v)))
+                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)))
+                .map(|(name, _)| name);
+            best != Some(PAPER_BEST_GROUPS[r.structure as usize])
+        })
+    });
     c.per_structure = mismatched;
     let n = c.structures.len();
     c.reason = format!("the paper's best group is the best here in {matches} of {n} structures");
@@ -598,8 +625,8 @@ fn c4(sets: &ResultSets) -> ClaimResult {
         let _ = write!(
             c.reason,
             "; in {worse} the paper's group gathers significantly less than another group \
-             (Mann-Whitney U, one-sided, Holm-corrected over the 26 alternatives and across \
-             the structures)"
+             (Mann-Whitney U, one-sided, Holm-corrected over every other group run there and \
+             across the structures)"
         );
     } else if n == 10 && matches == 10 {
         c.verdict = Verdict::Holds;
@@ -611,8 +638,8 @@ fn c4(sets: &ResultSets) -> ClaimResult {
     } else {
         c.verdict = Verdict::NotShown;
         c.reason.push_str(
-            "; where they differ the paper's group is not significantly worse than any other \
-             (Holm-corrected over the 26 alternatives and across the structures)",
+            "; the paper's group is nowhere significantly worse than another (Holm-corrected \
+             over every other group run there and across the structures)",
         );
     }
     c
@@ -935,17 +962,24 @@ mod tests {
             (0..20).map(|k| 4000.0 + f64::from(k)).collect(),
         );
         assert_eq!(claim(&sets, "C4").verdict, Verdict::Contradicted);
-        // Five runs each, B's all above O's: one-sided exact U p = 1/252. Against two
-        // alternatives (Holm: 2/252) that contradicts the paper; against 26 (26/252 = 0.10)
-        // it does not: the correction counts every alternative.
+        // Six runs each, B's all above O's: one-sided exact U p = 1/924. Against two
+        // alternatives at the structure (Holm: 2/924) and ten structures (Holm: 20/924 =
+        // 0.022) that contradicts the paper; against 26 alternatives (260/924 = 0.28) it does
+        // not: the correction counts every alternative.
+        let six = |base: f64| (0..6).map(|k| base + f64::from(k)).collect::<Vec<f64>>();
         let g4 = sets.groups.get_mut(&4).unwrap();
-        g4.insert("B".to_owned(), runs(6000.0, 50.0));
-        g4.insert("O".to_owned(), runs(4000.0, 50.0));
+        g4.insert("B".to_owned(), six(6000.0));
+        g4.insert("O".to_owned(), six(4000.0));
         let c = claim(&sets, "C4");
         assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
         let row = c.per_structure.iter().find(|r| r.structure == 4).unwrap();
-        assert!((row.p_value - 1.0 / 252.0).abs() < 1e-12, "{row:?}");
-        assert!((row.p_holm - 2.0 / 252.0).abs() < 1e-12, "{row:?}");
+        assert!((row.p_value - 1.0 / 924.0).abs() < 1e-12, "{row:?}");
+        assert!((row.p_holm - 20.0 / 924.0).abs() < 1e-12, "{row:?}");
+        assert_eq!(
+            c.per_structure.len(),
+            1,
+            "only the mismatched structure is listed"
+        );
         let g4 = sets.groups.get_mut(&4).unwrap();
         for name in OTHER_GROUPS {
             g4.insert(name.to_owned(), runs(3000.0, 50.0));
@@ -954,7 +988,16 @@ mod tests {
         let c = claim(&sets, "C4");
         assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
         let row = c.per_structure.iter().find(|r| r.structure == 4).unwrap();
-        assert!((row.p_holm - 26.0 / 252.0).abs() < 1e-12, "{row:?}");
+        assert!((row.p_holm - 260.0 / 924.0).abs() < 1e-12, "{row:?}");
+        // The paper's group not run at a structure: that structure is missing, not tested.
+        let mut without = sets.clone();
+        without.groups.get_mut(&4).unwrap().remove("O");
+        let c = claim(&without, "C4");
+        assert!(
+            c.missing.contains(&4) && !c.structures.contains(&4),
+            "{c:?}"
+        );
+        assert_eq!(c.verdict, Verdict::NotEnoughData, "{}", c.reason);
         // Structures missing, and nothing contradicts: not enough data.
         sets.groups.retain(|s, _| *s < 5 && *s != 4);
         let c = claim(&sets, "C4");

@@ -84,15 +84,18 @@ pub struct Cycle {
     pub delivered: usize,
     /// Valued rocks on the base.
     pub valued_rocks: u32,
-    /// Per delivered rock: iterations from its first detection (the first detect iteration
-    /// of the event's detector whose field-of-view patch covered the rock) to its
-    /// evaluation (`None` without frames).
+    /// Per delivered rock: iterations from its first sighting (the first detect iteration
+    /// of the event's detector whose field-of-view patch covered the rock: its detection,
+    /// or an earlier miss, so an upper bound) to its evaluation (`None` without frames).
     pub detection_to_evaluation: Option<Spread>,
     /// Delivered rocks whose detection is not in the frames (no detect of their detector
     /// covered them before the evaluation: frames thinned by a stride, or none recorded).
     pub detection_not_found: usize,
     /// Delivered rocks evaluated by an agent other than their detector (a shared target).
     pub evaluated_by_another: usize,
+    /// Deliveries whose evaluation event is not in the log (left out as invalid): not in
+    /// the two spreads.
+    pub deliveries_without_evaluation: usize,
     /// Per delivered rock: iterations from its evaluation to its delivery.
     pub evaluation_to_delivery: Spread,
     /// Delivered by the evaluator itself, no relay.
@@ -123,6 +126,9 @@ pub enum CycleError {
         file: String,
         /// What is missing.
         what: String,
+        /// What the reader lost on the way (a cut file, messages left out): then the
+        /// missing part may be in the lost tail.
+        lost: Vec<String>,
     },
 }
 
@@ -138,9 +144,10 @@ fn comm_range(config_toml: &str) -> Option<f64> {
 /// The decomposition of `source`'s test simulation.
 pub fn cycle(source: &RunSource) -> CycleResult {
     let file = source.path().display().to_string();
-    let missing = |what: &str| CycleError::Missing {
+    let missing = |what: &str, lost: &[String]| CycleError::Missing {
         file: file.clone(),
         what: what.to_owned(),
+        lost: lost.to_vec(),
     };
     let filter = TopicSet {
         run: true,
@@ -157,6 +164,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
     // patch width). The patch is the k x k base cells centred under the agent, k^2 its FOV.
     let mut detects: BTreeMap<u32, Vec<(u32, u32, u32, u32)>> = BTreeMap::new();
     let mut frames = false;
+    let mut prev_fov: Option<(u32, Vec<u32>)> = None;
     let mut warnings = Vec::new();
     for msg in reader.by_ref() {
         match msg {
@@ -171,11 +179,19 @@ pub fn cycle(source: &RunSource) -> CycleResult {
                 },
                 Record::Frame(f) if f.test => {
                     frames = true;
+                    // A detect scans the view sampled before the controller chose its next
+                    // FOV; a frame holds the FOV after the choice. So the patch of a detect
+                    // at iteration t has the previous frame's FOV (this frame's, at the first
+                    // iteration or when frames are thinned).
+                    let previous = prev_fov
+                        .as_ref()
+                        .filter(|(t, _)| t + 1 == f.iteration)
+                        .map(|(_, v)| v);
                     for (k, act) in f.activity.iter().enumerate() {
                         if *act == proto::Activity::Detect as i32 {
                             let at = |v: &[u32]| v.get(k).copied().unwrap_or(0);
-                            let half =
-                                (f64::from(at(&f.fov_voxels)).sqrt() as u32).saturating_sub(1) / 2;
+                            let fov = previous.map_or_else(|| at(&f.fov_voxels), |v| at(v));
+                            let half = (f64::from(fov).sqrt() as u32).saturating_sub(1) / 2;
                             detects.entry(k as u32).or_default().push((
                                 f.iteration,
                                 at(&f.x_voxels),
@@ -184,6 +200,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
                             ));
                         }
                     }
+                    prev_fov = Some((f.iteration, f.fov_voxels));
                 }
                 _ => {}
             },
@@ -200,12 +217,14 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             .into_integrity()
             .warnings(source.path()),
     );
-    let run = run.ok_or_else(|| missing("no /run record"))?;
-    let world = world.ok_or_else(|| missing("no test simulation /world"))?;
-    let summary = summary.ok_or_else(|| missing("no test simulation summary in /epochs"))?;
+    let run = run.ok_or_else(|| missing("no /run record", &warnings))?;
+    let world = world.ok_or_else(|| missing("no test simulation /world", &warnings))?;
+    let summary =
+        summary.ok_or_else(|| missing("no test simulation summary in /epochs", &warnings))?;
     if deliveries.is_empty() && summary.rrvg > 0 {
         return Err(missing(
             "no /events for the test simulation (record it with --record events or frames)",
+            &warnings,
         ));
     }
     // Evaluation iteration per rock cell (a rock is evaluated with value 1 once).
@@ -216,6 +235,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
     let mut to_delivery = Vec::new();
     let mut to_evaluation = Vec::new();
     let (mut direct, mut relayed, mut hops, mut by_another, mut not_found) = (0, 0, 0usize, 0, 0);
+    let mut without_evaluation = 0;
     for d in &deliveries {
         let hop = d.relays.len() + usize::from(d.agent != d.evaluator);
         hops += hop;
@@ -224,7 +244,11 @@ pub fn cycle(source: &RunSource) -> CycleResult {
         } else {
             relayed += 1;
         }
-        if let Some(e) = evaluated.get(&cell(d)) {
+        let Some(e) = evaluated.get(&cell(d)) else {
+            without_evaluation += 1;
+            continue;
+        };
+        {
             to_delivery.push(d.iteration.saturating_sub(e.iteration));
             if e.detector != e.evaluator {
                 by_another += 1;
@@ -259,8 +283,12 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             idle: sum(&summary.iterations_idle) / n,
         }
     });
-    let range = comm_range(&run.config_toml)
-        .ok_or_else(|| missing("no agents.comm_range_voxels in the recorded config"))?;
+    let range = comm_range(&run.config_toml).ok_or_else(|| {
+        missing(
+            "no agents.comm_range_voxels in the recorded config",
+            &warnings,
+        )
+    })?;
     let lander = [
         f64::from(world.lander_x_voxels),
         f64::from(world.lander_y_voxels),
@@ -301,6 +329,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             detection_to_evaluation: frames.then(|| Spread::of(to_evaluation)),
             detection_not_found: if frames { not_found } else { 0 },
             evaluated_by_another: by_another,
+            deliveries_without_evaluation: without_evaluation,
             evaluation_to_delivery: Spread::of(to_delivery),
             direct,
             relayed,

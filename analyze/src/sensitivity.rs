@@ -29,7 +29,7 @@ pub enum SweepError {
         why: String,
     },
     /// Two sweep directories vary different keys or values.
-    #[error("{a} and {b} are not sweeps of the same points (their --vary differ)")]
+    #[error("{a} and {b} are not sweeps of the same points (their --vary, preset or seed differ)")]
     Mismatch {
         /// One directory.
         a: PathBuf,
@@ -41,6 +41,10 @@ pub enum SweepError {
 /// What `sweep.toml` says (the fields analysis needs).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct SweepManifest {
+    /// Preset of every point.
+    pub preset: String,
+    /// Experiment seed of every point.
+    pub seed: u64,
     /// The varied keys and values, in `--vary` order.
     pub vary: Vec<Varied>,
     /// The points, in sweep order.
@@ -84,10 +88,28 @@ pub fn read_manifest(dir: &Path) -> Result<SweepManifest, SweepError> {
             e.to_string()
         },
     })?;
-    toml::from_str(&text).map_err(|e| SweepError::Manifest {
-        path,
+    let m: SweepManifest = toml::from_str(&text).map_err(|e| SweepError::Manifest {
+        path: path.clone(),
         why: format!("not a readable sweep file: {e}"),
-    })
+    })?;
+    // Every point names one value of every varied key, in order.
+    for (k, p) in m.points.iter().enumerate() {
+        let keys: Vec<&str> = p
+            .settings
+            .iter()
+            .map(|kv| kv.split_once('=').map_or(kv.as_str(), |(key, _)| key))
+            .collect();
+        let want: Vec<&str> = m.vary.iter().map(|v| v.key.as_str()).collect();
+        if keys != want {
+            return Err(SweepError::Manifest {
+                path,
+                why: format!(
+                    "points[{k}].settings names {keys:?}; valid: one KEY=VALUE per varied key, {want:?}"
+                ),
+            });
+        }
+    }
+    Ok(m)
 }
 
 /// The runs a point's experiment should have (its grid), or `None` if its
@@ -107,7 +129,12 @@ pub fn same_points(dirs: &[PathBuf]) -> Result<SweepManifest, SweepError> {
         let m = read_manifest(d)?;
         match &first {
             None => first = Some((d.clone(), m)),
-            Some((a, f)) if f.vary != m.vary || f.points != m.points => {
+            Some((a, f))
+                if f.vary != m.vary
+                    || f.points != m.points
+                    || f.preset != m.preset
+                    || f.seed != m.seed =>
+            {
                 return Err(SweepError::Mismatch {
                     a: a.clone(),
                     b: d.clone(),

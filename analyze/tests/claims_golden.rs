@@ -1,8 +1,9 @@
 //! The claims' verdicts on fixtures whose per-structure differences have spread, so the
 //! paired t (or, for C3's equivalence, the paired TOST) decides: the verdict, the deciding
 //! test, its p and Hedges' g against `golden/claims_golden.json`, made by
-//! `golden/make_claims_golden.py` with scipy, statsmodels and pingouin. The exact binomial
-//! interval and test that decide C5 and C6 against scipy's `binomtest`.
+//! `golden/make_claims_golden.py` with scipy, statsmodels and pingouin. For C5 and C6 only
+//! their building blocks are checked here, the exact binomial interval and test against
+//! scipy's `binomtest`; their verdicts on hand-computed shares are unit tests in claims.rs.
 
 use std::collections::BTreeMap;
 
@@ -116,6 +117,12 @@ fn every_outcome_of_c1_to_c3_is_decided_as_scipy_says() {
             f["hedges_ci"][0].as_f64().unwrap(),
             1e-9,
         );
+        close(
+            &format!("{what}: g's interval"),
+            e.ci_high,
+            f["hedges_ci"][1].as_f64().unwrap(),
+            1e-9,
+        );
         seen.push((claim.to_owned(), c.verdict.word()));
     }
     // Every outcome of every claim is among the fixtures.
@@ -151,4 +158,5 @@ fn exact_binomial_intervals_and_tests_are_scipys() {
     }
     assert!(stats::clopper_pearson(1, 0, 0.95).is_none());
     assert!(stats::clopper_pearson(3, 2, 0.95).is_none());
+    assert!(stats::clopper_pearson(3, 5, 1.5).is_none());
 }

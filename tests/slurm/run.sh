@@ -14,8 +14,10 @@
 #     its .partial holds a checkpoint, checks `experiment status` reports it partial (exit
 #     3), resubmits the same array, and checks the resumed directory is byte-identical to
 #     a single-process run too;
-#  3. (all in a network namespace with loopback only, so no daemon is reachable from
-#     another machine) shuts the cluster down by the PIDs it started and removes the temporary directory.
+#  3. shuts the cluster down by the PIDs it started and removes the temporary directory.
+#
+# Everything after the install runs in a network namespace with loopback only, so no daemon
+# it starts can be reached from another machine.
 #
 # Usage: bash tests/slurm/run.sh            (as root; REDROCK=path overrides the binary)
 # Every wait has a timeout; on failure the daemons' logs and the tasks' output are printed.

@@ -135,6 +135,12 @@ pub fn run(args: &CycleArgs) -> anyhow::Result<ExitCode> {
         let (c, warnings) = cycle(&RunSource::from(f)).map_err(|e| match e {
             // A file of another kind, or without what the decomposition needs: the user's
             // input, exit 2.
+            CycleError::Missing { ref lost, .. } if !lost.is_empty() => {
+                anyhow::Error::new(crate::cli::PartialError {
+                    warnings: lost.clone(),
+                    message: e.to_string(),
+                })
+            }
             CycleError::Missing { .. } => anyhow::Error::new(UsageError(e.to_string())),
             CycleError::Read(r) => anyhow::Error::new(crate::ingest::IngestError::Read(r)),
         })?;

@@ -128,8 +128,9 @@ fn file_part(settings: &[String]) -> String {
     settings
         .iter()
         .map(|kv| {
-            kv.rsplit_once('.')
-                .map_or(kv.as_str(), |(_, short)| short)
+            let (key, value) = kv.split_once('=').unwrap_or((kv.as_str(), ""));
+            let short = key.rsplit('.').next().unwrap_or(key);
+            format!("{short}={value}")
                 .chars()
                 .map(|c| {
                     if c.is_ascii_alphanumeric() || "=._-".contains(c) {
@@ -248,6 +249,16 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
     for d in &args.dirs {
         if !d.is_dir() {
             return Err(UsageError(format!("{}: no such directory", d.display())).into());
+        }
+    }
+    for (k, d) in args.dirs.iter().enumerate() {
+        let canon = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+        if args.dirs[..k].iter().any(|e| canon(e) == canon(d)) {
+            return Err(UsageError(format!(
+                "{}: given twice; each sweep directory once",
+                d.display()
+            ))
+            .into());
         }
     }
     let manifest = sensitivity::same_points(&args.dirs).map_err(|e| UsageError(e.to_string()))?;

@@ -18,11 +18,11 @@ pub struct Proportion {
     pub ci_high: f64,
 }
 
-/// `k` successes of `n` trials with the exact interval at `level`; `None` when `n` is 0 or
-/// `k > n`.
+/// `k` successes of `n` trials with the exact interval at `level`; `None` when `n` is 0,
+/// `k > n`, or `level` is not strictly between 0 and 1.
 #[must_use]
 pub fn clopper_pearson(k: usize, n: usize, level: f64) -> Option<Proportion> {
-    if n == 0 || k > n {
+    if n == 0 || k > n || !(level > 0.0 && level < 1.0) {
         return None;
     }
     let alpha = 1.0 - level;

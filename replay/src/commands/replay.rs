@@ -266,6 +266,22 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<Outcome> {
             .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?,
         Sink::Spawn => {
             let (opts, addr) = spawn_options(args.port, args.bind);
+            // rerun reuses whatever listens on the port (it probes 127.0.0.1), so a viewer
+            // already there would keep its own bind: refuse rather than say it is the one
+            // asked for.
+            let loopback =
+                std::net::SocketAddr::new(std::net::Ipv4Addr::LOCALHOST.into(), args.port);
+            if !args.bind.is_loopback()
+                && std::net::TcpStream::connect_timeout(&loopback, Duration::from_millis(500))
+                    .is_ok()
+            {
+                return Err(UsageError(format!(
+                    "--bind {}: a viewer already listens on port {} and would be reused with \
+                     its own bind; close it, or choose another --port",
+                    args.bind, args.port
+                ))
+                .into());
+            }
             if !args.bind.is_loopback() {
                 eprintln!(
                     "warning: the viewer listens on {}: it is reachable from the network, and \

@@ -404,13 +404,22 @@ pub fn grid(methods: &[Method], structures: &[u32], runs: u32, seed: u64) -> Vec
 }
 
 fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), UsageError> {
-    let path = dir.join("experiment.toml");
+    if check_manifest(dir, manifest)? {
+        return Ok(());
+    }
     let text = toml::to_string(manifest).expect("manifest serializes");
+    write_atomic(dir, "experiment.toml", &text)
+}
+
+/// Whether `dir` already holds this experiment's `experiment.toml` (`false`: none yet); an
+/// error when it holds another experiment's, or one that cannot be read.
+fn check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<bool, UsageError> {
+    let path = dir.join("experiment.toml");
     match std::fs::read_to_string(&path) {
         Ok(existing) => {
             let theirs: Result<ExperimentFile, _> = toml::from_str(&existing);
             match theirs {
-                Ok(t) if t == *manifest => Ok(()),
+                Ok(t) if t == *manifest => Ok(true),
                 Ok(t) => {
                     let what = if t.config == manifest.config {
                         "grid or seeds"
@@ -428,7 +437,7 @@ fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), 
                 ))),
             }
         }
-        Err(_) => write_atomic(dir, "experiment.toml", &text),
+        Err(_) => Ok(false),
     }
 }
 
@@ -537,14 +546,9 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     let (points, sweep) = points(args, preset, dir)?;
     let runs = args.runs.unwrap_or_else(|| preset.runs());
     let all = grid(&args.methods, &structures, runs, args.seed);
-    if let Some(sweep) = &sweep {
-        write_or_check_sweep(dir, sweep)?;
-    }
-    // Every run of every point, point by point; shards split this whole list, so the
-    // points' runs spread over all shards.
-    let mut every = Vec::new();
-    for p in &points {
-        let manifest = ExperimentFile {
+    let manifests: Vec<ExperimentFile> = points
+        .iter()
+        .map(|p| ExperimentFile {
             preset,
             seed: args.seed,
             record: level_name(args.record),
@@ -554,8 +558,20 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
             point: p.settings.clone(),
             config: p.config.clone(),
             grid: all.clone(),
-        };
-        write_or_check_manifest(&p.dir, &manifest)?;
+        })
+        .collect();
+    // Every point's directory is checked before anything is written.
+    for (p, m) in points.iter().zip(&manifests) {
+        check_manifest(&p.dir, m)?;
+    }
+    if let Some(sweep) = &sweep {
+        write_or_check_sweep(dir, sweep)?;
+    }
+    // Every run of every point, point by point; shards split this whole list, so the
+    // points' runs spread over all shards.
+    let mut every = Vec::new();
+    for (p, m) in points.iter().zip(&manifests) {
+        write_or_check_manifest(&p.dir, m)?;
         every.extend(all.iter().map(|r| (p, r.clone())));
     }
     let mine: Vec<(GridRun, RunSpec, PathBuf)> = shard_runs(every, shard, shards)
