@@ -653,9 +653,9 @@ fn claims_section(claims: &[ClaimResult], options: Options) -> String {
          (the task saturates: no test can separate them; its p and g are still shown). C3 \
          (\"no better than\") holds when conventional NE is significantly worse, or \
          equivalent within +-{margin:.0}% of the specialized heuristic's mean (paired TOST). \
-         C4 asks, where the paper's best group is not the best here, whether it gathers \
-         significantly less than any of the other 26 (one-sided Mann-Whitney U on the runs, \
-         Holm-corrected over the 26 alternatives and across the structures: choosing the best \
+         C4 asks whether the paper's best group gathers significantly less than any other \
+         group run at the structure (one-sided Mann-Whitney U on the runs, Holm-corrected over \
+         those alternatives, 26 in the full grid, and across the structures: choosing the best \
          group and testing it on the same runs would favour \"contradicted\"). C5 and C6 are \
          decided on the runs at the structure they name: they hold when most of those runs \
          show the caste with the exact 95% interval of the share above one half, are \
@@ -706,11 +706,17 @@ fn claims_section(claims: &[ClaimResult], options: Options) -> String {
             }
         }
         if !c.per_structure.is_empty() {
-            md.push_str(
+            md.push_str(if c.id == "C4" {
+                "\nRun-level evidence where the paper's group is not the best here: the other \
+                 group that gathers the most significantly more (Mann-Whitney U on the runs, \
+                 one-sided), its p, and p adjusted over every other group at the structure and \
+                 then across every structure with the paper's group (Holm).\n\n\
+                 | structure | runs | mean RRVG (that group vs the paper's) | U | p | p (Holm) |\n|---|---|---|---|---|---|\n"
+            } else {
                 "\nRun-level evidence: per structure, Mann-Whitney U on the runs (one-sided, in \
                  the claim's direction), Holm-corrected across the structures listed.\n\n\
-                 | structure | runs | mean RRVG | U | p | p (Holm) |\n|---|---|---|---|---|---|\n",
-            );
+                 | structure | runs | mean RRVG | U | p | p (Holm) |\n|---|---|---|---|---|---|\n"
+            });
             for r in &c.per_structure {
                 let _ = writeln!(
                     md,
