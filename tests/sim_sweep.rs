@@ -10,25 +10,30 @@ use std::path::{Path, PathBuf};
 
 use common::{s, sim, tmp};
 
-/// The sweep's arguments: heuristic runs of two groups' worth of structures, smoke preset.
+/// The experiment every point of the sweep is: heuristic runs on two structures, smoke.
+const BASE: [&str; 9] = [
+    "experiment",
+    "--preset",
+    "smoke",
+    "--methods",
+    "heuristic",
+    "--structures",
+    "2,6",
+    "--runs",
+    "1",
+];
+
+/// The sweep's arguments: [`BASE`] over 2 x 2 points, into `out`.
 fn sweep_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut v = vec![
-        "experiment",
-        "--preset",
-        "smoke",
-        "--methods",
-        "heuristic",
-        "--structures",
-        "2,6",
-        "--runs",
-        "1",
+    let mut v = BASE.to_vec();
+    v.extend([
         "--out",
         out,
         "--vary",
         "world.valued_rocks=800,3000",
         "--vary",
         "model.discovery=algorithm,activities",
-    ];
+    ]);
     v.extend_from_slice(extra);
     v
 }
@@ -107,25 +112,22 @@ fn a_sweep_is_its_points_run_alone() {
 
         // The point alone, as a plain experiment with its settings as --set.
         let alone = dir.path().join(format!("alone-{p}"));
-        ok(&sim(&[
-            "experiment",
-            "--preset",
-            "smoke",
-            "--methods",
-            "heuristic",
-            "--structures",
-            "2,6",
-            "--runs",
-            "1",
+        let (set_n, set_d) = (
+            format!("world.valued_rocks={n}"),
+            format!("model.discovery={d}"),
+        );
+        let mut args = BASE.to_vec();
+        args.extend([
             "--out",
             s(&alone),
             "--jobs",
             "1",
             "--set",
-            &format!("world.valued_rocks={n}"),
+            &set_n,
             "--set",
-            &format!("model.discovery={d}"),
-        ]));
+            &set_d,
+        ]);
+        ok(&sim(&args));
         let reference = tree(&alone);
         let runs: Vec<_> = reference
             .keys()

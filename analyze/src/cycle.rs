@@ -248,23 +248,21 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             without_evaluation += 1;
             continue;
         };
+        to_delivery.push(d.iteration.saturating_sub(e.iteration));
+        if e.detector != e.evaluator {
+            by_another += 1;
+        }
+        let covers = |&&(t, x, y, half): &&(u32, u32, u32, u32)| {
+            t <= e.iteration
+                && x.abs_diff(e.rock_x_voxels) <= half
+                && y.abs_diff(e.rock_y_voxels) <= half
+        };
+        match detects
+            .get(&e.detector)
+            .and_then(|its| its.iter().find(covers))
         {
-            to_delivery.push(d.iteration.saturating_sub(e.iteration));
-            if e.detector != e.evaluator {
-                by_another += 1;
-            }
-            let covers = |&&(t, x, y, half): &&(u32, u32, u32, u32)| {
-                t <= e.iteration
-                    && x.abs_diff(e.rock_x_voxels) <= half
-                    && y.abs_diff(e.rock_y_voxels) <= half
-            };
-            match detects
-                .get(&e.detector)
-                .and_then(|its| its.iter().find(covers))
-            {
-                Some(&(t, ..)) => to_evaluation.push(e.iteration - t),
-                None => not_found += 1,
-            }
+            Some(&(t, ..)) => to_evaluation.push(e.iteration - t),
+            None => not_found += 1,
         }
     }
     let delivered = deliveries.len();
