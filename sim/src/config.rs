@@ -201,6 +201,10 @@ pub struct WorldConfig {
     pub centroids: u32,
     /// Isotropic sigma per degree of structure 0..9; 0 means uniform.
     pub structure_sigmas_voxels: Vec<f64>,
+    /// Factor on every sigma of `structure_sigmas_voxels` (1 = the table as written): one
+    /// knob for the structure radii, which the paper does not give, so a sweep can scale
+    /// them all without restating the table.
+    pub structure_sigma_scale: f64,
     /// Lander position (x, y, z).
     pub lander_voxels: [u32; 3],
     /// Explorers that may share one voxel (section 7: 4).
@@ -282,6 +286,15 @@ pub struct SimulationConfig {
     pub iterations: u32,
 }
 
+impl WorldConfig {
+    /// The mixture's sigma at `structure`: the table's entry times `structure_sigma_scale`
+    /// (0 stays 0, uniform).
+    #[must_use]
+    pub fn structure_sigma_voxels(&self, structure: u32) -> f64 {
+        self.structure_sigmas_voxels[structure as usize] * self.structure_sigma_scale
+    }
+}
+
 impl Default for WorldConfig {
     fn default() -> Self {
         // s = 0 uniform; s = 1..9 geometric from 100 down to 6 voxels.
@@ -294,6 +307,7 @@ impl Default for WorldConfig {
             valued_rocks: 10_000,
             centroids: 4,
             structure_sigmas_voxels: sigmas,
+            structure_sigma_scale: 1.0,
             lander_voxels: [100, 100, 0],
             max_agents_per_voxel: 4,
         }
@@ -479,6 +493,13 @@ impl Config {
             "world.structure_sigmas_voxels",
             format!("{:?}", w.structure_sigmas_voxels),
             "finite values >= 0 (0 = uniform)",
+        )?;
+        check(
+            w.structure_sigma_scale.is_finite()
+                && (0.01..=100.0).contains(&w.structure_sigma_scale),
+            "world.structure_sigma_scale",
+            w.structure_sigma_scale,
+            "0.01..=100",
         )?;
         check(
             w.lander_voxels.iter().all(|&c| c < w.size_voxels),

@@ -67,7 +67,7 @@ impl World {
     pub fn generate(cfg: &WorldConfig, structure: u32, rng: &mut SimRng) -> Self {
         let size = cfg.size_voxels;
         let n = size as usize;
-        let sigma = cfg.structure_sigmas_voxels[structure as usize];
+        let sigma = cfg.structure_sigma_voxels(structure);
         let centroids: Vec<Centroid> = (0..cfg.centroids)
             .map(|_| Centroid {
                 x_voxels: rng.random::<f64>() * f64::from(size),
@@ -402,6 +402,58 @@ mod tests {
     /// at the largest exponents of a 200-voxel world), and the worlds drawn with them are
     /// the worlds the direct weights draw: 65 worlds over the clustered structures, the
     /// whole draw redone with `exp` of the sum.
+    /// The scale multiplies the table's sigma and nothing else: the same stream draws the
+    /// same centroid positions, and a scale of 0.5 makes the valued rocks crowd closer to
+    /// them (mean distance to the nearest centroid, measured on the drawn world).
+    #[test]
+    fn sigma_scale_scales_the_mixture() {
+        // Few valued rocks: with 10 000 a cluster saturates to a disc, whatever its sigma.
+        let base = WorldConfig {
+            valued_rocks: 1000,
+            ..WorldConfig::default()
+        };
+        let half = WorldConfig {
+            structure_sigma_scale: 0.5,
+            ..base.clone()
+        };
+        let a = World::generate(&base, 5, &mut rng_for(7, 3, 1, 0));
+        let b = World::generate(&half, 5, &mut rng_for(7, 3, 1, 0));
+        for (ca, cb) in a.centroids.iter().zip(&b.centroids) {
+            assert_eq!((ca.x_voxels, ca.y_voxels), (cb.x_voxels, cb.y_voxels));
+            assert!(
+                (ca.sigma_voxels - 24.495).abs() < 1e-9,
+                "{}",
+                ca.sigma_voxels
+            );
+            assert!(
+                (cb.sigma_voxels - 12.2475).abs() < 1e-9,
+                "{}",
+                cb.sigma_voxels
+            );
+        }
+        let spread = |w: &World| {
+            let n = base.size_voxels as usize;
+            let mut sum = 0.0;
+            let mut count = 0.0;
+            for i in w.valued_cells() {
+                let (x, y) = (f64::from(i) % n as f64, (f64::from(i) / n as f64).floor());
+                sum += w
+                    .centroids
+                    .iter()
+                    .map(|c| libm::hypot(x - c.x_voxels, y - c.y_voxels))
+                    .fold(f64::INFINITY, f64::min);
+                count += 1.0;
+            }
+            sum / count
+        };
+        assert!(
+            spread(&b) < 0.8 * spread(&a),
+            "{} vs {}",
+            spread(&b),
+            spread(&a)
+        );
+    }
+
     #[test]
     fn separable_weights_draw_the_direct_worlds() {
         let cfg = WorldConfig::default();

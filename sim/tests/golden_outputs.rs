@@ -5,6 +5,10 @@
 //! (64-bit) of the files written by `510ce64`, computed with Python from those files, whose
 //! SHA-256 are the ones `scripts/output-hashes.sh` printed before the stop 17 work.
 //!
+//! `world.structure_sigma_scale` (the calibration issue) added one line to the configuration
+//! every file records, so the values below are those of the commit that added it; the
+//! first case was checked with Python's FNV-1a of the file.
+//!
 //! A change that is meant to alter the outputs (the model, a random stream, or the version,
 //! which every file records) updates these values in the same commit, and says so.
 
@@ -41,34 +45,34 @@ fn runs_keep_their_recorded_bytes() {
         (
             "heuristic-Q-s2-frames",
             "--method heuristic --group Q --structure 2 --seed 3 --record frames",
-            0x5ca9_e357_3d62_70a6,
-            967_676,
+            0xa507_05be_f5af_acb9,
+            967_734,
         ),
         (
             "heuristic-F-s8-events-activities",
             "--method heuristic --group F --structure 8 --seed 3 --record events \
              --set model.discovery=activities",
-            0x60ed_d5a0_d39d_636b,
-            285_306,
+            0xe166_64de_5169_4e2e,
+            285_362,
         ),
         (
             "conventional-s2-summary",
             "--method conventional --structure 2 --seed 3 --preset smoke --record summary",
-            0xa35c_22a7_641a_f003,
-            792_420,
+            0x1593_8607_c98e_9f02,
+            792_479,
         ),
         (
             "cone-s8-frames",
             "--method cone --structure 8 --seed 3 --preset smoke --record frames",
-            0xba67_ec65_9cdb_9feb,
-            5_025_985,
+            0x0884_116b_3907_2049,
+            5_026_042,
         ),
         (
             "cone-s2-activities",
             "--method cone --structure 2 --seed 3 --preset smoke \
              --set model.discovery=activities",
-            0xc190_5edd_f414_3412,
-            3_675_810,
+            0x0911_2349_8471_7c88,
+            3_675_871,
         ),
     ];
     let mut changed = Vec::new();
