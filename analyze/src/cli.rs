@@ -63,6 +63,9 @@ pub enum AnalyzeCommand {
     /// Result sets and claims C1-C7 over the points of a `--vary` sweep (sensitivity.md,
     /// tables/, plots/).
     Sensitivity(commands::sensitivity::SensitivityArgs),
+    /// Ranks the points of heuristic sweeps by the pre-registered calibration objective
+    /// (docs/calibration.md) against the paper's Table 8 (calibration.md, tables/, plots/).
+    Calibrate(commands::calibrate::CalibrateArgs),
 }
 
 /// Runs a parsed command.
@@ -74,6 +77,7 @@ pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
         AnalyzeCommand::Compare(args) => commands::compare::run(&args),
         AnalyzeCommand::Sensitivity(args) => commands::sensitivity::run(&args),
         AnalyzeCommand::Cycle(args) => commands::cycle::run(&args),
+        AnalyzeCommand::Calibrate(args) => commands::calibrate::run(&args),
     }
 }
 

@@ -16,6 +16,7 @@
 //! assert!((t.statistic - -1.013).abs() < 1e-3 && (t.p_value - 0.324).abs() < 1e-3);
 //! ```
 
+pub mod calibrate;
 pub mod claims;
 pub mod cli;
 pub mod commands;

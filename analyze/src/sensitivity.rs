@@ -122,6 +122,27 @@ pub fn expected_runs(point_dir: &Path) -> Option<usize> {
         .map(|g| g.grid.len())
 }
 
+/// Only each grid entry's method.
+#[derive(Deserialize)]
+struct GridMethods {
+    grid: Vec<GridMethod>,
+}
+
+#[derive(Deserialize)]
+struct GridMethod {
+    method: String,
+}
+
+/// The runs of `method` a point's experiment should have, or `None` if its
+/// `experiment.toml` cannot be read.
+#[must_use]
+pub fn expected_runs_of_method(point_dir: &Path, method: &str) -> Option<usize> {
+    let text = std::fs::read_to_string(point_dir.join("experiment.toml")).ok()?;
+    toml::from_str::<GridMethods>(&text)
+        .ok()
+        .map(|g| g.grid.iter().filter(|e| e.method == method).count())
+}
+
 /// Checks that `dirs` are sweeps of the same points; returns the first's manifest.
 pub fn same_points(dirs: &[PathBuf]) -> Result<SweepManifest, SweepError> {
     let mut first: Option<(PathBuf, SweepManifest)> = None;

@@ -1,0 +1,558 @@
+//! `redrock-analyze calibrate SWEEP_DIR... --out OUT`: ranks the points of heuristic sweeps
+//! by the pre-registered objective of `docs/calibration.md` (`calibration.md`, tables as
+//! CSV and Parquet, the objective plotted against each varied key).
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
+
+use super::summary::read_rows;
+use crate::calibrate::{self, Fit, TABLE8_SETS, fit_word};
+use crate::claims::Options;
+use crate::cli::{EXIT_PARTIAL, UsageError};
+use crate::plots::{Series, category_chart};
+use crate::report::result_sets;
+use crate::sensitivity;
+
+/// Arguments of `calibrate`.
+#[derive(Debug, clap::Args)]
+pub struct CalibrateArgs {
+    /// Sweep directories (`sim experiment --vary ... --out DIR`) of heuristic runs, ranked
+    /// together (say a coarse and a fine sweep), or plain experiment directories (one point
+    /// each, e.g. today's defaults).
+    #[arg(required = true, num_args = 1..)]
+    dirs: Vec<PathBuf>,
+    /// Directory for calibration.md, tables/ and plots/.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// One point of one input directory.
+struct Point {
+    /// The input directory it came from.
+    source: String,
+    /// Its directory.
+    dir: PathBuf,
+    /// `KEY=VALUE` per varied key (empty for a plain experiment).
+    settings: Vec<String>,
+    fit: Fit,
+    /// Heuristic runs read with a test simulation.
+    runs: usize,
+    /// Runs its grid holds, if its `experiment.toml` could be read.
+    expected: Option<usize>,
+    /// Files that could not be read whole.
+    bad: usize,
+}
+
+impl Point {
+    fn label(&self) -> String {
+        if self.settings.is_empty() {
+            self.source.clone()
+        } else {
+            format!("{}: {}", self.source, self.settings.join(", "))
+        }
+    }
+
+    fn whole(&self) -> bool {
+        self.bad == 0 && self.expected.is_some_and(|n| n == self.runs)
+    }
+}
+
+/// The points of `dir`: those of its `sweep.toml`, or the directory itself when it is an
+/// experiment.
+fn points_of(dir: &Path) -> anyhow::Result<Vec<(PathBuf, Vec<String>)>> {
+    if dir.join("sweep.toml").exists() {
+        let m = sensitivity::read_manifest(dir).map_err(|e| UsageError(e.to_string()))?;
+        Ok(m.points
+            .into_iter()
+            .map(|p| (dir.join(p.dir), p.settings))
+            .collect())
+    } else if dir.join("experiment.toml").exists() {
+        Ok(vec![(dir.to_path_buf(), Vec::new())])
+    } else {
+        Err(UsageError(format!(
+            "{}: neither a sweep (sweep.toml) nor an experiment (experiment.toml) directory",
+            dir.display()
+        ))
+        .into())
+    }
+}
+
+fn has_runs(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|mut it| {
+        it.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".mcap")))
+    })
+}
+
+fn read_point(source: &str, dir: PathBuf, settings: Vec<String>) -> anyhow::Result<Point> {
+    // Only heuristic runs count: the neuro-evolution results are held out.
+    let expected = sensitivity::expected_runs_of_method(&dir, "heuristic");
+    let (rows, bad) = if has_runs(&dir) {
+        read_rows(std::slice::from_ref(&dir), None)?
+    } else {
+        (Vec::new(), 1)
+    };
+    let rows: Vec<_> = rows
+        .into_iter()
+        .filter(|r| r.method == "heuristic")
+        .collect();
+    let runs = rows.iter().filter(|r| r.rrvg.is_some()).count();
+    let fit = calibrate::fit(
+        &result_sets(&rows),
+        &calibrate::paper_table8(),
+        Options::default(),
+    );
+    Ok(Point {
+        source: source.to_owned(),
+        dir,
+        settings,
+        fit,
+        runs,
+        expected,
+        bad,
+    })
+}
+
+fn num(x: Option<f64>, digits: usize) -> String {
+    x.map_or_else(|| "-".to_owned(), |v| format!("{v:.digits$}"))
+}
+
+fn fmt_p(p: Option<f64>) -> String {
+    match p {
+        None => String::new(),
+        Some(p) if p < 1e-3 => format!(", p = {p:.1e}"),
+        Some(p) => format!(", p = {p:.3}"),
+    }
+}
+
+fn objective_cell(f: &Fit) -> String {
+    match f.objective {
+        None => "-".to_owned(),
+        Some(o) if o.is_infinite() => "inf (a mean of 0)".to_owned(),
+        Some(o) => format!("{o:.3} ({})", fit_word(o)),
+    }
+}
+
+/// The ranking as a markdown table.
+fn ranking_table(points: &[&Point]) -> String {
+    let mut md = String::from(
+        "| rank | objective | cells | Table 7 matches | C1 | sd ratio | of supply (spec. / non-spec.) | point |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for (k, p) in points.iter().enumerate() {
+        let f = &p.fit;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} of 20 | {} of {} | **{}**{} | {} | {} / {} | {} |",
+            k + 1,
+            objective_cell(f),
+            f.cells.len(),
+            f.table7_matches,
+            f.best_groups.len(),
+            f.c1.0,
+            fmt_p(f.c1.1),
+            num(f.sd_ratio, 2),
+            num(f.supply[0], 2),
+            num(f.supply[1], 2),
+            p.label(),
+        );
+    }
+    md
+}
+
+/// Table 8 at one point, ours against the paper's, and Table 7.
+fn table8(p: &Point) -> String {
+    let mut md = String::from(
+        "| structure | specialized | paper | ln(ours / paper) | non-specialized | paper | ln(ours / paper) | best group | paper |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for s in 0..10u32 {
+        let cell = |set: usize| {
+            p.fit
+                .cells
+                .iter()
+                .find(|c| c.set == set && c.structure == s)
+                .map_or_else(
+                    || "missing | - | -".to_owned(),
+                    |c| {
+                        format!(
+                            "{:.0} ({}) | {:.0} ({:.0}) | {:+.3}",
+                            c.mean,
+                            if c.sd.is_finite() {
+                                format!("{:.0}", c.sd)
+                            } else {
+                                "-".to_owned()
+                            },
+                            c.paper_mean,
+                            c.paper_sd,
+                            c.log_ratio()
+                        )
+                    },
+                )
+        };
+        let _ = writeln!(
+            md,
+            "| {s} | {} | {} | {} | {} |",
+            cell(0),
+            cell(1),
+            p.fit.best_groups.get(&s).map_or("-", String::as_str),
+            crate::claims::PAPER_BEST_GROUPS[s as usize]
+        );
+    }
+    md
+}
+
+/// The value of `key` at a point, if it varies it.
+fn value_of<'a>(p: &'a Point, key: &str) -> Option<&'a str> {
+    p.settings.iter().find_map(|kv| {
+        kv.split_once('=')
+            .filter(|(k, _)| *k == key)
+            .map(|(_, v)| v)
+    })
+}
+
+/// Every varied key, in first-seen order.
+fn keys(points: &[Point]) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    for p in points {
+        for kv in &p.settings {
+            let k = kv.split_once('=').map_or(kv.as_str(), |(k, _)| k);
+            if !keys.iter().any(|e| e == k) {
+                keys.push(k.to_owned());
+            }
+        }
+    }
+    keys
+}
+
+fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame> {
+    let mut cols = vec![
+        Column::new("rank".into(), (1..=ranked.len() as u64).collect::<Vec<_>>()),
+        Column::new(
+            "source".into(),
+            ranked.iter().map(|p| p.source.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "point_dir".into(),
+            ranked
+                .iter()
+                .map(|p| p.dir.display().to_string())
+                .collect::<Vec<_>>(),
+        ),
+    ];
+    for k in keys {
+        cols.push(Column::new(
+            k.as_str().into(),
+            ranked
+                .iter()
+                .map(|p| value_of(p, k).map(str::to_owned))
+                .collect::<Vec<_>>(),
+        ));
+    }
+    let f = |g: &dyn Fn(&Fit) -> Option<f64>| ranked.iter().map(|p| g(&p.fit)).collect::<Vec<_>>();
+    cols.push(Column::new("objective".into(), f(&|x| x.objective)));
+    cols.push(Column::new(
+        "fit".into(),
+        ranked
+            .iter()
+            .map(|p| p.fit.objective.map(fit_word))
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "cells".into(),
+        ranked
+            .iter()
+            .map(|p| p.fit.cells.len() as u64)
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "table7_matches".into(),
+        ranked
+            .iter()
+            .map(|p| p.fit.table7_matches as u64)
+            .collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new(
+        "c1_verdict".into(),
+        ranked.iter().map(|p| p.fit.c1.0).collect::<Vec<_>>(),
+    ));
+    cols.push(Column::new("c1_p".into(), f(&|x| x.c1.1)));
+    cols.push(Column::new("sd_ratio".into(), f(&|x| x.sd_ratio)));
+    cols.push(Column::new(
+        "supply_specialized".into(),
+        f(&|x| x.supply[0]),
+    ));
+    cols.push(Column::new(
+        "supply_non_specialized".into(),
+        f(&|x| x.supply[1]),
+    ));
+    cols.push(Column::new(
+        "heuristic_runs".into(),
+        ranked.iter().map(|p| p.runs as u64).collect::<Vec<_>>(),
+    ));
+    Ok(DataFrame::new(ranked.len(), cols)?)
+}
+
+fn cells_frame(ranked: &[&Point]) -> anyhow::Result<DataFrame> {
+    let rows: Vec<(usize, &calibrate::Cell)> = ranked
+        .iter()
+        .enumerate()
+        .flat_map(|(k, p)| p.fit.cells.iter().map(move |c| (k, c)))
+        .collect();
+    let g = |f: &dyn Fn(&calibrate::Cell) -> f64| {
+        rows.iter()
+            .map(|(_, c)| Some(f(c)).filter(|v| v.is_finite()))
+            .collect::<Vec<_>>()
+    };
+    let cols = vec![
+        Column::new(
+            "rank".into(),
+            rows.iter().map(|(k, _)| *k as u64 + 1).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "point_dir".into(),
+            rows.iter()
+                .map(|(k, _)| ranked[*k].dir.display().to_string())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "set".into(),
+            rows.iter()
+                .map(|(_, c)| TABLE8_SETS[c.set])
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "structure".into(),
+            rows.iter().map(|(_, c)| c.structure).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "runs".into(),
+            rows.iter().map(|(_, c)| c.runs as u64).collect::<Vec<_>>(),
+        ),
+        Column::new("mean_rrvg".into(), g(&|c| c.mean)),
+        Column::new("sd_rrvg".into(), g(&|c| c.sd)),
+        Column::new("paper_mean_rrvg".into(), g(&|c| c.paper_mean)),
+        Column::new("paper_sd_rrvg".into(), g(&|c| c.paper_sd)),
+        Column::new("log_ratio".into(), g(&calibrate::Cell::log_ratio)),
+    ];
+    Ok(DataFrame::new(rows.len(), cols)?)
+}
+
+fn write_table(dir: &Path, name: &str, df: &mut DataFrame) -> anyhow::Result<()> {
+    CsvWriter::new(std::fs::File::create(dir.join(format!("{name}.csv")))?)
+        .include_header(true)
+        .finish(df)?;
+    ParquetWriter::new(std::fs::File::create(dir.join(format!("{name}.parquet")))?).finish(df)?;
+    Ok(())
+}
+
+fn safe(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "=._-".contains(c) {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect()
+}
+
+/// For each input directory and each key it varies: the objective at each value of the
+/// key, the best and the median over the other keys' combinations (points with a finite
+/// objective over the most cells any point of the directory has). Returns the plots' file
+/// names.
+fn plots(dir: &Path, points: &[Point]) -> anyhow::Result<Vec<String>> {
+    let mut names = Vec::new();
+    let mut sources: Vec<&str> = Vec::new();
+    for p in points {
+        if !sources.contains(&p.source.as_str()) {
+            sources.push(&p.source);
+        }
+    }
+    for (si, source) in sources.iter().enumerate() {
+        let here: Vec<&Point> = points.iter().filter(|p| p.source == *source).collect();
+        // Objectives over different cells are not comparable: plot the points with the most.
+        let most = here.iter().map(|p| p.fit.cells.len()).max().unwrap_or(0);
+        for key in keys(points) {
+            let mut values: Vec<&str> = Vec::new();
+            for p in &here {
+                if let Some(v) = value_of(p, &key)
+                    && !values.contains(&v)
+                {
+                    values.push(v);
+                }
+            }
+            if values.len() < 2 {
+                continue;
+            }
+            let at = |v: &str| -> Vec<f64> {
+                let mut o: Vec<f64> = here
+                    .iter()
+                    .filter(|p| value_of(p, &key) == Some(v) && p.fit.cells.len() == most)
+                    .filter_map(|p| p.fit.objective.filter(|o| o.is_finite()))
+                    .collect();
+                o.sort_by(f64::total_cmp);
+                o
+            };
+            let line = |name: &str, pick: &dyn Fn(&[f64]) -> f64| Series {
+                name: name.to_owned(),
+                points: values
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(x, v)| {
+                        let o = at(v);
+                        (!o.is_empty()).then(|| (x as f64, pick(&o), f64::NAN))
+                    })
+                    .collect(),
+            };
+            let series = vec![
+                line("best over the other keys", &|o| o[0]),
+                line("median over the other keys", &|o| {
+                    let n = o.len();
+                    if n % 2 == 1 {
+                        o[n / 2]
+                    } else {
+                        0.5 * (o[n / 2 - 1] + o[n / 2])
+                    }
+                }),
+            ];
+            if series.iter().all(|s| s.points.is_empty()) {
+                continue;
+            }
+            let short = key.rsplit('.').next().unwrap_or(&key);
+            let name = format!("objective_vs_{}__{}.svg", safe(short), si + 1);
+            let labels: Vec<String> = values.iter().map(|v| (*v).to_owned()).collect();
+            category_chart(
+                &dir.join(&name),
+                &format!("Calibration objective against {key} ({source})"),
+                &key,
+                &labels,
+                "RMS of ln(ours / paper), Table 8",
+                &series,
+            )?;
+            names.push(name);
+        }
+    }
+    Ok(names)
+}
+
+/// Ranks the points of `args.dirs` and writes the calibration report.
+pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
+    for (k, d) in args.dirs.iter().enumerate() {
+        if !d.is_dir() {
+            return Err(UsageError(format!("{}: no such directory", d.display())).into());
+        }
+        let canon = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
+        if args.dirs[..k].iter().any(|e| canon(e) == canon(d)) {
+            return Err(
+                UsageError(format!("{}: given twice; each directory once", d.display())).into(),
+            );
+        }
+    }
+    let mut points = Vec::new();
+    for d in &args.dirs {
+        let source = d.display().to_string();
+        for (dir, settings) in points_of(d)? {
+            let p = read_point(&source, dir, settings)?;
+            if p.runs == 0 {
+                eprintln!("warning: {}: no heuristic runs yet", p.label());
+            } else if !p.whole() {
+                eprintln!(
+                    "warning: {}: {} of {} heuristic runs read (its figures are partial)",
+                    p.label(),
+                    p.runs,
+                    p.expected.map_or("?".to_owned(), |n| n.to_string())
+                );
+            }
+            points.push(p);
+        }
+    }
+    let mut ranked: Vec<&Point> = points.iter().collect();
+    ranked.sort_by(|a, b| calibrate::ranking_order((&a.fit, &a.label()), (&b.fit, &b.label())));
+    let out = &args.out;
+    for sub in ["tables", "plots"] {
+        std::fs::create_dir_all(out.join(sub))
+            .map_err(|e| UsageError(format!("--out {}: {e}", out.display())))?;
+    }
+    let keys = keys(&points);
+    write_table(
+        &out.join("tables"),
+        "points",
+        &mut points_frame(&keys, &ranked)?,
+    )?;
+    write_table(&out.join("tables"), "cells", &mut cells_frame(&ranked)?)?;
+    let plot_names = plots(&out.join("plots"), &points)?;
+
+    let ranking = ranking_table(&ranked);
+    let mut md = String::from("# redrock calibration\n\n");
+    let _ = writeln!(
+        md,
+        "{} points from {}, ranked by the objective pre-registered in docs/calibration.md: \
+         the root mean square of ln(ours / paper) over Table 8's 20 means (the specialized \
+         and non-specialized heuristic sets at structures 0-9). Lower is better; at most \
+         {:.2} is a good fit, at most {:.2} a fair one. Beside it, never used to rank: Table \
+         7 matches (our best group type is the paper's), C1's verdict by the report's test, \
+         the sd ratio (geometric mean of our sd over the paper's) and the mean supply \
+         fraction of each set. Only heuristic runs are read: the neuro-evolution results are \
+         held out.\n",
+        points.len(),
+        args.dirs
+            .iter()
+            .map(|d| format!("`{}`", d.display()))
+            .collect::<Vec<_>>()
+            .join(", "),
+        calibrate::GOOD_FIT,
+        calibrate::FAIR_FIT,
+    );
+    md.push_str("## Ranking\n\n");
+    md.push_str(&ranking);
+    let missing: Vec<String> = ranked
+        .iter()
+        .filter(|p| !p.fit.missing.is_empty())
+        .map(|p| {
+            let cells: Vec<String> = p
+                .fit
+                .missing
+                .iter()
+                .map(|(set, s)| format!("{} at {s}", TABLE8_SETS[*set]))
+                .collect();
+            format!("- {}: {}", p.label(), cells.join(", "))
+        })
+        .collect();
+    if !missing.is_empty() {
+        let _ = write!(
+            md,
+            "\nTable 8 cells missing (the objective covers the cells present; such a point \
+             ranks after every complete one):\n\n{}\n",
+            missing.join("\n")
+        );
+    }
+    if let Some(best) = ranked.first() {
+        let _ = write!(
+            md,
+            "\n## Table 8 at the first-ranked point\n\n{}, objective {}. Mean RRVG (sd) per \
+             structure, the paper's beside, and the best group type against Table 7's.\n\n{}",
+            best.label(),
+            objective_cell(&best.fit),
+            table8(best)
+        );
+    }
+    if !plot_names.is_empty() {
+        md.push_str("\n## The objective against each varied key\n\n");
+        for name in &plot_names {
+            let _ = write!(md, "![{name}](plots/{name})\n\n");
+        }
+    }
+    std::fs::write(out.join("calibration.md"), &md)?;
+    print!("{ranking}");
+    eprintln!("{}", out.join("calibration.md").display());
+    let partial = points.iter().any(|p| !p.whole());
+    Ok(if partial {
+        ExitCode::from(EXIT_PARTIAL)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
