@@ -98,14 +98,15 @@ fn first_generations(src: &Path, dst: &Path, k: u32) {
     writer.finish().unwrap();
 }
 
-/// (method, structure) -> (runs, done, partial, missing) rows of the table.
+/// (method, structure) -> (runs, done, partial, missing) rows of the table (whose last
+/// column, corrupt, must be 0 here: `sim_two_writers` tests damaged files).
 fn table_rows(table: &str) -> Vec<(String, u32, [usize; 4])> {
     table
         .lines()
         .filter_map(|l| {
             let f: Vec<&str> = l.split_whitespace().collect();
             let nums: Option<Vec<usize>> = f.get(2..6)?.iter().map(|x| x.parse().ok()).collect();
-            (f.len() == 6 && ["heuristic", "conventional", "cone"].contains(&f[0]))
+            (f.len() == 7 && f[6] == "0" && ["heuristic", "conventional", "cone"].contains(&f[0]))
                 .then(|| (f[0].to_owned(), f[1].parse().ok(), nums))
                 .and_then(|(m, st, n)| Some((m, st?, n?.try_into().ok()?)))
         })

@@ -31,9 +31,9 @@ pub mod validate;
 mod writer;
 
 pub use reader::{
-    LogMessage, MAX_EXPANSION, MIN_BYTES_ALLOWED, MIN_RECORD_LIMIT, RECORD_BYTES_PER_FILE_BYTE,
-    RECORD_LENGTH_LIMIT, ReadError, Record, RunReader, RunSource, TopicSet, last_message,
-    read_run_info, record_limit,
+    Damage, LogMessage, MAX_EXPANSION, MIN_BYTES_ALLOWED, MIN_RECORD_LIMIT,
+    RECORD_BYTES_PER_FILE_BYTE, RECORD_LENGTH_LIMIT, ReadError, Record, RunReader, RunSource,
+    TopicSet, Verified, check_full, check_structure, last_message, read_run_info, record_limit,
 };
 pub use validate::{Integrity, ValidatedReader, Validator};
 pub use writer::{RunWriter, WriteError, partial_path};

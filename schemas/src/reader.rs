@@ -1400,6 +1400,188 @@ impl State {
     }
 }
 
+/// What a check of a finished run file found wrong, in words.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct Damage(pub String);
+
+/// What a full check went through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Verified {
+    /// File size.
+    pub bytes: u64,
+    /// Chunks whose CRC was checked and which were decompressed.
+    pub chunks: u64,
+    /// Messages decoded.
+    pub messages: u64,
+}
+
+/// The cheap structural check of a finished file (`experiment status`, `--resume`): the
+/// MCAP magic at both ends, a footer record, a summary section inside the file whose records
+/// are whole and parse, and chunk indexes that can describe this file. It reads the first
+/// and last bytes and the summary section, never a chunk: a flipped byte inside a chunk
+/// passes it ([`check_full`] finds that).
+pub fn check_structure(path: &Path) -> Result<(), Damage> {
+    let mut file = File::open(path).map_err(|e| Damage(format!("cannot open: {e}")))?;
+    let size = file
+        .metadata()
+        .map_err(|e| Damage(format!("cannot stat: {e}")))?
+        .len();
+    let magic = mcap::MAGIC.len() as u64;
+    if size < 2 * magic {
+        return Err(Damage(format!("{size} bytes: too short for an MCAP file")));
+    }
+    let mut head = [0u8; 8];
+    file.read_exact(&mut head)
+        .map_err(|e| Damage(format!("cannot read the start: {e}")))?;
+    if head != *mcap::MAGIC {
+        return Err(Damage("no MCAP magic at the start".to_owned()));
+    }
+    let mut tail = [0u8; 8];
+    file.seek(SeekFrom::Start(size - magic))
+        .and_then(|_| file.read_exact(&mut tail))
+        .map_err(|e| Damage(format!("cannot read the end: {e}")))?;
+    if tail != *mcap::MAGIC {
+        return Err(Damage(
+            "no MCAP magic at the end (cut short, or written over)".to_owned(),
+        ));
+    }
+    match summary_fits(&mut file, size) {
+        None => return Err(Damage("no footer record before the end magic".to_owned())),
+        Some(false) => {
+            return Err(Damage(
+                "the footer or the summary section it points to is damaged".to_owned(),
+            ));
+        }
+        Some(true) => {}
+    }
+    let summary = read_summary(&mut file, size)
+        .ok_or_else(|| Damage("the summary section does not parse".to_owned()))?;
+    if !plausible(&summary, size) {
+        return Err(Damage(
+            "the chunk indexes do not describe this file (missing, outside it, or overlapping)"
+                .to_owned(),
+        ));
+    }
+    Ok(())
+}
+
+/// The full check (`experiment verify`): [`check_structure`], then every chunk the summary
+/// indexes read whole, its size checked against the index and the file, decompressed
+/// within that size and its CRC compared; then every message read and decoded by its
+/// topic's schema (the reader the analysis uses, with its limits), and counted against the
+/// summary's statistics.
+pub fn check_full(path: &Path) -> Result<Verified, Damage> {
+    check_structure(path)?;
+    let mut file = File::open(path).map_err(|e| Damage(format!("cannot open: {e}")))?;
+    let size = file
+        .metadata()
+        .map_err(|e| Damage(format!("cannot stat: {e}")))?
+        .len();
+    let summary = read_summary(&mut file, size)
+        .ok_or_else(|| Damage("the summary section does not parse".to_owned()))?;
+    for (k, c) in summary.chunk_indexes.iter().enumerate() {
+        check_chunk(&mut file, c).map_err(|why| {
+            Damage(format!(
+                "chunk {k} (at byte {}): {why}",
+                c.chunk_start_offset
+            ))
+        })?;
+    }
+    let reader = RunReader::open(path, TopicSet::ALL).map_err(|e| Damage(e.to_string()))?;
+    let mut messages = 0u64;
+    for m in reader {
+        m.map_err(|e| Damage(format!("after {messages} messages: {e}")))?;
+        messages += 1;
+    }
+    if let Some(stats) = &summary.stats
+        && stats.message_count != messages
+    {
+        return Err(Damage(format!(
+            "{messages} messages read, {} in the summary's statistics",
+            stats.message_count
+        )));
+    }
+    Ok(Verified {
+        bytes: size,
+        chunks: summary.chunk_indexes.len() as u64,
+        messages,
+    })
+}
+
+/// Reads one chunk record at its index's offset and checks it: opcode, lengths, the
+/// compression, the decompressed size and the CRC of the decompressed records.
+fn check_chunk(file: &mut File, c: &mcap::records::ChunkIndex) -> Result<(), String> {
+    let len = usize::try_from(c.chunk_length).map_err(|_| "too long".to_owned())?;
+    if len > RECORD_LENGTH_LIMIT {
+        return Err(format!("{len} bytes, over the record limit"));
+    }
+    let mut record = vec![0u8; len];
+    file.seek(SeekFrom::Start(c.chunk_start_offset))
+        .and_then(|_| file.read_exact(&mut record))
+        .map_err(|e| format!("cannot read: {e}"))?;
+    let mut f = Fields(&record);
+    let opcode = *f.0.first().ok_or("empty")?;
+    if opcode != CHUNK {
+        return Err(format!("opcode {opcode:#04x}, not a chunk"));
+    }
+    f.skip(1).ok_or("cut")?;
+    let body_len = f.len64().ok_or("cut before its length")?;
+    if body_len.checked_add(9) != Some(c.chunk_length) {
+        return Err(format!(
+            "its record says {body_len} bytes, the index {}",
+            c.chunk_length
+        ));
+    }
+    f.skip(16).ok_or("cut in its times")?;
+    let uncompressed = f.len64().ok_or("cut in its size")?;
+    let crc = u32::try_from(f.len32().ok_or("cut in its CRC")?).unwrap_or(0);
+    let compression_len = f.len32().ok_or("cut in its compression")?;
+    let compression =
+        f.0.get(..usize::try_from(compression_len).map_err(|_| "too long".to_owned())?)
+            .ok_or("cut in its compression")?;
+    f.skip(compression_len).ok_or("cut in its compression")?;
+    let data_len = f.len64().ok_or("cut in its records' length")?;
+    let data =
+        f.0.get(..usize::try_from(data_len).map_err(|_| "too long".to_owned())?)
+            .ok_or("its records run past its end")?;
+    if uncompressed != c.uncompressed_size {
+        return Err(format!(
+            "{uncompressed} bytes uncompressed, the index says {}",
+            c.uncompressed_size
+        ));
+    }
+    let bound = usize::try_from(uncompressed).map_err(|_| "too large".to_owned())?;
+    if uncompressed > (c.chunk_length.saturating_mul(MAX_EXPANSION)).max(MIN_BYTES_ALLOWED) {
+        return Err(format!("{uncompressed} bytes uncompressed: implausible"));
+    }
+    let records = match compression {
+        b"" => data.to_vec(),
+        b"zstd" => {
+            zstd::bulk::decompress(data, bound).map_err(|e| format!("does not decompress: {e}"))?
+        }
+        other => {
+            return Err(format!(
+                "compression {:?}, not one redrock writes",
+                String::from_utf8_lossy(other)
+            ));
+        }
+    };
+    if records.len() != bound {
+        return Err(format!(
+            "decompresses to {} bytes, not {uncompressed}",
+            records.len()
+        ));
+    }
+    if crc != 0 && crc32fast::hash(&records) != crc {
+        return Err(format!(
+            "CRC mismatch: recorded {crc:#010x}, computed {:#010x}",
+            crc32fast::hash(&records)
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1761,6 +1943,48 @@ mod tests {
         let mut v = (s.len() as u32).to_le_bytes().to_vec();
         v.extend_from_slice(s);
         v
+    }
+
+    /// A finished file passes both checks; a byte flipped inside a chunk passes the
+    /// structural one and fails the full one (its CRC); a cut footer fails both.
+    #[test]
+    fn structural_and_full_checks() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("run.mcap");
+        crate::synthetic::write(
+            &path,
+            &crate::synthetic::SyntheticRun {
+                frames: true,
+                ..crate::synthetic::SyntheticRun::default()
+            },
+        )
+        .unwrap();
+        check_structure(&path).unwrap();
+        let whole = check_full(&path).unwrap();
+        assert!(whole.messages > 0 && whole.chunks > 0, "{whole:?}");
+        let bytes = std::fs::read(&path).unwrap();
+
+        // A byte in the middle of the first chunk's compressed data.
+        let mut file = File::open(&path).unwrap();
+        let summary = read_summary(&mut file, bytes.len() as u64).unwrap();
+        let c = &summary.chunk_indexes[0];
+        let at = usize::try_from(c.chunk_start_offset + c.chunk_length / 2).unwrap();
+        let mut flipped = bytes.clone();
+        flipped[at] ^= 0x40;
+        let f = dir.path().join("flipped.mcap");
+        std::fs::write(&f, &flipped).unwrap();
+        check_structure(&f).unwrap();
+        let err = check_full(&f).unwrap_err();
+        assert!(
+            err.0.to_lowercase().contains("crc") || err.0.contains("decompress"),
+            "{err}"
+        );
+
+        // The footer cut off (the last 20 bytes).
+        let cut = dir.path().join("cut.mcap");
+        std::fs::write(&cut, &bytes[..bytes.len() - 20]).unwrap();
+        assert!(check_structure(&cut).is_err());
+        assert!(check_full(&cut).is_err());
     }
 
     #[test]

@@ -89,17 +89,23 @@ impl RunWriter {
         Self::create_at(out, &partial_path(out), chunk_size_bytes)
     }
 
-    /// Creates the file at `partial`, to be renamed to `out` on [`Self::finish`].
+    /// Creates the file at `partial`, to be renamed to `out` on [`Self::finish`]. The file
+    /// is created exclusively: if `partial` exists (another writer's, or a killed one's that
+    /// the caller has not removed), this fails instead of writing into it.
     pub fn create_at(
         out: &Path,
         partial: &Path,
         chunk_size_bytes: u64,
     ) -> Result<Self, WriteError> {
         let partial = partial.to_path_buf();
-        let file = File::create(&partial).map_err(|source| WriteError::Io {
-            path: partial.clone(),
-            source,
-        })?;
+        let file = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&partial)
+            .map_err(|source| WriteError::Io {
+                path: partial.clone(),
+                source,
+            })?;
         let mcap_err = |source| WriteError::Mcap {
             path: partial.clone(),
             source,

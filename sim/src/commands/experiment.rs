@@ -52,9 +52,15 @@ pub struct ExperimentArgs {
     /// $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT` with `--array=1-N`.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
-    /// Skip finished runs, resume or restart unfinished ones.
+    /// Skip finished runs, resume or restart unfinished ones. A finished file that fails
+    /// the structural check (magic, footer, summary) is moved to `NAME.mcap.corrupt` and run
+    /// again.
     #[arg(long)]
     resume: bool,
+    /// With `--resume`: check each finished file fully (every chunk's CRC, every message
+    /// decoded, as `experiment verify` does) before trusting it, instead of structurally.
+    #[arg(long, requires = "resume")]
+    verify: bool,
     /// What NE runs record (frames: first and last generation and the test simulation).
     #[arg(long, value_enum, default_value_t = RecordLevel::Frames)]
     record: RecordLevel,
@@ -77,6 +83,9 @@ pub enum ExperimentAction {
     /// from the files alone (run it while the shards run). Exit code 0 when the grid is
     /// complete, 3 when not.
     Status(super::status::StatusArgs),
+    /// Checks every finished run file fully: every chunk's CRC, every message decoded.
+    /// Names the corrupt ones (exit code 3) and reports the throughput.
+    Verify(super::verify::VerifyArgs),
 }
 
 /// One run of the grid, as listed in `experiment.toml`.
@@ -532,8 +541,10 @@ fn points(
 
 /// Runs the experiment (or this shard of it), or every point of a sweep.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
-    if let Some(ExperimentAction::Status(status)) = &args.action {
-        return super::status::run(status);
+    match &args.action {
+        Some(ExperimentAction::Status(status)) => return super::status::run(status),
+        Some(ExperimentAction::Verify(verify)) => return super::verify::run(verify),
+        None => {}
     }
     let (Some(preset), Some(dir)) = (args.preset, args.out.as_deref()) else {
         unreachable!("clap requires --preset and --out without a subcommand");
@@ -615,8 +626,17 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                 .into());
             }
             if out.exists() {
-                skipped += 1;
-                continue;
+                match super::lock::trusted(&out, args.verify) {
+                    Ok(()) => {
+                        skipped += 1;
+                        continue;
+                    }
+                    Err(damage) => eprintln!(
+                        "warning: {}: corrupt ({damage}); it will be moved to {} and run again",
+                        out.display(),
+                        super::lock::CORRUPT_SUFFIX
+                    ),
+                }
             }
         }
         todo.push((r, spec, out));
@@ -651,7 +671,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                         break;
                     };
                     // One writer per run, whichever process or shard gets there first.
-                    let lock = match lock_run(out) {
+                    let lock = match super::lock::lock_run(out) {
                         Ok(Some(lock)) => lock,
                         Ok(None) => {
                             bar.println(format!(
@@ -669,10 +689,27 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                             continue;
                         }
                     };
-                    // Finished by another process between the first look and the lock.
+                    // Finished by another process between the first look and the lock, or
+                    // a damaged finished file to set aside (under the lock: one mover).
                     if out.exists() {
-                        held.lock().expect("no poisoning").push(out.clone());
-                        continue;
+                        if super::lock::trusted(out, args.verify).is_ok() {
+                            held.lock().expect("no poisoning").push(out.clone());
+                            continue;
+                        }
+                        match super::lock::set_aside(out) {
+                            Ok(to) => bar.println(format!(
+                                "{}: corrupt, moved to {}; running it again",
+                                out.display(),
+                                to.display()
+                            )),
+                            Err(e) => {
+                                failures.lock().expect("no poisoning").push(format!(
+                                    "{}: corrupt, and cannot be moved aside: {e}",
+                                    out.display()
+                                ));
+                                continue;
+                            }
+                        }
                     }
                     let run_started = Instant::now();
                     let mut last = 0u64;
@@ -737,41 +774,6 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     })
 }
 
-/// This process's claim on one run: an advisory lock (`flock`, through std's
-/// `File::try_lock`) on `.NAME.lock` beside the run's file, held from the decision to write
-/// the run until its file has its finished name. Another process that finds the run locked
-/// skips it. Dropping the claim removes the lock file while still holding it, then closes
-/// it, which releases the lock; a killed writer's lock is released by the kernel, and its
-/// `.partial` is resumed by whoever claims the run next.
-struct RunLock {
-    path: PathBuf,
-    _file: std::fs::File,
-}
-
-impl Drop for RunLock {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.path);
-    }
-}
-
-/// Claims the run written to `out`: `None` when another process holds it.
-fn lock_run(out: &Path) -> std::io::Result<Option<RunLock>> {
-    let name = out
-        .file_name()
-        .map_or_else(|| "run".into(), |n| n.to_string_lossy().into_owned());
-    let path = out.with_file_name(format!(".{name}.lock"));
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)?;
-    match file.try_lock() {
-        Ok(()) => Ok(Some(RunLock { path, _file: file })),
-        Err(std::fs::TryLockError::WouldBlock) => Ok(None),
-        Err(std::fs::TryLockError::Error(e)) => Err(e),
-    }
-}
-
 fn execute_one(
     spec: &RunSpec,
     out: &Path,
@@ -785,6 +787,16 @@ fn execute_one(
             // No usable checkpoint: start the run again below.
             Err(e) => eprintln!("note: restarting {}: {e:#}", out.display()),
         }
+    }
+    // A killed writer's `.partial` (its lock died with it; the caller holds the run now):
+    // the writer creates the file exclusively, so the stale one goes first.
+    match std::fs::remove_file(&partial) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(
+                anyhow::Error::new(e).context(format!("removing the stale {}", partial.display()))
+            );
+        }
+        _ => {}
     }
     spec.execute(out, progress)
         .with_context(|| format!("recording {}", out.display()))

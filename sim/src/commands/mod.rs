@@ -3,9 +3,11 @@
 pub mod config;
 pub mod experiment;
 pub mod groups;
+pub mod lock;
 pub mod resume;
 pub mod run;
 pub mod status;
+pub mod verify;
 
 use std::path::PathBuf;
 

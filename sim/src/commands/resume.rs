@@ -179,6 +179,9 @@ pub fn resume_quiet(
     let mut resuming = partial.as_os_str().to_owned();
     resuming.push(".resuming");
     let resuming = PathBuf::from(resuming);
+    // A resume killed while copying leaves its copy: the caller holds the run (the
+    // experiment's lock, or `sim resume`'s), so nobody else is writing it.
+    let _ = std::fs::remove_file(&resuming);
     let writer =
         copy_prefix(partial, &out, &resuming, found.checkpoint_sequence).inspect_err(|_| {
             let _ = std::fs::remove_file(&resuming);

@@ -49,8 +49,11 @@ pub struct StatusArgs {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RunState {
-    /// The finished file exists.
+    /// The finished file exists and passes the structural check.
     Done,
+    /// The finished file exists but fails the structural check (magic at both ends,
+    /// footer, summary offsets): not done, and `--resume` runs it again.
+    Corrupt,
     /// Only `<file>.partial` exists: running, or killed.
     Partial,
     /// Neither exists.
@@ -90,7 +93,8 @@ impl RunObservation {
             RunState::Partial => self
                 .work_total_agent_steps
                 .saturating_sub(self.work_done_agent_steps),
-            RunState::Missing => self.work_total_agent_steps,
+            // A corrupt file is run again whole.
+            RunState::Missing | RunState::Corrupt => self.work_total_agent_steps,
         }
     }
 }
@@ -284,6 +288,15 @@ pub struct PartialRun {
     pub unreadable: Option<String>,
 }
 
+/// One finished file that fails the structural check.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CorruptRun {
+    /// File name.
+    pub file: String,
+    /// What the check found.
+    pub why: String,
+}
+
 /// Runs of one (method, structure) cell.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Cell {
@@ -299,8 +312,12 @@ pub struct Cell {
     pub partial: usize,
     /// Neither.
     pub missing: usize,
+    /// Finished files that fail the structural check.
+    pub corrupt: usize,
     /// The partial runs.
     pub partial_runs: Vec<PartialRun>,
+    /// The corrupt runs.
+    pub corrupt_runs: Vec<CorruptRun>,
 }
 
 /// The whole report (`--format json` prints it).
@@ -320,6 +337,8 @@ pub struct Status {
     pub partial: usize,
     /// Missing runs.
     pub missing: usize,
+    /// Finished files that fail the structural check (not done).
+    pub corrupt: usize,
     /// Agent-steps of the whole grid.
     pub work_total_agent_steps: u64,
     /// Agent-steps in the files.
@@ -337,7 +356,7 @@ fn usage(path: &Path, what: impl std::fmt::Display) -> UsageError {
 }
 
 /// Reads `DIR/experiment.toml`.
-fn read_manifest(dir: &Path) -> Result<ExperimentFile, UsageError> {
+pub fn read_manifest(dir: &Path) -> Result<ExperimentFile, UsageError> {
     let path = dir.join("experiment.toml");
     let text = std::fs::read_to_string(&path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound && dir.is_dir() {
@@ -397,7 +416,11 @@ fn times(path: &Path) -> (Option<SystemTime>, Option<SystemTime>) {
 }
 
 /// What the files in `dir` say about `run`.
-fn observe(dir: &Path, run: &GridRun, m: &ExperimentFile) -> (RunObservation, Option<PartialRun>) {
+fn observe(
+    dir: &Path,
+    run: &GridRun,
+    m: &ExperimentFile,
+) -> (RunObservation, Option<PartialRun>, Option<CorruptRun>) {
     let group = (run.method == Method::Heuristic).then_some(run.group.as_str());
     let spec = RunSpec::new(
         run.method,
@@ -422,13 +445,21 @@ fn observe(dir: &Path, run: &GridRun, m: &ExperimentFile) -> (RunObservation, Op
         modified: None,
     };
     if out.is_file() {
+        (obs.created, obs.modified) = times(&out);
+        if let Err(damage) = redrock_schemas::check_structure(&out) {
+            obs.state = RunState::Corrupt;
+            let corrupt = CorruptRun {
+                file: run.file.clone(),
+                why: damage.0,
+            };
+            return (obs, None, Some(corrupt));
+        }
         obs.state = RunState::Done;
         obs.work_done_agent_steps = work_total;
-        (obs.created, obs.modified) = times(&out);
-        return (obs, None);
+        return (obs, None, None);
     }
     if !partial.is_file() {
-        return (obs, None);
+        return (obs, None, None);
     }
     obs.state = RunState::Partial;
     (obs.created, obs.modified) = times(&partial);
@@ -450,7 +481,7 @@ fn observe(dir: &Path, run: &GridRun, m: &ExperimentFile) -> (RunObservation, Op
             Err(err) => listed.unreadable = Some(err.to_string()),
         }
     }
-    (obs, Some(listed))
+    (obs, Some(listed), None)
 }
 
 /// Builds the report for `dir`.
@@ -460,7 +491,7 @@ pub fn status(dir: &Path) -> Result<Status, UsageError> {
     let mut observations = Vec::with_capacity(manifest.grid.len());
     let mut index: BTreeMap<(&str, u32), usize> = BTreeMap::new();
     for run in &manifest.grid {
-        let (obs, partial) = observe(dir, run, &manifest);
+        let (obs, partial, corrupt) = observe(dir, run, &manifest);
         let k = *index
             .entry((method_name(run.method), run.structure))
             .or_insert_with(|| {
@@ -471,7 +502,9 @@ pub fn status(dir: &Path) -> Result<Status, UsageError> {
                     done: 0,
                     partial: 0,
                     missing: 0,
+                    corrupt: 0,
                     partial_runs: Vec::new(),
+                    corrupt_runs: Vec::new(),
                 });
                 cells.len() - 1
             });
@@ -481,8 +514,10 @@ pub fn status(dir: &Path) -> Result<Status, UsageError> {
             RunState::Done => cell.done += 1,
             RunState::Partial => cell.partial += 1,
             RunState::Missing => cell.missing += 1,
+            RunState::Corrupt => cell.corrupt += 1,
         }
         cell.partial_runs.extend(partial);
+        cell.corrupt_runs.extend(corrupt);
         observations.push(obs);
     }
     let known: BTreeSet<String> = manifest
@@ -516,6 +551,7 @@ pub fn status(dir: &Path) -> Result<Status, UsageError> {
         done,
         partial: count(RunState::Partial),
         missing: count(RunState::Missing),
+        corrupt: count(RunState::Corrupt),
         work_total_agent_steps: observations.iter().map(|o| o.work_total_agent_steps).sum(),
         work_done_agent_steps: observations.iter().map(|o| o.work_done_agent_steps).sum(),
         cells,
@@ -560,20 +596,30 @@ pub fn table(s: &Status) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "experiment {} (preset {}): {} runs, {} done, {} partial, {} missing",
-        s.dir, s.preset, s.runs, s.done, s.partial, s.missing
+        "experiment {} (preset {}): {} runs, {} done, {} partial, {} missing, {} corrupt",
+        s.dir, s.preset, s.runs, s.done, s.partial, s.missing, s.corrupt
     );
     let _ = writeln!(
         out,
-        "{:<13} {:>9} {:>5} {:>5} {:>8} {:>8}",
-        "method", "structure", "runs", "done", "partial", "missing"
+        "{:<13} {:>9} {:>5} {:>5} {:>8} {:>8} {:>8}",
+        "method", "structure", "runs", "done", "partial", "missing", "corrupt"
     );
     for c in &s.cells {
         let _ = writeln!(
             out,
-            "{:<13} {:>9} {:>5} {:>5} {:>8} {:>8}",
-            c.method, c.structure, c.runs, c.done, c.partial, c.missing
+            "{:<13} {:>9} {:>5} {:>5} {:>8} {:>8} {:>8}",
+            c.method, c.structure, c.runs, c.done, c.partial, c.missing, c.corrupt
         );
+    }
+    let corrupt: Vec<&CorruptRun> = s.cells.iter().flat_map(|c| &c.corrupt_runs).collect();
+    if !corrupt.is_empty() {
+        let _ = writeln!(
+            out,
+            "corrupt runs (finished name, damaged file; --resume moves each to NAME.mcap.corrupt and runs it again):"
+        );
+        for c in corrupt {
+            let _ = writeln!(out, "  {}  {}", c.file, c.why);
+        }
     }
     let partial: Vec<&PartialRun> = s.cells.iter().flat_map(|c| &c.partial_runs).collect();
     if !partial.is_empty() {
@@ -660,6 +706,8 @@ pub struct SweepStatus {
     pub partial: usize,
     /// Missing runs.
     pub missing: usize,
+    /// Corrupt runs.
+    pub corrupt: usize,
     /// Every point, in sweep order.
     pub points: Vec<PointStatus>,
 }
@@ -688,6 +736,7 @@ pub fn sweep_status(dir: &Path) -> Result<SweepStatus, UsageError> {
         done: sum(|s| s.done),
         partial: sum(|s| s.partial),
         missing: sum(|s| s.missing),
+        corrupt: sum(|s| s.corrupt),
         points,
     })
 }
@@ -699,6 +748,13 @@ fn warn_about(dir: &Path, s: &Status) {
             dir.display(),
             s.foreign_files.len(),
             s.foreign_files[0]
+        );
+    }
+    for c in s.cells.iter().flat_map(|c| &c.corrupt_runs) {
+        eprintln!(
+            "warning: {}: corrupt ({}); not counted as done",
+            dir.join(&c.file).display(),
+            c.why
         );
     }
     for p in s.cells.iter().flat_map(|c| &c.partial_runs) {
@@ -718,13 +774,14 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<ExitCode> {
         let text = match args.format {
             Format::Table => {
                 let mut t = format!(
-                    "sweep {}: {} points, {} runs, {} done, {} partial, {} missing\n",
+                    "sweep {}: {} points, {} runs, {} done, {} partial, {} missing, {} corrupt\n",
                     sw.dir,
                     sw.points.len(),
                     sw.runs,
                     sw.done,
                     sw.partial,
-                    sw.missing
+                    sw.missing,
+                    sw.corrupt
                 );
                 for p in &sw.points {
                     let _ = write!(
