@@ -8,6 +8,8 @@
 #     array of contrib/slurm/experiment.sbatch with --resume and `sbatch --wait`, then
 #     `experiment status`; the directory must be byte-identical to a single-process run;
 #  1b. runs a --vary sweep (4 points) as a 3-task array and compares it with one process;
+#  1c. submits that sweep's array twice without waiting (a double sbatch): every task exits
+#     0 or 3, and the directory is byte-identical to one process's and passes `verify`;
 #  2. submits a longer experiment the same way (quick preset, structure 3, one run per
 #     cell: 27 heuristic runs and two NE runs of 30 generations, about 15 s each, so a
 #     task is reliably mid-run), scancels the task running the conventional NE run once
@@ -306,6 +308,38 @@ diff -r "$work/exp/sweep-single" "$work/exp/sweep" >"$work/log/diff-sweep" ||
 n=$(find "$work/exp/sweep" -name '*.mcap' | wc -l)
 [ "$n" = 112 ] || die "the sweep has $n runs, expected 112 (4 points x 28)"
 say "a sweep as 3 Slurm tasks == single process: $n runs byte-identical, status complete"
+
+# --- 1c: the same sweep submitted twice at once (a double sbatch) ---------------------------
+# Both arrays write one directory; each run is written by one task, the other skips it
+# ("held by another process") and exits 0, or 3 when a run it skipped was not finished yet.
+double=$work/exp/sweep-double
+say "submitting the sweep's array twice without waiting"
+first=$(sbatch --parsable --array=1-3 --cpus-per-task=1 contrib/slurm/experiment.sbatch \
+    "$double" "${sweep[@]}")
+second=$(sbatch --parsable --array=1-3 --cpus-per-task=1 contrib/slurm/experiment.sbatch \
+    "$double" "${sweep[@]}")
+first=${first%%;*}
+second=${second%%;*}
+both_done() { [ -z "$(squeue -h -j "$first,$second" -o %i 2>/dev/null)" ]; }
+wait_for 600 "arrays $first and $second to finish" both_done
+task_times "$first"
+task_times "$second"
+codes=$(for j in "$first" "$second"; do
+    scontrol -o show job "$j" 2>/dev/null | tr ' ' '\n' | sed -n 's/^ExitCode=//p'
+done | sort | uniq -c | tr '\n' ' ')
+say "task exit codes (count code:signal): $codes"
+for j in "$first" "$second"; do
+    scontrol -o show job "$j" | tr ' ' '\n' | sed -n 's/^ExitCode=//p' | grep -vqE '^(0|3):0$' &&
+        die "a task of array $j exited other than 0 or 3: $codes"
+done
+skips=$(cat "$work/submit"/redrock-experiment-{"$first","$second"}_*.out | grep -c "held by another process, skipped" || true)
+diff -r "$work/exp/sweep-single" "$double" >"$work/log/diff-double" ||
+    { head -20 "$work/log/diff-double"; die "the doubly submitted sweep differs from the single-process run"; }
+"$redrock" sim experiment verify "$double" >"$work/log/double-verify.out" ||
+    { cat "$work/log/double-verify.out"; die "experiment verify finds corrupt runs after the double submission"; }
+leftover=$(find "$double" -name '*.lock' -o -name '*.partial' -o -name '*.corrupt*' | wc -l)
+[ "$leftover" = 0 ] || die "the double submission left $leftover lock, partial or corrupt files"
+say "the sweep submitted twice == single process: byte-identical, verified, $skips runs skipped as held by the other array"
 
 # --- 2: kill one task mid-run, resubmit ----------------------------------------------------
 long=(--preset quick --structures 3 --runs 1)
