@@ -294,7 +294,13 @@ fn record_levels_and_stride() {
         .success()
     );
     let c = count(&events);
-    assert!(!c.contains_key(topics::FRAMES));
+    assert!(!c.contains_key(topics::FRAMES), "{c:?}");
+    // 100 iterations of a heuristic group: detections at least (the events level's point).
+    assert!(
+        c.get(topics::EVENTS).is_some_and(|&n| n > 0),
+        "--record events writes /events: {c:?}"
+    );
+    assert_eq!(c[topics::EPOCHS], 1);
     let strided = dir.path().join("strided.mcap");
     assert!(
         sim(&run_args(

@@ -245,6 +245,7 @@ mod tests {
         let ops = Operators::new(&cfg);
         let mut rng = rng_for(2, 0, 0, 0);
         let mut mutated = 0usize;
+        let (mut up, mut down) = (0usize, 0usize);
         let trials = 4000;
         for _ in 0..trials {
             let before = [0.0f32; GENES];
@@ -256,9 +257,18 @@ mod tests {
                     "offset clipped to the mutation range"
                 );
             }
+            up += n.iter().filter(|&&x| x > 0.0).count();
+            down += n.iter().filter(|&&x| x < 0.0).count();
         }
         let rate = mutated as f64 / (trials * GENES) as f64;
         assert!((rate - 0.05).abs() < 0.005, "mutation rate {rate}");
+        // The Cauchy burst has median 0: about half the offsets each way (11 600 mutated
+        // genes: a share outside 0.45-0.55 is 10 sd from one half).
+        let share_up = up as f64 / (up + down) as f64;
+        assert!(
+            (0.45..=0.55).contains(&share_up),
+            "offsets of both signs occur about equally: {up} up, {down} down"
+        );
         // Clamped at the weight limit.
         let mut hot = Operators::new(&EvolutionConfig {
             mutation_probability: 1.0,
@@ -271,8 +281,8 @@ mod tests {
         }
         assert!(n.iter().all(|g| (-10.0..=10.0).contains(g)));
         assert!(
-            n.iter().any(|&g| g == 10.0 || g < 9.9),
-            "offsets of both signs occur"
+            n.contains(&10.0),
+            "a gene pushed past the limit is clamped to it"
         );
     }
 

@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# The calibration of docs/calibration.md, as pre-registered there (commit 1caca0e), run end to
+# end with no choice left to the person running it: every step after the coarse sweep takes
+# its values from the previous step's `analyze calibrate` tables by the page's rules.
+#
+#   scripts/calibration.sh [WORK_DIR]        (default WORK_DIR: target/calibration)
+#
+#   1. coarse sweep: world.valued_rocks 2500..20000 x heuristic.fov_voxels 1, 9, 49 x
+#      model.discovery x detection.false_positives (48 points), and 40000 x FOV x reading
+#      with false positives on (6 points); `analyze calibrate` ranks them;
+#   2. fine sweep around the first-ranked coarse point b = (v, fov, reading, fp):
+#      valued_rocks round(v/sqrt2), v, round(v*sqrt2) (within 1250..40000) x
+#      structure_sigma_scale 0.5, 1, 2 x lander centre, corner (18 points), and b at each
+#      FOV adjacent to b's in 1, 9, 25, 49; the keys held fixed are given as one-value
+#      --vary, so every point's label names all of them;
+#   3. the three first-ranked points of both sweeps run again with experiment seed 2;
+#   4. `analyze calibrate` on the replicates: the first-ranked replicate is the chosen point.
+#
+# Finished runs are kept, so an interrupted call resumes. Each sweep is 1350 heuristic runs
+# per point (27 groups x 10 structures x 5 runs). Prints the chosen point's settings last.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+work=${1:-target/calibration}
+redrock=${REDROCK:-target/release/redrock}
+test -x "$redrock" || { echo "build first: cargo build --release (or set REDROCK)" >&2; exit 2; }
+mkdir -p "$work"
+preset=${CALIBRATION_PRESET:-quick}
+
+run() { # a command as printed: "redrock ..."; exit 3 (partial) is reported, not fatal
+    echo "+ $1" >&2
+    local status=0
+    # shellcheck disable=SC2086 # the commands are split into words on purpose
+    "$redrock" ${1#redrock } >"$work/last.out" || status=$?
+    [ "$status" = 0 ] || [ "$status" = 3 ] || exit "$status"
+}
+
+base="redrock sim experiment --preset $preset --methods heuristic --runs 5 --heuristic-record summary --jobs 2 --resume"
+coarse="$base --vary world.valued_rocks=2500,5000,10000,20000 --vary heuristic.fov_voxels=1,9,49 --vary model.discovery=algorithm,activities --vary detection.false_positives=true,false --out $work/coarse"
+coarse40="$base --vary world.valued_rocks=40000 --vary heuristic.fov_voxels=1,9,49 --vary model.discovery=algorithm,activities --out $work/coarse-40000"
+calibrate_coarse="redrock analyze calibrate $work/coarse $work/coarse-40000 --out $work/calibrate-coarse"
+run "$coarse"
+run "$coarse40"
+run "$calibrate_coarse"
+
+# The value of KEY at rank R of a calibrate output's tables/points.csv ("" when the point's
+# sweep does not vary it: the default then applies).
+at_rank() { # points.csv rank key
+    python3 - "$@" <<'PYEOF'
+import csv, sys
+path, rank, key = sys.argv[1], sys.argv[2], sys.argv[3]
+for row in csv.DictReader(open(path)):
+    if row["rank"] == rank:
+        print(row.get(key, "") or "")
+        break
+else:
+    sys.exit(f"{path}: no rank {rank}")
+PYEOF
+}
+points=$work/calibrate-coarse/tables/points.csv
+v=$(at_rank "$points" 1 world.valued_rocks)
+fov=$(at_rank "$points" 1 heuristic.fov_voxels)
+reading=$(at_rank "$points" 1 model.discovery)
+fp=$(at_rank "$points" 1 detection.false_positives)
+fp=${fp:-true} # the 40000 points run with the default, false positives on
+echo "first-ranked coarse point: valued_rocks=$v fov=$fov discovery=$reading false_positives=$fp" >&2
+values=$(python3 -c "
+import math
+v = $v
+print(','.join(str(x) for x in sorted({min(40000, max(1250, round(v / math.sqrt(2)))), v,
+                                        min(40000, max(1250, round(v * math.sqrt(2))))})))")
+neighbours=$(python3 -c "
+f = [1, 9, 25, 49]; k = f.index($fov)
+print(','.join(str(f[j]) for j in (k - 1, k + 1) if 0 <= j < len(f)))")
+fine="$base --vary world.valued_rocks=$values --vary world.structure_sigma_scale=0.5,1,2 --vary world.lander_voxels=[100,100,0],[0,0,0] --vary heuristic.fov_voxels=$fov --vary model.discovery=$reading --vary detection.false_positives=$fp --out $work/fine"
+fine_fov="$base --vary world.valued_rocks=$v --vary heuristic.fov_voxels=$neighbours --vary model.discovery=$reading --vary detection.false_positives=$fp --out $work/fine-fov"
+calibrate_all="redrock analyze calibrate $work/coarse $work/coarse-40000 $work/fine $work/fine-fov --out $work/calibrate"
+run "$fine"
+run "$fine_fov"
+run "$calibrate_all"
+
+# The three first-ranked points, each again with seed 2, every calibrated key named.
+points=$work/calibrate/tables/points.csv
+replicates=()
+for r in 1 2 3; do
+    args=""
+    for key in world.valued_rocks world.structure_sigma_scale world.lander_voxels heuristic.fov_voxels model.discovery detection.false_positives; do
+        val=$(at_rank "$points" "$r" "$key")
+        if [ -z "$val" ]; then # not varied by the point's sweep: its default
+            val=$("$redrock" sim config | python3 -c "
+import sys, tomllib
+section, field = '$key'.split('.')
+v = tomllib.loads(sys.stdin.read())[section][field]
+print(str(v).lower() if isinstance(v, bool) else str(v).replace(' ', ''))")
+        fi
+        args="$args --vary $key=$val"
+    done
+    replicate="$base --seed 2$args --out $work/replicate-$r"
+    run "$replicate"
+    replicates+=("$work/replicate-$r")
+done
+calibrate_replicates="redrock analyze calibrate ${replicates[*]} --out $work/calibrate-replicates"
+run "$calibrate_replicates"
+cat "$work/last.out"
+echo "chosen point (first-ranked replicate):" >&2
+python3 - "$work/calibrate-replicates/tables/points.csv" <<'PYEOF' >&2
+import csv, sys
+row = next(r for r in csv.DictReader(open(sys.argv[1])) if r["rank"] == "1")
+print(row["point_dir"], "objective", row["objective"])
+PYEOF
