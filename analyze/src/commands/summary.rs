@@ -445,4 +445,36 @@ mod tests {
         assert_eq!(shares([0u32; 4]), [0.0; 4]);
         assert_eq!(shares([1, 3]), [0.25, 0.75]);
     }
+
+    /// The > 50% rule on the agent types a run records, for group types whose shares
+    /// (Tables 4 and 5) sit on either side of it: Q (3/5 detectors) and A (all
+    /// communicators) have a caste; I (1/5, 2/5, 2/5), W (0, 1/2, 1/2) and ZA (1/2, 1/2, 0)
+    /// have none, since exactly half is not a majority. The paper lists I as specialized.
+    #[test]
+    fn specialized_group_is_a_strict_majority_of_one_type() {
+        let run = |d: usize, e: usize, c: usize| {
+            let t = |x: proto::AgentType, n: usize| std::iter::repeat_n(x as i32, n);
+            proto::RunInfo {
+                method: proto::Method::Heuristic as i32,
+                agent_types: t(proto::AgentType::Detector, d)
+                    .chain(t(proto::AgentType::Evaluator, e))
+                    .chain(t(proto::AgentType::Communicator, c))
+                    .collect(),
+                ..proto::RunInfo::default()
+            }
+        };
+        assert_eq!(specialized_group(&run(60, 20, 20)), Some(true), "Q");
+        assert_eq!(specialized_group(&run(0, 0, 100)), Some(true), "A");
+        assert_eq!(specialized_group(&run(51, 49, 0)), Some(true), "51 of 100");
+        assert_eq!(specialized_group(&run(20, 40, 40)), Some(false), "I");
+        assert_eq!(specialized_group(&run(0, 50, 50)), Some(false), "W");
+        assert_eq!(specialized_group(&run(50, 50, 0)), Some(false), "ZA");
+        // Not a heuristic run, or no types recorded: no answer.
+        let ne = proto::RunInfo {
+            method: proto::Method::Cone as i32,
+            ..run(60, 20, 20)
+        };
+        assert_eq!(specialized_group(&ne), None);
+        assert_eq!(specialized_group(&run(0, 0, 0)), None);
+    }
 }
