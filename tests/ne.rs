@@ -5,6 +5,7 @@
 
 mod common;
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::time::Duration;
 
@@ -267,27 +268,78 @@ fn experiment_resume_resumes_a_killed_ne_run() {
 
 #[test]
 fn shards_split_the_grid() {
+    // Each of 3 shards into a directory of its own, and the whole grid in one process: the
+    // shards' runs are disjoint, together they are the grid that experiment.toml lists, and
+    // each is byte-identical to the single process's file.
     let dir = tmp();
-    let out = dir.path().join("x");
-    for shard in ["1/2", "2/2"] {
-        let o = sim(&[
+    let args = |out: &Path, shard: Option<&str>| -> std::process::Output {
+        let mut a = vec![
             "experiment",
             "--preset",
             "smoke",
             "--out",
-            s(&out),
+            s(out),
             "--structures",
             "4",
             "--methods",
-            "heuristic",
-            "--shard",
-            shard,
+            "heuristic,conventional",
             "--set",
             "simulation.iterations=100",
-        ]);
+        ];
+        if let Some(sh) = shard {
+            a.extend(["--shard", sh]);
+        }
+        sim(&a)
+    };
+    let single = dir.path().join("single");
+    let o = args(&single, None);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = |d: &Path| -> BTreeMap<String, Vec<u8>> {
+        common::files(d)
+            .into_iter()
+            .filter(|f| f.extension().is_some_and(|x| x == "mcap"))
+            .map(|f| {
+                let bytes = std::fs::read(&f).unwrap();
+                (f.file_name().unwrap().to_string_lossy().into_owned(), bytes)
+            })
+            .collect()
+    };
+    let want = runs(&single);
+    let manifest: toml::Value =
+        toml::from_str(&std::fs::read_to_string(single.join("experiment.toml")).unwrap()).unwrap();
+    let grid: BTreeSet<String> = manifest["grid"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["file"].as_str().unwrap().to_owned())
+        .collect();
+    assert_eq!(grid.len(), 28, "27 heuristic runs and one conventional run");
+    assert_eq!(want.keys().cloned().collect::<BTreeSet<_>>(), grid);
+    let mut union: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    for k in 1..=3 {
+        let out = dir.path().join(format!("shard{k}"));
+        let o = args(&out, Some(&format!("{k}/3")));
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mine = runs(&out);
+        assert!(!mine.is_empty(), "shard {k}/3 has runs");
+        for (name, bytes) in mine {
+            assert!(
+                union.insert(name.clone(), bytes).is_none(),
+                "{name} is in two shards"
+            );
+        }
     }
-    assert_eq!(common::files(&out).len(), 1 + 27);
+    assert_eq!(
+        union.keys().cloned().collect::<BTreeSet<_>>(),
+        grid,
+        "the shards cover the grid"
+    );
+    for (name, bytes) in &want {
+        assert!(
+            union[name] == *bytes,
+            "{name}: the shard's file differs from the single run's"
+        );
+    }
 }
 
 fn ne_args<'a>(out: &'a str, generations: &'a str) -> Vec<&'a str> {
