@@ -327,13 +327,23 @@ fn time_spent_and_left_come_from_the_files_times() {
     assert_eq!(code, Some(3));
     let est = &v["estimate"];
     if !timed {
-        // This file system records no creation times: no core time, said so.
+        // This file system records no creation times: no core time, said so. The timing
+        // assertions below cannot run here, so the test fails unless told that this is
+        // expected (it must not pass silently with half its checks skipped).
         assert!(est["core_hours_spent"].is_null(), "{est:#}");
         assert!(
             est["basis"]
                 .as_str()
                 .unwrap()
                 .contains("no file creation times")
+        );
+        assert!(
+            std::env::var_os("REDROCK_TEST_NO_CREATION_TIMES").is_some(),
+            "the temporary directory's file system ({}) records no file creation times, so \
+             the core-time, rate, cores and wall-time assertions cannot run; run the tests on \
+             one that does (ext4, xfs, btrfs, tmpfs), or set REDROCK_TEST_NO_CREATION_TIMES=1 \
+             to accept only the fallback checks",
+            e.display()
         );
         return;
     }
