@@ -420,15 +420,23 @@ fn bad_input_is_named_with_its_exit_code() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("0..300"));
 
     // --connect to an address where no viewer listens fails at once instead of retrying.
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
-    let o = replay(&[s(&mcap), "--connect", &url]);
+    // (A free port is found by binding and releasing it; another process may take it
+    // meanwhile, so a different answer is tried again on a new port, a few times.)
+    let free_port = || {
+        std::net::TcpListener::bind("127.0.0.1:0")
+            .unwrap()
+            .local_addr()
+            .unwrap()
+            .port()
+    };
+    let o = (0..3)
+        .map(|_| {
+            let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
+            replay(&[s(&mcap), "--connect", &url])
+        })
+        .find(|o| String::from_utf8_lossy(&o.stderr).contains("no viewer is listening"))
+        .expect("--connect to a free port says no viewer is listening");
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("no viewer is listening"));
 
     // --spawn without a viewer on PATH says how to get one.
     let o = common::redrock()
@@ -441,12 +449,6 @@ fn bad_input_is_named_with_its_exit_code() {
 
     // A viewer that exits at once (no display) is reported, not waited for forever. On a
     // port nobody listens on: a viewer a user has open on the default port would be reused.
-    let free = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-        .to_string();
     let bin = dir.path().join("bin");
     std::fs::create_dir(&bin).unwrap();
     let fake = bin.join("rerun");
@@ -454,12 +456,22 @@ fn bad_input_is_named_with_its_exit_code() {
     let mut perms = std::fs::metadata(&fake).unwrap().permissions();
     std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o755);
     std::fs::set_permissions(&fake, perms).unwrap();
-    let o = common::redrock()
-        .args(["replay", s(&mcap), "--spawn", "--port", &free])
-        .env("PATH", &bin)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(1));
+    let o = (0..3)
+        .map(|_| {
+            common::redrock()
+                .args([
+                    "replay",
+                    s(&mcap),
+                    "--spawn",
+                    "--port",
+                    &free_port().to_string(),
+                ])
+                .env("PATH", &bin)
+                .output()
+                .unwrap()
+        })
+        .find(|o| o.status.code() == Some(1))
+        .expect("the fake viewer's failure is reported (exit 1) on a free port");
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("did not start listening"),
         "{}",

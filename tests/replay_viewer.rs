@@ -121,20 +121,29 @@ fn spawn_and_look(
     bind_args: &[&str],
 ) -> (String, Vec<String>) {
     let (bin, viewer) = wrapped_rerun(dir, real);
-    let _ = std::fs::remove_file(&viewer.pid_file);
-    let port = free_port();
-    let port_arg = port.to_string();
     let path = format!(
         "{}:{}",
         bin.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    let out = common::redrock()
-        .args(["replay", s(mcap), "--spawn", "--port", &port_arg])
-        .args(bind_args)
-        .env("PATH", path)
-        .output()
-        .expect("redrock runs");
+    // The free port is found by binding and releasing it, so another process may take it
+    // before the viewer does (redrock would then reuse that listener, and the wrapper starts
+    // no viewer): try again on a new port, a few times.
+    let mut attempt = 0;
+    let (port, out) = loop {
+        attempt += 1;
+        let _ = std::fs::remove_file(&viewer.pid_file);
+        let port = free_port();
+        let out = common::redrock()
+            .args(["replay", s(mcap), "--spawn", "--port", &port.to_string()])
+            .args(bind_args)
+            .env("PATH", &path)
+            .output()
+            .expect("redrock runs");
+        if viewer.pid().is_some() || attempt == 3 {
+            break (port, out);
+        }
+    };
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(
         out.status.success(),
