@@ -929,6 +929,42 @@ mod tests {
         assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
     }
 
+    /// The equivalence margin decides C3 when neither one-sided test does: paired
+    /// differences of +100 and -60 alternating (mean +20, sd 84, t = 0.75) are equivalent
+    /// within 10% of 3300 (+-330) but not within 0.5% (+-16.5, less than the mean
+    /// difference itself).
+    #[test]
+    fn c3_equivalence_margin_is_used() {
+        let sets = ResultSets {
+            specialized: set(0..10, |s| 3300.0 + 10.0 * wobble(s)),
+            conventional: set(0..10, |s| {
+                3300.0 + 10.0 * wobble(s) + if s % 2 == 0 { 100.0 } else { -60.0 }
+            }),
+            ..ResultSets::default()
+        };
+        let at = |margin: f64| {
+            evaluate(
+                &sets,
+                Options {
+                    equivalence_margin: margin,
+                },
+            )
+            .into_iter()
+            .find(|c| c.id == "C3")
+            .unwrap()
+        };
+        let wide = at(0.1);
+        assert_eq!(wide.verdict, Verdict::Holds, "{}", wide.reason);
+        assert!(wide.reason.contains("+-330"), "{}", wide.reason);
+        let narrow = at(0.005);
+        assert_eq!(narrow.verdict, Verdict::NotShown, "{}", narrow.reason);
+        assert!(
+            narrow.reason.contains("nor equivalent within +-17"),
+            "{}",
+            narrow.reason
+        );
+    }
+
     /// The 24 group types other than A, B and O.
     const OTHER_GROUPS: [&str; 24] = [
         "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "M", "N", "P", "Q", "R", "S", "T", "U",
