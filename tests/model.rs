@@ -307,3 +307,79 @@ fn the_two_readings_differ_where_the_algorithm_says() {
         );
     }
 }
+
+/// `agents.heading_change_probability`: with 0 (the default) an exploring explorer keeps its
+/// heading, so two consecutive exploring steps away from the walls never turn by more than
+/// 60 degrees (the lattice approximates one direction); with 0.5 half the steps draw a new
+/// uniform heading, three quarters of which turn by more than 60 degrees (the cosine of
+/// the angle to a uniform direction is uniform on [-1, 1]): 0.375 of the pairs. Measured
+/// from the frames alone (with 1, 0.753 of 1005 pairs turned, against 0.75).
+#[test]
+fn heading_changes_only_when_asked() {
+    let dir = tmp();
+    let turn_share = |p: &str| -> (f64, usize) {
+        let out = dir.path().join(format!("heading-{p}.mcap"));
+        let set = format!("agents.heading_change_probability={p}");
+        let o = sim(&[
+            "run",
+            "--group",
+            "V",
+            "--structure",
+            "3",
+            "--seed",
+            "2",
+            "--iterations",
+            "1000",
+            "--record",
+            "frames",
+            // No committed evaluation flights: more exploring steps in a row.
+            "--set",
+            "model.discovery=activities",
+            "--set",
+            &set,
+            "--out",
+            s(&out),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let log = read(&out);
+        let inside = |q: [i64; 3]| q.iter().all(|&c| (4..=195).contains(&c));
+        let (mut pairs, mut turns) = (0usize, 0usize);
+        for w in log.frames.windows(3) {
+            for a in 0..w[0].x_voxels.len() {
+                if w[1].activity[a] != MOVE || w[2].activity[a] != MOVE {
+                    continue;
+                }
+                let (p0, p1, p2) = (position(&w[0], a), position(&w[1], a), position(&w[2], a));
+                if !(inside(p0) && inside(p1) && inside(p2)) {
+                    continue;
+                }
+                let u = [0, 1, 2].map(|k| (p1[k] - p0[k]) as f64);
+                let v = [0, 1, 2].map(|k| (p2[k] - p1[k]) as f64);
+                let norm = |x: [f64; 3]| x.iter().map(|c| c * c).sum::<f64>().sqrt();
+                if norm(u) < 1.5 || norm(v) < 1.5 {
+                    continue; // a step shortened by a full voxel
+                }
+                let cos = (0..3).map(|k| u[k] * v[k]).sum::<f64>() / (norm(u) * norm(v));
+                pairs += 1;
+                if cos < 0.5 {
+                    turns += 1;
+                }
+            }
+        }
+        (turns as f64 / pairs as f64, pairs)
+    };
+    let (still, n0) = turn_share("0");
+    let (wander, n1) = turn_share("0.5");
+    assert!(
+        n0 > 300 && n1 > 300,
+        "enough consecutive exploring steps: {n0}, {n1}"
+    );
+    assert!(
+        still < 0.005,
+        "heading kept: {still} of {n0} step pairs turn > 60 degrees"
+    );
+    assert!(
+        (0.3..0.45).contains(&wander),
+        "heading redrawn half the time: {wander} of {n1} step pairs turn > 60 degrees"
+    );
+}
