@@ -383,3 +383,75 @@ fn heading_changes_only_when_asked() {
         "heading redrawn half the time: {wander} of {n1} step pairs turn > 60 degrees"
     );
 }
+
+/// `agents.deliver_on_dock`: under the split reading evaluation data leaves an explorer only
+/// on a chosen Communicate. With communication removed from the detector type (group U: all
+/// detectors), nothing is delivered by default; with the setting on, every delivery happens
+/// as its deliverer docks at the lander (a recharge or docked event of the same agent in the
+/// same iteration), and some value is gathered. From the events alone.
+#[test]
+fn deliver_on_dock_is_the_only_route_without_communication() {
+    let dir = tmp();
+    let run = |on: bool| -> Log {
+        let out = dir.path().join(format!("dock-{on}.mcap"));
+        let dock = format!("agents.deliver_on_dock={on}");
+        let o = sim(&[
+            "run",
+            "--group",
+            "U",
+            "--structure",
+            "5",
+            "--seed",
+            "3",
+            "--record",
+            "events",
+            "--set",
+            "model.discovery=activities",
+            "--set",
+            "heuristic.detector=[0.6, 0.2, 0.2, 0.0]",
+            "--set",
+            &dock,
+            "--out",
+            s(&out),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        read(&out)
+    };
+    let kind = |e: &proto::Event| e.kind();
+    let off = run(false);
+    assert_eq!(off.epoch.rrvg, 0, "no communicate, no delivery");
+    assert!(
+        !off.events
+            .iter()
+            .any(|e| kind(e) == proto::EventKind::Delivery)
+    );
+    let on = run(true);
+    let deliveries: Vec<&proto::Event> = on
+        .events
+        .iter()
+        .filter(|e| kind(e) == proto::EventKind::Delivery)
+        .collect();
+    assert!(
+        !deliveries.is_empty() && on.epoch.rrvg > 0,
+        "value arrives by docking"
+    );
+    let docks: std::collections::HashSet<(u32, u32)> = on
+        .events
+        .iter()
+        .filter(|e| {
+            matches!(
+                kind(e),
+                proto::EventKind::Recharge | proto::EventKind::Docked
+            )
+        })
+        .map(|e| (e.agent, e.iteration))
+        .collect();
+    for d in &deliveries {
+        assert!(
+            docks.contains(&(d.agent, d.iteration)),
+            "delivery by agent {} at iteration {} without docking",
+            d.agent,
+            d.iteration
+        );
+    }
+}
