@@ -1062,3 +1062,91 @@ fn a_detection_breaks_ties_in_scan_order() {
         }
     }
 }
+
+/// The recharge rules of section 6.2 on hand-placed explorers, one iteration each, the
+/// expected energies worked out by hand: every action costs 0.5; an explorer below 500
+/// flies to the lander and receives 100 x the credit earned since its last recharge,
+/// limited by what the lander's battery holds; still below 500 after that, it docks for
+/// good; one whose energy reaches 0 is depleted where it is.
+#[test]
+fn recharge_rewards_credit_docks_and_depletes() {
+    let mut sim = hand_made("activities", 4);
+    place(&mut sim, 0, [100, 100, 1]); // one voxel above the lander
+    place(&mut sim, 1, [100, 101, 1]);
+    place(&mut sim, 2, [10, 10, 150]); // far from it
+    place(&mut sim, 3, [50, 50, 50]);
+    sim.energy[0] = 499.0;
+    sim.credit_since_recharge[0] = 2.0;
+    sim.energy[1] = 450.0;
+    sim.credit_since_recharge[1] = 0.3;
+    sim.energy[2] = 0.4;
+    sim.credit_since_recharge[2] = 7.0;
+    sim.step(&mut Always::new(Activity::Move));
+    // 0: 499 - 0.5 + 100 x 2 = 698.5, active again.
+    assert!(
+        (sim.energies()[0] - 698.5).abs() < 1e-9,
+        "{}",
+        sim.energies()[0]
+    );
+    assert_eq!(sim.status[0], Status::Active);
+    assert!(
+        sim.credit_since_recharge[0].abs() < 1e-12,
+        "the credit is spent"
+    );
+    // 1: 450 - 0.5 + 30 = 479.5 < 500: docked for good.
+    assert!(
+        (sim.energies()[1] - 479.5).abs() < 1e-9,
+        "{}",
+        sim.energies()[1]
+    );
+    assert_eq!(sim.status[1], Status::Docked);
+    // 2: 0.4 - 0.5 < 0 on its way home: depleted, at 0, far from the lander, its credit
+    // never paid.
+    assert!(sim.energies()[2].abs() < 1e-12);
+    assert_eq!(sim.status[2], Status::Depleted);
+    // 3: above the threshold, it explored.
+    assert!((sim.energies()[3] - 999.5).abs() < 1e-9);
+    assert_eq!(sim.status[3], Status::Active);
+    assert!((sim.lander_energy_given() - 230.0).abs() < 1e-9);
+    let events: Vec<_> = sim
+        .drain_events()
+        .map(|e| (e.kind, e.agent, e.energy_reward_units))
+        .collect();
+    assert!(
+        events.contains(&(EventKind::Recharge, 0, 200.0)),
+        "{events:?}"
+    );
+    assert!(
+        events.contains(&(EventKind::Recharge, 1, 30.0)),
+        "{events:?}"
+    );
+    assert!(
+        events.iter().any(|e| e.0 == EventKind::Docked && e.1 == 1),
+        "{events:?}"
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e.0 == EventKind::Depleted && e.1 == 2),
+        "{events:?}"
+    );
+    // Docked and depleted explorers spend nothing afterwards.
+    sim.step(&mut Always::new(Activity::Move));
+    assert!((sim.energies()[1] - 479.5).abs() < 1e-9);
+    assert!(sim.energies()[2].abs() < 1e-12);
+
+    // The lander's battery limits the reward: 50 left, 500 earned.
+    let mut sim = hand_made("activities", 1);
+    place(&mut sim, 0, [100, 100, 1]);
+    sim.energy[0] = 480.0;
+    sim.credit_since_recharge[0] = 5.0;
+    sim.lander_battery = 50.0;
+    sim.step(&mut Always::new(Activity::Move));
+    assert!(
+        (sim.energies()[0] - 529.5).abs() < 1e-9,
+        "{}",
+        sim.energies()[0]
+    );
+    assert!(sim.lander_battery.abs() < 1e-12);
+    assert_eq!(sim.status[0], Status::Active);
+}
