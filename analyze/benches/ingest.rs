@@ -2,6 +2,8 @@
 //! summaries read (the `/epochs` answer; frame chunks are skipped through the MCAP chunk
 //! indexes) and a frames read (the summaries, then activities counted from every `/frames`
 //! message of the selected epoch, as `roles` does).
+//! Also the two checks a finished file gets before it is trusted (`experiment status` and
+//! `--resume`: structure; `experiment verify`: every chunk's CRC and every message).
 //! Run with `cargo bench -p redrock-analyze --bench ingest`; results in BENCHMARKS.md.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -43,6 +45,12 @@ fn ingest(c: &mut Criterion) {
             let counts = count_frames(&frames, &data, test, range).expect("reads");
             assert_eq!(counts.frames, 2500);
         });
+    });
+    group.bench_function("frames_file_check_structure", |b| {
+        b.iter(|| redrock_schemas::check_structure(&frames).expect("whole"));
+    });
+    group.bench_function("frames_file_check_full", |b| {
+        b.iter(|| redrock_schemas::check_full(&frames).expect("whole"));
     });
     group.throughput(Throughput::Bytes(size(&summaries)));
     group.bench_function("summaries_file_300_epochs", |b| {

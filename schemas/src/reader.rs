@@ -1468,9 +1468,9 @@ pub fn check_structure(path: &Path) -> Result<(), Damage> {
 
 /// The full check (`experiment verify`): [`check_structure`], then every chunk the summary
 /// indexes read whole, its size checked against the index and the file, decompressed
-/// within that size and its CRC compared; then every message read and decoded by its
-/// topic's schema (the reader the analysis uses, with its limits), and counted against the
-/// summary's statistics.
+/// within that size and its CRC compared, and every message in it decoded by its channel's
+/// schema; the messages are counted against the summary's statistics (a message outside
+/// the indexed chunks, which redrock never writes, shows as a difference).
 pub fn check_full(path: &Path) -> Result<Verified, Damage> {
     check_structure(path)?;
     let mut file = File::open(path).map_err(|e| Damage(format!("cannot open: {e}")))?;
@@ -1480,25 +1480,27 @@ pub fn check_full(path: &Path) -> Result<Verified, Damage> {
         .len();
     let summary = read_summary(&mut file, size)
         .ok_or_else(|| Damage("the summary section does not parse".to_owned()))?;
+    let kinds: HashMap<u16, Option<TopicKind>> = summary
+        .channels
+        .iter()
+        .map(|(&id, c)| (id, TopicSet::ALL.kind(&c.topic)))
+        .collect();
+    let mut messages = 0u64;
     for (k, c) in summary.chunk_indexes.iter().enumerate() {
-        check_chunk(&mut file, c).map_err(|why| {
+        let at = |why: String| {
             Damage(format!(
                 "chunk {k} (at byte {}): {why}",
                 c.chunk_start_offset
             ))
-        })?;
-    }
-    let reader = RunReader::open(path, TopicSet::ALL).map_err(|e| Damage(e.to_string()))?;
-    let mut messages = 0u64;
-    for m in reader {
-        m.map_err(|e| Damage(format!("after {messages} messages: {e}")))?;
-        messages += 1;
+        };
+        let records = check_chunk(&mut file, c).map_err(at)?;
+        messages += decode_chunk(&records, &kinds).map_err(at)?;
     }
     if let Some(stats) = &summary.stats
         && stats.message_count != messages
     {
         return Err(Damage(format!(
-            "{messages} messages read, {} in the summary's statistics",
+            "{messages} messages in the indexed chunks, {} in the summary's statistics",
             stats.message_count
         )));
     }
@@ -1509,9 +1511,48 @@ pub fn check_full(path: &Path) -> Result<Verified, Damage> {
     })
 }
 
+/// Decodes every message record of a decompressed chunk; returns how many there were.
+fn decode_chunk(records: &[u8], kinds: &HashMap<u16, Option<TopicKind>>) -> Result<u64, String> {
+    let mut rest = Fields(records);
+    let mut n = 0u64;
+    while !rest.0.is_empty() {
+        let opcode = *rest.0.first().ok_or("cut")?;
+        rest.skip(1).ok_or("cut")?;
+        let len = rest
+            .len64()
+            .ok_or_else(|| format!("record {n}: cut in its length"))?;
+        let body = rest
+            .0
+            .get(..usize::try_from(len).map_err(|_| "too long".to_owned())?)
+            .ok_or_else(|| format!("a record of {len} bytes runs past the chunk's end"))?;
+        rest.skip(len).ok_or("cut")?;
+        if opcode != op::MESSAGE {
+            continue;
+        }
+        // Channel id (2), sequence (4), log time (8), publish time (8), then the data.
+        let (head, data) = body
+            .split_at_checked(22)
+            .ok_or_else(|| format!("message {n}: {len} bytes, shorter than its header"))?;
+        let channel = u16::from_le_bytes([head[0], head[1]]);
+        match kinds.get(&channel) {
+            None => {
+                return Err(format!(
+                    "message {n} is on channel {channel}, which the summary does not list"
+                ));
+            }
+            Some(Some(kind)) => {
+                decode(*kind, data).map_err(|e| format!("message {n} does not decode: {e}"))?;
+            }
+            Some(None) => {} // a topic redrock does not define: its bytes are not checked
+        }
+        n += 1;
+    }
+    Ok(n)
+}
+
 /// Reads one chunk record at its index's offset and checks it: opcode, lengths, the
 /// compression, the decompressed size and the CRC of the decompressed records.
-fn check_chunk(file: &mut File, c: &mcap::records::ChunkIndex) -> Result<(), String> {
+fn check_chunk(file: &mut File, c: &mcap::records::ChunkIndex) -> Result<Vec<u8>, String> {
     let len = usize::try_from(c.chunk_length).map_err(|_| "too long".to_owned())?;
     if len > RECORD_LENGTH_LIMIT {
         return Err(format!("{len} bytes, over the record limit"));
@@ -1579,7 +1620,7 @@ fn check_chunk(file: &mut File, c: &mcap::records::ChunkIndex) -> Result<(), Str
             crc32fast::hash(&records)
         ));
     }
-    Ok(())
+    Ok(records)
 }
 
 #[cfg(test)]
