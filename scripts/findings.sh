@@ -17,7 +17,9 @@
 # (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
 # leaves the medium slice out (its section then says so and how to add it); MEDIUM=keep
 # copies that section from the page as it is, saying from which commit. SWEEP=skip leaves
-# the sweep out.
+# the sweep out. CALIBRATION=run|keep|skip: the calibration (scripts/calibration.sh; keep,
+# the default, reports its outputs in CALIBRATION_DIR, default target/calibration) and the
+# medium slice at its chosen point (CALIBRATED_MEDIUM=skip leaves that out).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 work=${1:-target/findings}
@@ -39,9 +41,23 @@ sensitivity="redrock analyze sensitivity $work/sweep-heuristic $work/sweep-ne --
 cycle_run="redrock sim run --group U --structure 5 --seed 1 --record frames --out $work/cycle-U-s5.mcap"
 cycle="redrock analyze cycle $work/cycle-U-s5.mcap $work/quick-algorithm/conventional-s5-r00.mcap $work/quick-algorithm/cone-s5-r00.mcap"
 
+# The calibration (docs/calibration.md) runs as its own script, every step's values taken
+# from the step before by the pre-registered rules; CALIBRATION=run runs it (about an hour
+# and a half on 2 cores), keep (the default) reports the outputs already in $cal, skip
+# leaves the section out.
+cal=${CALIBRATION_DIR:-target/calibration}
+if [ "${CALIBRATION:-keep}" = run ]; then
+    REDROCK=$redrock scripts/calibration.sh "$cal" 2>"$work/calibration.log"
+fi
+calibrated_medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,5,9 --config $cal/chosen.toml --out $work/medium-calibrated --jobs 2 --resume"
+calibrated_medium_report="redrock analyze report $work/medium-calibrated --out $work/medium-calibrated-report"
+
 commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$cycle_run" "$cycle")
 case "${MEDIUM:-run}" in skip | keep) ;; *) commands+=("$medium" "$medium_report") ;; esac
 [ "${SWEEP:-run}" = skip ] || commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity")
+if [ "${CALIBRATION:-keep}" != skip ] && [ -f "$cal/chosen.toml" ] && [ "${CALIBRATED_MEDIUM:-run}" = run ]; then
+    commands+=("$calibrated_medium" "$calibrated_medium_report")
+fi
 
 for c in "${commands[@]}"; do
     echo "+ $c" >&2
@@ -164,6 +180,64 @@ EOF
         section "$work/sensitivity/sensitivity.md" "## Verdicts"
         echo
         section "$work/sensitivity/sensitivity.md" "## What changes along each key"
+    fi
+    if [ "${CALIBRATION:-keep}" != skip ] && [ -f "$cal/calibrate-replicates/calibration.md" ]; then
+        prereg=$(git log --diff-filter=A --format=%h -- docs/calibration.md | tail -1)
+        cat <<EOF
+
+## Calibration: the heuristic tables fitted, the neuro-evolution results predicted
+
+Pre-registered in [calibration.md](calibration.md), committed at $prereg before the first
+calibration run. \`scripts/calibration.sh $cal\` ran these steps, each taking its values
+from the tables of the step before:
+
+EOF
+        sed -n 's/^+ \(.*\)$/- `\1`/p' "$cal/script.log" 2>/dev/null || true
+        cat <<EOF
+
+Wall times (from the run files): coarse $(span "$cal/coarse"), coarse at 40 000 valued rocks
+$(span "$cal/coarse-40000"), fine $(span "$cal/fine"), fine FOV $(span "$cal/fine-fov"),
+replicates $(span "$cal/replicate-1"), $(span "$cal/replicate-2"), $(span "$cal/replicate-3").
+
+### The coarse sweep's ten first-ranked points, and today's defaults
+
+EOF
+        awk '/^## Ranking/ { on = 1; next } on && /^\| [0-9]+ \|/ { n++; if (n > 10) next } on && /^$/ && n { exit } on' \
+            "$cal/calibrate-coarse/calibration.md"
+        grep -F 'world.valued_rocks=10000, heuristic.fov_voxels=9, model.discovery=algorithm, detection.false_positives=true |' \
+            "$cal/calibrate-coarse/calibration.md" || true
+        cat <<EOF
+
+### Both sweeps: the fifteen first-ranked points
+
+EOF
+        awk '/^## Ranking/ { on = 1; next } on && /^\| [0-9]+ \|/ { n++; if (n > 15) next } on && /^$/ && n { exit } on' \
+            "$cal/calibrate/calibration.md"
+        cat <<EOF
+
+### The three first-ranked points again, with fresh seeds (experiment seed 2)
+
+The chosen point is the first-ranked replicate.
+
+EOF
+        section "$cal/calibrate-replicates/calibration.md" "## Ranking"
+        echo
+        section "$cal/calibrate-replicates/calibration.md" "## Table 8 at the first-ranked point"
+        if [ -f "$work/medium-calibrated-report/report.md" ]; then
+            cat <<EOF
+
+### Predictions at the chosen point: the medium slice (structures 1, 5, 9)
+
+Never used to choose: \`$calibrated_medium\`, then \`$calibrated_medium_report\`.
+
+EOF
+            section "$work/medium-calibrated-report/report.md" "## Learning curves" | grep -v '^!\['
+            echo
+            section "$work/medium-calibrated-report/report.md" "## Tables 8 and 9"
+            echo
+            section "$work/medium-calibrated-report/report.md" "## The paper's claims on this data" |
+                awk '/^#### /{stop = 1} !stop'
+        fi
     fi
 } >"$out"
 echo "$out" >&2
