@@ -372,8 +372,9 @@ impl Default for SimulationConfig {
     }
 }
 
-/// Valid FOV sizes and their index into `detection.pods`.
-pub const FOV_SIZES: [u32; 4] = [1, 9, 25, 49];
+/// Valid FOV sizes and their index into `detection.pods`: the schema's one table (a
+/// recorded FOV outside it is invalid input for every reader).
+pub const FOV_SIZES: [u32; 4] = redrock_schemas::validate::FOV_VOXELS;
 
 /// Index of a FOV size in [`FOV_SIZES`].
 #[must_use]
@@ -444,6 +445,25 @@ impl Config {
 
     /// Checks every field's range. Errors name the field and the valid range.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        use redrock_schemas::validate::{
+            MAX_AGENTS, MAX_ITERATIONS_PER_EPOCH, MAX_WORLD_SIZE_VOXELS,
+        };
+        /// An integer range, typed once: the message states the range it checks.
+        fn in_range(
+            value: u32,
+            range: std::ops::RangeInclusive<u32>,
+            field: &'static str,
+        ) -> Result<(), ConfigError> {
+            if range.contains(&value) {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange {
+                    field,
+                    value: value.to_string(),
+                    valid: format!("{}..={}", range.start(), range.end()),
+                })
+            }
+        }
         fn check(
             ok: bool,
             field: &'static str,
@@ -461,11 +481,10 @@ impl Config {
             }
         }
         let w = &self.world;
-        check(
-            (8..=4096).contains(&w.size_voxels),
-            "world.size_voxels",
+        in_range(
             w.size_voxels,
-            "8..=4096",
+            8..=MAX_WORLD_SIZE_VOXELS,
+            "world.size_voxels",
         )?;
         let base = u64::from(w.size_voxels).pow(2);
         check(
@@ -474,12 +493,7 @@ impl Config {
             w.valued_rocks,
             &format!("0..={base} (the base's rock count)"),
         )?;
-        check(
-            (1..=64).contains(&w.centroids),
-            "world.centroids",
-            w.centroids,
-            "1..=64",
-        )?;
+        in_range(w.centroids, 1..=64, "world.centroids")?;
         check(
             w.structure_sigmas_voxels.len() == 10,
             "world.structure_sigmas_voxels",
@@ -516,10 +530,10 @@ impl Config {
         let a = &self.agents;
         let capacity = u64::from(w.size_voxels).pow(3) * u64::from(w.max_agents_per_voxel);
         check(
-            a.explorers >= 1 && u64::from(a.explorers) <= capacity.min(1_000_000),
+            a.explorers >= 1 && u64::from(a.explorers) <= capacity.min(u64::from(MAX_AGENTS)),
             "agents.explorers",
             a.explorers,
-            "1..=1000000 (and at most the world's voxel capacity)",
+            &format!("1..={MAX_AGENTS} (and at most the world's voxel capacity)"),
         )?;
         check(
             a.battery_units > 0.0 && a.battery_units.is_finite(),
@@ -563,24 +577,14 @@ impl Config {
             a.energy_reward_per_value,
             ">= 0",
         )?;
-        check(
-            (1..=4096).contains(&a.memory_targets),
-            "agents.memory_targets",
-            a.memory_targets,
-            "1..=4096",
-        )?;
+        in_range(a.memory_targets, 1..=4096, "agents.memory_targets")?;
         check(
             u64::from(a.explorers) * u64::from(a.memory_targets) <= 1 << 27,
             "agents.memory_targets",
             a.memory_targets,
             "at most 2^27 / agents.explorers (the target memory of all explorers)",
         )?;
-        check(
-            (1..=4096).contains(&a.memory_evaluations),
-            "agents.memory_evaluations",
-            a.memory_evaluations,
-            "1..=4096",
-        )?;
+        in_range(a.memory_evaluations, 1..=4096, "agents.memory_evaluations")?;
         check(
             u64::from(a.explorers) * u64::from(a.memory_evaluations) <= 1 << 27,
             "agents.memory_evaluations",
@@ -619,30 +623,18 @@ impl Config {
                 "four probabilities in 0..=1 summing to 1",
             )?;
         }
-        check(
-            (1..=10_000_000).contains(&self.simulation.iterations),
-            "simulation.iterations",
+        in_range(
             self.simulation.iterations,
-            "1..=10000000",
+            1..=MAX_ITERATIONS_PER_EPOCH,
+            "simulation.iterations",
         )?;
         let e = &self.evolution;
-        check(
-            (1..=100_000).contains(&e.generations),
-            "evolution.generations",
-            e.generations,
-            "1..=100000",
-        )?;
-        check(
-            (1..=100_000).contains(&e.epochs),
-            "evolution.epochs",
-            e.epochs,
-            "1..=100000",
-        )?;
-        check(
-            (1..=10_000_000).contains(&e.epoch_iterations),
-            "evolution.epoch_iterations",
+        in_range(e.generations, 1..=100_000, "evolution.generations")?;
+        in_range(e.epochs, 1..=100_000, "evolution.epochs")?;
+        in_range(
             e.epoch_iterations,
-            "1..=10000000",
+            1..=MAX_ITERATIONS_PER_EPOCH,
+            "evolution.epoch_iterations",
         )?;
         check(
             (10..=100_000).contains(&e.population) && e.population.is_multiple_of(10),
@@ -656,12 +648,7 @@ impl Config {
             e.elite_fraction,
             "(0, 1]",
         )?;
-        check(
-            (1..=1000).contains(&e.children_per_pair),
-            "evolution.children_per_pair",
-            e.children_per_pair,
-            "1..=1000",
-        )?;
+        in_range(e.children_per_pair, 1..=1000, "evolution.children_per_pair")?;
         check(
             (0.0..=1.0).contains(&e.mutation_probability),
             "evolution.mutation_probability",
