@@ -14,7 +14,9 @@
 #      FOV adjacent to b's in 1, 9, 25, 49; the keys held fixed are given as one-value
 #      --vary, so every point's label names all of them;
 #   3. the three first-ranked points of both sweeps run again with experiment seed 2;
-#   4. `analyze calibrate` on the replicates: the first-ranked replicate is the chosen point.
+#   4. `analyze calibrate` on the replicates: the first-ranked replicate is the chosen point,
+#      written as a config file to WORK_DIR/chosen.toml.
+# CHOSEN_ONLY=1 writes chosen.toml from the replicates' tables already there, and stops.
 #
 # Finished runs are kept, so an interrupted call resumes. Each sweep is 1350 heuristic runs
 # per point (27 groups x 10 structures x 5 runs). Prints the chosen point's settings last.
@@ -26,6 +28,30 @@ test -x "$redrock" || { echo "build first: cargo build --release (or set REDROCK
 mkdir -p "$work"
 preset=${CALIBRATION_PRESET:-quick}
 
+# The chosen point (the first-ranked replicate) as a config file for `--config`, in
+# $1/chosen.toml: the calibrated keys only, every other setting at its default.
+chosen_config() {
+    python3 - "$1/calibrate-replicates/tables/points.csv" "$1/chosen.toml" <<'PYEOF'
+import csv, sys
+row = next(r for r in csv.DictReader(open(sys.argv[1])) if r["rank"] == "1")
+keys = ["world.valued_rocks", "world.structure_sigma_scale", "world.lander_voxels",
+        "heuristic.fov_voxels", "model.discovery", "detection.false_positives"]
+sections = {}
+for k in keys:
+    section, field = k.split(".")
+    v = row[k]
+    quoted = not (v in ("true", "false") or v.startswith("[") or v.replace(".", "", 1).isdigit())
+    sections.setdefault(section, []).append(f"{field} = " + (f'"{v}"' if quoted else v.replace(",", ", ")))
+with open(sys.argv[2], "w") as f:
+    f.write("# The calibrated point of docs/calibration.md, chosen by scripts/calibration.sh: the\n")
+    f.write(f"# first-ranked replicate, objective {float(row['objective']):.3f} on fresh seeds. Settings not\n")
+    f.write("# named here keep their defaults.\n")
+    for section, lines in sections.items():
+        f.write(f"\n[{section}]\n" + "\n".join(lines) + "\n")
+print("chosen point (first-ranked replicate):", row["point_dir"], "objective", row["objective"], file=sys.stderr)
+PYEOF
+}
+
 run() { # a command as printed: "redrock ..."; exit 3 (partial) is reported, not fatal
     echo "+ $1" >&2
     local status=0
@@ -33,6 +59,11 @@ run() { # a command as printed: "redrock ..."; exit 3 (partial) is reported, not
     "$redrock" ${1#redrock } >"$work/last.out" || status=$?
     [ "$status" = 0 ] || [ "$status" = 3 ] || exit "$status"
 }
+
+if [ -n "${CHOSEN_ONLY:-}" ]; then
+    chosen_config "$work"
+    exit 0
+fi
 
 base="redrock sim experiment --preset $preset --methods heuristic --runs 5 --heuristic-record summary --jobs 2 --resume"
 coarse="$base --vary world.valued_rocks=2500,5000,10000,20000 --vary heuristic.fov_voxels=1,9,49 --vary model.discovery=algorithm,activities --vary detection.false_positives=true,false --out $work/coarse"
@@ -101,9 +132,4 @@ done
 calibrate_replicates="redrock analyze calibrate ${replicates[*]} --out $work/calibrate-replicates"
 run "$calibrate_replicates"
 cat "$work/last.out"
-echo "chosen point (first-ranked replicate):" >&2
-python3 - "$work/calibrate-replicates/tables/points.csv" <<'PYEOF' >&2
-import csv, sys
-row = next(r for r in csv.DictReader(open(sys.argv[1])) if r["rank"] == "1")
-print(row["point_dir"], "objective", row["objective"])
-PYEOF
+chosen_config "$work"

@@ -49,13 +49,13 @@ cal=${CALIBRATION_DIR:-target/calibration}
 if [ "${CALIBRATION:-keep}" = run ]; then
     REDROCK=$redrock scripts/calibration.sh "$cal" 2>"$work/calibration.log"
 fi
-calibrated_medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,5,9 --config $cal/chosen.toml --out $work/medium-calibrated --jobs 2 --resume"
+calibrated_medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,5,9 --config configs/calibrated.toml --out $work/medium-calibrated --jobs 2 --resume"
 calibrated_medium_report="redrock analyze report $work/medium-calibrated --out $work/medium-calibrated-report"
 
 commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$cycle_run" "$cycle")
 case "${MEDIUM:-run}" in skip | keep) ;; *) commands+=("$medium" "$medium_report") ;; esac
 [ "${SWEEP:-run}" = skip ] || commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity")
-if [ "${CALIBRATION:-keep}" != skip ] && [ -f "$cal/chosen.toml" ] && [ "${CALIBRATED_MEDIUM:-run}" = run ]; then
+if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ] && [ "${CALIBRATED_MEDIUM:-run}" = run ]; then
     commands+=("$calibrated_medium" "$calibrated_medium_report")
 fi
 
