@@ -59,3 +59,47 @@ fn crates_depend_only_in_the_allowed_direction() {
         }
     }
 }
+
+/// Inside each crate, library modules sit below the command line: no module outside
+/// `commands/`, `cli.rs` and `main.rs` names `commands::` (a command parses its arguments,
+/// calls the library and prints; domain types and functions live in library modules).
+#[test]
+fn library_modules_do_not_reach_into_commands() {
+    fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                rust_files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut offenders = Vec::new();
+    for krate in ["schemas", "sim", "analyze", "replay"] {
+        let src = root.join(krate).join("src");
+        let mut files = Vec::new();
+        rust_files(&src, &mut files);
+        assert!(!files.is_empty(), "{}", src.display());
+        for f in files {
+            let rel = f.strip_prefix(&src).unwrap();
+            let top = rel.components().next().unwrap().as_os_str();
+            if top == "commands" || top == "cli.rs" || top == "main.rs" {
+                continue;
+            }
+            let text = std::fs::read_to_string(&f).unwrap();
+            for (k, line) in text.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or_default();
+                if code.contains("commands::") {
+                    offenders.push(format!("{}:{}: {}", f.display(), k + 1, line.trim()));
+                }
+            }
+        }
+    }
+    assert!(
+        offenders.is_empty(),
+        "library modules importing commands:\n{}",
+        offenders.join("\n")
+    );
+}

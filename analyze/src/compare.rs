@@ -8,9 +8,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use crate::claims::{self, ClaimResult, Options};
-use crate::commands::summary::Row;
 use crate::config_diff;
 use crate::report;
+use crate::runs::Row;
 use crate::stats;
 
 /// One experiment of a comparison.

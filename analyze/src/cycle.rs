@@ -318,7 +318,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
     Ok((
         Cycle {
             file,
-            method: crate::commands::summary::method_name(run.method()).to_owned(),
+            method: crate::runs::method_name(run.method()).to_owned(),
             group: run.group_type.clone(),
             structure: run.structure,
             rrvg: summary.rrvg,

@@ -27,5 +27,6 @@ pub mod ingest;
 pub mod plots;
 pub mod report;
 pub mod roles;
+pub mod runs;
 pub mod sensitivity;
 pub mod stats;

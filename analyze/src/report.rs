@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use crate::claims::{self, ClaimResult, Options, ResultSets};
-use crate::commands::summary::Row;
+use crate::runs::Row;
 use crate::stats;
 
 /// The paper's Tables 7, 8 and 9 (`shared/spec/paper-results.csv`, copied as data).

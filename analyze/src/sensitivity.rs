@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::claims::{self, ClaimResult, Options};
-use crate::commands::summary::Row;
 use crate::report::result_sets;
+use crate::runs::Row;
 use crate::stats;
 
 /// Errors reading a sweep.

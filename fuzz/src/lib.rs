@@ -160,7 +160,8 @@ pub fn scene(data: &[u8]) {
 /// The analyze ingest: `roles` of the default epoch (its summary and frames, or its frames
 /// alone), and the `summary` row and report of the file.
 pub fn ingest(data: &[u8]) {
-    use redrock_analyze::commands::{roles, summary};
+    use redrock_analyze::commands::roles;
+    use redrock_analyze::runs;
     let src = source(data);
     if let Ok(r) = roles::analyze(&src, roles::Selection::default()) {
         let active = r.agents.len() - r.group.inactive as usize;
@@ -171,7 +172,7 @@ pub fn ingest(data: &[u8]) {
             "shares sum to 1: {sum}"
         );
     }
-    if let Ok((row, _)) = summary::row(&src) {
+    if let Ok((row, _)) = runs::row(&src) {
         let _ = redrock_analyze::report::render(
             std::slice::from_ref(&row),
             redrock_analyze::claims::Options::default(),

@@ -99,8 +99,7 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e));
     step!("the report", code);
 
-    let (rows, _) =
-        redrock_analyze::commands::summary::read_rows(std::slice::from_ref(&runs), args.jobs)?;
+    let (rows, _) = redrock_analyze::runs::read_rows(std::slice::from_ref(&runs), args.jobs)?;
     let best = rows
         .iter()
         .filter(|r| r.method == "cone")

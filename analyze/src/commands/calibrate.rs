@@ -8,12 +8,12 @@ use std::process::ExitCode;
 
 use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
 
-use super::summary::read_rows;
 use crate::calibrate::{self, Fit, TABLE8_SETS, fit_word};
 use crate::claims::Options;
 use crate::cli::{EXIT_PARTIAL, UsageError};
 use crate::plots::{Series, category_chart};
 use crate::report::result_sets;
+use crate::runs::read_rows;
 use crate::sensitivity;
 
 /// Arguments of `calibrate`.

@@ -6,11 +6,11 @@ use std::process::ExitCode;
 
 use polars::prelude::{Column, CsvWriter, DataFrame, SerWriter};
 
-use super::summary::read_rows;
 use crate::claims::Options;
 use crate::cli::{EXIT_PARTIAL, UsageError};
 use crate::compare;
 use crate::plots::{Effect, effect_chart};
+use crate::runs::read_rows;
 
 /// Arguments of `compare`.
 #[derive(Debug, clap::Args)]

@@ -6,9 +6,9 @@ use std::process::ExitCode;
 
 use polars::prelude::{ParquetWriter, SerWriter};
 
-use super::summary::{Row, frame, read_rows};
 use crate::claims::Options;
 use crate::cli::{EXIT_PARTIAL, PartialError, UsageError};
+use crate::runs::{Row, frame, read_rows};
 
 /// Arguments of `report`.
 #[derive(Debug, clap::Args)]

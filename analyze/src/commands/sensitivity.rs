@@ -8,10 +8,10 @@ use std::process::ExitCode;
 
 use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
 
-use super::summary::read_rows;
 use crate::claims::Options;
 use crate::cli::{EXIT_PARTIAL, UsageError};
 use crate::plots::{Series, category_chart, verdict_map};
+use crate::runs::read_rows;
 use crate::sensitivity::{self, PointResult, SETS};
 
 /// Arguments of `sensitivity`.
