@@ -14,6 +14,12 @@ pub const EXIT_USAGE: u8 = 2;
 #[error("{0}")]
 pub struct UsageError(pub String);
 
+impl From<crate::spec::SpecError> for UsageError {
+    fn from(e: crate::spec::SpecError) -> Self {
+        Self(e.0)
+    }
+}
+
 /// Simulate the collective survey task and record it to MCAP.
 #[derive(Debug, Parser)]
 #[command(name = "redrock-sim", version, about)]
@@ -50,7 +56,9 @@ pub fn run(command: SimCommand) -> anyhow::Result<ExitCode> {
 #[must_use]
 pub fn report_error(err: &anyhow::Error) -> ExitCode {
     eprintln!("error: {err:#}");
-    if err.downcast_ref::<UsageError>().is_some() {
+    if err.downcast_ref::<UsageError>().is_some()
+        || err.downcast_ref::<crate::spec::SpecError>().is_some()
+    {
         ExitCode::from(EXIT_USAGE)
     } else {
         ExitCode::FAILURE

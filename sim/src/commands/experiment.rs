@@ -9,16 +9,15 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::Context;
-use serde::{Deserialize, Serialize};
 
 use super::ConfigSource;
-use super::run::{Method, RunSpec, progress_bar};
+use super::progress_bar;
 use crate::cli::UsageError;
 use crate::config::Config;
-use crate::groups::GROUP_TYPES;
+use crate::experiment::{ExperimentFile, GridRun, SweepFile, SweepPoint, Varied, grid};
 use crate::presets::Preset;
 use crate::record::RecordLevel;
-use crate::rng::derive_seed;
+use crate::spec::{Method, RunSpec};
 
 /// Arguments of `experiment`: run the grid, or `experiment status DIR`.
 #[derive(Debug, clap::Args)]
@@ -86,81 +85,6 @@ pub enum ExperimentAction {
     /// Checks every finished run file fully: every chunk's CRC, every message decoded.
     /// Names the corrupt ones (exit code 3) and reports the throughput.
     Verify(super::verify::VerifyArgs),
-}
-
-/// One run of the grid, as listed in `experiment.toml`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GridRun {
-    /// File name inside the experiment directory.
-    pub file: String,
-    /// Method.
-    pub method: Method,
-    /// Heuristic group type (empty for NE).
-    pub group: String,
-    /// Degree of structure.
-    pub structure: u32,
-    /// Run index within the cell.
-    pub run: u32,
-    /// Run seed (shared by every method and group of the same structure and run, so they
-    /// face the same worlds: common random numbers).
-    pub seed: u64,
-}
-
-/// `experiment.toml`: the grid, the config and the seeds. Shards and `--resume` refuse to
-/// mix runs of different experiments in one directory.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ExperimentFile {
-    /// Preset.
-    pub preset: Preset,
-    /// Experiment seed.
-    pub seed: u64,
-    /// NE record level.
-    pub record: String,
-    /// Heuristic record level.
-    pub heuristic_record: String,
-    /// Structures.
-    pub structures: Vec<u32>,
-    /// Runs per cell.
-    pub runs: u32,
-    /// A sweep's point: the `KEY=VALUE` settings (one per `--vary`) this experiment applies
-    /// on top of the sweep's config; empty outside a sweep.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub point: Vec<String>,
-    /// The effective configuration of every run.
-    pub config: Config,
-    /// Every run of the grid, in grid order.
-    pub grid: Vec<GridRun>,
-}
-
-/// `DIR/sweep.toml`: what a sweep varies and where each point's experiment is.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SweepFile {
-    /// Preset of every point.
-    pub preset: Preset,
-    /// Experiment seed of every point (so every point faces the same worlds).
-    pub seed: u64,
-    /// The varied keys with their values, in `--vary` order.
-    pub vary: Vec<Varied>,
-    /// The points, in sweep order (the first key outermost).
-    pub points: Vec<SweepPoint>,
-}
-
-/// One `--vary`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Varied {
-    /// Config key, e.g. `world.valued_rocks`.
-    pub key: String,
-    /// Its values, as given.
-    pub values: Vec<String>,
-}
-
-/// One point of a sweep.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SweepPoint {
-    /// Its experiment directory, relative to the sweep's.
-    pub dir: String,
-    /// Its `KEY=VALUE` settings, one per varied key.
-    pub settings: Vec<String>,
 }
 
 /// Splits `KEY=V1,V2,...` into the key and its values; commas inside brackets, braces or
@@ -373,43 +297,6 @@ fn parse_shard(s: &str) -> Result<(usize, usize), UsageError> {
 
 fn level_name(l: RecordLevel) -> String {
     format!("{l:?}").to_lowercase()
-}
-
-/// The grid in its fixed order: heuristic groups (table order), conventional, CONE; then
-/// structures; then runs.
-#[must_use]
-pub fn grid(methods: &[Method], structures: &[u32], runs: u32, seed: u64) -> Vec<GridRun> {
-    let mut cells: Vec<(Method, String)> = Vec::new();
-    for m in [Method::Heuristic, Method::Conventional, Method::Cone] {
-        if !methods.contains(&m) {
-            continue;
-        }
-        match m {
-            Method::Heuristic => cells.extend(GROUP_TYPES.iter().map(|g| (m, g.name.to_owned()))),
-            _ => cells.push((m, String::new())),
-        }
-    }
-    let mut out = Vec::new();
-    for (method, group) in cells {
-        for &structure in structures {
-            for run in 0..runs {
-                let name = match method {
-                    Method::Heuristic => format!("heuristic-{group}"),
-                    Method::Conventional => "conventional".to_owned(),
-                    Method::Cone => "cone".to_owned(),
-                };
-                out.push(GridRun {
-                    file: format!("{name}-s{structure}-r{run:02}.mcap"),
-                    method,
-                    group: group.clone(),
-                    structure,
-                    run,
-                    seed: derive_seed(seed, u64::from(structure), u64::from(run), 0),
-                });
-            }
-        }
-    }
-    out
 }
 
 fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), UsageError> {

@@ -11,6 +11,8 @@ pub mod verify;
 
 use std::path::PathBuf;
 
+use indicatif::{ProgressBar, ProgressStyle};
+
 use crate::cli::UsageError;
 use crate::config::Config;
 
@@ -50,4 +52,16 @@ impl ConfigSource {
         cfg.validate().map_err(|e| UsageError(e.to_string()))?;
         Ok(cfg)
     }
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+#[must_use]
+pub fn progress_bar(total: u64, message: String) -> ProgressBar {
+    let bar = ProgressBar::new(total).with_style(
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent}% ETA {eta}")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(message);
+    bar
 }

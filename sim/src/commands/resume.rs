@@ -158,7 +158,7 @@ fn out_of(partial: &Path) -> Result<PathBuf, UsageError> {
 /// Resumes `partial`; prints the same line as `run`.
 pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
-    let bar = super::run::progress_bar(0, format!("resuming {}", partial.display()));
+    let bar = super::progress_bar(0, format!("resuming {}", partial.display()));
     let outcome = resume_quiet(partial, &mut |done, total| {
         bar.set_length(total);
         bar.set_position(done);

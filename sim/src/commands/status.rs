@@ -18,10 +18,10 @@ use std::time::SystemTime;
 use redrock_schemas::{ReadError, Record, RunReader, TopicSet};
 use serde::Serialize;
 
-use super::experiment::{ExperimentFile, GridRun};
-use super::run::{Method, RunSpec};
 use crate::cli::UsageError;
+use crate::experiment::{ExperimentFile, GridRun};
 use crate::record::RecordLevel;
+use crate::spec::{Method, RunSpec};
 
 /// Exit code when the grid is not complete yet.
 pub const EXIT_INCOMPLETE: u8 = 3;
@@ -716,7 +716,7 @@ pub struct SweepStatus {
 pub fn sweep_status(dir: &Path) -> Result<SweepStatus, UsageError> {
     let path = dir.join("sweep.toml");
     let text = std::fs::read_to_string(&path).map_err(|e| usage(&path, e))?;
-    let sweep: super::experiment::SweepFile = toml::from_str(&text)
+    let sweep: crate::experiment::SweepFile = toml::from_str(&text)
         .map_err(|e| usage(&path, format!("not a readable sweep file: {e}")))?;
     let points = sweep
         .points

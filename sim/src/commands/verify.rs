@@ -25,7 +25,7 @@ fn experiments(dir: &Path) -> Result<Vec<PathBuf>, UsageError> {
     if sweep.is_file() {
         let text = std::fs::read_to_string(&sweep)
             .map_err(|e| UsageError(format!("{}: {e}", sweep.display())))?;
-        let s: super::experiment::SweepFile = toml::from_str(&text).map_err(|e| {
+        let s: crate::experiment::SweepFile = toml::from_str(&text).map_err(|e| {
             UsageError(format!(
                 "{}: not a readable sweep file: {e}",
                 sweep.display()
@@ -63,7 +63,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
             |j| j as usize,
         )
         .min(files.len().max(1));
-    let bar = super::run::progress_bar(bytes_total, format!("verifying {} files", files.len()));
+    let bar = super::progress_bar(bytes_total, format!("verifying {} files", files.len()));
     let next = AtomicUsize::new(0);
     let bytes_done = AtomicU64::new(0);
     let messages = AtomicU64::new(0);

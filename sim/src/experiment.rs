@@ -1,0 +1,124 @@
+//! An experiment on disk: `experiment.toml` (the grid of runs, their seeds and the
+//! configuration), a sweep's `sweep.toml` (the varied keys and the points), and the grid in
+//! its fixed order. The files are the contract between shards, `--resume`, `status`,
+//! `verify` and the analysis.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::Config;
+use crate::groups::GROUP_TYPES;
+use crate::presets::Preset;
+use crate::rng::derive_seed;
+use crate::spec::Method;
+
+/// One run of the grid, as listed in `experiment.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridRun {
+    /// File name inside the experiment directory.
+    pub file: String,
+    /// Method.
+    pub method: Method,
+    /// Heuristic group type (empty for NE).
+    pub group: String,
+    /// Degree of structure.
+    pub structure: u32,
+    /// Run index within the cell.
+    pub run: u32,
+    /// Run seed (shared by every method and group of the same structure and run, so they
+    /// face the same worlds: common random numbers).
+    pub seed: u64,
+}
+
+/// `experiment.toml`: the grid, the config and the seeds. Shards and `--resume` refuse to
+/// mix runs of different experiments in one directory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExperimentFile {
+    /// Preset.
+    pub preset: Preset,
+    /// Experiment seed.
+    pub seed: u64,
+    /// NE record level.
+    pub record: String,
+    /// Heuristic record level.
+    pub heuristic_record: String,
+    /// Structures.
+    pub structures: Vec<u32>,
+    /// Runs per cell.
+    pub runs: u32,
+    /// A sweep's point: the `KEY=VALUE` settings (one per `--vary`) this experiment applies
+    /// on top of the sweep's config; empty outside a sweep.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub point: Vec<String>,
+    /// The effective configuration of every run.
+    pub config: Config,
+    /// Every run of the grid, in grid order.
+    pub grid: Vec<GridRun>,
+}
+
+/// `DIR/sweep.toml`: what a sweep varies and where each point's experiment is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepFile {
+    /// Preset of every point.
+    pub preset: Preset,
+    /// Experiment seed of every point (so every point faces the same worlds).
+    pub seed: u64,
+    /// The varied keys with their values, in `--vary` order.
+    pub vary: Vec<Varied>,
+    /// The points, in sweep order (the first key outermost).
+    pub points: Vec<SweepPoint>,
+}
+
+/// One `--vary`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Varied {
+    /// Config key, e.g. `world.valued_rocks`.
+    pub key: String,
+    /// Its values, as given.
+    pub values: Vec<String>,
+}
+
+/// One point of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// Its experiment directory, relative to the sweep's.
+    pub dir: String,
+    /// Its `KEY=VALUE` settings, one per varied key.
+    pub settings: Vec<String>,
+}
+
+/// The grid in its fixed order: heuristic groups (table order), conventional, CONE; then
+/// structures; then runs.
+#[must_use]
+pub fn grid(methods: &[Method], structures: &[u32], runs: u32, seed: u64) -> Vec<GridRun> {
+    let mut cells: Vec<(Method, String)> = Vec::new();
+    for m in [Method::Heuristic, Method::Conventional, Method::Cone] {
+        if !methods.contains(&m) {
+            continue;
+        }
+        match m {
+            Method::Heuristic => cells.extend(GROUP_TYPES.iter().map(|g| (m, g.name.to_owned()))),
+            _ => cells.push((m, String::new())),
+        }
+    }
+    let mut out = Vec::new();
+    for (method, group) in cells {
+        for &structure in structures {
+            for run in 0..runs {
+                let name = match method {
+                    Method::Heuristic => format!("heuristic-{group}"),
+                    Method::Conventional => "conventional".to_owned(),
+                    Method::Cone => "cone".to_owned(),
+                };
+                out.push(GridRun {
+                    file: format!("{name}-s{structure}-r{run:02}.mcap"),
+                    method,
+                    group: group.clone(),
+                    structure,
+                    run,
+                    seed: derive_seed(seed, u64::from(structure), u64::from(run), 0),
+                });
+            }
+        }
+    }
+    out
+}
