@@ -259,17 +259,11 @@ fn frames_disagreeing_with_summaries_are_an_integrity_error() {
 fn report_tables_and_claims_from_an_experiment() {
     let dir = tmp();
     let exp = dir.path().join("exp");
-    let o = sim(&[
-        "experiment",
-        "--preset",
+    let o = common::experiment(
         "smoke",
-        "--out",
-        s(&exp),
-        "--structures",
-        "1,6",
-        "--set",
-        "simulation.iterations=300",
-    ]);
+        &exp,
+        &["--structures", "1,6", "--set", "simulation.iterations=300"],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = dir.path().join("report");
     let o = analyze(&["report", s(&exp), "--out", s(&out)]);
@@ -389,19 +383,18 @@ fn compare_names_experiments_by_their_differences() {
     for (name, reading) in [("literal", "algorithm"), ("split", "activities")] {
         let exp = dir.path().join(name);
         let set = format!("model.discovery={reading}");
-        let o = sim(&[
-            "experiment",
-            "--preset",
+        let o = common::experiment(
             "smoke",
-            "--out",
-            s(&exp),
-            "--structures",
-            "1,6,8",
-            "--set",
-            "simulation.iterations=200",
-            "--set",
-            &set,
-        ]);
+            &exp,
+            &[
+                "--structures",
+                "1,6,8",
+                "--set",
+                "simulation.iterations=200",
+                "--set",
+                &set,
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         inputs.push(exp);
     }
@@ -468,21 +461,20 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
     // generations; the heuristic groups, many of them poor at it, do not on average.
     let dir = tmp();
     let exp = dir.path().join("exp");
-    let o = sim(&[
-        "experiment",
-        "--preset",
+    let o = common::experiment(
         "smoke",
-        "--out",
-        s(&exp),
-        "--structures",
-        "1,4,7",
-        "--runs",
-        "1",
-        "--set",
-        "world.valued_rocks=300",
-        "--set",
-        "simulation.iterations=2500",
-    ]);
+        &exp,
+        &[
+            "--structures",
+            "1,4,7",
+            "--runs",
+            "1",
+            "--set",
+            "world.valued_rocks=300",
+            "--set",
+            "simulation.iterations=2500",
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = dir.path().join("report");
     let o = analyze(&["report", s(&exp), "--out", s(&out)]);

@@ -9,7 +9,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use common::{redrock, s, sim, tmp};
+use common::{redrock, s, tmp};
 
 /// Table 8 of the paper at structures 2 and 7: (specialized, non-specialized) means.
 const PAPER: [(u32, f64, f64); 2] = [(2, 3178.0, 2723.0), (7, 3636.0, 2538.0)];
@@ -70,9 +70,6 @@ fn ranked(out: &Path) -> Vec<(String, f64, u32)> {
 
 fn sweep(out: &Path, extra: &[&str]) {
     let mut args = vec![
-        "experiment",
-        "--preset",
-        "smoke",
         "--methods",
         "heuristic",
         "--structures",
@@ -81,11 +78,9 @@ fn sweep(out: &Path, extra: &[&str]) {
         "2",
         "--heuristic-record",
         "summary",
-        "--out",
-        s(out),
     ];
     args.extend_from_slice(extra);
-    let o = sim(&args);
+    let o = common::experiment("smoke", out, &args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 

@@ -18,21 +18,20 @@ const GENERATIONS: u32 = 4;
 fn experiment(dir: &Path) -> PathBuf {
     let out = dir.join("e");
     let generations = format!("evolution.generations={GENERATIONS}");
-    let o = sim(&[
-        "experiment",
-        "--preset",
+    let o = common::experiment(
         "smoke",
-        "--out",
-        s(&out),
-        "--structures",
-        "2",
-        "--runs",
-        "2",
-        "--set",
-        "simulation.iterations=100",
-        "--set",
-        &generations,
-    ]);
+        &out,
+        &[
+            "--structures",
+            "2",
+            "--runs",
+            "2",
+            "--set",
+            "simulation.iterations=100",
+            "--set",
+            &generations,
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }

@@ -145,21 +145,20 @@ fn experiment_is_byte_identical_for_any_jobs() {
     let a = dir.path().join("a");
     let b = dir.path().join("b");
     for (out, jobs) in [(&a, "1"), (&b, "2")] {
-        let o = sim(&[
-            "experiment",
-            "--preset",
+        let o = common::experiment(
             "smoke",
-            "--out",
-            s(out),
-            "--structures",
-            "2,8",
-            "--methods",
-            "heuristic,conventional,cone",
-            "--jobs",
-            jobs,
-            "--set",
-            "simulation.iterations=200",
-        ]);
+            out,
+            &[
+                "--structures",
+                "2,8",
+                "--methods",
+                "heuristic,conventional,cone",
+                "--jobs",
+                jobs,
+                "--set",
+                "simulation.iterations=200",
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     let files = common::files(&a);
@@ -178,18 +177,17 @@ fn experiment_is_byte_identical_for_any_jobs() {
         );
     }
     // Resume skips finished runs; sharding covers disjoint slices.
-    let o = sim(&[
-        "experiment",
-        "--preset",
+    let o = common::experiment(
         "smoke",
-        "--out",
-        s(&a),
-        "--structures",
-        "2,8",
-        "--resume",
-        "--set",
-        "simulation.iterations=200",
-    ]);
+        &a,
+        &[
+            "--structures",
+            "2,8",
+            "--resume",
+            "--set",
+            "simulation.iterations=200",
+        ],
+    );
     assert!(o.status.success());
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("58 already finished"),
@@ -198,18 +196,17 @@ fn experiment_is_byte_identical_for_any_jobs() {
     );
     // Another config in the same directory is refused, nothing overwritten.
     let before = std::fs::read(a.join("experiment.toml")).unwrap();
-    let o = sim(&[
-        "experiment",
-        "--preset",
+    let o = common::experiment(
         "smoke",
-        "--out",
-        s(&a),
-        "--structures",
-        "2,8",
-        "--resume",
-        "--set",
-        "agents.comm_range_voxels=50",
-    ]);
+        &a,
+        &[
+            "--structures",
+            "2,8",
+            "--resume",
+            "--set",
+            "agents.comm_range_voxels=50",
+        ],
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("config differs"),

@@ -9,7 +9,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use common::{redrock, s, sim, tmp};
+use common::{redrock, s, tmp};
 
 const POINT: &str = "valued_rocks=3000";
 const FLIPPED: &str = "heuristic-A-s2-r00.mcap";
@@ -17,9 +17,6 @@ const CUT: &str = "heuristic-Q-s2-r00.mcap";
 
 fn experiment(out: &Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
-        "experiment",
-        "--preset",
-        "smoke",
         "--methods",
         "heuristic",
         "--structures",
@@ -28,11 +25,9 @@ fn experiment(out: &Path, extra: &[&str]) -> std::process::Output {
         "1",
         "--vary",
         "world.valued_rocks=300,3000",
-        "--out",
-        s(out),
     ];
     args.extend_from_slice(extra);
-    sim(&args)
+    common::experiment("smoke", out, &args)
 }
 
 fn sweep_action(action: &str, dir: &Path) -> std::process::Output {

@@ -264,17 +264,16 @@ fn bad_sweeps_are_usage_errors_and_write_nothing() {
     }
     // A key both set and varied.
     let out = dir.path().join("never");
-    let o = sim(&[
-        "experiment",
-        "--preset",
+    let o = common::experiment(
         "smoke",
-        "--out",
-        s(&out),
-        "--set",
-        "world.valued_rocks=900",
-        "--vary",
-        "world.valued_rocks=800,3000",
-    ]);
+        &out,
+        &[
+            "--set",
+            "world.valued_rocks=900",
+            "--vary",
+            "world.valued_rocks=800,3000",
+        ],
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("also given with --set"));
     assert!(!out.exists());

@@ -99,15 +99,7 @@ fn two_experiments_at_once_write_each_run_once() {
     let dir = tmp();
     // The smoke grid: 290 short runs; the two processes interleave over all of them.
     let single = dir.path().join("single");
-    let o = sim(&[
-        "experiment",
-        "--preset",
-        "smoke",
-        "--out",
-        s(&single),
-        "--jobs",
-        "2",
-    ]);
+    let o = common::experiment("smoke", &single, &["--jobs", "2"]);
     assert!(o.status.success());
     let both = dir.path().join("both");
     let args = [

@@ -58,6 +58,13 @@ pub fn sim(args: &[&str]) -> Output {
         .expect("redrock runs")
 }
 
+/// Runs `redrock sim experiment --preset PRESET --out OUT EXTRA...`.
+pub fn experiment(preset: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["experiment", "--preset", preset, "--out", s(out)];
+    args.extend_from_slice(extra);
+    sim(&args)
+}
+
 /// `run` arguments for a short heuristic run writing `out`.
 pub fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut v = vec![
