@@ -38,9 +38,7 @@ fn main() -> ExitCode {
             .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e)),
         Command::Replay(args) => redrock_replay::cli::run(&args)
             .unwrap_or_else(|e| redrock_replay::cli::report_error(&e)),
-        Command::Quickstart(args) => commands::quickstart::run(&args).unwrap_or_else(|e| {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
-        }),
+        Command::Quickstart(args) => commands::quickstart::run(&args)
+            .unwrap_or_else(|e| commands::quickstart::report_error(&e)),
     }
 }

@@ -45,9 +45,11 @@ struct Replay {
     args: redrock_replay::cli::ReplayArgs,
 }
 
+/// A path as the tools' arguments take it; a path that is not UTF-8 is a usage error.
 fn s(p: &Path) -> anyhow::Result<&str> {
-    p.to_str()
-        .with_context(|| format!("{} is not valid UTF-8", p.display()))
+    p.to_str().ok_or_else(|| {
+        redrock_sim::cli::UsageError(format!("--out {}: not valid UTF-8", p.display())).into()
+    })
 }
 
 /// Passes on a step's exit code (2 usage, 3 partly readable input) after its own message.
@@ -99,7 +101,8 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e));
     step!("the report", code);
 
-    let (rows, _) = redrock_analyze::runs::read_rows(std::slice::from_ref(&runs), args.jobs)?;
+    let (rows, problems) =
+        redrock_analyze::runs::read_rows(std::slice::from_ref(&runs), args.jobs)?;
     let best = rows
         .iter()
         .filter(|r| r.method == "cone")
@@ -139,5 +142,31 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         rrd.display(),
         redrock_replay::cli::RERUN_VERSION
     );
-    Ok(ExitCode::SUCCESS)
+    // Damage warned about above (a run read in part, frames left out of the replay): the
+    // results stand on what was read, and the exit code says so (README: exit codes).
+    Ok(if problems > 0 || !outcome.warnings.is_empty() {
+        ExitCode::from(redrock_analyze::cli::EXIT_PARTIAL)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Prints an error of the quickstart and maps it to the README's exit codes: a usage error
+/// of any of the tools it chains is 2, partly readable input 3, anything else 1.
+#[must_use]
+pub fn report_error(e: &anyhow::Error) -> ExitCode {
+    if e.downcast_ref::<redrock_sim::cli::UsageError>().is_some()
+        || e.downcast_ref::<redrock_sim::spec::SpecError>().is_some()
+    {
+        return redrock_sim::cli::report_error(e);
+    }
+    if e.downcast_ref::<redrock_replay::cli::UsageError>()
+        .is_some()
+        || e.downcast_ref::<redrock_replay::cli::PartialError>()
+            .is_some()
+    {
+        return redrock_replay::cli::report_error(e);
+    }
+    // The analyzer's policy covers its own usage and partial errors, and the rest as 1.
+    redrock_analyze::cli::report_error(e)
 }
