@@ -127,7 +127,11 @@ fn damaged_finished_files_are_found_and_run_again() {
     // --resume --verify: the flipped one too, kept as .corrupt beside the first.
     let o = experiment(&work, &["--resume", "--verify"]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("moved to"), "{}", text(&o));
+    assert!(
+        text(&o).contains(&format!("{FLIPPED}: corrupt, moved to")),
+        "the run set aside is named in a log: {}",
+        text(&o)
+    );
     assert_eq!(
         std::fs::read(point.join(format!("{FLIPPED}.corrupt"))).unwrap(),
         flipped_bytes

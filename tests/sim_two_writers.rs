@@ -44,6 +44,9 @@ fn twice(args: &[&str]) -> [std::process::Output; 2] {
     [a.wait_with_output().unwrap(), b.wait_with_output().unwrap()]
 }
 
+/// Runs named as "held by another process, skipped" by either process, over the test.
+static NAMED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
 fn check(case: &str, args: &[&str], dir: &Path, reference: &Path) -> usize {
     let outs = twice(args);
     let mut skipped = 0;
@@ -65,6 +68,16 @@ fn check(case: &str, args: &[&str], dir: &Path, reference: &Path) -> usize {
             .filter_map(|head| head.rsplit(' ').next()?.parse::<usize>().ok())
             .sum();
         skipped += held;
+        // The runs it found locked are named, also when stderr is not a terminal (a log).
+        let named = err
+            .lines()
+            .filter(|l| l.ends_with(": held by another process, skipped"))
+            .count();
+        assert!(
+            named <= held,
+            "{case}: {named} named, {held} counted:\n{err}"
+        );
+        NAMED.fetch_add(named, std::sync::atomic::Ordering::Relaxed);
         if o.status.code() == Some(3) {
             assert!(
                 err.contains("not finished yet"),
@@ -114,6 +127,10 @@ fn two_experiments_at_once_write_each_run_once() {
     ];
     let skipped = check("smoke grid", &args, &both, &single);
     assert!(skipped > 0, "the two processes met on some runs");
+    assert!(
+        NAMED.load(std::sync::atomic::Ordering::Relaxed) > 0,
+        "a locked run was named"
+    );
 
     // One NE run long enough that both processes start while it runs: one writes it, the
     // other skips it and, the run not being finished when it ends, exits 3.

@@ -8,8 +8,9 @@
 #     array of contrib/slurm/experiment.sbatch with --resume and `sbatch --wait`, then
 #     `experiment status`; the directory must be byte-identical to a single-process run;
 #  1b. runs a --vary sweep (4 points) as a 3-task array and compares it with one process;
-#  1c. submits that sweep's array twice without waiting (a double sbatch): every task exits
-#     0 or 3, and the directory is byte-identical to one process's and passes `verify`;
+#  1c. submits that sweep twice without waiting (a double sbatch, one-task arrays, so both
+#     run at once): every task exits 0 or 3, and the directory is byte-identical to one
+#     process's and passes `verify`;
 #  2. submits a longer experiment the same way (quick preset, structure 3, one run per
 #     cell: 27 heuristic runs and two NE runs of 30 generations, about 15 s each, so a
 #     task is reliably mid-run), scancels the task running the conventional NE run once
@@ -313,11 +314,13 @@ say "a sweep as 3 Slurm tasks == single process: $n runs byte-identical, status 
 # Both arrays write one directory; each run is written by one task, the other skips it
 # ("held by another process") and exits 0, or 3 when a run it skipped was not finished yet.
 double=$work/exp/sweep-double
+# One-task arrays, each over the whole sweep: on this 2-CPU node both run at once and walk
+# the same runs (two 3-task arrays ran one after the other here, and never met on a run).
 say "submitting the sweep's array twice without waiting"
-first=$(sbatch --parsable --array=1-3 --cpus-per-task=1 contrib/slurm/experiment.sbatch \
-    "$double" "${sweep[@]}")
-second=$(sbatch --parsable --array=1-3 --cpus-per-task=1 contrib/slurm/experiment.sbatch \
-    "$double" "${sweep[@]}")
+first=$(REDROCK_SHARDS=1 sbatch --parsable --array=1 --cpus-per-task=1 \
+    contrib/slurm/experiment.sbatch "$double" "${sweep[@]}")
+second=$(REDROCK_SHARDS=1 sbatch --parsable --array=1 --cpus-per-task=1 \
+    contrib/slurm/experiment.sbatch "$double" "${sweep[@]}")
 first=${first%%;*}
 second=${second%%;*}
 both_done() { [ -z "$(squeue -h -j "$first,$second" -o %i 2>/dev/null)" ]; }

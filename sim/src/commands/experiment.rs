@@ -561,10 +561,10 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                     let lock = match super::lock::lock_run(out) {
                         Ok(Some(lock)) => lock,
                         Ok(None) => {
-                            bar.println(format!(
-                                "{}: held by another process, skipped",
-                                out.display()
-                            ));
+                            notice(
+                                &bar,
+                                &format!("{}: held by another process, skipped", out.display()),
+                            );
                             held.lock().expect("no poisoning").push(out.clone());
                             continue;
                         }
@@ -584,11 +584,14 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                             continue;
                         }
                         match super::lock::set_aside(out) {
-                            Ok(to) => bar.println(format!(
-                                "{}: corrupt, moved to {}; running it again",
-                                out.display(),
-                                to.display()
-                            )),
+                            Ok(to) => notice(
+                                &bar,
+                                &format!(
+                                    "{}: corrupt, moved to {}; running it again",
+                                    out.display(),
+                                    to.display()
+                                ),
+                            ),
                             Err(e) => {
                                 failures.lock().expect("no poisoning").push(format!(
                                     "{}: corrupt, and cannot be moved aside: {e}",
@@ -659,6 +662,16 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(super::status::EXIT_INCOMPLETE)
     })
+}
+
+/// A line a log must keep (a run skipped or set aside): above the bar on a terminal, and
+/// on stderr when the bar is hidden (a pipe, a Slurm log), where `println` prints nothing.
+fn notice(bar: &indicatif::ProgressBar, line: &str) {
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
 }
 
 fn execute_one(
