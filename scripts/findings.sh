@@ -134,14 +134,19 @@ EOF
 
 EOF
     if [ "${MEDIUM:-run}" = keep ]; then
+        # The section as the previous page has it, from its first table on; if that page
+        # kept it too, the commit that generated it is the one it names.
+        kept=$(git show "$previous_commit:docs/findings.md" |
+            awk '/^## Neuro-evolution at the paper/ { on = 1; next } on && /^## / { exit } on')
+        generated=$(printf '%s\n' "$kept" | sed -n 's/^Kept from the page of commit \([0-9a-f]*\).*/\1/p' | head -1)
+        generated=${generated:-$previous_commit}
         cat <<EOF
-Kept from the page of commit $previous_commit: the medium slice was not run again for this
+Kept from the page of commit $generated: the medium slice was not run again for this
 version (\`MEDIUM=keep scripts/findings.sh\`), so its tables are in that commit's report
 format (without the supply columns) and its claims were decided by that commit's tests.
 
 EOF
-        git show "$previous_commit:docs/findings.md" |
-            awk '/^## Neuro-evolution at the paper/ { on = 1; next } on && /^## / { exit } on'
+        printf '%s\n' "$kept" | awk '/^### / { on = 1 } on'
     elif [ "${MEDIUM:-run}" = skip ]; then
         cat <<EOF
 Not in this version of the page: the medium slice was not run when it was generated
