@@ -137,8 +137,8 @@ EOF
         # The section as the previous page has it, from its first table on; if that page
         # kept it too, the commit that generated it is the one it names.
         kept=$(git show "$previous_commit:docs/findings.md" |
-            awk '/^## Neuro-evolution at the paper/ { on = 1; next } on && /^## / { exit } on')
-        generated=$(printf '%s\n' "$kept" | sed -n 's/^Kept from the page of commit \([0-9a-f]*\).*/\1/p' | head -1)
+            awk '/^## Neuro-evolution at the paper/ { on = 1; next } on && /^## / { on = 0 } on')
+        generated=$(printf '%s\n' "$kept" | sed -n 's/^Kept from the page of commit \([0-9a-f]*\).*/\1/p' | awk 'NR == 1')
         generated=${generated:-$previous_commit}
         cat <<EOF
 Kept from the page of commit $generated: the medium slice was not run again for this
