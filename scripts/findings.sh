@@ -77,6 +77,7 @@ span() { # an experiment's wall time from its run files: the first created to th
              { b = ($1 > 0 ? $1 : $2); if (b < lo) lo = b; if ($2 > hi) hi = $2 }
              END { printf "%d min %d s, from its run files", (hi - lo) / 60, (hi - lo) % 60 }'
 }
+bare_span() { span "$1" | sed 's/, from its run files//'; }
 previous_commit=$(git log -1 --format=%h -- docs/findings.md)
 
 # A section of a markdown file: from the line starting with $2 up to the next heading of the
@@ -200,9 +201,10 @@ EOF
         sed -n 's/^+ \(.*\)$/- `\1`/p' "$cal/script.log" 2>/dev/null || true
         cat <<EOF
 
-Wall times (from the run files): coarse $(span "$cal/coarse"), coarse at 40 000 valued rocks
-$(span "$cal/coarse-40000"), fine $(span "$cal/fine"), fine FOV $(span "$cal/fine-fov"),
-replicates $(span "$cal/replicate-1"), $(span "$cal/replicate-2"), $(span "$cal/replicate-3").
+Wall times, each from its run files: coarse $(bare_span "$cal/coarse"), coarse at 40 000
+valued rocks $(bare_span "$cal/coarse-40000"), fine $(bare_span "$cal/fine"), fine FOV
+$(bare_span "$cal/fine-fov"), replicates $(bare_span "$cal/replicate-1"),
+$(bare_span "$cal/replicate-2") and $(bare_span "$cal/replicate-3").
 
 ### The coarse sweep's ten first-ranked points, and today's defaults
 
@@ -242,6 +244,16 @@ EOF
             echo
             section "$work/medium-calibrated-report/report.md" "## The paper's claims on this data" |
                 awk '/^#### /{stop = 1} !stop'
+        else
+            cat <<EOF
+
+### Predictions at the chosen point: not in this version of the page
+
+The medium slice at the chosen point (\`$calibrated_medium\`, then
+\`$calibrated_medium_report\`) had not finished when this page was generated
+(\`CALIBRATED_MEDIUM=skip\`): the held-out results (Tables 9 and 10, C2, C3, C5, C6, the
+learning curves and the NE supply fractions) are not shown yet.
+EOF
         fi
     fi
 } >"$out"

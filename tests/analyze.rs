@@ -276,26 +276,22 @@ fn report_tables_and_claims_from_an_experiment() {
     // --equivalence-margin reaches the claims (its effect on C3 is a unit test in claims.rs);
     // outside (0, 1) it is a usage error.
     let wide = dir.path().join("report-wide");
-    let o = analyze(&[
-        "report",
-        s(&exp),
-        "--out",
-        s(&wide),
-        "--equivalence-margin",
-        "0.25",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let wide_md = std::fs::read_to_string(wide.join("report.md")).unwrap();
-    assert!(wide_md.contains("equivalent within +-25% of the specialized heuristic's mean"));
-    for bad in ["0", "1.5", "x"] {
-        let o = analyze(&[
+    let with_margin = |m: &str| {
+        analyze(&[
             "report",
             s(&exp),
             "--out",
             s(&wide),
             "--equivalence-margin",
-            bad,
-        ]);
+            m,
+        ])
+    };
+    let o = with_margin("0.25");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let wide_md = std::fs::read_to_string(wide.join("report.md")).unwrap();
+    assert!(wide_md.contains("equivalent within +-25% of the specialized heuristic's mean"));
+    for bad in ["0", "1.5", "x"] {
+        let o = with_margin(bad);
         assert_eq!(o.status.code(), Some(2), "--equivalence-margin {bad}");
     }
     // One summary row per claim, with one of the four verdict words, then a section each.

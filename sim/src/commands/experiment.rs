@@ -528,13 +528,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         }
         todo.push((r, spec, out));
     }
-    let jobs = args
-        .jobs
-        .map_or_else(
-            || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
-            |j| j as usize,
-        )
-        .min(todo.len().max(1));
+    let jobs = super::jobs(args.jobs, todo.len());
     let total: u64 = todo.iter().map(|(_, s, _)| s.total_work()).sum();
     eprintln!(
         "experiment {}: {} runs in this shard ({} already finished), {} jobs",

@@ -65,3 +65,14 @@ pub fn progress_bar(total: u64, message: String) -> ProgressBar {
     bar.set_message(message);
     bar
 }
+
+/// Parallel jobs: the requested number, or every core, and never more than there is work.
+#[must_use]
+pub fn jobs(requested: Option<u32>, work_items: usize) -> usize {
+    requested
+        .map_or_else(
+            || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
+            |j| j as usize,
+        )
+        .min(work_items.max(1))
+}

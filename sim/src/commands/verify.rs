@@ -56,13 +56,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|f| std::fs::metadata(f).map_or(0, |m| m.len()))
         .sum();
-    let jobs = args
-        .jobs
-        .map_or_else(
-            || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
-            |j| j as usize,
-        )
-        .min(files.len().max(1));
+    let jobs = super::jobs(args.jobs, files.len());
     let bar = super::progress_bar(bytes_total, format!("verifying {} files", files.len()));
     let next = AtomicUsize::new(0);
     let bytes_done = AtomicU64::new(0);
