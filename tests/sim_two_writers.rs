@@ -171,3 +171,23 @@ fn two_experiments_at_once_write_each_run_once() {
     );
     assert_eq!(skipped, 1, "exactly one process left the run to the other");
 }
+
+/// `sim resume` takes the run's lock too: while another process holds it, the resume is
+/// refused (exit 2) and the `.partial` left as it is.
+#[test]
+fn resume_refuses_a_run_another_process_holds() {
+    let dir = tmp();
+    let partial = dir.path().join("cone-s1-r00.mcap.partial");
+    std::fs::write(&partial, b"being written by someone else").unwrap();
+    let lock = std::fs::File::create(dir.path().join(".cone-s1-r00.mcap.lock")).unwrap();
+    lock.try_lock().expect("the test holds the lock");
+    let o = sim(&["run", "--resume", s(&partial)]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("held by another process"), "{err}");
+    assert_eq!(
+        std::fs::read(&partial).unwrap(),
+        b"being written by someone else"
+    );
+    drop(lock);
+}

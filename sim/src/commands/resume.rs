@@ -158,6 +158,19 @@ fn out_of(partial: &Path) -> Result<PathBuf, UsageError> {
 /// Resumes `partial`; prints the same line as `run`.
 pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
+    // The same claim an experiment takes: never two writers on one run.
+    let out = out_of(partial)?;
+    let _lock = match super::lock::lock_run(&out) {
+        Ok(Some(lock)) => lock,
+        Ok(None) => {
+            return Err(usage(
+                partial,
+                "held by another process (an experiment or a resume is writing this run)",
+            )
+            .into());
+        }
+        Err(e) => return Err(usage(partial, format!("cannot lock the run: {e}")).into()),
+    };
     let bar = super::progress_bar(0, format!("resuming {}", partial.display()));
     let outcome = resume_quiet(partial, &mut |done, total| {
         bar.set_length(total);
