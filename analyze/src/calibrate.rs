@@ -128,14 +128,7 @@ impl Fit {
 pub fn best_groups(sets: &ResultSets) -> BTreeMap<u32, String> {
     sets.groups
         .iter()
-        .filter_map(|(s, groups)| {
-            groups
-                .iter()
-                .filter(|(_, v)| !v.is_empty())
-                .map(|(g, v)| (g.as_str(), stats::mean(v)))
-                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)))
-                .map(|(g, _)| (*s, g.to_owned()))
-        })
+        .filter_map(|(s, groups)| claims::best_group(groups).map(|g| (*s, g)))
         .collect()
 }
 

@@ -178,6 +178,18 @@ fn ceiling(
     }
 }
 
+/// The group type with the highest mean RRVG among `groups` (ties to the alphabetically
+/// first): Table 7's best group at one structure.
+#[must_use]
+pub fn best_group(groups: &BTreeMap<String, Vec<f64>>) -> Option<String> {
+    groups
+        .iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(g, v)| (g.as_str(), stats::mean(v)))
+        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)))
+        .map(|(g, _)| g.to_owned())
+}
+
 /// Settings of the claim tests.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
@@ -560,12 +572,7 @@ fn c4(sets: &ResultSets) -> ClaimResult {
             continue;
         };
         c.structures.push(s);
-        let best = groups
-            .iter()
-            .map(|(g, v)| (g.as_str(), stats::mean(v)))
-            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)))
-            .map(|(g, _)| g.to_owned())
-            .unwrap_or_default();
+        let best = best_group(groups).unwrap_or_default();
         let paper = PAPER_BEST_GROUPS[s as usize];
         let Some(theirs) = groups.get(paper) else {
             // The paper's group was not run here: nothing to test at this structure.

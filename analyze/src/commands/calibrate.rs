@@ -6,7 +6,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
+use polars::prelude::{Column, DataFrame};
+
+use super::write_table;
 
 use crate::calibrate::{self, Fit, TABLE8_SETS, fit_word};
 use crate::claims::Options;
@@ -338,14 +340,6 @@ fn cells_frame(ranked: &[&Point]) -> anyhow::Result<DataFrame> {
         Column::new("log_ratio".into(), g(&calibrate::Cell::log_ratio)),
     ];
     Ok(DataFrame::new(rows.len(), cols)?)
-}
-
-fn write_table(dir: &Path, name: &str, df: &mut DataFrame) -> anyhow::Result<()> {
-    CsvWriter::new(std::fs::File::create(dir.join(format!("{name}.csv")))?)
-        .include_header(true)
-        .finish(df)?;
-    ParquetWriter::new(std::fs::File::create(dir.join(format!("{name}.parquet")))?).finish(df)?;
-    Ok(())
 }
 
 fn safe(s: &str) -> String {

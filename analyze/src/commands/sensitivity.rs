@@ -6,7 +6,9 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use polars::prelude::{Column, CsvWriter, DataFrame, ParquetWriter, SerWriter};
+use polars::prelude::{Column, DataFrame};
+
+use super::write_table;
 
 use crate::claims::Options;
 use crate::cli::{EXIT_PARTIAL, UsageError};
@@ -113,14 +115,6 @@ fn verdicts_frame(keys: &[String], points: &[PointResult]) -> anyhow::Result<Dat
     ));
     cols.push(Column::new("p_value".into(), num(&|c| c.p_value)));
     Ok(DataFrame::new(rows.len(), cols)?)
-}
-
-fn write_table(dir: &std::path::Path, name: &str, df: &mut DataFrame) -> anyhow::Result<()> {
-    CsvWriter::new(std::fs::File::create(dir.join(format!("{name}.csv")))?)
-        .include_header(true)
-        .finish(df)?;
-    ParquetWriter::new(std::fs::File::create(dir.join(format!("{name}.parquet")))?).finish(df)?;
-    Ok(())
 }
 
 /// A file-name part from settings: `discovery=algorithm`, joined by `__`.
