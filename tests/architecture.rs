@@ -103,3 +103,40 @@ fn library_modules_do_not_reach_into_commands() {
         offenders.join("\n")
     );
 }
+
+/// Imports run one way inside each crate: error, commands, cli, main. No command module
+/// (the umbrella's too) names `cli::`: the errors and exit codes a command needs are in
+/// its crate's `error.rs` (the policy itself in `redrock_schemas::exit`), and the argument
+/// types in the commands themselves.
+#[test]
+fn command_modules_do_not_import_the_command_line() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut offenders = Vec::new();
+    let mut seen = 0;
+    for src in ["schemas/src", "sim/src", "analyze/src", "replay/src", "src"] {
+        let dir = root.join(src).join("commands");
+        let Ok(entries) = std::fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in entries {
+            let f = e.unwrap().path();
+            if f.extension().is_none_or(|x| x != "rs") {
+                continue;
+            }
+            seen += 1;
+            let text = std::fs::read_to_string(&f).unwrap();
+            for (k, line) in text.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or_default();
+                if code.contains("cli::") || code.contains("crate::cli") {
+                    offenders.push(format!("{}:{}: {}", f.display(), k + 1, line.trim()));
+                }
+            }
+        }
+    }
+    assert!(seen >= 15, "only {seen} command files found");
+    assert!(
+        offenders.is_empty(),
+        "command modules importing cli:\n{}",
+        offenders.join("\n")
+    );
+}

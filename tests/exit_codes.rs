@@ -63,4 +63,22 @@ fn every_subcommand_follows_the_exit_codes() {
     ] {
         assert_eq!(code(&args), Some(3), "{args:?}");
     }
+    // A reader that closes stdout early (`| head`) is not an error: 0, and no panic.
+    for args in [
+        vec!["sim", "groups"],
+        vec!["analyze", "summary", s(&run)],
+        vec!["replay", s(&run), "-o", s(&dir.path().join("piped.rrd"))],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let o = redrock()
+            .args(&args)
+            .stdout(writer)
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
 }

@@ -6,26 +6,7 @@ use clap::{Parser, Subcommand};
 
 use crate::commands;
 
-/// Exit code for usage errors.
-pub const EXIT_USAGE: u8 = 2;
-/// Exit code when some input was only partly readable (what was read is reported).
-pub const EXIT_PARTIAL: u8 = 3;
-
-/// A usage error (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
-/// Nothing could be answered because the input is cut short or inconsistent (exit code 3):
-/// the warnings say what was lost, the message what could not be done.
-#[derive(Debug, thiserror::Error)]
-#[error("{message}")]
-pub struct PartialError {
-    /// What was lost, one line each (printed as warnings before the error).
-    pub warnings: Vec<String>,
-    /// What could not be done.
-    pub message: String,
-}
+pub use crate::error::report_error;
 
 /// Analyze stored redrock logs.
 #[derive(Debug, Parser)]
@@ -34,17 +15,6 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: AnalyzeCommand,
-}
-
-/// Output formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// Aligned text.
-    Table,
-    /// CSV with a header (written by polars).
-    Csv,
-    /// JSON.
-    Json,
 }
 
 /// Subcommands of `redrock-analyze`.
@@ -78,25 +48,5 @@ pub fn run(command: AnalyzeCommand) -> anyhow::Result<ExitCode> {
         AnalyzeCommand::Sensitivity(args) => commands::sensitivity::run(&args),
         AnalyzeCommand::Cycle(args) => commands::cycle::run(&args),
         AnalyzeCommand::Calibrate(args) => commands::calibrate::run(&args),
-    }
-}
-
-/// Prints an error and maps it to its exit code.
-#[must_use]
-pub fn report_error(err: &anyhow::Error) -> ExitCode {
-    if let Some(partial) = err.downcast_ref::<PartialError>() {
-        for w in &partial.warnings {
-            eprintln!("warning: {w}");
-        }
-        eprintln!("error: {err:#}");
-        return ExitCode::from(EXIT_PARTIAL);
-    }
-    eprintln!("error: {err:#}");
-    if err.downcast_ref::<UsageError>().is_some()
-        || err.downcast_ref::<crate::ingest::IngestError>().is_some()
-    {
-        ExitCode::from(EXIT_USAGE)
-    } else {
-        ExitCode::FAILURE
     }
 }

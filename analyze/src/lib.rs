@@ -23,6 +23,7 @@ pub mod commands;
 pub mod compare;
 pub mod config_diff;
 pub mod cycle;
+pub mod error;
 pub mod ingest;
 pub mod plots;
 pub mod report;

@@ -3,9 +3,13 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use polars::prelude::{ParquetWriter, SerWriter};
 
 use crate::claims::{self, ClaimResult, Options, ResultSets};
-use crate::runs::Row;
+use crate::error::UsageError;
+use crate::runs::{Row, frame};
 use crate::stats;
 
 /// The paper's Tables 7, 8 and 9 (`shared/spec/paper-results.csv`, copied as data).
@@ -734,6 +738,52 @@ fn claims_section(claims: &[ClaimResult], options: Options) -> String {
         }
     }
     md
+}
+
+/// Writes `DIR/report.md`, `tables/runs.{csv,parquet}` and `plots/` for the runs of one
+/// experiment.
+fn write_report(dir: &Path, rows: &[Row], options: Options) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir.join("tables"))
+        .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
+    let (md, _) = crate::report::render(rows, options);
+    std::fs::write(dir.join("report.md"), md)?;
+    let mut df = frame(rows)?;
+    let mut csv = std::fs::File::create(dir.join("tables/runs.csv"))?;
+    polars::prelude::CsvWriter::new(&mut csv)
+        .include_header(true)
+        .finish(&mut df)?;
+    ParquetWriter::new(std::fs::File::create(dir.join("tables/runs.parquet"))?).finish(&mut df)?;
+    std::fs::create_dir_all(dir.join("plots"))?;
+    crate::report::plots(&dir.join("plots"), rows)?;
+    Ok(())
+}
+
+/// Writes one report per experiment in `rows` (runs of different configs are never
+/// averaged together): into `out` when there is one, else into `out/experiment-ID/`.
+/// Returns the `report.md` paths written.
+///
+/// # Errors
+/// A [`UsageError`] when `out` cannot be created; write and plot errors otherwise.
+pub fn write_reports(out: &Path, rows: Vec<Row>, options: Options) -> anyhow::Result<Vec<PathBuf>> {
+    let mut by_experiment: BTreeMap<String, Vec<Row>> = BTreeMap::new();
+    for r in rows {
+        by_experiment
+            .entry(r.experiment.clone())
+            .or_default()
+            .push(r);
+    }
+    let mut written = Vec::new();
+    if let [(_, rows)] = &by_experiment.iter().collect::<Vec<_>>()[..] {
+        write_report(out, rows, options)?;
+        written.push(out.join("report.md"));
+    } else {
+        for (id, rows) in &by_experiment {
+            let dir = out.join(format!("experiment-{id}"));
+            write_report(&dir, rows, options)?;
+            written.push(dir.join("report.md"));
+        }
+    }
+    Ok(written)
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use polars::prelude::{Column, DataFrame};
 use redrock_schemas::{RunSource, proto};
 use serde::Serialize;
 
-use crate::cli::UsageError;
+use crate::error::UsageError;
 use crate::ingest::{collect_inputs, read_run};
 use crate::roles::{agent_roles, composition, iterations_of};
 

@@ -146,7 +146,7 @@ pub fn scene(data: &[u8]) {
         fov_footprint: true,
         stride: 1,
     };
-    let _ = redrock_replay::commands::replay::log_epoch(
+    let _ = redrock_replay::export::log_epoch(
         &rec,
         &catalog,
         entry,

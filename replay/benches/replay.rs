@@ -4,13 +4,13 @@
 
 use clap::Parser;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use redrock_replay::commands::replay::replay;
+use redrock_replay::export::replay;
 use redrock_schemas::synthetic::{SyntheticRun, write};
 
 #[derive(Parser)]
 struct Args {
     #[command(flatten)]
-    args: redrock_replay::cli::ReplayArgs,
+    args: redrock_replay::commands::replay::ReplayArgs,
 }
 
 fn frames_to_rrd(c: &mut Criterion) {
@@ -23,7 +23,8 @@ fn frames_to_rrd(c: &mut Criterion) {
         "-o",
         rrd.to_str().expect("utf-8"),
     ])
-    .args;
+    .args
+    .request();
     let mut group = c.benchmark_group("replay_100_agents");
     group.sample_size(10);
     group.throughput(Throughput::Elements(2500));

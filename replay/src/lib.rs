@@ -2,7 +2,7 @@
 //! activity, valued rocks changing colour when evaluated and delivered, delivery chains),
 //! time series of RRVG, energy and activity shares, the event log, and for evolution runs
 //! the deployed team's composition per generation. Reads only through the typed reader of
-//! `redrock-schemas`; writes with the `rerun` SDK (version [`cli::RERUN_VERSION`]).
+//! `redrock-schemas`; writes with the `rerun` SDK (version [`export::RERUN_VERSION`]).
 //!
 //! Entity paths and timelines are a contract, like the MCAP topics:
 //!
@@ -19,4 +19,6 @@ pub mod blueprint;
 pub mod catalog;
 pub mod cli;
 pub mod commands;
+pub mod error;
+pub mod export;
 pub mod scene;

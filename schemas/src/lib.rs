@@ -23,6 +23,7 @@
 //! assert_eq!(first.topic(), topics::RUN);
 //! ```
 
+pub mod exit;
 mod fast;
 mod reader;
 pub mod roles;

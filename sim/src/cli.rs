@@ -6,19 +6,7 @@ use clap::{Parser, Subcommand};
 
 use crate::commands;
 
-/// Exit code for usage errors (bad arguments, bad config, unwritable output).
-pub const EXIT_USAGE: u8 = 2;
-
-/// A usage error: the user asked for something invalid. Exits with code 2.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
-impl From<crate::spec::SpecError> for UsageError {
-    fn from(e: crate::spec::SpecError) -> Self {
-        Self(e.0)
-    }
-}
+pub use crate::error::report_error;
 
 /// Simulate the collective survey task and record it to MCAP.
 #[derive(Debug, Parser)]
@@ -49,18 +37,5 @@ pub fn run(command: SimCommand) -> anyhow::Result<ExitCode> {
         SimCommand::Experiment(args) => commands::experiment::run(&args),
         SimCommand::Config(args) => commands::config::run(&args),
         SimCommand::Groups(args) => commands::groups::run(&args),
-    }
-}
-
-/// Maps an error to its exit code (2 for usage errors, 1 otherwise) after printing it.
-#[must_use]
-pub fn report_error(err: &anyhow::Error) -> ExitCode {
-    eprintln!("error: {err:#}");
-    if err.downcast_ref::<UsageError>().is_some()
-        || err.downcast_ref::<crate::spec::SpecError>().is_some()
-    {
-        ExitCode::from(EXIT_USAGE)
-    } else {
-        ExitCode::FAILURE
     }
 }

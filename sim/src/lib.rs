@@ -17,6 +17,7 @@
 pub mod cli;
 pub mod commands;
 pub mod config;
+pub mod error;
 pub mod evolution;
 pub mod experiment;
 pub mod groups;

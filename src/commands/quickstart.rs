@@ -7,6 +7,10 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use clap::Parser;
+use redrock_analyze::claims::Options;
+use redrock_replay::catalog::Selection;
+use redrock_replay::export::{RERUN_VERSION, Request, Target, replay};
+use redrock_schemas::exit::{Exit, PartialError, UsageError};
 
 /// Degrees of structure of the slice: low, middle and high.
 const STRUCTURES: &str = "1,5,9";
@@ -27,29 +31,17 @@ pub struct QuickstartArgs {
     preset: String,
 }
 
+/// The experiment's own arguments, parsed as `redrock sim experiment` parses them.
 #[derive(Parser)]
-struct Sim {
-    #[command(subcommand)]
-    command: redrock_sim::cli::SimCommand,
-}
-
-#[derive(Parser)]
-struct Analyze {
-    #[command(subcommand)]
-    command: redrock_analyze::cli::AnalyzeCommand,
-}
-
-#[derive(Parser)]
-struct Replay {
+struct Experiment {
     #[command(flatten)]
-    args: redrock_replay::cli::ReplayArgs,
+    args: redrock_sim::commands::experiment::ExperimentArgs,
 }
 
 /// A path as the tools' arguments take it; a path that is not UTF-8 is a usage error.
 fn s(p: &Path) -> anyhow::Result<&str> {
-    p.to_str().ok_or_else(|| {
-        redrock_sim::cli::UsageError(format!("--out {}: not valid UTF-8", p.display())).into()
-    })
+    p.to_str()
+        .ok_or_else(|| UsageError(format!("--out {}: not valid UTF-8", p.display())).into())
 }
 
 /// Passes on a step's exit code (2 usage, 3 partly readable input) after its own message.
@@ -70,8 +62,7 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
     let rrd = args.out.join("best-cone.rrd");
     let jobs = args.jobs.map(|j| j.to_string());
     let mut sim_args = vec![
-        "redrock sim",
-        "experiment",
+        "redrock sim experiment",
         "--preset",
         &args.preset,
         "--structures",
@@ -90,19 +81,23 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         args.preset,
         runs.display()
     );
-    let sim = Sim::try_parse_from(&sim_args)?;
-    let code =
-        redrock_sim::cli::run(sim.command).unwrap_or_else(|e| redrock_sim::cli::report_error(&e));
+    let experiment = Experiment::try_parse_from(&sim_args)?;
+    let code = redrock_sim::commands::experiment::run(&experiment.args)
+        .unwrap_or_else(|e| redrock_sim::error::report_error(&e));
     step!("the experiment", code);
 
-    let analyze =
-        Analyze::try_parse_from(["redrock analyze", "report", s(&runs)?, "--out", s(&report)?])?;
-    let code = redrock_analyze::cli::run(analyze.command)
-        .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e));
-    step!("the report", code);
-
+    // The typed library calls from here on: one reading of the runs serves the report and
+    // the choice of the run to replay.
     let (rows, problems) =
         redrock_analyze::runs::read_rows(std::slice::from_ref(&runs), args.jobs)?;
+    if rows.is_empty() {
+        return Err(PartialError {
+            warnings: Vec::new(),
+            message: "quickstart: no run could be read; no report written".to_owned(),
+        }
+        .into());
+    }
+    redrock_analyze::report::write_reports(&report, rows.clone(), Options::default())?;
     let best = rows
         .iter()
         .filter(|r| r.method == "cone")
@@ -110,16 +105,14 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         .max_by_key(|(v, r)| (*v, std::cmp::Reverse(r.file.clone())))
         .map(|(_, r)| r)
         .context("quickstart: no finished CONE run to replay")?;
-    let replay = Replay::try_parse_from(["redrock replay", &best.file, "--test", "-o", s(&rrd)?])?;
-    // The library call, not the command: the summary below says where the file is.
-    let outcome = match redrock_replay::commands::replay::replay(&replay.args) {
-        Ok(outcome) => outcome,
-        Err(e) => {
-            let code = redrock_replay::cli::report_error(&e);
-            step!("the replay", code);
-            return Ok(code);
-        }
-    };
+    let outcome = replay(&Request {
+        file: PathBuf::from(&best.file),
+        selection: Selection::Test,
+        iterations: None,
+        stride: 1,
+        fov: false,
+        target: Target::File(Some(rrd.clone())),
+    })?;
     for w in &outcome.warnings {
         eprintln!("warning: {w}");
     }
@@ -128,24 +121,24 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         outcome.logged.frames, outcome.logged.events
     );
 
-    println!("runs:    {} ({} files)", runs.display(), rows.len());
-    println!("report:  {}", report.join("report.md").display());
-    println!(
+    redrock_schemas::outln!("runs:    {} ({} files)", runs.display(), rows.len())?;
+    redrock_schemas::outln!("report:  {}", report.join("report.md").display())?;
+    redrock_schemas::outln!(
         "replay:  {} (best CONE run: structure {}, seed {}, test RRVG {})",
         rrd.display(),
         best.structure,
         best.seed,
         best.rrvg.unwrap_or(0)
-    );
-    println!(
+    )?;
+    redrock_schemas::outln!(
         "view it: rerun {}   (viewer: pip install rerun-sdk=={})",
         rrd.display(),
-        redrock_replay::cli::RERUN_VERSION
-    );
+        RERUN_VERSION
+    )?;
     // Damage warned about above (a run read in part, frames left out of the replay): the
     // results stand on what was read, and the exit code says so (README: exit codes).
     Ok(if problems > 0 || !outcome.warnings.is_empty() {
-        ExitCode::from(redrock_analyze::cli::EXIT_PARTIAL)
+        ExitCode::from(Exit::Partial)
     } else {
         ExitCode::SUCCESS
     })
@@ -155,18 +148,9 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
 /// of any of the tools it chains is 2, partly readable input 3, anything else 1.
 #[must_use]
 pub fn report_error(e: &anyhow::Error) -> ExitCode {
-    if e.downcast_ref::<redrock_sim::cli::UsageError>().is_some()
-        || e.downcast_ref::<redrock_sim::spec::SpecError>().is_some()
-    {
-        return redrock_sim::cli::report_error(e);
-    }
-    if e.downcast_ref::<redrock_replay::cli::UsageError>()
-        .is_some()
-        || e.downcast_ref::<redrock_replay::cli::PartialError>()
-            .is_some()
-    {
-        return redrock_replay::cli::report_error(e);
-    }
-    // The analyzer's policy covers its own usage and partial errors, and the rest as 1.
-    redrock_analyze::cli::report_error(e)
+    redrock_schemas::exit::report(e, |e| {
+        redrock_sim::error::is_usage(e)
+            || redrock_analyze::error::is_usage(e)
+            || redrock_replay::error::is_usage(e)
+    })
 }

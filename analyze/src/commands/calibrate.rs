@@ -12,7 +12,7 @@ use super::write_table;
 
 use crate::calibrate::{self, Fit, TABLE8_SETS, fit_word};
 use crate::claims::Options;
-use crate::cli::{EXIT_PARTIAL, UsageError};
+use crate::error::{Exit, UsageError};
 use crate::plots::{Series, category_chart};
 use crate::report::result_sets;
 use crate::runs::read_rows;
@@ -541,11 +541,11 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
         }
     }
     std::fs::write(out.join("calibration.md"), &md)?;
-    print!("{ranking}");
+    redrock_schemas::exit::print(&ranking)?;
     eprintln!("{}", out.join("calibration.md").display());
     let partial = points.iter().any(|p| !p.whole());
     Ok(if partial {
-        ExitCode::from(EXIT_PARTIAL)
+        ExitCode::from(Exit::Partial)
     } else {
         ExitCode::SUCCESS
     })

@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use polars::prelude::{Column, CsvWriter, DataFrame, SerWriter};
 
 use crate::claims::Options;
-use crate::cli::{EXIT_PARTIAL, UsageError};
 use crate::compare;
+use crate::error::{Exit, UsageError};
 use crate::plots::{Effect, effect_chart};
 use crate::runs::read_rows;
 
@@ -118,9 +118,9 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<ExitCode> {
         &effects,
         &legend,
     )?;
-    println!("{}", args.out.join("compare.md").display());
+    redrock_schemas::outln!("{}", args.out.join("compare.md").display())?;
     Ok(if problems > 0 {
-        ExitCode::from(EXIT_PARTIAL)
+        ExitCode::from(Exit::Partial)
     } else {
         ExitCode::SUCCESS
     })

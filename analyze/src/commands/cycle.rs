@@ -7,8 +7,8 @@ use std::process::ExitCode;
 
 use redrock_schemas::RunSource;
 
-use crate::cli::{EXIT_PARTIAL, UsageError};
 use crate::cycle::{Cycle, CycleError, Spread, cycle};
+use crate::error::{Exit, UsageError};
 
 /// Arguments of `cycle`.
 #[derive(Debug, clap::Args)]
@@ -136,7 +136,7 @@ pub fn run(args: &CycleArgs) -> anyhow::Result<ExitCode> {
             // A file of another kind, or without what the decomposition needs: the user's
             // input, exit 2.
             CycleError::Missing { ref lost, .. } if !lost.is_empty() => {
-                anyhow::Error::new(crate::cli::PartialError {
+                anyhow::Error::new(crate::error::PartialError {
                     warnings: lost.clone(),
                     message: e.to_string(),
                 })
@@ -151,15 +151,15 @@ pub fn run(args: &CycleArgs) -> anyhow::Result<ExitCode> {
         out.push(c);
     }
     match args.format {
-        CycleFormat::Json => println!("{}", serde_json::to_string_pretty(&out)?),
+        CycleFormat::Json => redrock_schemas::outln!("{}", serde_json::to_string_pretty(&out)?)?,
         CycleFormat::Table => {
             for c in &out {
-                println!("{}", table(c));
+                redrock_schemas::outln!("{}", table(c))?;
             }
         }
     }
     Ok(if damaged {
-        ExitCode::from(EXIT_PARTIAL)
+        ExitCode::from(Exit::Partial)
     } else {
         ExitCode::SUCCESS
     })

@@ -8,16 +8,24 @@ pub mod roles;
 pub mod sensitivity;
 pub mod summary;
 
-use std::io::Write;
-
 use polars::prelude::{CsvWriter, DataFrame, ParquetWriter, SerWriter};
 
-/// Writes `df` as CSV to stdout.
+/// Output formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// Aligned text.
+    Table,
+    /// CSV with a header (written by polars).
+    Csv,
+    /// JSON.
+    Json,
+}
+
+/// Writes `df` as CSV to stdout (a reader that stops early is not an error).
 pub fn print_csv(df: &mut DataFrame) -> anyhow::Result<()> {
-    let stdout = std::io::stdout();
-    let mut lock = stdout.lock();
-    CsvWriter::new(&mut lock).include_header(true).finish(df)?;
-    lock.flush()?;
+    let mut csv = Vec::new();
+    CsvWriter::new(&mut csv).include_header(true).finish(df)?;
+    redrock_schemas::exit::print(&String::from_utf8(csv)?)?;
     Ok(())
 }
 

@@ -8,7 +8,8 @@ use polars::prelude::{Column, DataFrame};
 use redrock_schemas::validate::EpochFacts;
 use redrock_schemas::{RunSource, proto};
 
-use crate::cli::{EXIT_PARTIAL, Format, PartialError, UsageError};
+use super::Format;
+use crate::error::{Exit, PartialError, UsageError};
 use crate::ingest::{EpochKey, RunData, count_frames, key_of, read_run};
 use crate::roles::{
     AgentRoles, Composition, Iterations, Role, agent_roles, composition, iterations_of,
@@ -375,7 +376,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
     let code = if warnings.is_empty() {
         ExitCode::SUCCESS
     } else {
-        ExitCode::from(EXIT_PARTIAL)
+        ExitCode::from(Exit::Partial)
     };
     match args.format {
         Format::Json => {
@@ -401,23 +402,28 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                     "caste": group.caste.map(Role::name),
                 },
             });
-            println!("{}", serde_json::to_string_pretty(&out)?);
+            redrock_schemas::outln!("{}", serde_json::to_string_pretty(&out)?)?;
         }
         Format::Csv => super::print_csv(&mut table(&agents)?)?,
         Format::Table => {
             match counts {
-                CountSource::Summary => println!("{}: {key}", args.file.display()),
-                CountSource::Frames { first, end, .. } => println!(
+                CountSource::Summary => redrock_schemas::outln!("{}: {key}", args.file.display()),
+                CountSource::Frames { first, end, .. } => redrock_schemas::outln!(
                     "{}: {key}, from its frames of iterations {first}..{end} (no summary)",
                     args.file.display()
                 ),
-            }
-            println!(
+            }?;
+            redrock_schemas::outln!(
                 "{:>5} {:>7} {:>8} {:>7} {:>11} {:>7}  role",
-                "agent", "detect", "evaluate", "move", "communicate", "idle"
-            );
+                "agent",
+                "detect",
+                "evaluate",
+                "move",
+                "communicate",
+                "idle"
+            )?;
             for a in &agents {
-                println!(
+                redrock_schemas::outln!(
                     "{:>5} {:>7.3} {:>8.3} {:>7.3} {:>11.3} {:>7.3}  {}",
                     a.agent,
                     a.detect,
@@ -426,9 +432,9 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                     a.communicate,
                     a.idle,
                     a.role.name()
-                );
+                )?;
             }
-            println!(
+            redrock_schemas::outln!(
                 "group: detectors {:.2}, evaluators {:.2}, communicators {:.2}, unspecialized {:.2}, inactive {}; caste: {}",
                 group.detectors,
                 group.evaluators,
@@ -436,7 +442,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                 group.unspecialized,
                 group.inactive,
                 group.caste.map_or("none", Role::name)
-            );
+            )?;
         }
     }
     Ok(code)

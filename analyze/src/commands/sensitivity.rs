@@ -11,7 +11,7 @@ use polars::prelude::{Column, DataFrame};
 use super::write_table;
 
 use crate::claims::Options;
-use crate::cli::{EXIT_PARTIAL, UsageError};
+use crate::error::{Exit, UsageError};
 use crate::plots::{Series, category_chart, verdict_map};
 use crate::runs::read_rows;
 use crate::sensitivity::{self, PointResult, SETS};
@@ -323,10 +323,10 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
         let _ = write!(md, "![{name}](plots/{name})\n\n");
     }
     std::fs::write(out.join("sensitivity.md"), md)?;
-    println!("{}", out.join("sensitivity.md").display());
+    redrock_schemas::outln!("{}", out.join("sensitivity.md").display())?;
     let incomplete = points.iter().any(|p| !p.complete);
     Ok(if incomplete || problems > 0 {
-        ExitCode::from(EXIT_PARTIAL)
+        ExitCode::from(Exit::Partial)
     } else {
         ExitCode::SUCCESS
     })

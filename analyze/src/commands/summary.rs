@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use crate::cli::{EXIT_PARTIAL, Format};
+use super::Format;
+use crate::error::Exit;
 use crate::runs::{frame, read_rows};
 
 /// Arguments of `summary`.
@@ -24,10 +25,10 @@ pub struct SummaryArgs {
 pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
     let (rows, problems) = read_rows(&args.inputs, args.jobs)?;
     match args.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&rows)?),
+        Format::Json => redrock_schemas::outln!("{}", serde_json::to_string_pretty(&rows)?)?,
         Format::Csv => super::print_csv(&mut frame(&rows)?)?,
         Format::Table => {
-            println!(
+            redrock_schemas::outln!(
                 "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  caste",
                 "file",
                 "exp",
@@ -41,13 +42,13 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
                 "eval",
                 "comm",
                 "unsp"
-            );
+            )?;
             let f = |v: Option<f64>| v.map_or("-".to_owned(), |x| format!("{x:.2}"));
             for r in &rows {
                 let name = std::path::Path::new(&r.file)
                     .file_name()
                     .map_or(r.file.clone(), |n| n.to_string_lossy().into_owned());
-                println!(
+                redrock_schemas::outln!(
                     "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  {}",
                     name,
                     r.experiment,
@@ -62,12 +63,12 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
                     f(r.communicators),
                     f(r.unspecialized),
                     r.caste.as_deref().unwrap_or("-")
-                );
+                )?;
             }
         }
     }
     Ok(if problems > 0 {
-        ExitCode::from(EXIT_PARTIAL)
+        ExitCode::from(Exit::Partial)
     } else {
         ExitCode::SUCCESS
     })

@@ -14,6 +14,6 @@ pub struct ConfigArgs {
 /// Prints the effective config as TOML to stdout.
 pub fn run(args: &ConfigArgs) -> anyhow::Result<ExitCode> {
     let cfg = args.source.load()?;
-    print!("{}", cfg.to_toml());
+    redrock_schemas::exit::print(&cfg.to_toml())?;
     Ok(ExitCode::SUCCESS)
 }

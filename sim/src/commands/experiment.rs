@@ -12,8 +12,8 @@ use anyhow::Context;
 
 use super::ConfigSource;
 use super::progress_bar;
-use crate::cli::UsageError;
 use crate::config::Config;
+use crate::error::{Exit, UsageError};
 use crate::experiment::{ExperimentFile, GridRun, SweepFile, SweepPoint, Varied, grid};
 use crate::presets::Preset;
 use crate::record::RecordLevel;
@@ -654,7 +654,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     } else if unfinished.is_empty() {
         ExitCode::SUCCESS
     } else {
-        ExitCode::from(super::status::EXIT_INCOMPLETE)
+        ExitCode::from(Exit::Partial)
     })
 }
 

@@ -24,10 +24,18 @@ fn frac((n, d): (u32, u32)) -> String {
 
 /// Prints one line per group type.
 pub fn run(args: &GroupsArgs) -> anyhow::Result<ExitCode> {
-    println!(
+    redrock_schemas::outln!(
         "{:<4} {:>5} {:>5} {:>5}  {:>9} {:>10} {:>13}  {:<11} {:<11}",
-        "type", "DP", "EP", "CP", "detectors", "evaluators", "communicators", "paper", "rule(>50%)"
-    );
+        "type",
+        "DP",
+        "EP",
+        "CP",
+        "detectors",
+        "evaluators",
+        "communicators",
+        "paper",
+        "rule(>50%)"
+    )?;
     for g in &GROUP_TYPES {
         let [d, e, c] = g.counts(args.agents.max(1));
         let den = g.detectors.1 * g.evaluators.1;
@@ -40,7 +48,7 @@ pub fn run(args: &GroupsArgs) -> anyhow::Result<ExitCode> {
             (n / g, d / g)
         };
         let label = |s: bool| if s { "specialized" } else { "non-spec." };
-        println!(
+        redrock_schemas::outln!(
             "{:<4} {:>5} {:>5} {:>5}  {:>9} {:>10} {:>13}  {:<11} {:<11}",
             g.name,
             frac(g.detectors),
@@ -51,7 +59,7 @@ pub fn run(args: &GroupsArgs) -> anyhow::Result<ExitCode> {
             c,
             label(g.paper_specialized),
             label(g.specialized_by_rule(args.agents.max(1))),
-        );
+        )?;
     }
     Ok(ExitCode::SUCCESS)
 }

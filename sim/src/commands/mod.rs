@@ -13,8 +13,8 @@ use std::path::PathBuf;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::cli::UsageError;
 use crate::config::Config;
+use crate::error::UsageError;
 
 /// `--config` and `--set`, shared by `run` and `config`.
 #[derive(Debug, Clone, clap::Args)]

@@ -13,8 +13,8 @@ use redrock_schemas::{
     Integrity, ReadError, Record, RunReader, RunWriter, TopicSet, Validator, proto,
 };
 
-use crate::cli::UsageError;
 use crate::config::Config;
+use crate::error::UsageError;
 use crate::ne::{NeMethod, NeRun, ResumePoint};
 use crate::record::RecordLevel;
 
@@ -177,7 +177,7 @@ pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
         bar.set_position(done);
     })?;
     bar.finish_and_clear();
-    super::run::print_outcome(&outcome, started);
+    super::run::print_outcome(&outcome, started)?;
     Ok(ExitCode::SUCCESS)
 }
 

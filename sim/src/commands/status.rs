@@ -18,13 +18,10 @@ use std::time::SystemTime;
 use redrock_schemas::{ReadError, Record, RunReader, TopicSet};
 use serde::Serialize;
 
-use crate::cli::UsageError;
+use crate::error::{Exit, UsageError};
 use crate::experiment::{ExperimentFile, GridRun};
 use crate::record::RecordLevel;
 use crate::spec::{Method, RunSpec};
-
-/// Exit code when the grid is not complete yet.
-pub const EXIT_INCOMPLETE: u8 = 3;
 
 /// Output format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -808,15 +805,13 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<ExitCode> {
     let code = if complete {
         ExitCode::SUCCESS
     } else {
-        ExitCode::from(EXIT_INCOMPLETE)
+        ExitCode::from(Exit::Partial)
     };
-    // A reader that stops early (`| head`) is not an error; the exit code still says.
-    match std::io::Write::write_all(&mut std::io::stdout().lock(), text.as_bytes()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(anyhow::Error::new(e).context("writing the status to stdout"))
-        }
-        _ => Ok(code),
-    }
+    anyhow::Context::context(
+        redrock_schemas::exit::print(&text),
+        "writing the status to stdout",
+    )?;
+    Ok(code)
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use crate::cli::UsageError;
+use crate::error::{Exit, UsageError};
 
 /// Arguments of `experiment verify`.
 #[derive(Debug, clap::Args)]
@@ -87,16 +87,16 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
     let mut corrupt = corrupt.into_inner().expect("no poisoning");
     corrupt.sort();
     for (f, why) in &corrupt {
-        println!("corrupt: {}: {why}", f.display());
+        redrock_schemas::outln!("corrupt: {}: {why}", f.display())?;
     }
     let mb = bytes_total as f64 / 1e6;
-    println!(
+    redrock_schemas::outln!(
         "verified {} finished files ({mb:.1} MB, {} messages) in {seconds:.1} s ({:.0} MB/s, {jobs} jobs): {} corrupt",
         files.len(),
         messages.load(Ordering::Relaxed),
         if seconds > 0.0 { mb / seconds } else { 0.0 },
         corrupt.len()
-    );
+    )?;
     if unfinished > 0 {
         eprintln!("note: {unfinished} runs of the grid are not finished (not checked)");
     }
@@ -109,6 +109,6 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
     Ok(if corrupt.is_empty() {
         ExitCode::SUCCESS
     } else {
-        ExitCode::from(super::status::EXIT_INCOMPLETE)
+        ExitCode::from(Exit::Partial)
     })
 }

@@ -1,0 +1,21 @@
+//! analyze's errors as the exit-code policy sees them. The policy itself (codes, the usage
+//! and partial errors, `report`) is `redrock_schemas::exit`, shared by every binary; this
+//! adds which of analyze's library errors mean bad input. Commands import from here, never
+//! from `cli.rs`, so imports run one way: error, commands, cli, main.
+
+use std::process::ExitCode;
+
+pub use redrock_schemas::exit::{Exit, PartialError, UsageError};
+
+/// Prints an error and maps it to its exit code (3 partly readable input, 2 usage, else 1).
+#[must_use]
+pub fn report_error(err: &anyhow::Error) -> ExitCode {
+    redrock_schemas::exit::report(err, is_usage)
+}
+
+/// True when `e` is one of analyze's library errors that mean bad input (exit code 2);
+/// [`UsageError`] itself is the policy's.
+#[must_use]
+pub fn is_usage(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<crate::ingest::IngestError>().is_some()
+}
