@@ -81,24 +81,20 @@ pub const ROCK_STATES: [(&str, [u8; 3]); 3] = [
     ("delivered", [60, 220, 90]),
 ];
 
-/// Roles as the composition series name and colour them (the activity colours).
+/// Roles as the composition series name and colour them (the activity colours), in
+/// [`Role::index`] order; the inactive have no series.
 pub const ROLES: [(&str, [u8; 3]); 4] = [
-    ("detectors", [66, 135, 245]),
-    ("evaluators", [245, 166, 35]),
-    ("communicators", [171, 71, 188]),
-    ("unspecialized", [160, 160, 160]),
+    ("detectors", ACTIVITIES[activity::DETECT].1),
+    ("evaluators", ACTIVITIES[activity::EVALUATE].1),
+    ("communicators", ACTIVITIES[activity::COMMUNICATE].1),
+    ("unspecialized", ACTIVITIES[activity::MOVE].1),
 ];
 
 /// Role index (as in [`ROLES`]) of activity counts so far by the > 50% rule of
 /// `redrock_schemas::roles`; `None` while the agent has not been active.
 fn role_index(c: &ActivityIterations) -> Option<usize> {
-    match Role::of(c) {
-        Role::Detector => Some(0),
-        Role::Evaluator => Some(1),
-        Role::Communicator => Some(2),
-        Role::Unspecialized => Some(3),
-        Role::Inactive => None,
-    }
+    let role = Role::of(c);
+    (role != Role::Inactive).then(|| role.index())
 }
 
 /// Side of a rock tile in base cells: a tile holds at most 100 rocks, so a colour change
@@ -755,17 +751,14 @@ pub fn log_generations(
             .with_scalars(values)
             .columns_of_unit_batches()?)
     };
-    let roles: [GenerationSeries<u32>; 4] = [
-        ("detectors", [66, 135, 245], |g| g.deployed_detectors),
-        ("evaluators", [245, 166, 35], |g| g.deployed_evaluators),
-        ("communicators", [171, 71, 188], |g| {
-            g.deployed_communicators
-        }),
-        ("unspecialized", [160, 160, 160], |g| {
-            g.deployed_unspecialized
-        }),
+    // Getters in `ROLES` order (`Role::index`): the names and colours are `ROLES`'.
+    let getters: [fn(&proto::GenerationSummary) -> u32; 4] = [
+        |g| g.deployed_detectors,
+        |g| g.deployed_evaluators,
+        |g| g.deployed_communicators,
+        |g| g.deployed_unspecialized,
     ];
-    for (name, color, get) in roles {
+    for ((name, color), get) in ROLES.into_iter().zip(getters) {
         let path = format!("{}/{name}", paths::COMPOSITION);
         rec.log_static(
             path.as_str(),
@@ -821,6 +814,17 @@ pub fn log_description(rec: &RecordingStream, markdown: String) -> Result<(), Sc
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn role_series_follow_the_role_order_and_the_activity_palette() {
+        for role in &Role::ALL[..4] {
+            assert!(ROLES[role.index()].0.starts_with(role.name()), "{role}");
+        }
+        assert_eq!(role_index(&[0, 0, 0, 0, 0, 9]), None);
+        assert_eq!(role_index(&[0, 6, 4, 0, 0, 0]), Some(1));
+        assert_eq!(role_index(&[0, 0, 4, 6, 0, 0]), Some(2));
+        assert_eq!(ROLES[2].1, [171, 71, 188]);
+    }
 
     /// Values the validation step would leave out, fed to the scene directly: its own
     /// arithmetic must hold (a debug build panics on overflow).

@@ -50,6 +50,27 @@ impl Role {
     /// The specialized roles, in the order the composition tables list them.
     pub const SPECIALIZED: [Role; 3] = [Role::Detector, Role::Evaluator, Role::Communicator];
 
+    /// Every role, in [`Role::index`] order (the order of the composition counts in
+    /// `/generations` and the replay's series).
+    pub const ALL: [Role; 5] = [
+        Role::Detector,
+        Role::Evaluator,
+        Role::Communicator,
+        Role::Unspecialized,
+        Role::Inactive,
+    ];
+
+    /// The role's position in [`Role::ALL`], for tables indexed by role.
+    ///
+    /// ```
+    /// use redrock_schemas::roles::Role;
+    /// assert!(Role::ALL.iter().enumerate().all(|(i, r)| r.index() == i));
+    /// ```
+    #[must_use]
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
     /// The role of an agent with these activity counts.
     ///
     /// ```

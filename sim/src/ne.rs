@@ -130,14 +130,7 @@ fn role_counts(stats: &[AgentStats]) -> [u32; 5] {
     // `redrock_schemas::roles`, the one the analyzer and the replay apply to the same counts.
     let mut c = [0u32; 5];
     for s in stats {
-        let slot = match Role::of(&s.iterations) {
-            Role::Detector => 0,
-            Role::Evaluator => 1,
-            Role::Communicator => 2,
-            Role::Unspecialized => 3,
-            Role::Inactive => 4,
-        };
-        c[slot] += 1;
+        c[Role::of(&s.iterations).index()] += 1;
     }
     c
 }
