@@ -9,13 +9,13 @@ use rand::seq::SliceRandom;
 use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
-use crate::config::{Config, DeployFrom, fov_index};
+use crate::config::{Config, DeployFrom, EvolutionConfig, fov_index};
 use crate::evolution::{
     Operators, breed, crossover, elite, expressed_inputs, flatten, random_neuron, unflatten,
 };
 use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
 use crate::record::{EpochId, EpochRecorder, RecordLevel, RunOutcome, summary_proto};
-use crate::rng::{rng_for, stream};
+use crate::rng::{SimRng, rng_for, stream};
 use crate::sim::{AgentStats, Simulation};
 
 /// Which neuro-evolution method.
@@ -174,6 +174,118 @@ fn stats_of(values: &[f64]) -> (f64, f64, f64, f64) {
     let max = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let min = finite.iter().copied().fold(f64::INFINITY, f64::min);
     (mean, max, min, var.sqrt())
+}
+
+/// What one generation's selection gives: the next population, the team deployed after
+/// breeding, and (CONE) each sub-population's mean and max neuron fitness.
+struct Generation {
+    next: Population,
+    team: Vec<Network>,
+    sub_mean: Vec<f64>,
+    sub_max: Vec<f64>,
+}
+
+impl Population {
+    /// Selection, breeding and the deployed team of one generation, from the genotypes'
+    /// `fitness` (conventional: one per genome; CONE: one per neuron, sub-population by
+    /// sub-population). The elite is the fittest `elite_fraction` (of the population, or
+    /// of each CONE slot portion); the team is drawn from it, or from the children with
+    /// `deploy_from = "offspring"`. `n` is the team size (conventional).
+    fn next_generation(
+        &self,
+        fitness: &[f64],
+        e: &EvolutionConfig,
+        n: usize,
+        expressed: &[usize],
+        mutate: &mut dyn FnMut(&mut Neuron, &mut SimRng),
+        (evo_rng, deploy_rng): (&mut SimRng, &mut SimRng),
+    ) -> Generation {
+        let offspring = e.deploy_from == DeployFrom::Offspring;
+        let per_pair = e.children_per_pair as usize;
+        let mut sub_mean = Vec::new();
+        let mut sub_max = Vec::new();
+        let (next, team) = match self {
+            Population::Conventional(genomes) => {
+                let best = elite(fitness, e.elite_fraction);
+                let next = breed(
+                    genomes,
+                    &best,
+                    per_pair,
+                    genomes.len(),
+                    false,
+                    evo_rng,
+                    |a, b, rng| {
+                        a.iter()
+                            .zip(b)
+                            .map(|(x, y)| {
+                                let mut c = crossover(x, y, expressed[0], rng);
+                                mutate(&mut c, rng);
+                                c
+                            })
+                            .collect()
+                    },
+                );
+                let team: Vec<Network> = (0..n)
+                    .map(|_| {
+                        let g = if offspring {
+                            &next[deploy_rng.random_range(0..next.len())]
+                        } else {
+                            &genomes[best[deploy_rng.random_range(0..best.len())]]
+                        };
+                        Network::from_neurons(g)
+                    })
+                    .collect();
+                (Population::Conventional(next), team)
+            }
+            Population::Cone(subpops) => {
+                let m = e.population as usize;
+                let slot = e.population as usize / HIDDEN;
+                let mut next_subs = Vec::with_capacity(subpops.len());
+                let mut team = Vec::with_capacity(subpops.len());
+                for (i, sub) in subpops.iter().enumerate() {
+                    let f = &fitness[i * m..(i + 1) * m];
+                    let (mean, max, _, _) = stats_of(f);
+                    sub_mean.push(mean);
+                    sub_max.push(max);
+                    let mut next_sub = Vec::with_capacity(m);
+                    let mut neurons = Vec::with_capacity(HIDDEN);
+                    // Selection inside each slot portion, so slots keep their function.
+                    for k in 0..HIDDEN {
+                        let portion = &sub[k * slot..(k + 1) * slot];
+                        let best = elite(&f[k * slot..(k + 1) * slot], e.elite_fraction);
+                        let children = breed(
+                            portion,
+                            &best,
+                            per_pair,
+                            slot,
+                            e.cone_elitism,
+                            evo_rng,
+                            |a, b, rng| {
+                                let mut c = crossover(a, b, expressed[i], rng);
+                                mutate(&mut c, rng);
+                                c
+                            },
+                        );
+                        neurons.push(if offspring {
+                            children[deploy_rng.random_range(0..children.len())]
+                        } else {
+                            portion[best[deploy_rng.random_range(0..best.len())]]
+                        });
+                        next_sub.extend(children);
+                    }
+                    next_subs.push(next_sub);
+                    team.push(Network::from_neurons(&neurons));
+                }
+                (Population::Cone(next_subs), team)
+            }
+        };
+        Generation {
+            next,
+            team,
+            sub_mean,
+            sub_max,
+        }
+    }
 }
 
 impl NeRun {
@@ -481,90 +593,26 @@ impl NeRun {
             // Selection and the deployed team.
             let mut evo_rng = rng_for(self.seed, u64::from(g), 0, stream::EVOLUTION);
             let mut deploy_rng = rng_for(self.seed, u64::from(g), 0, stream::DEPLOY);
-            let per_pair = e.children_per_pair as usize;
             let initial_fov = fov_index(e.initial_fov_voxels).unwrap_or(1);
             let expressed: Vec<usize> = fov_use
                 .iter()
                 .map(|u| expressed_inputs(u, initial_fov))
                 .collect();
-            let offspring = e.deploy_from == DeployFrom::Offspring;
-            let mut sub_mean = Vec::new();
-            let mut sub_max = Vec::new();
-            let (next, team) = match &pop {
-                Population::Conventional(genomes) => {
-                    let best = elite(&fitness, e.elite_fraction);
-                    let next = breed(
-                        genomes,
-                        &best,
-                        per_pair,
-                        genomes.len(),
-                        false,
-                        &mut evo_rng,
-                        |a, b, rng| {
-                            a.iter()
-                                .zip(b)
-                                .map(|(x, y)| {
-                                    let mut c = crossover(x, y, expressed[0], rng);
-                                    ops.mutate(&mut c, rng);
-                                    c
-                                })
-                                .collect()
-                        },
-                    );
-                    let team: Vec<Network> = (0..n)
-                        .map(|_| {
-                            let g = if offspring {
-                                &next[deploy_rng.random_range(0..next.len())]
-                            } else {
-                                &genomes[best[deploy_rng.random_range(0..best.len())]]
-                            };
-                            Network::from_neurons(g)
-                        })
-                        .collect();
-                    (Population::Conventional(next), team)
-                }
-                Population::Cone(subpops) => {
-                    let m = e.population as usize;
-                    let slot = self.slot_size();
-                    let mut next_subs = Vec::with_capacity(subpops.len());
-                    let mut team = Vec::with_capacity(subpops.len());
-                    for (i, sub) in subpops.iter().enumerate() {
-                        let f = &fitness[i * m..(i + 1) * m];
-                        let (mean, max, _, _) = stats_of(f);
-                        sub_mean.push(mean);
-                        sub_max.push(max);
-                        let mut next_sub = Vec::with_capacity(m);
-                        let mut neurons = Vec::with_capacity(HIDDEN);
-                        // Selection inside each slot portion, so slots keep their function.
-                        for k in 0..HIDDEN {
-                            let portion = &sub[k * slot..(k + 1) * slot];
-                            let best = elite(&f[k * slot..(k + 1) * slot], e.elite_fraction);
-                            let children = breed(
-                                portion,
-                                &best,
-                                per_pair,
-                                slot,
-                                e.cone_elitism,
-                                &mut evo_rng,
-                                |a, b, rng| {
-                                    let mut c = crossover(a, b, expressed[i], rng);
-                                    ops.mutate(&mut c, rng);
-                                    c
-                                },
-                            );
-                            neurons.push(if offspring {
-                                children[deploy_rng.random_range(0..children.len())]
-                            } else {
-                                portion[best[deploy_rng.random_range(0..best.len())]]
-                            });
-                            next_sub.extend(children);
-                        }
-                        next_subs.push(next_sub);
-                        team.push(Network::from_neurons(&neurons));
-                    }
-                    (Population::Cone(next_subs), team)
-                }
-            };
+            let Generation {
+                next,
+                team,
+                sub_mean,
+                sub_max,
+            } = pop.next_generation(
+                &fitness,
+                e,
+                n,
+                &expressed,
+                &mut |c, rng| {
+                    ops.mutate(c, rng);
+                },
+                (&mut evo_rng, &mut deploy_rng),
+            );
             pop = next;
             deployed = team;
             rec.set_detail(self.records_frames(g));
@@ -764,6 +812,151 @@ mod tests {
             })
             .last()
             .unwrap()
+    }
+
+    /// Genes as bits, for set membership.
+    fn bits(genes: &[f32]) -> Vec<u32> {
+        genes.iter().map(|g| g.to_bits()).collect()
+    }
+
+    /// `deploy_from = "elite"`: every deployed controller (conventional) or neuron (CONE)
+    /// is one of the fittest fifth (`elite_fraction` 0.2) of its population or slot portion.
+    /// The fitness is a permutation known here, so the fittest are known without the code
+    /// under test.
+    #[test]
+    fn the_elite_team_is_drawn_from_the_fittest_fifth() {
+        let cfg = Config::default();
+        let e = &cfg.evolution;
+        assert_eq!((e.elite_fraction, e.deploy_from), (0.2, DeployFrom::Elite));
+        let ops = Operators::new(e);
+        let mut mutate = |c: &mut Neuron, rng: &mut SimRng| {
+            ops.mutate(c, rng);
+        };
+        let (mut evo, mut deploy) = (rng_for(5, 0, 0, 1), rng_for(5, 0, 0, 2));
+
+        // Conventional: 100 genomes, fitness (37 g) mod 100 (37 is coprime to 100), so the
+        // fittest fifth are those of fitness 80..100.
+        let pop = Population::random(NeMethod::Conventional, &cfg, 7);
+        let Population::Conventional(genomes) = &pop else {
+            panic!("a conventional population")
+        };
+        let p = genomes.len();
+        let fitness: Vec<f64> = (0..p).map(|g| ((g * 37) % p) as f64).collect();
+        let fittest: std::collections::HashSet<Vec<u32>> = (0..p)
+            .filter(|&g| fitness[g] >= 80.0)
+            .map(|g| bits(genomes[g].as_flattened()))
+            .collect();
+        assert_eq!(fittest.len(), 20);
+        let generation = pop.next_generation(
+            &fitness,
+            e,
+            100,
+            &[expressed_inputs(&[0; 4], 1)],
+            &mut mutate,
+            (&mut evo, &mut deploy),
+        );
+        assert_eq!(generation.team.len(), 100);
+        let drawn: std::collections::HashSet<Vec<u32>> =
+            generation.team.iter().map(|t| bits(&t.weights)).collect();
+        assert!(
+            drawn.is_subset(&fittest),
+            "a controller from outside the fittest fifth"
+        );
+        assert!(
+            drawn.len() > 10,
+            "drawn from the whole elite: {}",
+            drawn.len()
+        );
+
+        // CONE: each agent's 100 neurons in 10 slot portions of 10; within a portion the
+        // fitness is (3 j) mod 10, so its fittest fifth are the two of fitness 8 and 9.
+        let pop = Population::random(NeMethod::Cone, &cfg, 7);
+        let Population::Cone(subpops) = &pop else {
+            panic!("a CONE population")
+        };
+        let m = subpops[0].len();
+        let slot = m / HIDDEN;
+        let fitness: Vec<f64> = (0..subpops.len() * m)
+            .map(|k| ((k % slot * 3) % slot) as f64)
+            .collect();
+        let expressed = vec![expressed_inputs(&[0; 4], 1); subpops.len()];
+        let generation = pop.next_generation(
+            &fitness,
+            e,
+            100,
+            &expressed,
+            &mut mutate,
+            (&mut evo, &mut deploy),
+        );
+        for (i, t) in generation.team.iter().enumerate() {
+            for k in 0..HIDDEN {
+                let neuron = bits(&t.weights[k * GENES..(k + 1) * GENES]);
+                let fit: Vec<Vec<u32>> = (0..slot)
+                    .filter(|&j| fitness[i * m + k * slot + j] >= 8.0)
+                    .map(|j| bits(&subpops[i][k * slot + j]))
+                    .collect();
+                assert_eq!(fit.len(), 2);
+                assert!(
+                    fit.contains(&neuron),
+                    "agent {i}, slot {k}: a neuron from outside its portion's fittest fifth"
+                );
+            }
+        }
+    }
+
+    /// `evolution.cone_elitism`: each slot portion's fittest fifth pass unchanged into the
+    /// next generation's portion; without it no parent survives (the children are crossed
+    /// and mutated).
+    #[test]
+    fn cone_elitism_keeps_each_portions_fittest() {
+        for elitism in [true, false] {
+            let mut cfg = Config::default();
+            cfg.evolution.cone_elitism = elitism;
+            let ops = Operators::new(&cfg.evolution);
+            let pop = Population::random(NeMethod::Cone, &cfg, 11);
+            let Population::Cone(subpops) = &pop else {
+                panic!("a CONE population")
+            };
+            let m = subpops[0].len();
+            let slot = m / HIDDEN;
+            // Within each portion fitness (7 j) mod 10 = 0, 7, 4, 1, 8, 5, 2, 9, 6, 3: the
+            // fittest two are j = 7 (9) and j = 4 (8).
+            let fitness: Vec<f64> = (0..subpops.len() * m)
+                .map(|k| ((k % slot * 7) % slot) as f64)
+                .collect();
+            let generation = pop.next_generation(
+                &fitness,
+                &cfg.evolution,
+                100,
+                &vec![expressed_inputs(&[0; 4], 1); subpops.len()],
+                &mut |c, rng| {
+                    ops.mutate(c, rng);
+                },
+                (&mut rng_for(3, 0, 0, 1), &mut rng_for(3, 0, 0, 2)),
+            );
+            let Population::Cone(next) = &generation.next else {
+                panic!("a CONE population")
+            };
+            let mut kept = 0;
+            for (old, new) in subpops.iter().zip(next) {
+                assert_eq!(new.len(), m);
+                for k in 0..HIDDEN {
+                    let portion: Vec<Vec<u32>> = new[k * slot..(k + 1) * slot]
+                        .iter()
+                        .map(|n| bits(n))
+                        .collect();
+                    for j in [7, 4] {
+                        kept += usize::from(portion.contains(&bits(&old[k * slot + j])));
+                    }
+                }
+            }
+            let portions = subpops.len() * HIDDEN;
+            if elitism {
+                assert_eq!(kept, 2 * portions, "every portion keeps its fittest two");
+            } else {
+                assert!(kept * 20 < portions, "{kept} parents kept without elitism");
+            }
+        }
     }
 
     #[test]

@@ -82,7 +82,13 @@ fn pending(cell: u32, detector: u32, evaluator: u32) -> Pending {
 /// A small world with `n` explorers, certain detection (PODS 1, so no false positives)
 /// and no valued rocks until a test sets them.
 fn hand_made(discovery: &str, n: u32) -> Simulation {
+    hand_made_with(discovery, n, |_| {})
+}
+
+/// [`hand_made`] with more settings.
+fn hand_made_with(discovery: &str, n: u32, settings: impl FnOnce(&mut Config)) -> Simulation {
     let mut cfg = config(discovery);
+    settings(&mut cfg);
     cfg.agents.explorers = n;
     cfg.detection.pods = [1.0; 4];
     let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 9);
@@ -1149,4 +1155,40 @@ fn recharge_rewards_credit_docks_and_depletes() {
     );
     assert!(sim.lander_battery.abs() < 1e-12);
     assert_eq!(sim.status[0], Status::Active);
+}
+
+/// `agents.relay_targets`: a target is broadcast by the explorer that detected it to those
+/// in range (0 to 1 here); only with `true` does a receiver broadcast it on (1 to 2, out of
+/// 0's range).
+#[test]
+fn received_targets_are_relayed_only_when_asked() {
+    for relay in [false, true] {
+        let mut sim = hand_made_with("activities", 3, |cfg| cfg.agents.relay_targets = relay);
+        assert!(
+            (80.0..160.0).contains(&sim.p.range),
+            "the placement assumes a range of 80 to 160"
+        );
+        place(&mut sim, 0, [10, 100, 100]);
+        place(&mut sim, 1, [90, 100, 100]);
+        place(&mut sim, 2, [170, 100, 100]);
+        let (x, y) = (12u32, 30u32);
+        let cell = x + y * 200;
+        let own = Target {
+            cell,
+            x: x as i32,
+            y: y as i32,
+            detector: 0,
+            shared: false,
+        };
+        assert!(sim.targets.learn(0, own, 10, 100));
+        sim.communicate(0);
+        assert!(sim.targets.contains(1, cell), "1 is 80 voxels from 0");
+        assert!(!sim.targets.contains(2, cell), "2 is 160 voxels from 0");
+        sim.communicate(1);
+        assert_eq!(
+            sim.targets.contains(2, cell),
+            relay,
+            "relay_targets = {relay}: 1 broadcasts the received target on"
+        );
+    }
 }
