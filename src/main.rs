@@ -3,6 +3,7 @@
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use redrock_schemas::exit::report;
 
 mod commands;
 
@@ -32,12 +33,12 @@ fn main() -> ExitCode {
     // Each crate maps its own errors to exit codes (2 usage, 3 partly readable input).
     match Cli::parse().command {
         Command::Sim(cmd) => {
-            redrock_sim::cli::run(cmd).unwrap_or_else(|e| redrock_sim::cli::report_error(&e))
+            redrock_sim::cli::run(cmd).unwrap_or_else(|e| report(&e, redrock_sim::error::is_usage))
         }
         Command::Analyze(cmd) => redrock_analyze::cli::run(cmd)
-            .unwrap_or_else(|e| redrock_analyze::cli::report_error(&e)),
+            .unwrap_or_else(|e| report(&e, redrock_analyze::error::is_usage)),
         Command::Replay(args) => redrock_replay::cli::run(&args)
-            .unwrap_or_else(|e| redrock_replay::cli::report_error(&e)),
+            .unwrap_or_else(|e| report(&e, redrock_replay::error::is_usage)),
         Command::Quickstart(args) => commands::quickstart::run(&args)
             .unwrap_or_else(|e| commands::quickstart::report_error(&e)),
     }

@@ -6,7 +6,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use common::{redrock, s, sim, tmp};
+use common::{redrock, s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
 /// Nearest-rank quantile of `v` (sorted here).
@@ -272,21 +272,10 @@ fn cycle_agrees_with_the_raw_log() {
 
     // A run recorded without events cannot be decomposed: exit 2, saying why.
     let bare = dir.path().join("bare.mcap");
-    let o = sim(&[
-        "run",
-        "--group",
-        "Q",
-        "--structure",
-        "5",
-        "--seed",
-        "3",
-        "--iterations",
-        "300",
-        "--record",
-        "summary",
-        "--out",
-        s(&bare),
-    ]);
+    let o = sim_with(
+        "run --group Q --structure 5 --seed 3 --iterations 300 --record summary",
+        &["--out", s(&bare)],
+    );
     assert!(o.status.success());
     let o = redrock()
         .args(["analyze", "cycle", s(&bare)])

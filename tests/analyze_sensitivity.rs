@@ -8,7 +8,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use common::{redrock, s, sim, tmp};
+use common::{redrock, s, sim_with, tmp};
 
 const POINTS: [&str; 2] = ["valued_rocks=300", "valued_rocks=30000"];
 
@@ -56,21 +56,16 @@ fn report_verdicts(md: &str) -> Vec<(String, String)> {
 fn sensitivity_of_a_sweep() {
     let dir = tmp();
     let sweep = dir.path().join("sweep");
-    let o = sim(&[
-        "experiment",
-        "--preset",
-        "smoke",
-        "--structures",
-        "1,4,7",
-        "--runs",
-        "1",
-        "--set",
-        "simulation.iterations=2500",
-        "--vary",
-        "world.valued_rocks=300,30000",
-        "--out",
-        s(&sweep),
-    ]);
+    let o = sim_with(
+        "experiment --preset smoke --structures 1,4,7 --runs 1 --set",
+        &[
+            "simulation.iterations=2500",
+            "--vary",
+            "world.valued_rocks=300,30000",
+            "--out",
+            s(&sweep),
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = dir.path().join("sens");
     let o = analyze(&["sensitivity", s(&sweep), "--out", s(&out)]);

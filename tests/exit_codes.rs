@@ -69,14 +69,7 @@ fn every_subcommand_follows_the_exit_codes() {
         vec!["analyze", "summary", s(&run)],
         vec!["replay", s(&run), "-o", s(&dir.path().join("piped.rrd"))],
     ] {
-        let (reader, writer) = std::io::pipe().unwrap();
-        drop(reader);
-        let o = redrock()
-            .args(&args)
-            .stdout(writer)
-            .stderr(std::process::Stdio::piped())
-            .output()
-            .unwrap();
+        let o = redrock_schemas::exit::run_with_closed_stdout(redrock().args(&args)).unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(0), "{args:?}: {stderr}");
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");

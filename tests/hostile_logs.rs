@@ -12,7 +12,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use common::{redrock, s, sim};
+use common::{redrock, s, sim, sim_with};
 use redrock_schemas::{Record, proto};
 
 /// The real runs every case starts from.
@@ -40,31 +40,23 @@ fn base() -> &'static Base {
         ));
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let cone = dir.path().join("cone.mcap");
-        let o = sim(&[
-            "run",
-            "--method",
-            "cone",
-            "--structure",
-            "4",
-            "--seed",
-            "3",
-            "--preset",
-            "smoke",
-            "--generations",
-            "3",
-            "--epoch-iterations",
-            "20",
-            "--iterations",
-            "30",
-            "--set",
-            "agents.explorers=10",
-            "--set",
-            "evolution.population=20",
-            "--set",
-            "evolution.epochs=2",
-            "--out",
-            s(&cone),
-        ]);
+        let o = sim_with(
+            "run --method cone --structure 4 --seed 3 --preset smoke --generations 3",
+            &[
+                "--epoch-iterations",
+                "20",
+                "--iterations",
+                "30",
+                "--set",
+                "agents.explorers=10",
+                "--set",
+                "evolution.population=20",
+                "--set",
+                "evolution.epochs=2",
+                "--out",
+                s(&cone),
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         Base {
             dir,

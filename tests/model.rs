@@ -7,7 +7,7 @@ mod common;
 
 use std::collections::HashMap;
 
-use common::{s, sim, tmp};
+use common::{s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
 /// What an outside reader gets from one heuristic run's file.
@@ -395,25 +395,18 @@ fn deliver_on_dock_is_the_only_route_without_communication() {
     let run = |on: bool| -> Log {
         let out = dir.path().join(format!("dock-{on}.mcap"));
         let dock = format!("agents.deliver_on_dock={on}");
-        let o = sim(&[
-            "run",
-            "--group",
-            "U",
-            "--structure",
-            "5",
-            "--seed",
-            "3",
-            "--record",
-            "events",
-            "--set",
-            "model.discovery=activities",
-            "--set",
-            "heuristic.detector=[0.6, 0.2, 0.2, 0.0]",
-            "--set",
-            &dock,
-            "--out",
-            s(&out),
-        ]);
+        let o = sim_with(
+            "run --group U --structure 5 --seed 3 --record events --set",
+            &[
+                "model.discovery=activities",
+                "--set",
+                "heuristic.detector=[0.6, 0.2, 0.2, 0.0]",
+                "--set",
+                &dock,
+                "--out",
+                s(&out),
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         read(&out)
     };

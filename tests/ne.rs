@@ -9,7 +9,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::time::Duration;
 
-use common::{kill_when, redrock, s, sim, tmp};
+use common::{kill_when, redrock, s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
 fn generations(path: &Path) -> Vec<proto::GenerationSummary> {
@@ -480,17 +480,10 @@ fn ne_bad_input_exits_2_and_overwrites_nothing() {
     // Resume of a heuristic run.
     let h = dir.path().join("h.mcap");
     assert!(
-        sim(&[
-            "run",
-            "--group",
-            "Q",
-            "--structure",
-            "1",
-            "--iterations",
-            "50",
-            "--out",
-            s(&h)
-        ])
+        sim_with(
+            "run --group Q --structure 1 --iterations 50",
+            &["--out", s(&h)]
+        )
         .status
         .success()
     );

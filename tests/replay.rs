@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
-use common::{s, sim, tmp};
+use common::{s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
@@ -156,21 +156,10 @@ fn iteration_range_and_stride_select_frames() {
 fn evolution_run_has_generation_timelines_and_composition() {
     let dir = tmp();
     let mcap = dir.path().join("cone.mcap");
-    let o = sim(&[
-        "run",
-        "--method",
-        "cone",
-        "--structure",
-        "3",
-        "--seed",
-        "2",
-        "--preset",
-        "smoke",
-        "--iterations",
-        "200",
-        "--out",
-        s(&mcap),
-    ]);
+    let o = sim_with(
+        "run --method cone --structure 3 --seed 2 --preset smoke --iterations 200",
+        &["--out", s(&mcap)],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Default: the test simulation.
     let o = replay(&[s(&mcap)]);

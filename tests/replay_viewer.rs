@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{s, sim, tmp};
+use common::{s, sim_with, tmp};
 
 /// The real `rerun` on PATH (CI installs rerun-sdk before the tests).
 fn real_rerun() -> Option<PathBuf> {
@@ -171,21 +171,10 @@ fn spawned_viewer_listens_on_loopback_unless_bound_elsewhere() {
     };
     let dir = tmp();
     let mcap = dir.path().join("q.mcap");
-    let o = sim(&[
-        "run",
-        "--group",
-        "Q",
-        "--structure",
-        "7",
-        "--seed",
-        "1",
-        "--iterations",
-        "40",
-        "--record",
-        "frames",
-        "--out",
-        s(&mcap),
-    ]);
+    let o = sim_with(
+        "run --group Q --structure 7 --seed 1 --iterations 40 --record frames",
+        &["--out", s(&mcap)],
+    );
     assert!(o.status.success(), "{o:?}");
 
     // The default: loopback only, and nothing said about the network.

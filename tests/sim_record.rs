@@ -5,7 +5,7 @@ mod common;
 
 use std::collections::BTreeMap;
 
-use common::{files, run_args, s, sim, tmp};
+use common::{files, run_args, s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto, topics};
 
 fn read_all(path: &std::path::Path) -> Vec<redrock_schemas::LogMessage> {
@@ -365,13 +365,10 @@ fn groups_and_config_commands() {
         "I differs by rule: {i}"
     );
 
-    let o = sim(&[
-        "config",
-        "--set",
-        "agents.comm_range_voxels=42",
-        "--set",
-        "credit.mode=group",
-    ]);
+    let o = sim_with(
+        "config --set agents.comm_range_voxels=42 --set credit.mode=group",
+        &[],
+    );
     assert!(o.status.success());
     let cfg: toml::Table = toml::from_str(&String::from_utf8(o.stdout).unwrap()).unwrap();
     assert_eq!(cfg["agents"]["comm_range_voxels"].as_float(), Some(42.0));

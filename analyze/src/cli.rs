@@ -6,8 +6,6 @@ use clap::{Parser, Subcommand};
 
 use crate::commands;
 
-pub use crate::error::report_error;
-
 /// Analyze stored redrock logs.
 #[derive(Debug, Parser)]
 #[command(name = "redrock-analyze", version, about)]

@@ -3,15 +3,7 @@
 //! adds which of analyze's library errors mean bad input. Commands import from here, never
 //! from `cli.rs`, so imports run one way: error, commands, cli, main.
 
-use std::process::ExitCode;
-
 pub use redrock_schemas::exit::{Exit, PartialError, UsageError};
-
-/// Prints an error and maps it to its exit code (3 partly readable input, 2 usage, else 1).
-#[must_use]
-pub fn report_error(err: &anyhow::Error) -> ExitCode {
-    redrock_schemas::exit::report(err, is_usage)
-}
 
 /// True when `e` is one of analyze's library errors that mean bad input (exit code 2);
 /// [`UsageError`] itself is the policy's.

@@ -3,8 +3,10 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use redrock_analyze::cli::{Cli, report_error, run};
+use redrock_analyze::cli::{Cli, run};
+use redrock_analyze::error::is_usage;
+use redrock_schemas::exit::report;
 
 fn main() -> ExitCode {
-    run(Cli::parse().command).unwrap_or_else(|e| report_error(&e))
+    run(Cli::parse().command).unwrap_or_else(|e| report(&e, is_usage))
 }

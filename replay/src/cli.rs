@@ -3,7 +3,6 @@
 use std::process::ExitCode;
 
 pub use crate::commands::replay::ReplayArgs;
-pub use crate::error::report_error;
 
 /// Replay a recorded run as a rerun recording (`.rrd`), or stream it to a viewer.
 #[derive(Debug, clap::Parser)]

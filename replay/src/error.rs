@@ -3,20 +3,11 @@
 //! adds which of replay's library errors mean bad input. Commands import from here, never
 //! from `cli.rs`, so imports run one way: error, commands, cli, main.
 
-use std::process::ExitCode;
-
 use redrock_schemas::ReadError;
 
 pub use redrock_schemas::exit::{Exit, PartialError, UsageError};
 
 use crate::catalog::CatalogError;
-
-/// Prints an error and maps it to its exit code (3 partly readable input, 2 usage or an
-/// input that is not a readable run, else 1).
-#[must_use]
-pub fn report_error(err: &anyhow::Error) -> ExitCode {
-    redrock_schemas::exit::report(err, is_usage)
-}
 
 /// True when `e` is one of replay's library errors that mean bad input (exit code 2);
 /// [`UsageError`] itself is the policy's.

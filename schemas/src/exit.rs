@@ -99,6 +99,21 @@ macro_rules! outln {
     };
 }
 
+/// Runs `cmd` with its stdout closed before it starts (a reader that stopped at once, as
+/// `| head -0`), stderr captured: the check every binary's exit-code test makes.
+///
+/// # Errors
+/// When the pipe cannot be made or the command cannot start.
+pub fn run_with_closed_stdout(
+    cmd: &mut std::process::Command,
+) -> std::io::Result<std::process::Output> {
+    let (reader, writer) = std::io::pipe()?;
+    drop(reader);
+    cmd.stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -54,6 +54,29 @@ impl Gen {
 
 const SIZE: u32 = 200;
 
+/// A small run (10 agents, `iterations` iterations, frames) at `dir/run.mcap`, and a copy
+/// cut at two thirds at `dir/cut.mcap` (a killed run's file as a reader sees it): the
+/// fixtures of the readers' exit-code tests. Returns both paths.
+///
+/// # Errors
+/// When either file cannot be written.
+pub fn run_and_cut(dir: &Path, iterations: u32) -> Result<(PathBuf, PathBuf), WriteError> {
+    let spec = SyntheticRun {
+        agents: 10,
+        iterations,
+        ..SyntheticRun::default()
+    };
+    let run = write(&dir.join("run.mcap"), &spec)?;
+    let cut = dir.join("cut.mcap");
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| WriteError::Io { path, source }
+    };
+    let bytes = std::fs::read(&run).map_err(io(&run))?;
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).map_err(io(&cut))?;
+    Ok((run, cut))
+}
+
 /// Writes `spec` to `path` (via `<path>.partial`, like every redrock writer).
 pub fn write(path: &Path, spec: &SyntheticRun) -> Result<PathBuf, WriteError> {
     let mut g = Gen(spec.seed);

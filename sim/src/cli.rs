@@ -6,8 +6,6 @@ use clap::{Parser, Subcommand};
 
 use crate::commands;
 
-pub use crate::error::report_error;
-
 /// Simulate the collective survey task and record it to MCAP.
 #[derive(Debug, Parser)]
 #[command(name = "redrock-sim", version, about)]

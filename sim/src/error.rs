@@ -3,8 +3,6 @@
 //! which of sim's library errors mean bad input. Commands import from here, never from
 //! `cli.rs`, so imports run one way: error, commands, cli, main.
 
-use std::process::ExitCode;
-
 pub use redrock_schemas::exit::{Exit, PartialError, UsageError};
 
 use crate::spec::SpecError;
@@ -13,12 +11,6 @@ impl From<SpecError> for UsageError {
     fn from(e: SpecError) -> Self {
         Self(e.0)
     }
-}
-
-/// Prints an error and maps it to its exit code (2 for usage errors, 1 otherwise).
-#[must_use]
-pub fn report_error(err: &anyhow::Error) -> ExitCode {
-    redrock_schemas::exit::report(err, is_usage)
 }
 
 /// True when `e` is one of sim's library errors that mean bad input (exit code 2);

@@ -3,9 +3,11 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use redrock_sim::cli::{Cli, report_error, run};
+use redrock_schemas::exit::report;
+use redrock_sim::cli::{Cli, run};
+use redrock_sim::error::is_usage;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    run(cli.command).unwrap_or_else(|e| report_error(&e))
+    run(cli.command).unwrap_or_else(|e| report(&e, is_usage))
 }

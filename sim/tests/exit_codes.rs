@@ -3,7 +3,7 @@
 //! that is not complete, and a reader that closes stdout early is not an error.
 
 use std::ffi::OsStr;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 fn sim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_redrock-sim"))
@@ -63,17 +63,12 @@ fn redrock_sim_follows_the_exit_codes() {
     );
 
     // `groups | head -0`: stdout closed before the first line is written.
-    for args in [vec!["groups"], vec!["config"]] {
-        let (reader, writer) = std::io::pipe().unwrap();
-        drop(reader);
-        let o = sim()
-            .args(&args)
-            .stdout(writer)
-            .stderr(Stdio::piped())
-            .output()
-            .unwrap();
+    for args in ["groups", "config"] {
+        let o = redrock_schemas::exit::run_with_closed_stdout(sim().arg(args)).unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(0), "{args:?}: {stderr}");
-        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(
+            o.status.code() == Some(0) && !stderr.contains("panicked"),
+            "{args}: {stderr}"
+        );
     }
 }

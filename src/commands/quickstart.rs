@@ -83,7 +83,7 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
     );
     let experiment = Experiment::try_parse_from(&sim_args)?;
     let code = redrock_sim::commands::experiment::run(&experiment.args)
-        .unwrap_or_else(|e| redrock_sim::error::report_error(&e));
+        .unwrap_or_else(|e| redrock_schemas::exit::report(&e, redrock_sim::error::is_usage));
     step!("the experiment", code);
 
     // The typed library calls from here on: one reading of the runs serves the report and

@@ -58,6 +58,14 @@ pub fn sim(args: &[&str]) -> Output {
         .expect("redrock runs")
 }
 
+/// Runs `redrock sim WORDS ARGS...`: `words` holds the fixed arguments, split on white
+/// space, and `args` follow as given (paths, computed values), in that order.
+pub fn sim_with(words: &str, args: &[&str]) -> Output {
+    let mut v: Vec<&str> = words.split_whitespace().collect();
+    v.extend_from_slice(args);
+    sim(&v)
+}
+
 /// Runs `redrock sim experiment --preset PRESET --out OUT EXTRA...`.
 pub fn experiment(preset: &str, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["experiment", "--preset", preset, "--out", s(out)];
