@@ -448,22 +448,6 @@ impl Config {
         use redrock_schemas::validate::{
             MAX_AGENTS, MAX_ITERATIONS_PER_EPOCH, MAX_WORLD_SIZE_VOXELS,
         };
-        /// An integer range, typed once: the message states the range it checks.
-        fn in_range(
-            value: u32,
-            range: std::ops::RangeInclusive<u32>,
-            field: &'static str,
-        ) -> Result<(), ConfigError> {
-            if range.contains(&value) {
-                Ok(())
-            } else {
-                Err(ConfigError::OutOfRange {
-                    field,
-                    value: value.to_string(),
-                    valid: format!("{}..={}", range.start(), range.end()),
-                })
-            }
-        }
         fn check(
             ok: bool,
             field: &'static str,
@@ -480,12 +464,39 @@ impl Config {
                 })
             }
         }
+        /// One field's check, the field named once: `in RANGE` (inclusive; the message
+        /// states the range's values), `> 0` or `>= 0` (finite).
+        macro_rules! ensure_field {
+            ($cfg:ident . $section:ident . $field:ident in $range:expr) => {{
+                let (range, value) = ($range, $cfg.$section.$field);
+                check(
+                    range.contains(&value),
+                    concat!(stringify!($section), ".", stringify!($field)),
+                    value,
+                    &format!("{}..={}", range.start(), range.end()),
+                )?;
+            }};
+            ($cfg:ident . $section:ident . $field:ident > 0) => {{
+                let value = $cfg.$section.$field;
+                check(
+                    value > 0.0 && value.is_finite(),
+                    concat!(stringify!($section), ".", stringify!($field)),
+                    value,
+                    "> 0",
+                )?;
+            }};
+            ($cfg:ident . $section:ident . $field:ident >= 0) => {{
+                let value = $cfg.$section.$field;
+                check(
+                    value >= 0.0 && value.is_finite(),
+                    concat!(stringify!($section), ".", stringify!($field)),
+                    value,
+                    ">= 0",
+                )?;
+            }};
+        }
         let w = &self.world;
-        in_range(
-            w.size_voxels,
-            8..=MAX_WORLD_SIZE_VOXELS,
-            "world.size_voxels",
-        )?;
+        ensure_field!(self.world.size_voxels in 8..=MAX_WORLD_SIZE_VOXELS);
         let base = u64::from(w.size_voxels).pow(2);
         check(
             u64::from(w.valued_rocks) <= base,
@@ -493,7 +504,7 @@ impl Config {
             w.valued_rocks,
             &format!("0..={base} (the base's rock count)"),
         )?;
-        in_range(w.centroids, 1..=64, "world.centroids")?;
+        ensure_field!(self.world.centroids in 1..=64);
         check(
             w.structure_sigmas_voxels.len() == 10,
             "world.structure_sigmas_voxels",
@@ -535,68 +546,28 @@ impl Config {
             a.explorers,
             &format!("1..={MAX_AGENTS} (and at most the world's voxel capacity)"),
         )?;
-        check(
-            a.battery_units > 0.0 && a.battery_units.is_finite(),
-            "agents.battery_units",
-            a.battery_units,
-            "> 0",
-        )?;
-        check(
-            a.lander_battery_units >= 0.0 && a.lander_battery_units.is_finite(),
-            "agents.lander_battery_units",
-            a.lander_battery_units,
-            ">= 0",
-        )?;
-        check(
-            a.action_cost_units >= 0.0 && a.action_cost_units.is_finite(),
-            "agents.action_cost_units",
-            a.action_cost_units,
-            ">= 0",
-        )?;
-        check(
-            (1.0..=1000.0).contains(&a.max_move_voxels),
-            "agents.max_move_voxels",
-            a.max_move_voxels,
-            "1..=1000",
-        )?;
-        check(
-            a.comm_range_voxels > 0.0 && a.comm_range_voxels.is_finite(),
-            "agents.comm_range_voxels",
-            a.comm_range_voxels,
-            "> 0",
-        )?;
-        check(
-            a.recharge_threshold_units >= 0.0 && a.recharge_threshold_units.is_finite(),
-            "agents.recharge_threshold_units",
-            a.recharge_threshold_units,
-            ">= 0",
-        )?;
-        check(
-            a.energy_reward_per_value >= 0.0 && a.energy_reward_per_value.is_finite(),
-            "agents.energy_reward_per_value",
-            a.energy_reward_per_value,
-            ">= 0",
-        )?;
-        in_range(a.memory_targets, 1..=4096, "agents.memory_targets")?;
+        ensure_field!(self.agents.battery_units > 0);
+        ensure_field!(self.agents.lander_battery_units >= 0);
+        ensure_field!(self.agents.action_cost_units >= 0);
+        ensure_field!(self.agents.max_move_voxels in 1.0..=1000.0);
+        ensure_field!(self.agents.comm_range_voxels > 0);
+        ensure_field!(self.agents.recharge_threshold_units >= 0);
+        ensure_field!(self.agents.energy_reward_per_value >= 0);
+        ensure_field!(self.agents.memory_targets in 1..=4096);
         check(
             u64::from(a.explorers) * u64::from(a.memory_targets) <= 1 << 27,
             "agents.memory_targets",
             a.memory_targets,
             "at most 2^27 / agents.explorers (the target memory of all explorers)",
         )?;
-        in_range(a.memory_evaluations, 1..=4096, "agents.memory_evaluations")?;
+        ensure_field!(self.agents.memory_evaluations in 1..=4096);
         check(
             u64::from(a.explorers) * u64::from(a.memory_evaluations) <= 1 << 27,
             "agents.memory_evaluations",
             a.memory_evaluations,
             "at most 2^27 / agents.explorers (the evaluation cells of all explorers, kept flat)",
         )?;
-        check(
-            (0.0..=1.0).contains(&a.heading_change_probability),
-            "agents.heading_change_probability",
-            a.heading_change_probability,
-            "0..=1",
-        )?;
+        ensure_field!(self.agents.heading_change_probability in 0.0..=1.0);
         check(
             self.detection.pods.iter().all(|p| (0.0..=1.0).contains(p)),
             "detection.pods",
@@ -623,19 +594,11 @@ impl Config {
                 "four probabilities in 0..=1 summing to 1",
             )?;
         }
-        in_range(
-            self.simulation.iterations,
-            1..=MAX_ITERATIONS_PER_EPOCH,
-            "simulation.iterations",
-        )?;
+        ensure_field!(self.simulation.iterations in 1..=MAX_ITERATIONS_PER_EPOCH);
         let e = &self.evolution;
-        in_range(e.generations, 1..=100_000, "evolution.generations")?;
-        in_range(e.epochs, 1..=100_000, "evolution.epochs")?;
-        in_range(
-            e.epoch_iterations,
-            1..=MAX_ITERATIONS_PER_EPOCH,
-            "evolution.epoch_iterations",
-        )?;
+        ensure_field!(self.evolution.generations in 1..=100_000);
+        ensure_field!(self.evolution.epochs in 1..=100_000);
+        ensure_field!(self.evolution.epoch_iterations in 1..=MAX_ITERATIONS_PER_EPOCH);
         check(
             (10..=100_000).contains(&e.population) && e.population.is_multiple_of(10),
             "evolution.population",
@@ -648,13 +611,8 @@ impl Config {
             e.elite_fraction,
             "(0, 1]",
         )?;
-        in_range(e.children_per_pair, 1..=1000, "evolution.children_per_pair")?;
-        check(
-            (0.0..=1.0).contains(&e.mutation_probability),
-            "evolution.mutation_probability",
-            e.mutation_probability,
-            "0..=1",
-        )?;
+        ensure_field!(self.evolution.children_per_pair in 1..=1000);
+        ensure_field!(self.evolution.mutation_probability in 0.0..=1.0);
         for (field, v) in [
             ("evolution.mutation_range", e.mutation_range),
             ("evolution.cauchy_scale", e.cauchy_scale),
