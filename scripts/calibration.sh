@@ -65,7 +65,9 @@ if [ -n "${CHOSEN_ONLY:-}" ]; then
     exit 0
 fi
 
-base="redrock sim experiment --preset $preset --methods heuristic --runs 5 --heuristic-record summary --jobs 2 --resume"
+# The defaults before the calibration, pinned: this script ran on them, and they are no
+# longer the defaults (the calibration made its chosen point the default).
+base="redrock sim experiment --preset $preset --methods heuristic --runs 5 --heuristic-record summary --config configs/uncalibrated.toml --jobs 2 --resume"
 coarse="$base --vary world.valued_rocks=2500,5000,10000,20000 --vary heuristic.fov_voxels=1,9,49 --vary model.discovery=algorithm,activities --vary detection.false_positives=true,false --out $work/coarse"
 coarse40="$base --vary world.valued_rocks=40000 --vary heuristic.fov_voxels=1,9,49 --vary model.discovery=algorithm,activities --out $work/coarse-40000"
 calibrate_coarse="redrock analyze calibrate $work/coarse $work/coarse-40000 --out $work/calibrate-coarse"

@@ -317,7 +317,7 @@ fn report_tables_and_claims_from_an_experiment() {
     // structures were in.
     assert!(md.contains("Structures in the test: 1, 6 (2)"), "{md}");
     assert!(md.contains("the paired test needs 3"), "{md}");
-    // The smoke preset and the --set both differ from the paper's defaults, and say so.
+    // The smoke preset and the --set both differ from the defaults, and say so.
     assert!(md.contains("Credit mode: `chain`"), "{md}");
     // Smoke: 10 epochs of 100 agents test each of 100 genotypes 10 times, each CONE neuron
     // (10 per slot) once.
@@ -358,17 +358,16 @@ fn report_tables_and_claims_from_an_experiment() {
 }
 
 #[test]
-fn analyzer_paper_defaults_match_the_simulator() {
+fn analyzer_defaults_match_the_simulator() {
     // The analyzer carries the simulator's defaults as data (it never links the simulator);
     // this is what keeps that copy true.
     let o = sim(&["config"]);
     assert!(o.status.success());
     let from_sim: toml::Value = toml::from_str(&String::from_utf8(o.stdout).unwrap()).unwrap();
-    let carried: toml::Value =
-        toml::from_str(redrock_analyze::config_diff::PAPER_DEFAULTS_TOML).unwrap();
+    let carried: toml::Value = toml::from_str(redrock_analyze::config_diff::DEFAULTS_TOML).unwrap();
     assert_eq!(
         from_sim, carried,
-        "analyze/data/paper-defaults.toml is stale: regenerate it with `redrock-sim config`"
+        "analyze/data/defaults.toml is stale: regenerate it with `redrock-sim config`"
     );
 }
 
@@ -469,6 +468,9 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
             "world.valued_rocks=300",
             "--set",
             "simulation.iterations=2500",
+            // The lander at the centre, as before the calibration: the saturating setting.
+            "--config",
+            common::UNCALIBRATED,
         ],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

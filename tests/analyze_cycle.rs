@@ -165,7 +165,8 @@ fn cycle_agrees_with_the_raw_log() {
             "frames",
         ];
         args.extend(extra);
-        args.extend(["--out", s(out)]);
+        // The lander at the centre (100, 100), as before the calibration, unless set.
+        args.extend(["--config", common::UNCALIBRATED, "--out", s(out)]);
         let o = sim(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }

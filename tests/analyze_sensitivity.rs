@@ -62,6 +62,9 @@ fn sensitivity_of_a_sweep() {
             "simulation.iterations=2500",
             "--vary",
             "world.valued_rocks=300,30000",
+            // The lander at the centre, as before the calibration: 300 rocks saturate.
+            "--config",
+            common::UNCALIBRATED,
             "--out",
             s(&sweep),
         ],

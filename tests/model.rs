@@ -56,6 +56,9 @@ fn record(dir: &std::path::Path, group: &str, seed: u32, discovery: &str) -> Log
         s(&out),
         "--set",
         &set,
+        // FOV 9 and the rest of the settings these readings were compared under.
+        "--config",
+        common::UNCALIBRATED,
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     read(&out)

@@ -81,7 +81,9 @@ fn frames_run_has_every_channel_consistent() {
             }
         })
         .unwrap();
-    assert_eq!(world.valued_rock_cells.len(), 10_000);
+    // The calibrated defaults (docs/calibration.md): 14 142 valued rocks, the lander at the
+    // corner of the base.
+    assert_eq!(world.valued_rock_cells.len(), 14_142);
     assert_eq!(world.rock_count, 40_000);
     assert_eq!(world.centroids.len(), 4);
     assert_eq!(
@@ -90,7 +92,7 @@ fn frames_run_has_every_channel_consistent() {
             world.lander_y_voxels,
             world.lander_z_voxels
         ),
-        (100, 100, 0)
+        (0, 0, 0)
     );
     assert!(world.valued_rock_cells.windows(2).all(|w| w[0] < w[1]));
 
@@ -124,7 +126,8 @@ fn frames_run_has_every_channel_consistent() {
                 .all(|&c| c < 200)
         );
         assert!(f.activity.iter().all(|&a| (0..=5).contains(&a)));
-        assert!(f.fov_voxels.iter().all(|&v| v == 9));
+        // Heuristic explorers keep the configured FOV: 1 at the calibrated defaults.
+        assert!(f.fov_voxels.iter().all(|&v| v == 1));
     }
     let epoch = msgs
         .iter()

@@ -1,24 +1,25 @@
-//! How a run's configuration differs from the paper's defaults.
+//! How a run's configuration differs from the defaults.
 //!
 //! The analyzer never links the simulator, so the defaults travel as data:
-//! `data/paper-defaults.toml` is `redrock-sim config` with no options (the paper's values and
-//! the documented interpretations of `docs/model.md`). An integration test in `tests/` checks
+//! `data/defaults.toml` is `redrock-sim config` with no options (the paper's values, the
+//! documented interpretations of `docs/model.md`, and the four values calibrated on the
+//! paper's Tables 7-8, docs/calibration.md). An integration test in `tests/` checks
 //! it against the simulator's own output, so the two cannot drift apart silently.
 
 use std::collections::BTreeMap;
 
-/// The simulator's default configuration (the paper's values), as TOML.
-pub const PAPER_DEFAULTS_TOML: &str = include_str!("../data/paper-defaults.toml");
+/// The simulator's default configuration, as TOML.
+pub const DEFAULTS_TOML: &str = include_str!("../data/defaults.toml");
 
-/// One setting whose value differs from the paper's default.
+/// One setting whose value differs from its default.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Difference {
     /// Dotted key, e.g. `evolution.generations`.
     pub key: String,
     /// Value in this run's configuration (`None`: the run does not set it, an older build).
     pub value: Option<String>,
-    /// The paper's default (`None`: the setting is not in the defaults, a newer build).
-    pub paper_default: Option<String>,
+    /// The default (`None`: the setting is not in the defaults, a newer build).
+    pub default: Option<String>,
 }
 
 /// Errors of [`differences`].
@@ -27,7 +28,7 @@ pub enum ConfigDiffError {
     /// A configuration text is not TOML.
     #[error("{which} configuration is not valid TOML: {source}")]
     Parse {
-        /// `run` or `paper default`.
+        /// `run` or `default`.
         which: &'static str,
         /// The TOML error.
         source: toml::de::Error,
@@ -65,9 +66,9 @@ pub fn settings(config_toml: &str) -> Result<BTreeMap<String, String>, ConfigDif
     parse("run", config_toml)
 }
 
-/// Every setting of `config_toml` that differs from [`PAPER_DEFAULTS_TOML`], by key.
+/// Every setting of `config_toml` that differs from [`DEFAULTS_TOML`], by key.
 pub fn differences(config_toml: &str) -> Result<Vec<Difference>, ConfigDiffError> {
-    differences_from(config_toml, PAPER_DEFAULTS_TOML)
+    differences_from(config_toml, DEFAULTS_TOML)
 }
 
 /// Every setting of `config_toml` that differs from `defaults_toml`, by key.
@@ -76,7 +77,7 @@ pub fn differences_from(
     defaults_toml: &str,
 ) -> Result<Vec<Difference>, ConfigDiffError> {
     let run = parse("run", config_toml)?;
-    let defaults = parse("paper default", defaults_toml)?;
+    let defaults = parse("default", defaults_toml)?;
     let mut keys: Vec<&String> = run.keys().chain(defaults.keys()).collect();
     keys.sort();
     keys.dedup();
@@ -86,7 +87,7 @@ pub fn differences_from(
         .map(|k| Difference {
             key: k.clone(),
             value: run.get(k).cloned(),
-            paper_default: defaults.get(k).cloned(),
+            default: defaults.get(k).cloned(),
         })
         .collect())
 }
@@ -104,13 +105,13 @@ mod tests {
 
     #[test]
     fn defaults_do_not_differ_from_themselves() {
-        assert!(differences(PAPER_DEFAULTS_TOML).unwrap().is_empty());
+        assert!(differences(DEFAULTS_TOML).unwrap().is_empty());
         assert_eq!(
-            setting(PAPER_DEFAULTS_TOML, "credit", "mode").as_deref(),
+            setting(DEFAULTS_TOML, "credit", "mode").as_deref(),
             Some("chain")
         );
         assert_eq!(
-            setting(PAPER_DEFAULTS_TOML, "model", "discovery").as_deref(),
+            setting(DEFAULTS_TOML, "model", "discovery").as_deref(),
             Some("algorithm")
         );
         assert_eq!(setting("[model]\n", "model", "discovery"), None);
@@ -127,17 +128,17 @@ mod tests {
                 Difference {
                     key: "evolution.epochs".into(),
                     value: None,
-                    paper_default: Some("50".into()),
+                    default: Some("50".into()),
                 },
                 Difference {
                     key: "evolution.generations".into(),
                     value: Some("30".into()),
-                    paper_default: Some("500".into()),
+                    default: Some("500".into()),
                 },
                 Difference {
                     key: "new.x".into(),
                     value: Some("[1, 2]".into()),
-                    paper_default: None,
+                    default: None,
                 },
             ]
         );

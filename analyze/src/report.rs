@@ -251,7 +251,7 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
 }
 
 /// The configuration section: the credit mode and every setting that differs from the
-/// paper's defaults. All rows of one experiment share one configuration (that is what the
+/// defaults. All rows of one experiment share one configuration (that is what the
 /// experiment id hashes), so the first row speaks for all.
 fn config_section(rows: &[Row]) -> String {
     let mut md = String::from(
@@ -289,13 +289,19 @@ fn config_section(rows: &[Row]) -> String {
             let _ = writeln!(md, "The configuration could not be compared: {e}.\n");
         }
         Ok(diffs) if diffs.is_empty() => {
-            md.push_str("Every setting is the paper's default.\n\n");
+            md.push_str(
+                "Every setting is the default (`redrock-sim config`: the paper's values, the \
+                 interpretations of docs/model.md, and the four values calibrated on the \
+                 paper's Tables 7-8 in docs/calibration.md).\n\n",
+            );
         }
         Ok(diffs) => {
             let _ = writeln!(
                 md,
-                "{} settings differ from the paper's defaults (`redrock-sim config`):\n\n\
-                 | setting | this experiment | paper default |\n|---|---|---|",
+                "{} settings differ from the defaults (`redrock-sim config`: the paper's \
+                 values, the interpretations of docs/model.md and four values calibrated on \
+                 Tables 7-8, docs/calibration.md):\n\n\
+                 | setting | this experiment | default |\n|---|---|---|",
                 diffs.len()
             );
             let show = |v: &Option<String>| {
@@ -308,7 +314,7 @@ fn config_section(rows: &[Row]) -> String {
                     "| `{}` | {} | {} |",
                     d.key,
                     show(&d.value),
-                    show(&d.paper_default)
+                    show(&d.default)
                 );
             }
             md.push('\n');

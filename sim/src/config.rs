@@ -302,13 +302,16 @@ impl Default for WorldConfig {
         let ratio = libm::pow(6.0f64 / 100.0, 1.0 / 8.0);
         let mut sigmas = vec![0.0];
         sigmas.extend((0..9).map(|k| round3(100.0 * ratio.powi(k))));
+        // valued_rocks, structure_sigma_scale and lander_voxels are calibrated on the
+        // paper's Tables 7-8 (docs/calibration.md; configs/uncalibrated.toml has the values
+        // before: 10 000, 1.0, the centre of the base).
         Self {
             size_voxels: 200,
-            valued_rocks: 10_000,
+            valued_rocks: 14_142,
             centroids: 4,
             structure_sigmas_voxels: sigmas,
-            structure_sigma_scale: 1.0,
-            lander_voxels: [100, 100, 0],
+            structure_sigma_scale: 0.5,
+            lander_voxels: [0, 0, 0],
             max_agents_per_voxel: 4,
         }
     }
@@ -350,7 +353,8 @@ impl Default for DetectionConfig {
 impl Default for HeuristicConfig {
     fn default() -> Self {
         Self {
-            fov_voxels: 9,
+            // Calibrated on Tables 7-8 (docs/calibration.md; 9 before).
+            fov_voxels: 1,
             detector: [0.6, 0.1, 0.2, 0.1],
             evaluator: [0.1, 0.6, 0.2, 0.1],
             communicator: [0.1, 0.1, 0.2, 0.6],
@@ -637,6 +641,22 @@ impl Config {
     }
 }
 
+impl Config {
+    /// The defaults before the calibration of docs/calibration.md: 10 000 valued rocks, the
+    /// structure table as written (scale 1), the lander at the centre of the base and
+    /// heuristic explorers with FOV 9. `configs/uncalibrated.toml` holds the same (a test
+    /// checks); tests of mechanics that were written for these settings name them.
+    #[must_use]
+    pub fn uncalibrated() -> Self {
+        let mut c = Self::default();
+        c.world.valued_rocks = 10_000;
+        c.world.structure_sigma_scale = 1.0;
+        c.world.lander_voxels = [100, 100, 0];
+        c.heuristic.fov_voxels = 9;
+        c
+    }
+}
+
 /// Every `section.field` key, for error messages.
 #[must_use]
 pub fn all_keys() -> Vec<String> {
@@ -653,6 +673,19 @@ pub fn all_keys() -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn uncalibrated_is_the_shipped_file_and_differs_in_the_four_calibrated_keys() {
+        let file = include_str!("../../configs/uncalibrated.toml");
+        assert_eq!(Config::from_toml_str(file).unwrap(), Config::uncalibrated());
+        let (old, new) = (Config::uncalibrated(), Config::default());
+        assert_ne!(old.world, new.world);
+        assert_ne!(old.heuristic, new.heuristic);
+        assert_eq!(
+            (old.agents, old.evolution, old.detection),
+            (new.agents, new.evolution, new.detection)
+        );
+    }
 
     #[test]
     fn defaults_are_valid_and_round_trip() {

@@ -296,7 +296,7 @@ mod tests {
 
     #[test]
     fn structure_zero_is_even_and_nine_is_clustered() {
-        let cfg = WorldConfig::default();
+        let cfg = crate::config::Config::uncalibrated().world;
         let uniform = World::generate(&cfg, 0, &mut rng_for(7, 0, 0, 0));
         let clustered = World::generate(&cfg, 9, &mut rng_for(7, 0, 0, 0));
         assert_eq!(uniform.valued_cells().len(), 10_000);
@@ -377,7 +377,7 @@ mod tests {
         let cfg = WorldConfig {
             size_voxels: 131,
             valued_rocks: 4000,
-            ..WorldConfig::default()
+            ..crate::config::Config::uncalibrated().world
         };
         let g = World::generate(&cfg, 5, &mut rng_for(1, 0, 0, 0));
         let mut valued_seen = 0;
@@ -410,7 +410,7 @@ mod tests {
         // Few valued rocks: with 10 000 a cluster saturates to a disc, whatever its sigma.
         let base = WorldConfig {
             valued_rocks: 1000,
-            ..WorldConfig::default()
+            ..crate::config::Config::uncalibrated().world
         };
         let half = WorldConfig {
             structure_sigma_scale: 0.5,
@@ -456,7 +456,7 @@ mod tests {
 
     #[test]
     fn separable_weights_draw_the_direct_worlds() {
-        let cfg = WorldConfig::default();
+        let cfg = crate::config::Config::uncalibrated().world;
         let n = cfg.size_voxels as usize;
         let mut worst_relative = 0.0f64;
         for structure in 1..=9u32 {
@@ -527,7 +527,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_world_other_seed_other_world() {
-        let cfg = WorldConfig::default();
+        let cfg = crate::config::Config::uncalibrated().world;
         let a = World::generate(&cfg, 4, &mut rng_for(1, 0, 0, 0));
         let b = World::generate(&cfg, 4, &mut rng_for(1, 0, 0, 0));
         let c = World::generate(&cfg, 4, &mut rng_for(2, 0, 0, 0));

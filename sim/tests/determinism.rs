@@ -298,7 +298,7 @@ fn world_exp_shortcut_is_exact() {
 
 /// FNV-1a over the centroids' bits and the valued cells of a world.
 fn world_fingerprint(structure: u32) -> u64 {
-    let cfg = redrock_sim::config::WorldConfig::default();
+    let cfg = redrock_sim::config::Config::uncalibrated().world;
     let mut rng = rng_for(1, 0, 0, redrock_sim::rng::stream::WORLD);
     let w = redrock_sim::world::World::generate(&cfg, structure, &mut rng);
     let mut h = 0xcbf2_9ce4_8422_2325u64;

@@ -9,6 +9,11 @@
 //! every file records, so the values below are those of the commit that added it; the
 //! first case was checked with Python's FNV-1a of the file.
 //!
+//! The calibration (docs/calibration.md) changed four defaults: the five cases run with
+//! `--config configs/uncalibrated.toml`, the defaults before it, and still give the bytes
+//! recorded before the change (the model itself did not change); a sixth case pins a run at
+//! the calibrated defaults, its FNV-1a computed with Python from the file.
+//!
 //! A change that is meant to alter the outputs (the model, a random stream, or the version,
 //! which every file records) updates these values in the same commit, and says so.
 
@@ -24,8 +29,13 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
 
 fn run(dir: &Path, name: &str, args: &str) -> Vec<u8> {
     let out = dir.join(format!("{name}.mcap"));
-    let status = Command::new(env!("CARGO_BIN_EXE_redrock-sim"))
-        .arg("run")
+    let uncalibrated = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/uncalibrated.toml");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_redrock-sim"));
+    cmd.arg("run");
+    if !name.starts_with("calibrated-") {
+        cmd.arg("--config").arg(uncalibrated);
+    }
+    let status = cmd
         .args(args.split_whitespace())
         .arg("--out")
         .arg(&out)
@@ -41,7 +51,7 @@ fn runs_keep_their_recorded_bytes() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     // Name, arguments of `redrock-sim run` (as scripts/output-hashes.sh gives them), FNV-1a
     // and length of the file.
-    let cases: [(&str, &str, u64, usize); 5] = [
+    let cases: [(&str, &str, u64, usize); 6] = [
         (
             "heuristic-Q-s2-frames",
             "--method heuristic --group Q --structure 2 --seed 3 --record frames",
@@ -73,6 +83,12 @@ fn runs_keep_their_recorded_bytes() {
              --set model.discovery=activities",
             0x0911_2349_8471_7c88,
             3_675_871,
+        ),
+        (
+            "calibrated-heuristic-Q-s5-events",
+            "--method heuristic --group Q --structure 5 --seed 3 --record events",
+            0xe847_ebe6_0822_a0fe,
+            259_866,
         ),
     ];
     let mut changed = Vec::new();

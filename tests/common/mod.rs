@@ -92,6 +92,11 @@ pub fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     v
 }
 
+/// `configs/uncalibrated.toml`: the defaults before the calibration (docs/calibration.md),
+/// for tests of mechanics written for those settings (a saturated task, the lander at the
+/// centre of the base, FOV 9).
+pub const UNCALIBRATED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/uncalibrated.toml");
+
 /// Path as &str.
 pub fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 temp path")

@@ -28,7 +28,7 @@ fn heuristic_sim(cfg: &Config, group: &str, seed: u64) -> (Simulation, Heuristic
 }
 
 fn config(discovery: &str) -> Config {
-    let mut cfg = Config::default();
+    let mut cfg = Config::uncalibrated();
     cfg.set(&format!("model.discovery={discovery}")).unwrap();
     cfg
 }
@@ -715,7 +715,7 @@ fn flip_gaps_are_geometric() {
 /// histogram must match the old sampler's (one u32 draw per cell) by a two-sample test.
 #[test]
 fn sensor_misclassifies_binomially_per_view_and_cell() {
-    let mut cfg = Config::default();
+    let mut cfg = Config::uncalibrated();
     cfg.agents.explorers = 1;
     cfg.detection.false_positives = true;
     cfg.detection.pods = [0.69, 0.79, 0.89, 0.9];
@@ -905,7 +905,7 @@ fn sensor_matches_the_cell_by_cell_reading() {
         ([0.99, 0.79, 0.6, 0.5], false),
     ];
     for (pods, false_positives) in cases {
-        let mut cfg = Config::default();
+        let mut cfg = Config::uncalibrated();
         cfg.agents.explorers = 1;
         cfg.detection.pods = pods;
         cfg.detection.false_positives = false_positives;
