@@ -246,26 +246,32 @@ EOF
 Never used to choose: \`$calibrated_medium\`, then \`$calibrated_medium_report\`.
 
 EOF
-            section "$work/medium-calibrated-report/report.md" "## Learning curves" | grep -v '^!\['
+            # One level further down: these sit under the predictions' heading.
+            section "$work/medium-calibrated-report/report.md" "## Learning curves" |
+                grep -v '^!\[' | sed 's/^#/##/'
             echo
-            section "$work/medium-calibrated-report/report.md" "## Tables 8 and 9"
+            section "$work/medium-calibrated-report/report.md" "## Tables 8 and 9" | sed 's/^#/##/'
             echo
-            section "$work/medium-calibrated-report/report.md" "## Table 10"
+            section "$work/medium-calibrated-report/report.md" "## Table 10" | sed 's/^#/##/'
             echo
             # The default afterwards (docs/calibration.md): computed from the runs, not typed.
             conv_supply=$("$redrock" analyze summary "$work/medium-calibrated" --format csv 2>/dev/null |
                 awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "supply_fraction") c = i; next }
                          $3 == "conventional" && $c != "" { s += $c; n++ }
-                         END { if (n) printf "%.3f over %d runs", s / n, n; else print "no run" }')
+                         END { if (n) printf "%.3f %d", s / n, n; else print "none 0" }')
+            read -r conv_mean conv_n <<<"$conv_supply"
+            if awk -v m="$conv_mean" 'BEGIN { exit !(m != "none" && m < 0.9) }'; then
+                verdict="below 0.9: with the chosen point's objective below the old defaults' (above), the rule of docs/calibration.md makes the chosen point the default configuration, and \`configs/uncalibrated.toml\` keeps the values before"
+            else
+                verdict="not below 0.9: by the rule of docs/calibration.md the old defaults stay"
+            fi
             cat <<EOF
 **The default afterwards.** Conventional NE's mean supply fraction on this slice:
-$conv_supply (the rule of docs/calibration.md: below 0.9, and the chosen point's objective
-below the old defaults', so the chosen point became the default configuration;
-\`configs/uncalibrated.toml\` keeps the values before).
+$conv_mean over $conv_n runs, $verdict.
 
 EOF
             section "$work/medium-calibrated-report/report.md" "## The paper's claims on this data" |
-                awk '/^#### /{stop = 1} !stop'
+                awk '/^#### /{stop = 1} !stop' | sed 's/^#/##/'
         else
             cat <<EOF
 

@@ -657,6 +657,46 @@ impl Config {
     }
 }
 
+/// Settings added after runs were first recorded, each with the value every build before it
+/// ran with. A recorded configuration (a run's `/run`, an `experiment.toml`) that lacks one
+/// ran with that value, whatever today's default is: `structure_sigma_scale` came with the
+/// calibration (the table as written, 1), `model.discovery` with the second reading (the
+/// split reading, `activities`).
+pub const ADDED_SETTINGS: [(&str, &str, &str); 2] = [
+    ("world", "structure_sigma_scale", "1.0"),
+    ("model", "discovery", "\"activities\""),
+];
+
+/// Gives a recorded configuration (a TOML table of sections) the value from before each of
+/// [`ADDED_SETTINGS`] it lacks, so that reading it back with today's defaults for the rest
+/// gives the configuration it ran with.
+pub fn fill_added_settings(config: &mut toml::Table) {
+    for (section, key, before) in ADDED_SETTINGS {
+        let table = config
+            .entry(section)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let Some(table) = table.as_table_mut()
+            && !table.contains_key(key)
+        {
+            let value: toml::Table =
+                toml::from_str(&format!("v = {before}")).expect("a TOML value");
+            table.insert(key.to_owned(), value["v"].clone());
+        }
+    }
+}
+
+impl Config {
+    /// A configuration as a run recorded it (TOML): see [`fill_added_settings`].
+    ///
+    /// # Errors
+    /// Text that is not TOML, or not a configuration.
+    pub fn from_recorded_toml(text: &str) -> Result<Self, toml::de::Error> {
+        let mut table: toml::Table = toml::from_str(text)?;
+        fill_added_settings(&mut table);
+        table.try_into()
+    }
+}
+
 /// Every `section.field` key, for error messages.
 #[must_use]
 pub fn all_keys() -> Vec<String> {
@@ -685,6 +725,22 @@ mod tests {
             (old.agents, old.evolution, old.detection),
             (new.agents, new.evolution, new.detection)
         );
+    }
+
+    #[test]
+    fn a_recorded_config_without_an_added_setting_ran_with_the_value_before_it() {
+        let mut old = Config::default().to_toml();
+        old = old
+            .lines()
+            .filter(|l| !l.starts_with("structure_sigma_scale") && !l.starts_with("discovery"))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let c = Config::from_recorded_toml(&old).unwrap();
+        assert!((c.world.structure_sigma_scale - 1.0).abs() < f64::EPSILON);
+        assert_eq!(c.model.discovery, Discovery::Activities);
+        // A config that names them keeps its own values.
+        let c = Config::from_recorded_toml(&Config::default().to_toml()).unwrap();
+        assert_eq!(c, Config::default());
     }
 
     #[test]

@@ -50,9 +50,18 @@ pub struct ExperimentFile {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub point: Vec<String>,
     /// The effective configuration of every run.
+    #[serde(deserialize_with = "recorded_config")]
     pub config: Config,
     /// Every run of the grid, in grid order.
     pub grid: Vec<GridRun>,
+}
+
+/// Reads a recorded configuration as it ran: settings added since take the value from
+/// before them ([`crate::config::fill_added_settings`]), the rest today's defaults.
+fn recorded_config<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Config, D::Error> {
+    let mut table = <toml::Table as serde::Deserialize>::deserialize(d)?;
+    crate::config::fill_added_settings(&mut table);
+    table.try_into().map_err(serde::de::Error::custom)
 }
 
 /// `DIR/sweep.toml`: what a sweep varies and where each point's experiment is.
@@ -121,4 +130,39 @@ pub fn grid(methods: &[Method], structures: &[u32], runs: u32, seed: u64) -> Vec
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An `experiment.toml` written before `world.structure_sigma_scale` existed ran with the
+    /// table as written (scale 1), not today's calibrated default (0.5); run seeds above
+    /// `i64::MAX` survive the reading.
+    #[test]
+    fn an_old_manifest_reads_as_it_ran() {
+        let file = ExperimentFile {
+            preset: Preset::Smoke,
+            seed: u64::MAX - 1,
+            record: "summary".into(),
+            heuristic_record: "summary".into(),
+            structures: vec![1],
+            runs: 1,
+            point: Vec::new(),
+            config: Config::default(),
+            grid: grid(&[Method::Cone], &[1], 1, u64::MAX - 1),
+        };
+        let text = toml::to_string(&file).unwrap();
+        assert!(file.grid[0].seed > i64::MAX as u64, "{}", file.grid[0].seed);
+        assert_eq!(toml::from_str::<ExperimentFile>(&text).unwrap(), file);
+        let old: String = text
+            .lines()
+            .filter(|l| !l.starts_with("structure_sigma_scale"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(old, text);
+        let read: ExperimentFile = toml::from_str(&old).unwrap();
+        assert!((read.config.world.structure_sigma_scale - 1.0).abs() < f64::EPSILON);
+        assert_eq!(read.grid, file.grid);
+    }
 }

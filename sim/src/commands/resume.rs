@@ -109,7 +109,7 @@ fn rebuild(partial: &Path, found: &Found) -> Result<NeRun, UsageError> {
             ));
         }
     };
-    let config: Config = toml::from_str(&run.config_toml)
+    let config = Config::from_recorded_toml(&run.config_toml)
         .map_err(|e| usage(partial, format!("config in /run: {e}")))?;
     config.validate().map_err(|e| usage(partial, e))?;
     let c = &found.checkpoint;
