@@ -155,11 +155,11 @@ mod tests {
         let text = toml::to_string(&file).unwrap();
         assert!(file.grid[0].seed > i64::MAX as u64, "{}", file.grid[0].seed);
         assert_eq!(toml::from_str::<ExperimentFile>(&text).unwrap(), file);
-        let old: String = text
+        let old = text
             .lines()
             .filter(|l| !l.starts_with("structure_sigma_scale"))
-            .map(|l| format!("{l}\n"))
-            .collect();
+            .collect::<Vec<_>>()
+            .join("\n");
         assert_ne!(old, text);
         let read: ExperimentFile = toml::from_str(&old).unwrap();
         assert!((read.config.world.structure_sigma_scale - 1.0).abs() < f64::EPSILON);
