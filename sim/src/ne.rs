@@ -819,6 +819,21 @@ mod tests {
         genes.iter().map(|g| g.to_bits()).collect()
     }
 
+    /// A random CONE population and a fitness of `(step j) mod slot` for the neuron at place
+    /// j of every slot portion (a permutation of 0..slot when `step` is coprime to it).
+    fn cone_with_portion_fitness(cfg: &Config, seed: u64, step: usize) -> (Population, Vec<f64>) {
+        let pop = Population::random(NeMethod::Cone, cfg, seed);
+        let Population::Cone(subpops) = &pop else {
+            panic!("a CONE population")
+        };
+        let m = subpops[0].len();
+        let slot = m / HIDDEN;
+        let fitness = (0..subpops.len() * m)
+            .map(|k| ((k % slot * step) % slot) as f64)
+            .collect();
+        (pop, fitness)
+    }
+
     /// `deploy_from = "elite"`: every deployed controller (conventional) or neuron (CONE)
     /// is one of the fittest fifth (`elite_fraction` 0.2) of its population or slot portion.
     /// The fitness is a permutation known here, so the fittest are known without the code
@@ -870,15 +885,11 @@ mod tests {
 
         // CONE: each agent's 100 neurons in 10 slot portions of 10; within a portion the
         // fitness is (3 j) mod 10, so its fittest fifth are the two of fitness 8 and 9.
-        let pop = Population::random(NeMethod::Cone, &cfg, 7);
+        let (pop, fitness) = cone_with_portion_fitness(&cfg, 7, 3);
         let Population::Cone(subpops) = &pop else {
             panic!("a CONE population")
         };
-        let m = subpops[0].len();
-        let slot = m / HIDDEN;
-        let fitness: Vec<f64> = (0..subpops.len() * m)
-            .map(|k| ((k % slot * 3) % slot) as f64)
-            .collect();
+        let (m, slot) = (subpops[0].len(), subpops[0].len() / HIDDEN);
         let expressed = vec![expressed_inputs(&[0; 4], 1); subpops.len()];
         let generation = pop.next_generation(
             &fitness,
@@ -913,17 +924,13 @@ mod tests {
             let mut cfg = Config::default();
             cfg.evolution.cone_elitism = elitism;
             let ops = Operators::new(&cfg.evolution);
-            let pop = Population::random(NeMethod::Cone, &cfg, 11);
+            // Within each portion fitness (7 j) mod 10 = 0, 7, 4, 1, 8, 5, 2, 9, 6, 3: the
+            // fittest two are j = 7 (9) and j = 4 (8).
+            let (pop, fitness) = cone_with_portion_fitness(&cfg, 11, 7);
             let Population::Cone(subpops) = &pop else {
                 panic!("a CONE population")
             };
-            let m = subpops[0].len();
-            let slot = m / HIDDEN;
-            // Within each portion fitness (7 j) mod 10 = 0, 7, 4, 1, 8, 5, 2, 9, 6, 3: the
-            // fittest two are j = 7 (9) and j = 4 (8).
-            let fitness: Vec<f64> = (0..subpops.len() * m)
-                .map(|k| ((k % slot * 7) % slot) as f64)
-                .collect();
+            let (m, slot) = (subpops[0].len(), subpops[0].len() / HIDDEN);
             let generation = pop.next_generation(
                 &fitness,
                 &cfg.evolution,

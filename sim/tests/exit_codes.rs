@@ -51,12 +51,7 @@ fn redrock_sim_follows_the_exit_codes() {
         .arg(&exp)
         .output()
         .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(
         code(&[os("experiment"), os("status"), exp.as_os_str()]),
         Some(3)
