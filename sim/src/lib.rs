@@ -31,4 +31,5 @@ pub mod rng;
 pub mod sim;
 pub mod spatial;
 pub mod spec;
+pub mod status;
 pub mod world;

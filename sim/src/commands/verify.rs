@@ -42,7 +42,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
     let mut files = Vec::new();
     let mut unfinished = 0usize;
     for e in experiments(&args.dir)? {
-        let manifest = super::status::read_manifest(&e)?;
+        let manifest = crate::status::read_manifest(&e)?;
         for r in &manifest.grid {
             let out = e.join(&r.file);
             if out.is_file() {
