@@ -85,6 +85,17 @@ impl fmt::Display for Verdict {
     }
 }
 
+/// One neuro-evolution run's test team, as the caste claims read it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Team {
+    /// The run's degree of structure.
+    pub structure: u32,
+    /// Its test RRVG.
+    pub rrvg: f64,
+    /// The test team's caste by the > 50% rule (`None`: no caste).
+    pub caste: Option<String>,
+}
+
 /// The results a claim is tested on: test-simulation RRVG of every run, by structure.
 #[derive(Debug, Clone, Default)]
 pub struct ResultSets {
@@ -98,10 +109,10 @@ pub struct ResultSets {
     pub cone: BTreeMap<u32, Vec<f64>>,
     /// Heuristic runs by structure and group type.
     pub groups: BTreeMap<u32, BTreeMap<String, Vec<f64>>>,
-    /// Conventional NE runs' (structure, RRVG, caste of the test team).
-    pub conventional_teams: Vec<(u32, f64, Option<String>)>,
-    /// CONE runs' (structure, RRVG, caste of the test team).
-    pub cone_teams: Vec<(u32, f64, Option<String>)>,
+    /// Conventional NE runs' test teams.
+    pub conventional_teams: Vec<Team>,
+    /// CONE runs' test teams.
+    pub cone_teams: Vec<Team>,
     /// The supply fraction (RRVG / valued rocks) of each run of the four sets above, by
     /// structure; a run whose supply is unknown is not in it.
     pub supply: SupplyFractions,
@@ -322,11 +333,17 @@ fn per_structure(
             })
         })
         .collect();
-    let adjusted = stats::holm(&rows.iter().map(|r| r.p_value).collect::<Vec<_>>());
-    for (r, p) in rows.iter_mut().zip(adjusted) {
-        r.p_holm = p;
-    }
+    holm_into(&mut rows, |r| r.p_value);
     rows
+}
+
+/// Holm's correction over one family of tests: each row's `p` (its raw p, or a p already
+/// adjusted within a smaller family) adjusted over `rows`, into `p_holm`.
+fn holm_into(rows: &mut [StructureTest], p: fn(&StructureTest) -> f64) {
+    let adjusted = stats::holm(&rows.iter().map(p).collect::<Vec<_>>());
+    for (r, q) in rows.iter_mut().zip(adjusted) {
+        r.p_holm = q;
+    }
 }
 
 /// Fewest structures a paired test of per-structure means is run on.
@@ -585,7 +602,7 @@ fn c4(sets: &ResultSets) -> ClaimResult {
         }
         let mut their = BTreeMap::new();
         their.insert(s, theirs.clone());
-        let alternatives: Vec<StructureTest> = groups
+        let mut alternatives: Vec<StructureTest> = groups
             .iter()
             .filter(|(g, _)| g.as_str() != paper)
             .filter_map(|(_, v)| {
@@ -594,24 +611,17 @@ fn c4(sets: &ResultSets) -> ClaimResult {
                 per_structure(&[s], &ours, &their, Alternative::Greater).pop()
             })
             .collect();
-        let adjusted = stats::holm(&alternatives.iter().map(|r| r.p_value).collect::<Vec<_>>());
-        if let Some((k, p)) = adjusted
+        holm_into(&mut alternatives, |r| r.p_value);
+        if let Some(row) = alternatives
             .iter()
-            .copied()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .min_by(|a, b| a.p_holm.total_cmp(&b.p_holm))
         {
-            let mut row = alternatives[k].clone();
-            row.p_holm = p;
-            mismatched.push(row);
+            mismatched.push(row.clone());
         }
     }
     // Holm across every structure tested (choosing only those whose best group differs
     // from the paper's would pick the family from the same data).
-    let adjusted = stats::holm(&mismatched.iter().map(|r| r.p_holm).collect::<Vec<_>>());
-    for (r, p) in mismatched.iter_mut().zip(adjusted) {
-        r.p_holm = p;
-    }
+    holm_into(&mut mismatched, |r| r.p_holm);
     let worse = mismatched.iter().filter(|r| r.p_holm < ALPHA).count();
     // The table lists the structures where the paper's group is not the best here.
     mismatched.retain(|r| {
@@ -652,14 +662,14 @@ fn c4(sets: &ResultSets) -> ClaimResult {
     c
 }
 
-/// The best team of a method by test RRVG: (structure, RRVG, caste).
-fn best_team(teams: &[(u32, f64, Option<String>)]) -> Option<&(u32, f64, Option<String>)> {
-    teams.iter().max_by(|a, b| a.1.total_cmp(&b.1))
+/// The best team of a method by test RRVG.
+fn best_team(teams: &[Team]) -> Option<&Team> {
+    teams.iter().max_by(|a, b| a.rrvg.total_cmp(&b.rrvg))
 }
 
-fn castes_among(teams: &[(u32, f64, Option<String>)], caste: Option<&str>) -> (usize, usize) {
+fn castes_among(teams: &[Team], caste: Option<&str>) -> (usize, usize) {
     (
-        teams.iter().filter(|t| t.2.as_deref() == caste).count(),
+        teams.iter().filter(|t| t.caste.as_deref() == caste).count(),
         teams.len(),
     )
 }
@@ -675,12 +685,16 @@ fn caste_words(caste: Option<&str>) -> String {
 /// structure, the paper's illustration, is reported beside.
 fn caste_claim(
     c: &mut ClaimResult,
-    teams: &[(u32, f64, Option<String>)],
+    teams: &[Team],
     structure: u32,
     caste: Option<&str>,
     method: &str,
 ) {
-    let at: Vec<_> = teams.iter().filter(|t| t.0 == structure).cloned().collect();
+    let at: Vec<_> = teams
+        .iter()
+        .filter(|t| t.structure == structure)
+        .cloned()
+        .collect();
     let (k, n) = castes_among(&at, caste);
     let shows = caste_words(caste);
     let Some(share) = stats::clopper_pearson(k, n, 0.95) else {
@@ -734,7 +748,12 @@ fn caste_claim(
             }
         );
     }
-    if let Some((s, rrvg, best)) = best_team(teams) {
+    if let Some(Team {
+        structure: s,
+        rrvg,
+        caste: best,
+    }) = best_team(teams)
+    {
         let (k_all, n_all) = castes_among(teams, caste);
         let _ = write!(
             c.reason,
@@ -1053,7 +1072,14 @@ mod tests {
         assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
         assert_eq!(claim(&sets, "C6").verdict, Verdict::NotEnoughData);
         let teams = |s: u32, caste: Option<&str>, n: usize, rrvg: f64| {
-            vec![(s, rrvg, caste.map(str::to_owned)); n]
+            vec![
+                Team {
+                    structure: s,
+                    rrvg,
+                    caste: caste.map(str::to_owned)
+                };
+                n
+            ]
         };
         // 9 of 10 CONE runs at structure 7 are detector castes: [0.555, 0.997] (9/10's exact
         // interval), above one half. The best run elsewhere, an evaluator caste, changes

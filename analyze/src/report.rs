@@ -373,6 +373,11 @@ fn evaluation_budget(config_toml: &str, rows: &[Row]) -> String {
 /// The result sets the claims are tested on, from the runs with a test simulation.
 #[must_use]
 pub fn result_sets(rows: &[Row]) -> ResultSets {
+    let team = |r: &Row, rrvg: f64| claims::Team {
+        structure: r.structure,
+        rrvg,
+        caste: r.caste.clone(),
+    };
     let mut sets = ResultSets::default();
     for r in rows {
         let Some(rrvg) = r.rrvg.map(f64::from) else {
@@ -392,12 +397,11 @@ pub fn result_sets(rows: &[Row]) -> ResultSets {
             }
             ("conventional", _) => {
                 push(&mut sets.conventional, &mut supply.conventional);
-                sets.conventional_teams
-                    .push((r.structure, rrvg, r.caste.clone()));
+                sets.conventional_teams.push(team(r, rrvg));
             }
             ("cone", _) => {
                 push(&mut sets.cone, &mut supply.cone);
-                sets.cone_teams.push((r.structure, rrvg, r.caste.clone()));
+                sets.cone_teams.push(team(r, rrvg));
             }
             _ => {}
         }
