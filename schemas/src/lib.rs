@@ -28,14 +28,16 @@ mod fast;
 mod reader;
 pub mod roles;
 pub mod synthetic;
+mod topic;
 pub mod validate;
 mod writer;
 
 pub use reader::{
     Damage, LogMessage, MAX_EXPANSION, MIN_BYTES_ALLOWED, MIN_RECORD_LIMIT,
-    RECORD_BYTES_PER_FILE_BYTE, RECORD_LENGTH_LIMIT, ReadError, Record, RunReader, RunSource,
-    TopicSet, Verified, check_full, check_structure, last_message, read_run_info, record_limit,
+    RECORD_BYTES_PER_FILE_BYTE, RECORD_LENGTH_LIMIT, ReadError, RunReader, RunSource, Verified,
+    check_full, check_structure, last_message, read_run_info, record_limit,
 };
+pub use topic::{Record, Topic, TopicSet, schema_names, topics};
 pub use validate::{Integrity, ValidatedReader, Validator};
 pub use writer::{RunWriter, WriteError, partial_path};
 
@@ -57,42 +59,6 @@ pub const MCAP_PROFILE: &str = "redrock";
 
 /// Simulated clock: nanoseconds of `log_time` per simulated iteration (one simulated second).
 pub const LOG_TIME_NANOS_PER_ITERATION: u64 = 1_000_000_000;
-
-/// Topic names: a public contract, users' scripts read them by name.
-pub mod topics {
-    /// Run description ([`crate::proto::RunInfo`]), once, first.
-    pub const RUN: &str = "/run";
-    /// World of each simulated epoch ([`crate::proto::World`]).
-    pub const WORLD: &str = "/world";
-    /// Per-iteration agent state ([`crate::proto::Frame`]).
-    pub const FRAMES: &str = "/frames";
-    /// Per-epoch per-agent summaries ([`crate::proto::EpochSummary`]).
-    pub const EPOCHS: &str = "/epochs";
-    /// Rock and agent events ([`crate::proto::Event`]).
-    pub const EVENTS: &str = "/events";
-    /// Per-generation records of neuro-evolution runs ([`crate::proto::GenerationSummary`]).
-    pub const GENERATIONS: &str = "/generations";
-    /// Genotype checkpoints of neuro-evolution runs ([`crate::proto::Checkpoint`]).
-    pub const GENOMES: &str = "/genomes";
-}
-
-/// Fully qualified protobuf message names, as MCAP schema names.
-pub mod schema_names {
-    /// `/run`.
-    pub const RUN_INFO: &str = "redrock.v1.RunInfo";
-    /// `/world`.
-    pub const WORLD: &str = "redrock.v1.World";
-    /// `/frames`.
-    pub const FRAME: &str = "redrock.v1.Frame";
-    /// `/epochs`.
-    pub const EPOCH_SUMMARY: &str = "redrock.v1.EpochSummary";
-    /// `/events`.
-    pub const EVENT: &str = "redrock.v1.Event";
-    /// `/generations`.
-    pub const GENERATION: &str = "redrock.v1.GenerationSummary";
-    /// `/genomes`.
-    pub const CHECKPOINT: &str = "redrock.v1.Checkpoint";
-}
 
 /// A record level as `redrock-sim --record` spells it, for messages that say which level
 /// would have recorded a missing channel.

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 use prost::Message;
 
-use crate::{LOG_TIME_NANOS_PER_ITERATION, proto, schema_names, topics};
+use crate::{LOG_TIME_NANOS_PER_ITERATION, Topic, proto};
 
 /// Errors of [`RunWriter`].
 #[derive(Debug, thiserror::Error)]
@@ -55,14 +55,14 @@ pub fn partial_path(out: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-struct Channels {
-    run: u16,
-    world: u16,
-    frames: u16,
-    epochs: u16,
-    events: u16,
-    generations: u16,
-    genomes: u16,
+/// Channel ids by topic, indexed by `Topic as usize`.
+struct Channels([u16; Topic::ALL.len()]);
+
+impl std::ops::Index<Topic> for Channels {
+    type Output = u16;
+    fn index(&self, topic: Topic) -> &u16 {
+        &self.0[topic as usize]
+    }
 }
 
 /// Writes one run's MCAP file (zstd chunks, schemas embedded, summary and indexes).
@@ -129,15 +129,12 @@ impl RunWriter {
                 .add_channel(schema_id, topic, "protobuf", &BTreeMap::new())
                 .map_err(mcap_err)
         };
-        let channels = Channels {
-            run: channel(topics::RUN, schema_names::RUN_INFO)?,
-            world: channel(topics::WORLD, schema_names::WORLD)?,
-            frames: channel(topics::FRAMES, schema_names::FRAME)?,
-            epochs: channel(topics::EPOCHS, schema_names::EPOCH_SUMMARY)?,
-            events: channel(topics::EVENTS, schema_names::EVENT)?,
-            generations: channel(topics::GENERATIONS, schema_names::GENERATION)?,
-            genomes: channel(topics::GENOMES, schema_names::CHECKPOINT)?,
-        };
+        // One channel per topic, in the table's order: it fixes the ids every file records.
+        let mut ids = [0u16; Topic::ALL.len()];
+        for topic in Topic::ALL {
+            ids[topic as usize] = channel(topic.name(), topic.schema_name())?;
+        }
+        let channels = Channels(ids);
         Ok(Self {
             out: out.to_path_buf(),
             partial,
@@ -194,7 +191,7 @@ impl RunWriter {
     /// Writes `/run` (log time 0), the configuration attachment and the run metadata record,
     /// and flushes them to disk. Call first: readers check the schema version from it.
     pub fn write_run(&mut self, run: &proto::RunInfo) -> Result<(), WriteError> {
-        self.write(self.channels.run, 0, run)?;
+        self.write(self.channels[Topic::Run], 0, run)?;
         let attachment = mcap::Attachment {
             log_time: 0,
             create_time: 0,
@@ -237,7 +234,7 @@ impl RunWriter {
     }
 
     fn world_at(&mut self, global_iteration: u64, world: &proto::World) -> Result<(), WriteError> {
-        self.write(self.channels.world, global_iteration, world)?;
+        self.write(self.channels[Topic::World], global_iteration, world)?;
         self.worlds_written += 1;
         if self.worlds_written == 1 {
             self.inner.flush().map_err(|e| self.mcap_err(e))?;
@@ -253,7 +250,7 @@ impl RunWriter {
     ) -> Result<(), WriteError> {
         self.buf.clear();
         crate::fast::encode_frame(frame, &mut self.buf, &mut self.scratch);
-        self.write_encoded(self.channels.frames, global_iteration)
+        self.write_encoded(self.channels[Topic::Frames], global_iteration)
     }
 
     /// Writes an `/epochs` record.
@@ -262,7 +259,7 @@ impl RunWriter {
         global_iteration: u64,
         epoch: &proto::EpochSummary,
     ) -> Result<(), WriteError> {
-        self.write(self.channels.epochs, global_iteration, epoch)
+        self.write(self.channels[Topic::Epochs], global_iteration, epoch)
     }
 
     /// Writes an `/events` record.
@@ -271,7 +268,7 @@ impl RunWriter {
         global_iteration: u64,
         event: &proto::Event,
     ) -> Result<(), WriteError> {
-        self.write(self.channels.events, global_iteration, event)
+        self.write(self.channels[Topic::Events], global_iteration, event)
     }
 
     /// Writes a `/generations` record.
@@ -280,7 +277,7 @@ impl RunWriter {
         global_iteration: u64,
         g: &proto::GenerationSummary,
     ) -> Result<(), WriteError> {
-        self.write(self.channels.generations, global_iteration, g)
+        self.write(self.channels[Topic::Generations], global_iteration, g)
     }
 
     /// Writes a `/genomes` checkpoint and finishes the chunk, so that a run killed later
@@ -290,7 +287,7 @@ impl RunWriter {
         global_iteration: u64,
         c: &proto::Checkpoint,
     ) -> Result<(), WriteError> {
-        self.write(self.channels.genomes, global_iteration, c)?;
+        self.write(self.channels[Topic::Genomes], global_iteration, c)?;
         self.inner.flush().map_err(|e| self.mcap_err(e))
     }
 

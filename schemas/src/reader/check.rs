@@ -11,7 +11,9 @@ use std::path::Path;
 use mcap::records::op;
 
 use super::guards::{Fields, plausible, read_summary, summary_fits};
-use super::{MAX_EXPANSION, MIN_BYTES_ALLOWED, RECORD_LENGTH_LIMIT, TopicKind, TopicSet, decode};
+use super::{MAX_EXPANSION, MIN_BYTES_ALLOWED, RECORD_LENGTH_LIMIT};
+use crate::topic::decode;
+use crate::{Topic, TopicSet};
 
 /// What a check of a finished run file found wrong, in words.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -93,7 +95,7 @@ pub fn check_full(path: &Path) -> Result<Verified, Damage> {
         .len();
     let summary = read_summary(&mut file, size)
         .ok_or_else(|| Damage("the summary section does not parse".to_owned()))?;
-    let kinds: HashMap<u16, Option<TopicKind>> = summary
+    let kinds: HashMap<u16, Option<Topic>> = summary
         .channels
         .iter()
         .map(|(&id, c)| (id, TopicSet::ALL.kind(&c.topic)))
@@ -127,7 +129,7 @@ pub fn check_full(path: &Path) -> Result<Verified, Damage> {
 /// Decodes every message record of a decompressed chunk; returns how many there were.
 pub(super) fn decode_chunk(
     records: &[u8],
-    kinds: &HashMap<u16, Option<TopicKind>>,
+    kinds: &HashMap<u16, Option<Topic>>,
 ) -> Result<u64, String> {
     let mut rest = Fields(records);
     let mut n = 0u64;

@@ -22,9 +22,9 @@ use mcap::sans_io::indexed_reader::{
     IndexedReadEvent, IndexedReader, IndexedReaderOptions, ReadOrder,
 };
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
-use prost::Message;
 
-use crate::{SCHEMA_VERSION, proto, topics};
+use crate::topic::decode;
+use crate::{Record, SCHEMA_VERSION, Topic, TopicSet, proto};
 
 mod check;
 mod guards;
@@ -114,47 +114,7 @@ impl ReadError {
     }
 }
 
-/// Which topics to decode. Messages of other topics are skipped without decoding.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(clippy::struct_excessive_bools)]
-pub struct TopicSet {
-    /// `/run`.
-    pub run: bool,
-    /// `/world`.
-    pub world: bool,
-    /// `/frames`.
-    pub frames: bool,
-    /// `/epochs`.
-    pub epochs: bool,
-    /// `/events`.
-    pub events: bool,
-    /// `/generations`.
-    pub generations: bool,
-    /// `/genomes`.
-    pub genomes: bool,
-}
-
 impl TopicSet {
-    /// No topic: a start for `TopicSet { frames: true, ..TopicSet::NONE }`.
-    pub const NONE: Self = Self {
-        run: false,
-        world: false,
-        frames: false,
-        epochs: false,
-        events: false,
-        generations: false,
-        genomes: false,
-    };
-    /// Every topic.
-    pub const ALL: Self = Self {
-        run: true,
-        world: true,
-        frames: true,
-        epochs: true,
-        events: true,
-        generations: true,
-        genomes: true,
-    };
     /// Only `/run`.
     pub const RUN: Self = Self {
         run: true,
@@ -162,78 +122,22 @@ impl TopicSet {
     };
     /// Everything but `/frames` and `/genomes`: what summary-level questions need.
     pub const SUMMARIES: Self = Self {
-        run: true,
-        world: true,
         frames: false,
-        epochs: true,
-        events: true,
-        generations: true,
         genomes: false,
+        ..Self::ALL
     };
 
     fn topic_names(self) -> Vec<&'static str> {
-        [
-            (topics::RUN, self.run),
-            (topics::WORLD, self.world),
-            (topics::FRAMES, self.frames),
-            (topics::EPOCHS, self.epochs),
-            (topics::EVENTS, self.events),
-            (topics::GENERATIONS, self.generations),
-            (topics::GENOMES, self.genomes),
-        ]
-        .into_iter()
-        .filter_map(|(t, wanted)| wanted.then_some(t))
-        .collect()
+        Topic::ALL
+            .into_iter()
+            .filter(|&t| self.wants(t))
+            .map(Topic::name)
+            .collect()
     }
 
-    fn kind(self, topic: &str) -> Option<TopicKind> {
-        let (kind, wanted) = match topic {
-            topics::RUN => (TopicKind::Run, self.run),
-            topics::WORLD => (TopicKind::World, self.world),
-            topics::FRAMES => (TopicKind::Frames, self.frames),
-            topics::EPOCHS => (TopicKind::Epochs, self.epochs),
-            topics::EVENTS => (TopicKind::Events, self.events),
-            topics::GENERATIONS => (TopicKind::Generations, self.generations),
-            topics::GENOMES => (TopicKind::Genomes, self.genomes),
-            _ => return None,
-        };
-        wanted.then_some(kind)
+    fn kind(self, topic: &str) -> Option<Topic> {
+        Topic::from_name(topic).filter(|&t| self.wants(t))
     }
-}
-
-#[derive(Debug, Clone, Copy)]
-enum TopicKind {
-    Run,
-    World,
-    Frames,
-    Epochs,
-    Events,
-    Generations,
-    Genomes,
-}
-
-/// A decoded message.
-#[derive(Debug, Clone, PartialEq)]
-#[allow(
-    clippy::large_enum_variant,
-    reason = "an epoch summary (23 per-agent columns) is the largest; moving 416 instead of \
-              168 bytes per frame is noise beside decoding it, and a box would allocate"
-)]
-pub enum Record {
-    /// `/run`.
-    Run(proto::RunInfo),
-    /// `/world`.
-    World(proto::World),
-    /// `/frames`.
-    Frame(proto::Frame),
-    /// `/epochs`.
-    Epoch(proto::EpochSummary),
-    /// `/events`.
-    Event(proto::Event),
-    /// `/generations`.
-    Generation(proto::GenerationSummary),
-    /// `/genomes`.
-    Checkpoint(proto::Checkpoint),
 }
 
 /// A decoded message with its MCAP envelope.
@@ -251,21 +155,13 @@ impl LogMessage {
     /// Topic the message was read from.
     #[must_use]
     pub fn topic(&self) -> &'static str {
-        match self.record {
-            Record::Run(_) => topics::RUN,
-            Record::World(_) => topics::WORLD,
-            Record::Frame(_) => topics::FRAMES,
-            Record::Epoch(_) => topics::EPOCHS,
-            Record::Event(_) => topics::EVENTS,
-            Record::Generation(_) => topics::GENERATIONS,
-            Record::Checkpoint(_) => topics::GENOMES,
-        }
+        self.record.topic().name()
     }
 }
 
 struct ChannelInfo {
     topic: String,
-    kind: Option<TopicKind>,
+    kind: Option<Topic>,
 }
 
 /// How the file is being read.
@@ -754,18 +650,6 @@ impl Iterator for RunReader {
         }
         item
     }
-}
-
-fn decode(kind: TopicKind, data: &[u8]) -> Result<Record, prost::DecodeError> {
-    Ok(match kind {
-        TopicKind::Run => Record::Run(proto::RunInfo::decode(data)?),
-        TopicKind::World => Record::World(proto::World::decode(data)?),
-        TopicKind::Frames => Record::Frame(proto::Frame::decode(data)?),
-        TopicKind::Epochs => Record::Epoch(proto::EpochSummary::decode(data)?),
-        TopicKind::Events => Record::Event(proto::Event::decode(data)?),
-        TopicKind::Generations => Record::Generation(proto::GenerationSummary::decode(data)?),
-        TopicKind::Genomes => Record::Checkpoint(proto::Checkpoint::decode(data)?),
-    })
 }
 
 /// Reads just the `/run` record of a file (the first message).
