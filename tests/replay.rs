@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
+use common::rrd::{count, rows};
 use common::{s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet};
 use rerun::external::re_log_encoding::DecoderApp;
@@ -18,47 +19,6 @@ fn replay(args: &[&str]) -> std::process::Output {
         .args(args)
         .output()
         .expect("redrock runs")
-}
-
-/// Rows per (entity, timeline) of the recording store of an `.rrd` ("static" for static).
-fn rows(rrd: &Path) -> BTreeMap<(String, String), usize> {
-    let file = std::fs::File::open(rrd).unwrap();
-    let mut out = BTreeMap::new();
-    let mut recordings = 0;
-    for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
-        match msg.expect("the .rrd decodes") {
-            LogMsg::SetStoreInfo(info) => {
-                if info.info.store_id.kind() == rerun::StoreKind::Recording {
-                    recordings += 1;
-                }
-            }
-            LogMsg::ArrowMsg(store, arrow) => {
-                if store.kind() != rerun::StoreKind::Recording {
-                    continue; // the blueprint
-                }
-                let chunk = Chunk::from_arrow_msg(&arrow).unwrap();
-                let entity = chunk.entity_path().to_string();
-                if chunk.is_static() {
-                    *out.entry((entity.clone(), "static".to_owned()))
-                        .or_default() += chunk.num_rows();
-                }
-                for timeline in chunk.timelines().keys() {
-                    *out.entry((entity.clone(), timeline.as_str().to_owned()))
-                        .or_default() += chunk.num_rows();
-                }
-            }
-            LogMsg::BlueprintActivationCommand(_) => {}
-        }
-    }
-    assert_eq!(recordings, 1, "one recording in {}", rrd.display());
-    out
-}
-
-fn count(rows: &BTreeMap<(String, String), usize>, entity: &str, timeline: &str) -> usize {
-    rows.get(&(format!("/{entity}"), timeline.to_owned()))
-        .or_else(|| rows.get(&(entity.to_owned(), timeline.to_owned())))
-        .copied()
-        .unwrap_or(0)
 }
 
 fn record(dir: &Path, extra: &[&str]) -> PathBuf {
@@ -466,59 +426,4 @@ fn bad_input_is_named_with_its_exit_code() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-}
-
-#[test]
-fn quickstart_runs_reports_and_replays() {
-    let dir = tmp();
-    let out = dir.path().join("qs");
-    let o = common::redrock()
-        .args(["quickstart", "--out", s(&out), "--preset", "smoke"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    for line in ["runs:", "report:", "replay:", "view it: rerun"] {
-        assert!(stdout.contains(line), "{line} in {stdout}");
-    }
-    assert!(out.join("report/report.md").exists());
-    // The replayed run is the best CONE run: its test RRVG (from the summary line) is the
-    // highest read from the raw messages of every CONE file, at the structure it names.
-    let line = stdout.lines().find(|l| l.starts_with("replay:")).unwrap();
-    let field = |name: &str| -> u32 {
-        line.split(name)
-            .nth(1)
-            .and_then(|rest| {
-                rest.trim_start()
-                    .split(|c: char| !c.is_ascii_digit())
-                    .next()
-            })
-            .and_then(|n| n.parse().ok())
-            .unwrap_or_else(|| panic!("{name} in {line}"))
-    };
-    let (structure, rrvg) = (field("structure"), field("test RRVG"));
-    let cone: Vec<(u32, u32)> = common::files(&out.join("runs"))
-        .into_iter()
-        .filter_map(|f| {
-            let name = f.file_name()?.to_string_lossy().into_owned();
-            let s: u32 = name
-                .strip_prefix("cone-s")?
-                .split('-')
-                .next()?
-                .parse()
-                .ok()?;
-            // RRVG is a count: exact in f64.
-            Some((s, common::test_rrvg_and_supply(&f).0 as u32))
-        })
-        .collect();
-    assert!(cone.len() > 1, "several CONE runs to choose from: {cone:?}");
-    let best = cone.iter().map(|c| c.1).max().unwrap();
-    assert_eq!(rrvg, best, "{line} against {cone:?}");
-    assert!(
-        cone.iter().any(|&(s, v)| s == structure && v == best),
-        "{line} against {cone:?}"
-    );
-    let r = rows(&out.join("best-cone.rrd"));
-    assert!(count(&r, "world/agents", "iteration") > 0);
-    assert!(count(&r, "evolution/composition/evaluators", "generation") > 0);
 }
