@@ -13,23 +13,8 @@ fn analyze(args: &[&str]) -> std::process::Output {
 }
 
 fn record(dir: &std::path::Path, group: &str, extra: &[&str]) -> std::path::PathBuf {
-    let out = dir.join(format!("{group}.mcap"));
-    let mut args = vec![
-        "run",
-        "--group",
-        group,
-        "--structure",
-        "4",
-        "--seed",
-        "2",
-        "--iterations",
-        "600",
-        "--out",
-        s(&out),
-    ];
-    args.extend_from_slice(extra);
-    assert!(sim(&args).status.success());
-    out
+    let words = format!("--group {group} --structure 4 --seed 2 --iterations 600");
+    common::record(dir, group, &words, extra)
 }
 
 #[test]

@@ -41,27 +41,16 @@ fn read(path: &std::path::Path) -> Log {
 }
 
 fn record(dir: &std::path::Path, group: &str, seed: u32, discovery: &str) -> Log {
-    let out = dir.join(format!("{group}-{seed}-{discovery}.mcap"));
-    let seed = seed.to_string();
-    let set = format!("model.discovery={discovery}");
-    let o = sim(&[
-        "run",
-        "--group",
-        group,
-        "--structure",
-        "7",
-        "--seed",
-        &seed,
-        "--out",
-        s(&out),
-        "--set",
-        &set,
-        // FOV 9 and the rest of the settings these readings were compared under.
-        "--config",
-        common::UNCALIBRATED,
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    read(&out)
+    let words =
+        format!("--group {group} --structure 7 --seed {seed} --set model.discovery={discovery}");
+    // FOV 9 and the rest of the settings these readings were compared under.
+    let extra = ["--config", common::UNCALIBRATED];
+    read(&common::record(
+        dir,
+        &format!("{group}-{seed}-{discovery}"),
+        &words,
+        &extra,
+    ))
 }
 
 const MOVE: i32 = proto::Activity::Move as i32;

@@ -22,12 +22,8 @@ fn replay(args: &[&str]) -> std::process::Output {
 }
 
 fn record(dir: &Path, extra: &[&str]) -> PathBuf {
-    let out = dir.join("q.mcap");
-    let mut args = common::run_args(s(&out), &["--iterations", "300"]);
-    args.extend_from_slice(extra);
-    let o = sim(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
+    let words = "--method heuristic --group Q --structure 7 --seed 1 --iterations 300";
+    common::record(dir, "q", words, extra)
 }
 
 fn mcap_counts(path: &Path) -> (usize, usize) {

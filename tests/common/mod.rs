@@ -68,6 +68,20 @@ pub fn sim_with(words: &str, args: &[&str]) -> Output {
     sim(&v)
 }
 
+/// Records one run: `redrock sim run WORDS ARGS... --out DIR/NAME.mcap` (`words` split on
+/// white space), which must succeed; returns the file.
+pub fn record(dir: &Path, name: &str, words: &str, args: &[&str]) -> PathBuf {
+    let out = dir.join(format!("{name}.mcap"));
+    let mut v: Vec<&str> = std::iter::once("run")
+        .chain(words.split_whitespace())
+        .collect();
+    v.extend_from_slice(args);
+    v.extend(["--out", s(&out)]);
+    let o = sim(&v);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
 /// Runs `redrock sim experiment --preset PRESET --out OUT EXTRA...`.
 pub fn experiment(preset: &str, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["experiment", "--preset", preset, "--out", s(out)];
