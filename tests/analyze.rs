@@ -224,12 +224,7 @@ fn frames_disagreeing_with_summaries_are_an_integrity_error() {
     .unwrap();
     w.finish().unwrap();
     let o = analyze(&["roles", s(&path), "--format", "json"]);
-    assert_eq!(
-        o.status.code(),
-        Some(3),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::expect_code(&o, 3);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         err.contains("log integrity") && err.contains("agent 1"),

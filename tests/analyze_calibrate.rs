@@ -146,12 +146,7 @@ fn calibrate_ranks_points_by_the_objective() {
         .args(["analyze", "calibrate", s(&coarse), "--out", s(&out)])
         .output()
         .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(3),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::expect_code(&o, 3);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
         stderr.contains("world.valued_rocks=3000") && stderr.contains("107 of 108"),

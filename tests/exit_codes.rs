@@ -49,12 +49,7 @@ fn every_subcommand_follows_the_exit_codes() {
         .arg(dir.path().join(bad))
         .output()
         .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::expect_code(&o, 2);
     // Input read only in part: 3.
     for args in [
         vec!["analyze", "summary", s(&cut)],

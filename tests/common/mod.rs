@@ -60,6 +60,16 @@ pub fn sim(args: &[&str]) -> Output {
         .expect("redrock runs")
 }
 
+/// Asserts that a process exited with `code`, showing its stderr when not.
+pub fn expect_code(o: &Output, code: i32) {
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 /// Runs `redrock sim WORDS ARGS...`: `words` holds the fixed arguments, split on white
 /// space, and `args` follow as given (paths, computed values), in that order.
 pub fn sim_with(words: &str, args: &[&str]) -> Output {
