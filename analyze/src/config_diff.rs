@@ -8,6 +8,8 @@
 
 use std::collections::BTreeMap;
 
+use redrock_schemas::settings::ADDED_SETTINGS;
+
 /// The simulator's default configuration, as TOML.
 pub const DEFAULTS_TOML: &str = include_str!("../data/defaults.toml");
 
@@ -61,9 +63,29 @@ fn parse(which: &'static str, text: &str) -> Result<BTreeMap<String, String>, Co
     Ok(out)
 }
 
-/// Every setting of a configuration as `section.key` -> value text.
+/// A recorded configuration's settings: those an older build did not record get the value
+/// it ran with ([`ADDED_SETTINGS`]). Only in sections the configuration has, as every
+/// recorded one has them all; a partial configuration stays as written.
+fn parse_recorded(text: &str) -> Result<BTreeMap<String, String>, ConfigDiffError> {
+    let value: toml::Value = toml::from_str(text).map_err(|source| ConfigDiffError::Parse {
+        which: "run",
+        source,
+    })?;
+    let mut out = BTreeMap::new();
+    flatten("", &value, &mut out);
+    for (section, key, before) in ADDED_SETTINGS {
+        if value.get(section).is_some_and(toml::Value::is_table) {
+            out.entry(format!("{section}.{key}"))
+                .or_insert_with(|| before.to_owned());
+        }
+    }
+    Ok(out)
+}
+
+/// Every setting of a recorded configuration as `section.key` -> value text, with the
+/// settings an older build did not record at the value it ran with.
 pub fn settings(config_toml: &str) -> Result<BTreeMap<String, String>, ConfigDiffError> {
-    parse("run", config_toml)
+    parse_recorded(config_toml)
 }
 
 /// Every setting of `config_toml` that differs from [`DEFAULTS_TOML`], by key.
@@ -76,7 +98,7 @@ pub fn differences_from(
     config_toml: &str,
     defaults_toml: &str,
 ) -> Result<Vec<Difference>, ConfigDiffError> {
-    let run = parse("run", config_toml)?;
+    let run = parse_recorded(config_toml)?;
     let defaults = parse("default", defaults_toml)?;
     let mut keys: Vec<&String> = run.keys().chain(defaults.keys()).collect();
     keys.sort();
@@ -115,6 +137,28 @@ mod tests {
             Some("algorithm")
         );
         assert_eq!(setting("[model]\n", "model", "discovery"), None);
+    }
+
+    #[test]
+    fn an_older_builds_config_reads_as_it_ran() {
+        // Written before world.structure_sigma_scale and model.discovery existed: it ran the
+        // structure table as written (scale 1) and the split reading.
+        let old = "[world]\nvalued_rocks = 10000\n[model]\n";
+        let s = settings(old).unwrap();
+        assert_eq!(s["world.structure_sigma_scale"], "1.0");
+        assert_eq!(s["model.discovery"], "\"activities\"");
+        let d = differences_from(
+            old,
+            "[world]\nvalued_rocks = 10000\nstructure_sigma_scale = 0.5\n",
+        )
+        .unwrap();
+        assert!(d.iter().any(|d| d.key == "world.structure_sigma_scale"
+            && d.value.as_deref() == Some("1.0")
+            && d.default.as_deref() == Some("0.5")));
+        // A recorded value is kept, and a configuration without the section gains nothing.
+        let new = settings("[world]\nstructure_sigma_scale = 0.5\n").unwrap();
+        assert_eq!(new["world.structure_sigma_scale"], "0.5");
+        assert!(!new.contains_key("model.discovery"));
     }
 
     #[test]

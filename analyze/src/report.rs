@@ -569,11 +569,21 @@ fn learning_curves(rows: &[Row]) -> String {
          slope, last half (RRVG per generation) [95% CI] | at the end |\n|---|---|---|---|---|---|---|\n",
     );
     let mut any = false;
+    let mut notes = Vec::new();
     for (method, label) in [("conventional", "conventional NE"), ("cone", "CONE")] {
         let with_curve: Vec<&Row> = rows
             .iter()
             .filter(|r| r.method == method && r.test_rrvg.iter().any(|v| v.is_finite()))
             .collect();
+        // A mean curve needs every run at every generation: once some runs have finished,
+        // the curve is theirs, and a run still going (or killed) is named with where it is,
+        // instead of cutting every curve short at its last generation.
+        let (with_curve, unfinished): (Vec<&Row>, Vec<&Row>) =
+            if with_curve.iter().any(|r| r.complete) {
+                with_curve.into_iter().partition(|r| r.complete)
+            } else {
+                (with_curve, Vec::new())
+            };
         let runs: Vec<&Vec<f64>> = with_curve.iter().map(|r| &r.test_rrvg).collect();
         // The test world's valued rocks, the most a tested generation can reach.
         let supply: Option<Vec<f64>> = with_curve
@@ -629,6 +639,18 @@ fn learning_curves(rows: &[Row]) -> String {
             mean_at(first),
             mean_at(last)
         );
+        for r in unfinished {
+            let reached = r.test_rrvg.iter().rposition(|v| v.is_finite());
+            notes.push(format!(
+                "{label}: `{}` has not finished (last tested generation {}) and is left out of \
+                 the row above.",
+                r.file,
+                reached.map_or_else(|| "-".to_owned(), |g| g.to_string())
+            ));
+        }
+    }
+    for note in &notes {
+        let _ = writeln!(md, "\n{note}");
     }
     if any {
         md.push_str("\n![Test RRVG per generation](plots/evolution_test_rrvg.svg)\n");
@@ -881,5 +903,50 @@ mod tests {
         both.extend(runs("conventional", &|g| 1000.0 + g, 10_000));
         let md = learning_curves(&both);
         assert!(!verdict(&md, "CONE").is_empty() && !verdict(&md, "conventional NE").is_empty());
+    }
+
+    /// A run still going does not cut the finished runs' curve short: 30 generations
+    /// finished twice, 5 in a third run, partial. The finished runs' mean at generation 29
+    /// is (1000 + 29 + 1020 + 29) / 2 = 1039, by hand.
+    #[test]
+    fn an_unfinished_run_is_named_not_averaged() {
+        let mut rows = vec![
+            ne_run(
+                "cone",
+                (0..30).map(|g| 1000.0 + f64::from(g)).collect(),
+                10_000,
+            ),
+            ne_run(
+                "cone",
+                (0..30).map(|g| 1020.0 + f64::from(g)).collect(),
+                10_000,
+            ),
+            ne_run(
+                "cone",
+                (0..5).map(|g| 5000.0 + f64::from(g)).collect(),
+                10_000,
+            ),
+        ];
+        rows[2].complete = false;
+        rows[2].file = "cone-s1-r02.mcap.partial".to_owned();
+        let md = learning_curves(&rows);
+        let row = md.lines().find(|l| l.starts_with("| CONE |")).unwrap();
+        assert!(
+            row.starts_with(
+                "| CONE | 2 | 30 (0..29) | 1010 (generation 0) | 1039 (generation 29) |"
+            ),
+            "{row}"
+        );
+        assert!(
+            md.contains("`cone-s1-r02.mcap.partial` has not finished (last tested generation 4)"),
+            "{md}"
+        );
+        // With no run finished, the curve is every run's, as far as all of them go.
+        for r in &mut rows {
+            r.complete = false;
+        }
+        let md = learning_curves(&rows);
+        let row = md.lines().find(|l| l.starts_with("| CONE |")).unwrap();
+        assert!(row.starts_with("| CONE | 3 | 5 (0..4) |"), "{row}");
     }
 }

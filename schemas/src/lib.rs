@@ -27,6 +27,7 @@ pub mod exit;
 mod fast;
 mod reader;
 pub mod roles;
+pub mod settings;
 pub mod synthetic;
 mod topic;
 pub mod validate;

@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use redrock_schemas::settings::ADDED_SETTINGS;
 use serde::{Deserialize, Serialize};
 
 /// Errors of configuration loading, overriding and validation.
@@ -656,16 +657,6 @@ impl Config {
         c
     }
 }
-
-/// Settings added after runs were first recorded, each with the value every build before it
-/// ran with. A recorded configuration (a run's `/run`, an `experiment.toml`) that lacks one
-/// ran with that value, whatever today's default is: `structure_sigma_scale` came with the
-/// calibration (the table as written, 1), `model.discovery` with the second reading (the
-/// split reading, `activities`).
-pub const ADDED_SETTINGS: [(&str, &str, &str); 2] = [
-    ("world", "structure_sigma_scale", "1.0"),
-    ("model", "discovery", "\"activities\""),
-];
 
 /// Gives a recorded configuration (a TOML table of sections) the value from before each of
 /// [`ADDED_SETTINGS`] it lacks, so that reading it back with today's defaults for the rest

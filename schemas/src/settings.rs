@@ -1,0 +1,16 @@
+//! Settings added to the configuration after runs were first recorded.
+//!
+//! A recorded configuration (a run's `/run` topic, an `experiment.toml`) written by an older
+//! build lacks them; it ran with the value every build before the setting had, whatever
+//! today's default is. The simulator fills them in when it rebuilds or resumes such a run,
+//! the analyzer when it names or compares configurations, from this one table.
+
+/// `(section, key, value before the setting existed)`, the value as TOML text.
+///
+/// `structure_sigma_scale` came with the calibration (the structure table as written, 1);
+/// `model.discovery` came with the second reading of section 8.2 (the split reading,
+/// `activities`).
+pub const ADDED_SETTINGS: [(&str, &str, &str); 2] = [
+    ("world", "structure_sigma_scale", "1.0"),
+    ("model", "discovery", "\"activities\""),
+];
