@@ -12,6 +12,10 @@
 #      world.valued_rocks x model.discovery, then `analyze sensitivity`;
 #   4. `analyze cycle` on one run of each method of the quick experiment (a heuristic one
 #      recorded again with frames, for its detection times);
+#   5. the calibration's predictions at its chosen point, today's defaults: the medium slice,
+#      the quick experiment compared with the one on the old defaults, and the paper's 500
+#      generations for structure 5 (P500=run|keep|skip; keep, the default, reports the runs
+#      already there, finished or not; QUICK_CALIBRATED=skip leaves the quick one out);
 # then writes docs/findings.md. Finished runs are kept, so an interrupted call resumes.
 # Time on this 2-core machine: see BENCHMARKS.md ("scripts/findings.sh", about two hours). QUICK_PRESET and MEDIUM_PRESET
 # (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
@@ -54,12 +58,29 @@ if [ "${CALIBRATION:-keep}" = run ]; then
 fi
 calibrated_medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,5,9 --config configs/calibrated.toml --out $work/medium-calibrated --jobs 2 --resume"
 calibrated_medium_report="redrock analyze report $work/medium-calibrated --out $work/medium-calibrated-report"
+# The quick experiment at today's (calibrated) defaults, beside the one on the old defaults.
+quick_calibrated="redrock sim experiment --preset ${QUICK_PRESET:-quick} --out $work/quick-calibrated --jobs 2 --resume"
+quick_calibrated_report="redrock analyze report $work/quick-calibrated --out $work/quick-calibrated-report"
+compare_calibrated="redrock analyze compare $work/quick-algorithm $work/quick-calibrated --out $work/compare-calibrated"
+# The paper's 500 generations for one structure, 3 runs per method: about 6 hours on 2
+# cores, so P500=run runs it (resumable); keep (the default) reports the runs already in
+# $work/paper500-calibrated, finished or not, with `experiment status`; skip leaves it out.
+paper500="redrock sim experiment --preset paper --methods conventional,cone --structures 5 --runs 3 --config configs/calibrated.toml --out $work/paper500-calibrated --jobs 2 --resume"
+paper500_report="redrock analyze report $work/paper500-calibrated --out $work/paper500-calibrated-report"
+paper500_status="redrock sim experiment status $work/paper500-calibrated"
 
 commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$cycle_run" "$cycle")
 case "${MEDIUM:-run}" in skip | keep) ;; *) commands+=("$medium" "$medium_report") ;; esac
 [ "${SWEEP:-run}" = skip ] || commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity")
 if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ] && [ "${CALIBRATED_MEDIUM:-run}" = run ]; then
     commands+=("$calibrated_medium" "$calibrated_medium_report")
+fi
+if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ]; then
+    [ "${QUICK_CALIBRATED:-run}" = skip ] || commands+=("$quick_calibrated" "$quick_calibrated_report" "$compare_calibrated")
+    case "${P500:-keep}" in
+        run) commands+=("$paper500" "$paper500_report" "$paper500_status") ;;
+        keep) [ -f "$work/paper500-calibrated/experiment.toml" ] && commands+=("$paper500_report" "$paper500_status") ;;
+    esac
 fi
 
 for c in "${commands[@]}"; do
@@ -71,6 +92,7 @@ for c in "${commands[@]}"; do
     [ "$status" = 0 ] || [ "$status" = 3 ] || exit "$status"
     case "$c" in
         "$cycle") cp "$work/last.out" "$work/cycle.txt" ;;
+        "$paper500_status") cp "$work/last.out" "$work/paper500-status.txt" ;;
         *) cat "$work/last.out" >&2 ;;
     esac
 done
@@ -282,6 +304,48 @@ The medium slice at the chosen point (\`$calibrated_medium\`, then
 (\`CALIBRATED_MEDIUM=skip\`): the held-out results (Tables 9 and 10, C2, C3, C5, C6, the
 learning curves and the NE supply fractions) are not shown yet.
 EOF
+        fi
+        if [ -f "$work/compare-calibrated/compare.md" ]; then
+            cat <<EOF
+
+### Predictions at the chosen point: the quick experiment (all ten structures), beside the old defaults
+
+Never used to choose: \`$quick_calibrated\` (wall time $(span "$work/quick-calibrated")),
+then \`$quick_calibrated_report\` and \`$compare_calibrated\`. The quick experiment on the old
+defaults is the one of the first sections.
+
+EOF
+            section "$work/compare-calibrated/compare.md" "## Claims" | sed 's/^#/##/'
+            echo
+            section "$work/compare-calibrated/compare.md" "## Mean RRVG and supply fraction per result set" | sed 's/^#/##/'
+            echo
+            section "$work/compare-calibrated/compare.md" "## Best heuristic group type per structure" | sed 's/^#/##/'
+            echo
+            section "$work/quick-calibrated-report/report.md" "## Learning curves" |
+                grep -v '^!\[' | sed 's/^#/##/'
+            echo
+            section "$work/quick-calibrated-report/report.md" "## Tables 8 and 9" | sed 's/^#/##/'
+        fi
+        if [ -f "$work/paper500-status.txt" ]; then
+            cat <<EOF
+
+### Predictions at the chosen point: the paper's 500 generations (structure 5, 3 runs per method)
+
+Never used to choose: \`$paper500\`, then \`$paper500_report\`. Where the runs stood when
+this page was generated (\`$paper500_status\`; unfinished runs are reported as far as they
+go, and \`P500=run scripts/findings.sh\` resumes them):
+
+\`\`\`
+EOF
+            cat "$work/paper500-status.txt"
+            echo '```'
+            echo
+            section "$work/paper500-calibrated-report/report.md" "## Learning curves" |
+                grep -v '^!\[' | sed 's/^#/##/'
+            echo
+            section "$work/paper500-calibrated-report/report.md" "## Tables 8 and 9" | sed 's/^#/##/'
+            echo
+            section "$work/paper500-calibrated-report/report.md" "## Table 10" | sed 's/^#/##/'
         fi
     fi
 } >"$out"
