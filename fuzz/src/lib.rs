@@ -1,7 +1,7 @@
 //! Fuzz entry points of redrock's readers. Each takes the bytes of a would-be run file and
 //! drives one reader through it as the tools do; none may panic, hang or allocate without
 //! bound, whatever the bytes. The cargo-fuzz targets (`fuzz_targets/`, nightly) call them,
-//! and so does the stable corpus replay (`tests/fuzz_corpus.rs` includes this file), so CI
+//! and so does the stable corpus replay (`tests/schemas_fuzz_corpus.rs` includes this file), so CI
 //! replays every committed input without nightly.
 //!
 //! Beyond "does not panic", the entries check what the validation step promises: every

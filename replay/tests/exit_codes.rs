@@ -1,5 +1,5 @@
 //! The README's exit codes at the process boundary of `redrock-replay` itself (the umbrella's
-//! are in the workspace's `tests/exit_codes.rs`): 0 success, 2 usage error, 3 input read only
+//! are in the workspace's `tests/redrock_exit_codes.rs`): 0 success, 2 usage error, 3 input read only
 //! in part, and a reader that closes stdout early is not an error.
 
 use std::ffi::OsStr;

@@ -1,5 +1,5 @@
 //! The README's exit codes at the process boundary of `redrock-sim` itself (the umbrella's
-//! are in the workspace's `tests/exit_codes.rs`): 0 success, 2 usage error, 3 an experiment
+//! are in the workspace's `tests/redrock_exit_codes.rs`): 0 success, 2 usage error, 3 an experiment
 //! that is not complete, and a reader that closes stdout early is not an error.
 
 use std::ffi::OsStr;

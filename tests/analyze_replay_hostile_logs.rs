@@ -4,7 +4,7 @@
 //! warning), and the message must name the field; commands that never read the topic are
 //! unaffected (exit 0). Expected codes are the README's contract, not read from the code.
 //!
-//! `REDROCK_TEST_BIN=target/release/redrock cargo test --test hostile_logs` runs the same
+//! `REDROCK_TEST_BIN=target/release/redrock cargo test --test analyze_replay_hostile_logs` runs the same
 //! cases against a release build (docs/robustness.md).
 
 mod common;
