@@ -1,0 +1,388 @@
+//! Result sets with known answers: each verdict word of each claim kind.
+use super::*;
+
+/// Runs around `mean` (a fixed, symmetric spread of +-`spread`).
+fn runs(mean: f64, spread: f64) -> Vec<f64> {
+    [-1.0, -0.5, 0.0, 0.5, 1.0]
+        .iter()
+        .map(|k| mean + k * spread)
+        .collect()
+}
+
+/// A set over `structures` whose per-structure mean is `f(s)`.
+fn set(
+    structures: impl IntoIterator<Item = u32>,
+    f: impl Fn(u32) -> f64,
+) -> BTreeMap<u32, Vec<f64>> {
+    structures
+        .into_iter()
+        .map(|s| (s, runs(f(s), 50.0)))
+        .collect()
+}
+
+/// Structure-dependent "noise" that is the same for every set built with it.
+fn wobble(s: u32) -> f64 {
+    [13.0, -40.0, 27.0, 5.0, -18.0, 33.0, -9.0, 21.0, -30.0, 2.0][s as usize]
+}
+
+fn claim(sets: &ResultSets, id: &str) -> ClaimResult {
+    evaluate(sets, Options::default())
+        .into_iter()
+        .find(|c| c.id == id)
+        .unwrap()
+}
+
+#[test]
+fn directional_claims_hold_contradict_or_are_not_shown() {
+    let all = 0..10;
+    let mut sets = ResultSets {
+        specialized: set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + 400.0),
+        non_specialized: set(all.clone(), |s| 3000.0 + 10.0 * wobble(s)),
+        ..ResultSets::default()
+    };
+    assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+    std::mem::swap(&mut sets.specialized, &mut sets.non_specialized);
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+    // Differences that change sign from structure to structure: no direction.
+    sets.specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + wobble(s));
+    sets.non_specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s));
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    // Two structures are too few.
+    sets.specialized = set([1, 2], |s| 4000.0 + wobble(s));
+    assert_eq!(claim(&sets, "C1").verdict, Verdict::NotEnoughData);
+}
+
+#[test]
+fn c2_needs_every_structure() {
+    let mut sets = ResultSets {
+        cone: set(0..10, |s| 4500.0 + 10.0 * wobble(s)),
+        conventional: set(0..10, |s| 3500.0 + 10.0 * wobble(s)),
+        ..ResultSets::default()
+    };
+    assert_eq!(claim(&sets, "C2").verdict, Verdict::Holds);
+    // Still far ahead overall, but behind in structure 3.
+    sets.conventional.insert(3, runs(6000.0, 50.0));
+    let c = claim(&sets, "C2");
+    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    assert!(c.reason.contains("ahead in 9 of 10"), "{}", c.reason);
+    // Ahead everywhere, but only nine structures were run.
+    sets.conventional.insert(3, runs(3500.0, 50.0));
+    sets.cone.remove(&9);
+    let c = claim(&sets, "C2");
+    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    assert_eq!(c.missing, vec![9]);
+}
+
+#[test]
+fn c3_no_better_than_is_tested_as_such() {
+    let spec = set(0..10, |s| 3300.0 + 10.0 * wobble(s));
+    let mut sets = ResultSets {
+        specialized: spec,
+        ..ResultSets::default()
+    };
+    // Significantly better: contradicted.
+    sets.conventional = set(0..10, |s| 3800.0 + 10.0 * wobble(s));
+    assert_eq!(claim(&sets, "C3").verdict, Verdict::Contradicted);
+    // Significantly worse: holds.
+    sets.conventional = set(0..10, |s| 2800.0 + 10.0 * wobble(s));
+    assert_eq!(claim(&sets, "C3").verdict, Verdict::Holds);
+    // Within a few RRVG of the specialized heuristic everywhere: equivalent, holds.
+    sets.conventional = set(0..10, |s| 3300.0 + 10.0 * wobble(s) + wobble(s) / 10.0);
+    let c = claim(&sets, "C3");
+    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+    assert!(c.reason.contains("equivalent"), "{}", c.reason);
+    // Differences of +-800 that cancel: neither better nor worse nor equivalent.
+    sets.conventional = set(0..10, |s| {
+        3300.0 + 10.0 * wobble(s) + if s % 2 == 0 { 800.0 } else { -800.0 }
+    });
+    let c = claim(&sets, "C3");
+    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+}
+
+/// The equivalence margin decides C3 when neither one-sided test does: paired
+/// differences of +100 and -60 alternating (mean +20, sd 84, t = 0.75) are equivalent
+/// within 10% of 3300 (+-330) but not within 0.5% (+-16.5, less than the mean
+/// difference itself).
+#[test]
+fn c3_equivalence_margin_is_used() {
+    let sets = ResultSets {
+        specialized: set(0..10, |s| 3300.0 + 10.0 * wobble(s)),
+        conventional: set(0..10, |s| {
+            3300.0 + 10.0 * wobble(s) + if s % 2 == 0 { 100.0 } else { -60.0 }
+        }),
+        ..ResultSets::default()
+    };
+    let at = |margin: f64| {
+        evaluate(
+            &sets,
+            Options {
+                equivalence_margin: margin,
+            },
+        )
+        .into_iter()
+        .find(|c| c.id == "C3")
+        .unwrap()
+    };
+    let wide = at(0.1);
+    assert_eq!(wide.verdict, Verdict::Holds, "{}", wide.reason);
+    assert!(wide.reason.contains("+-330"), "{}", wide.reason);
+    let narrow = at(0.005);
+    assert_eq!(narrow.verdict, Verdict::NotShown, "{}", narrow.reason);
+    assert!(
+        narrow.reason.contains("nor equivalent within +-17"),
+        "{}",
+        narrow.reason
+    );
+}
+
+/// The 24 group types other than A, B and O.
+const OTHER_GROUPS: [&str; 24] = [
+    "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "M", "N", "P", "Q", "R", "S", "T", "U", "V",
+    "W", "X", "Y", "Z", "ZA",
+];
+
+#[test]
+fn c4_holds_only_over_all_ten_structures() {
+    let mut sets = ResultSets::default();
+    for (s, best) in PAPER_BEST_GROUPS.iter().enumerate() {
+        let mut g = BTreeMap::new();
+        g.insert((*best).to_owned(), runs(4000.0, 50.0));
+        g.insert("A".to_owned(), runs(2000.0, 50.0));
+        sets.groups.insert(s as u32, g);
+    }
+    assert_eq!(claim(&sets, "C4").verdict, Verdict::Holds);
+    // Another group narrowly best in structure 4: a mismatch, not significant.
+    sets.groups
+        .get_mut(&4)
+        .unwrap()
+        .insert("B".to_owned(), runs(4010.0, 50.0));
+    let c = claim(&sets, "C4");
+    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    // Far better in structure 4, with many runs: the paper's choice is contradicted.
+    sets.groups.get_mut(&4).unwrap().insert(
+        "B".to_owned(),
+        (0..20).map(|k| 6000.0 + f64::from(k)).collect(),
+    );
+    sets.groups.get_mut(&4).unwrap().insert(
+        "O".to_owned(),
+        (0..20).map(|k| 4000.0 + f64::from(k)).collect(),
+    );
+    assert_eq!(claim(&sets, "C4").verdict, Verdict::Contradicted);
+    // Six runs each, B's all above O's: one-sided exact U p = 1/924. Against two
+    // alternatives at the structure (Holm: 2/924) and ten structures (Holm: 20/924 =
+    // 0.022) that contradicts the paper; against 26 alternatives (260/924 = 0.28) it does
+    // not: the correction counts every alternative.
+    let six = |base: f64| (0..6).map(|k| base + f64::from(k)).collect::<Vec<f64>>();
+    let g4 = sets.groups.get_mut(&4).unwrap();
+    g4.insert("B".to_owned(), six(6000.0));
+    g4.insert("O".to_owned(), six(4000.0));
+    let c = claim(&sets, "C4");
+    assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+    let row = c.per_structure.iter().find(|r| r.structure == 4).unwrap();
+    assert!((row.p_value - 1.0 / 924.0).abs() < 1e-12, "{row:?}");
+    assert!((row.p_holm - 20.0 / 924.0).abs() < 1e-12, "{row:?}");
+    assert_eq!(
+        c.per_structure.len(),
+        1,
+        "only the mismatched structure is listed"
+    );
+    let g4 = sets.groups.get_mut(&4).unwrap();
+    for name in OTHER_GROUPS {
+        g4.insert(name.to_owned(), runs(3000.0, 50.0));
+    }
+    assert_eq!(g4.len(), 27);
+    let c = claim(&sets, "C4");
+    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    let row = c.per_structure.iter().find(|r| r.structure == 4).unwrap();
+    assert!((row.p_holm - 260.0 / 924.0).abs() < 1e-12, "{row:?}");
+    // The paper's group not run at a structure: that structure is missing, not tested.
+    let mut without = sets.clone();
+    without.groups.get_mut(&4).unwrap().remove("O");
+    let c = claim(&without, "C4");
+    assert!(
+        c.missing.contains(&4) && !c.structures.contains(&4),
+        "{c:?}"
+    );
+    assert_eq!(c.verdict, Verdict::NotEnoughData, "{}", c.reason);
+    // Structures missing, and nothing contradicts: not enough data.
+    sets.groups.retain(|s, _| *s < 5 && *s != 4);
+    let c = claim(&sets, "C4");
+    assert_eq!(c.verdict, Verdict::NotEnoughData, "{}", c.reason);
+}
+
+#[test]
+fn caste_claims_are_decided_on_the_runs_at_their_structure() {
+    let mut sets = ResultSets::default();
+    assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
+    assert_eq!(claim(&sets, "C6").verdict, Verdict::NotEnoughData);
+    let teams = |s: u32, caste: Option<&str>, n: usize, rrvg: f64| {
+        vec![
+            Team {
+                structure: s,
+                rrvg,
+                caste: caste.map(str::to_owned)
+            };
+            n
+        ]
+    };
+    // 9 of 10 CONE runs at structure 7 are detector castes: [0.555, 0.997] (9/10's exact
+    // interval), above one half. The best run elsewhere, an evaluator caste, changes
+    // nothing: it is the illustration.
+    sets.cone_teams = teams(7, Some("detector"), 9, 4000.0);
+    sets.cone_teams.extend(teams(7, None, 1, 3000.0));
+    sets.cone_teams
+        .extend(teams(2, Some("evaluator"), 3, 6000.0));
+    let c = claim(&sets, "C5");
+    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+    assert!(
+        c.reason.contains("9 of 10 CONE runs at structure 7"),
+        "{}",
+        c.reason
+    );
+    assert!(c.reason.contains("[0.55, 1.00]"), "{}", c.reason);
+    assert!(
+        c.reason
+            .contains("(structure 2, RRVG 6000), is a evaluator caste"),
+        "{}",
+        c.reason
+    );
+    // p = P(X >= 9 | 10, 1/2) = 11/1024.
+    assert!((c.p_value.unwrap() - 11.0 / 1024.0).abs() < 1e-12);
+    // 5 of 5: the interval's low end is 0.025^(1/5) = 0.478: not shown.
+    sets.cone_teams = teams(7, Some("detector"), 5, 4000.0);
+    let c = claim(&sets, "C5");
+    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    assert!(c.reason.contains("with fewer than 6 runs"), "{}", c.reason);
+    // 1 of 10: [0.003, 0.445], below one half.
+    sets.cone_teams = teams(7, Some("detector"), 1, 4000.0);
+    sets.cone_teams
+        .extend(teams(7, Some("communicator"), 9, 4000.0));
+    let c = claim(&sets, "C5");
+    assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+    // No runs at structure 7, many elsewhere: not enough data.
+    sets.cone_teams = teams(3, Some("detector"), 10, 4000.0);
+    assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
+
+    // C6 counts the runs at structure 4 with no caste: 10 of 10 hold ([0.69, 1]); 8 of
+    // 10 do not show it ([0.44, 0.97]).
+    sets.conventional_teams = teams(4, None, 10, 3000.0);
+    sets.conventional_teams
+        .extend(teams(5, Some("detector"), 10, 9000.0));
+    assert_eq!(claim(&sets, "C6").verdict, Verdict::Holds);
+    sets.conventional_teams = teams(4, None, 8, 3000.0);
+    sets.conventional_teams
+        .extend(teams(4, Some("evaluator"), 2, 3000.0));
+    assert_eq!(claim(&sets, "C6").verdict, Verdict::NotShown);
+}
+
+#[test]
+fn normality_claim_uses_corrected_tests() {
+    // Per-structure means at normal quantiles: no test rejects them.
+    let q = [
+        -1.55, -1.0, -0.65, -0.39, -0.13, 0.13, 0.39, 0.65, 1.0, 1.55,
+    ];
+    let normal = |centre: f64| set(0..10, move |s| centre + 300.0 * q[s as usize]);
+    let mut sets = ResultSets {
+        specialized: normal(3000.0),
+        non_specialized: normal(2500.0),
+        conventional: normal(3500.0),
+        cone: normal(4500.0),
+        ..ResultSets::default()
+    };
+    let c = claim(&sets, "C7");
+    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+    assert!(c.tests.iter().any(|t| t.name.contains("as in the paper")));
+    // Nine equal means and one far off: rejected.
+    sets.cone = set(0..10, |s| {
+        if s == 9 {
+            9000.0
+        } else {
+            4500.0 + f64::from(s)
+        }
+    });
+    let c = claim(&sets, "C7");
+    assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+    assert!(c.reason.contains("CONE"));
+    sets.cone = set(0..3, |_| 4500.0);
+    assert_eq!(claim(&sets, "C7").verdict, Verdict::NotEnoughData);
+}
+
+/// Supply fractions of a set's runs against `valued` rocks, from their RRVG.
+fn fractions(set: &BTreeMap<u32, Vec<f64>>, valued: f64) -> BTreeMap<u32, Vec<f64>> {
+    set.iter()
+        .map(|(s, v)| (*s, v.iter().map(|x| x / valued).collect()))
+        .collect()
+}
+
+#[test]
+fn saturated_sets_are_at_the_ceiling_with_the_test_still_shown() {
+    // Specialized groups gather 4700 and non-specialized 4550 of 5000 valued rocks on
+    // average (94% and 91%): C1's test would say "holds", but the task saturates.
+    let all = 0..10;
+    let mut sets = ResultSets {
+        specialized: set(all.clone(), |s| 4700.0 + wobble(s)),
+        non_specialized: set(all.clone(), |s| 4550.0 + wobble(s)),
+        ..ResultSets::default()
+    };
+    let c = claim(&sets, "C1");
+    assert_eq!(
+        c.verdict,
+        Verdict::Holds,
+        "no supply known: the test decides"
+    );
+    let p = c.p_value;
+    sets.supply.specialized = fractions(&sets.specialized, 5000.0);
+    sets.supply.non_specialized = fractions(&sets.non_specialized, 5000.0);
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::AtCeiling, "{}", c.reason);
+    assert_eq!(c.verdict.word(), "at the ceiling");
+    assert_eq!(c.p_value, p, "the test's p is kept");
+    assert!(c.effect.is_some(), "and its g");
+    assert!(
+        c.reason
+            .starts_with("both sets gather >= 90% of the valued rocks")
+            && c.reason.contains("94.0%")
+            && c.reason.contains("91.0%")
+            && c.reason.contains("the test cannot separate them")
+            && c.reason.contains("The test alone: holds"),
+        "{}",
+        c.reason
+    );
+    // 4550 of 5100 is 89.2%: one set below the ceiling, the test decides again.
+    sets.supply.non_specialized = fractions(&sets.non_specialized, 5100.0);
+    assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+    // Exactly 90% counts.
+    sets.supply.non_specialized = (0..10).map(|s| (s, vec![0.9; 5])).collect();
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::AtCeiling, "{}", c.reason);
+    // A structure whose supply is unknown for one set: nothing is decided by the supply.
+    sets.supply.non_specialized.remove(&4);
+    assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+
+    // C2 and C3 read their own sets' supplies.
+    let mut sets = ResultSets {
+        cone: set(all.clone(), |s| 4800.0 + wobble(s)),
+        conventional: set(all.clone(), |s| 4900.0 + wobble(s)),
+        specialized: set(all.clone(), |s| 2000.0 + wobble(s)),
+        ..ResultSets::default()
+    };
+    sets.supply.cone = fractions(&sets.cone, 5000.0);
+    sets.supply.conventional = fractions(&sets.conventional, 5000.0);
+    sets.supply.specialized = fractions(&sets.specialized, 5000.0);
+    let c2 = claim(&sets, "C2");
+    assert_eq!(c2.verdict, Verdict::AtCeiling, "{}", c2.reason);
+    assert!(
+        c2.reason.contains("The test alone: contradicted"),
+        "{}",
+        c2.reason
+    );
+    // Conventional NE at 98%, the heuristic at 40%: C3 is decided by its test.
+    let c3 = claim(&sets, "C3");
+    assert_eq!(c3.verdict, Verdict::Contradicted, "{}", c3.reason);
+    sets.specialized = set(all, |s| 4600.0 + wobble(s));
+    sets.supply.specialized = fractions(&sets.specialized, 5000.0);
+    let c3 = claim(&sets, "C3");
+    assert_eq!(c3.verdict, Verdict::AtCeiling, "{}", c3.reason);
+}
