@@ -1,7 +1,7 @@
 //! What a valid `/run` header and a valid `/world` say, as the rest of the file is checked
 //! against them.
 
-use super::rules::{Ctx, ensure};
+use super::rules::Ctx;
 use super::{MAX_AGENTS, MAX_ITERATIONS_PER_EPOCH, MAX_WORLD_SIZE_VOXELS, Violation};
 use crate::{LOG_TIME_NANOS_PER_ITERATION, proto, topics};
 
@@ -30,9 +30,13 @@ impl Header {
     pub fn of(run: &proto::RunInfo, sequence: u32) -> Result<Self, Violation> {
         let c = Ctx::new(topics::RUN, sequence);
         let within = |field, value: u64, lo: u64, hi: u64, what: &str| {
-            ensure((lo..=hi).contains(&value), || {
-                c.bad(field, format!("{value}; valid {lo}..={hi} {what}"))
-            })
+            ensure!(
+                c,
+                (lo..=hi).contains(&value),
+                field,
+                "{value}; valid {lo}..={hi} {what}"
+            );
+            Ok(())
         };
         within(
             "agent_count",
@@ -69,18 +73,13 @@ impl Header {
             9,
             "(degree of structure)",
         )?;
-        ensure(
+        ensure!(
+            c,
             run.log_time_nanos_per_iteration == LOG_TIME_NANOS_PER_ITERATION,
-            || {
-                c.bad(
-                    "log_time_nanos_per_iteration",
-                    format!(
-                        "{}; redrock logs use {LOG_TIME_NANOS_PER_ITERATION} (one iteration per simulated second)",
-                        run.log_time_nanos_per_iteration
-                    ),
-                )
-            },
-        )?;
+            "log_time_nanos_per_iteration",
+            "{}; redrock logs use {LOG_TIME_NANOS_PER_ITERATION} (one iteration per simulated second)",
+            run.log_time_nanos_per_iteration
+        );
         let method = proto::Method::try_from(run.method)
             .ok()
             .filter(|&m| m != proto::Method::Unspecified)
@@ -106,12 +105,13 @@ impl Header {
                 )
             })?;
         let types = run.agent_types.len();
-        ensure(types == 0 || types == run.agent_count as usize, || {
-            c.bad(
-                "agent_types",
-                format!("{types} values; agent_count is {}", run.agent_count),
-            )
-        })?;
+        ensure!(
+            c,
+            types == 0 || types == run.agent_count as usize,
+            "agent_types",
+            "{types} values; agent_count is {}",
+            run.agent_count
+        );
         if let Some((agent, &code)) = run.agent_types.iter().enumerate().find(|&(_, &t)| {
             proto::AgentType::try_from(t).map_or(true, |t| t == proto::AgentType::Unspecified)
         }) {

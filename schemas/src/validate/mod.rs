@@ -45,6 +45,16 @@
 
 use crate::{LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, RunReader, proto};
 
+/// Returns, from the enclosing function, the violation of `$field` in the message `$ctx`
+/// names unless `$ok` holds; the problem (`format!` arguments) is built only when it fails.
+macro_rules! ensure {
+    ($ctx:expr, $ok:expr, $field:expr, $($problem:tt)+) => {
+        if !$ok {
+            return Err($ctx.bad($field, format!($($problem)+)));
+        }
+    };
+}
+
 mod header;
 mod integrity;
 mod rules;

@@ -8,11 +8,6 @@ use super::{
 };
 use crate::{LogMessage, Record, proto};
 
-/// `Ok` when `ok`, else the violation `bad` builds.
-pub(super) fn ensure(ok: bool, bad: impl FnOnce() -> Violation) -> Result<(), Violation> {
-    if ok { Ok(()) } else { Err(bad()) }
-}
-
 /// The message being checked, for naming violations.
 pub(super) struct Ctx {
     topic: &'static str,
@@ -42,12 +37,12 @@ impl Ctx {
     ) -> Result<(), Violation> {
         for f in fields {
             let len = (f.len)(m);
-            ensure(len == n, || {
-                self.bad(
-                    f.name,
-                    format!("{len} values; one per agent: /run agent_count is {n}"),
-                )
-            })?;
+            ensure!(
+                self,
+                len == n,
+                f.name,
+                "{len} values; one per agent: /run agent_count is {n}"
+            );
         }
         Ok(())
     }
@@ -76,12 +71,13 @@ impl Ctx {
         value: u32,
         agents: u32,
     ) -> Result<(), Violation> {
-        ensure(value < agents, || {
-            self.bad(
-                field,
-                format!("agent {value}; valid 0..{agents} (/run agent_count)"),
-            )
-        })
+        ensure!(
+            self,
+            value < agents,
+            field,
+            "agent {value}; valid 0..{agents} (/run agent_count)"
+        );
+        Ok(())
     }
 
     /// `log_time` of the message is `expected` (the simulated clock).
@@ -91,15 +87,21 @@ impl Ctx {
         expected: Option<u64>,
         what: &str,
     ) -> Result<(), Violation> {
-        ensure(expected == Some(log_time), || {
-            self.bad(
+        match expected {
+            Some(e) => ensure!(
+                self,
+                e == log_time,
                 "log_time",
-                match expected {
-                    Some(e) => format!("{log_time} ns; {what} is at {e} ns on the simulated clock"),
-                    None => format!("{log_time} ns; {what} is past the end of the clock"),
-                },
-            )
-        })
+                "{log_time} ns; {what} is at {e} ns on the simulated clock"
+            ),
+            None => ensure!(
+                self,
+                false,
+                "log_time",
+                "{log_time} ns; {what} is past the end of the clock"
+            ),
+        }
+        Ok(())
     }
 }
 
@@ -186,53 +188,54 @@ impl Validator {
         log_time: u64,
     ) -> Result<(), Violation> {
         let size = w.size_voxels;
-        ensure(size == h.world_size_voxels, || {
-            c.bad(
-                "size_voxels",
-                format!("{size}; /run world_size_voxels is {}", h.world_size_voxels),
-            )
-        })?;
+        ensure!(
+            c,
+            size == h.world_size_voxels,
+            "size_voxels",
+            "{size}; /run world_size_voxels is {}",
+            h.world_size_voxels
+        );
         for (field, v) in [
             ("lander_x_voxels", w.lander_x_voxels),
             ("lander_y_voxels", w.lander_y_voxels),
             ("lander_z_voxels", w.lander_z_voxels),
         ] {
-            ensure(v < size, || {
-                c.bad(field, format!("{v}; the world is 0..{size}"))
-            })?;
+            ensure!(c, v < size, field, "{v}; the world is 0..{size}");
         }
         let base = u64::from(size) * u64::from(size);
-        ensure(u64::from(w.rock_count) == base, || {
-            c.bad(
-                "rock_count",
-                format!("{}; one rock per base voxel: {base}", w.rock_count),
-            )
-        })?;
-        ensure(w.valued_rock_count <= w.rock_count, || {
-            c.bad(
-                "valued_rock_count",
-                format!("{}; valid 0..={}", w.valued_rock_count, w.rock_count),
-            )
-        })?;
+        ensure!(
+            c,
+            u64::from(w.rock_count) == base,
+            "rock_count",
+            "{}; one rock per base voxel: {base}",
+            w.rock_count
+        );
+        ensure!(
+            c,
+            w.valued_rock_count <= w.rock_count,
+            "valued_rock_count",
+            "{}; valid 0..={}",
+            w.valued_rock_count,
+            w.rock_count
+        );
         let cells = &w.valued_rock_cells;
         if w.valued_rocks_omitted {
-            ensure(cells.is_empty(), || {
-                c.bad(
-                    "valued_rock_cells",
-                    format!("{} cells, but valued_rocks_omitted is set", cells.len()),
-                )
-            })?;
+            ensure!(
+                c,
+                cells.is_empty(),
+                "valued_rock_cells",
+                "{} cells, but valued_rocks_omitted is set",
+                cells.len()
+            );
         } else {
-            ensure(cells.len() == w.valued_rock_count as usize, || {
-                c.bad(
-                    "valued_rock_cells",
-                    format!(
-                        "{} cells; valued_rock_count is {}",
-                        cells.len(),
-                        w.valued_rock_count
-                    ),
-                )
-            })?;
+            ensure!(
+                c,
+                cells.len() == w.valued_rock_count as usize,
+                "valued_rock_cells",
+                "{} cells; valued_rock_count is {}",
+                cells.len(),
+                w.valued_rock_count
+            );
             if let Some(i) = cells.windows(2).position(|p| p[0] >= p[1]) {
                 return Err(c.bad(
                     "valued_rock_cells",
@@ -244,16 +247,14 @@ impl Validator {
                 ));
             }
             if let Some(&last) = cells.last() {
-                ensure(u64::from(last) < base, || {
-                    c.bad(
-                        "valued_rock_cells",
-                        format!(
-                            "cell {last} (x {}, y {}); base cells are 0..{base} (x + y * {size})",
-                            last % size,
-                            last / size
-                        ),
-                    )
-                })?;
+                ensure!(
+                    c,
+                    u64::from(last) < base,
+                    "valued_rock_cells",
+                    "cell {last} (x {}, y {}); base cells are 0..{base} (x + y * {size})",
+                    last % size,
+                    last / size
+                );
             }
         }
         let inside = |v: f64| v.is_finite() && (0.0..=f64::from(size)).contains(&v);
@@ -269,23 +270,19 @@ impl Validator {
             ));
         }
         let first = w.first_global_iteration;
-        ensure(first <= MAX_FIRST_GLOBAL_ITERATION, || {
-            c.bad(
-                "first_global_iteration",
-                format!(
-                    "{first}; valid 0..={MAX_FIRST_GLOBAL_ITERATION} (log times in nanoseconds must fit 64 bits)"
-                ),
-            )
-        })?;
-        ensure(first >= self.clock_end, || {
-            c.bad(
-                "first_global_iteration",
-                format!(
-                    "{first}; the epochs before end at global iteration {}, and the clock never goes back",
-                    self.clock_end
-                ),
-            )
-        })?;
+        ensure!(
+            c,
+            first <= MAX_FIRST_GLOBAL_ITERATION,
+            "first_global_iteration",
+            "{first}; valid 0..={MAX_FIRST_GLOBAL_ITERATION} (log times in nanoseconds must fit 64 bits)"
+        );
+        ensure!(
+            c,
+            first >= self.clock_end,
+            "first_global_iteration",
+            "{first}; the epochs before end at global iteration {}, and the clock never goes back",
+            self.clock_end
+        );
         let facts = EpochFacts::of(w);
         c.clock(
             log_time,
@@ -309,44 +306,42 @@ impl Validator {
         let Some(state) = self.epoch else {
             return Err(c.bad("epoch", format!("{} has no /world before it", name())));
         };
-        ensure(state.facts.key() == key, || {
-            let f = state.facts;
-            c.bad(
-                "epoch",
-                format!(
-                    "{}, but the current /world is generation {} epoch {} (test {})",
-                    name(),
-                    f.generation,
-                    f.epoch,
-                    f.test
-                ),
-            )
-        })?;
-        ensure(!state.summarized, || {
-            c.bad(
-                "epoch",
-                format!("{} comes after its /epochs summary", name()),
-            )
-        })?;
+        let f = state.facts;
+        ensure!(
+            c,
+            f.key() == key,
+            "epoch",
+            "{}, but the current /world is generation {} epoch {} (test {})",
+            name(),
+            f.generation,
+            f.epoch,
+            f.test
+        );
+        ensure!(
+            c,
+            !state.summarized,
+            "epoch",
+            "{} comes after its /epochs summary",
+            name()
+        );
         Ok(state)
     }
 
     /// `iteration` lies inside the epoch (as far as it is known).
     pub(super) fn iteration(c: &Ctx, s: &EpochState, iteration: u32) -> Result<(), Violation> {
         let end = s.facts.iterations.unwrap_or(MAX_ITERATIONS_PER_EPOCH);
-        ensure(iteration < end, || {
-            c.bad(
-                "iteration",
-                format!(
-                    "{iteration}; the epoch has iterations 0..{end}{}",
-                    if s.facts.iterations.is_none() {
-                        " at most (MAX_ITERATIONS_PER_EPOCH)"
-                    } else {
-                        ""
-                    }
-                ),
-            )
-        })
+        ensure!(
+            c,
+            iteration < end,
+            "iteration",
+            "{iteration}; the epoch has iterations 0..{end}{}",
+            if s.facts.iterations.is_none() {
+                " at most (MAX_ITERATIONS_PER_EPOCH)"
+            } else {
+                ""
+            }
+        );
+        Ok(())
     }
 
     pub(super) fn frame(
@@ -359,22 +354,20 @@ impl Validator {
         let mut s = self.current(c, (f.generation, f.epoch, f.test))?;
         let it = f.iteration;
         Self::iteration(c, &s, it)?;
-        ensure(it.is_multiple_of(h.frame_stride), || {
-            c.bad(
-                "iteration",
-                format!(
-                    "{it}; frames are recorded every {} iterations (/run frame_stride)",
-                    h.frame_stride
-                ),
-            )
-        })?;
+        ensure!(
+            c,
+            it.is_multiple_of(h.frame_stride),
+            "iteration",
+            "{it}; frames are recorded every {} iterations (/run frame_stride)",
+            h.frame_stride
+        );
         if let Some(last) = s.last_frame {
-            ensure(it > last, || {
-                c.bad(
-                    "iteration",
-                    format!("{it} follows a frame of iteration {last}; frames advance"),
-                )
-            })?;
+            ensure!(
+                c,
+                it > last,
+                "iteration",
+                "{it} follows a frame of iteration {last}; frames advance"
+            );
         }
         c.clock(
             log_time,
@@ -430,12 +423,12 @@ impl Validator {
         let it = e.iteration;
         Self::iteration(c, &s, it)?;
         if let Some(last) = s.last_event {
-            ensure(it >= last, || {
-                c.bad(
-                    "iteration",
-                    format!("{it} follows an event of iteration {last}; events advance"),
-                )
-            })?;
+            ensure!(
+                c,
+                it >= last,
+                "iteration",
+                "{it} follows an event of iteration {last}; events advance"
+            );
         }
         c.clock(
             log_time,
@@ -462,9 +455,7 @@ impl Validator {
                 ("rock_x_voxels", e.rock_x_voxels),
                 ("rock_y_voxels", e.rock_y_voxels),
             ] {
-                ensure(v < size, || {
-                    c.bad(field, format!("{v}; the world's base is 0..{size}"))
-                })?;
+                ensure!(c, v < size, field, "{v}; the world's base is 0..{size}");
             }
             c.agent("detector", e.detector, n)?;
             c.agent("evaluator", e.evaluator, n)?;
@@ -476,9 +467,7 @@ impl Validator {
             ("energy_units", e.energy_units),
             ("energy_reward_units", e.energy_reward_units),
         ] {
-            ensure(finite_nonnegative(v), || {
-                c.bad(field, format!("{v}; valid: finite, >= 0"))
-            })?;
+            ensure!(c, finite_nonnegative(v), field, "{v}; valid: finite, >= 0");
         }
         s.last_event = Some(it);
         self.advance(s, it);
@@ -494,28 +483,28 @@ impl Validator {
     ) -> Result<(), Violation> {
         let mut s = self.current(c, (e.generation, e.epoch, e.test))?;
         let its = e.iterations;
-        ensure((1..=MAX_ITERATIONS_PER_EPOCH).contains(&its), || {
-            c.bad(
-                "iterations",
-                format!("{its}; valid 1..={MAX_ITERATIONS_PER_EPOCH} (MAX_ITERATIONS_PER_EPOCH)"),
-            )
-        })?;
+        ensure!(
+            c,
+            (1..=MAX_ITERATIONS_PER_EPOCH).contains(&its),
+            "iterations",
+            "{its}; valid 1..={MAX_ITERATIONS_PER_EPOCH} (MAX_ITERATIONS_PER_EPOCH)"
+        );
         if let Some(known) = s.facts.iterations {
-            ensure(its == known, || {
-                c.bad(
-                    "iterations",
-                    format!("{its}; this epoch was read before with {known}"),
-                )
-            })?;
+            ensure!(
+                c,
+                its == known,
+                "iterations",
+                "{its}; this epoch was read before with {known}"
+            );
         }
         let seen = s.last_frame.max(s.last_event);
         if let Some(last) = seen {
-            ensure(last < its, || {
-                c.bad(
-                    "iterations",
-                    format!("{its}; the epoch's frames or events reach iteration {last}"),
-                )
-            })?;
+            ensure!(
+                c,
+                last < its,
+                "iterations",
+                "{its}; the epoch's frames or events reach iteration {last}"
+            );
         }
         c.clock(
             log_time,
@@ -525,15 +514,13 @@ impl Validator {
         c.per_agent(e, EPOCH_PER_AGENT, h.agents())?;
         for f in EPOCH_PER_AGENT_SINCE_1_2 {
             let len = (f.len)(e);
-            ensure(len == 0 || len == h.agents(), || {
-                c.bad(
-                    f.name,
-                    format!(
-                        "{len} values; one per agent (/run agent_count is {}), or none in a file before schema 1.2",
-                        h.agents()
-                    ),
-                )
-            })?;
+            ensure!(
+                c,
+                len == 0 || len == h.agents(),
+                f.name,
+                "{len} values; one per agent (/run agent_count is {}), or none in a file before schema 1.2",
+                h.agents()
+            );
         }
         if !e.iterations_evaluate_committed.is_empty() {
             let committed = &e.iterations_evaluate_committed;
@@ -557,14 +544,12 @@ impl Validator {
         for agent in 0..h.agents() {
             let counts = crate::roles::iterations_of(e, agent);
             let sum: u64 = counts.iter().map(|&x| u64::from(x)).sum();
-            ensure(sum == u64::from(its), || {
-                c.bad(
-                    "iterations_detect..iterations_idle",
-                    format!(
-                        "agent {agent}'s activity counts {counts:?} sum to {sum}; the epoch has {its} iterations"
-                    ),
-                )
-            })?;
+            ensure!(
+                c,
+                sum == u64::from(its),
+                "iterations_detect..iterations_idle",
+                "agent {agent}'s activity counts {counts:?} sum to {sum}; the epoch has {its} iterations"
+            );
         }
         c.each(
             "fov_final_voxels",
@@ -579,12 +564,13 @@ impl Validator {
             || "finite, >= 0".to_owned(),
         )?;
         c.each("credit", &e.credit, f64::is_finite, || "finite".to_owned())?;
-        ensure(finite_nonnegative(e.lander_energy_given_units), || {
-            c.bad(
-                "lander_energy_given_units",
-                format!("{}; valid: finite, >= 0", e.lander_energy_given_units),
-            )
-        })?;
+        ensure!(
+            c,
+            finite_nonnegative(e.lander_energy_given_units),
+            "lander_energy_given_units",
+            "{}; valid: finite, >= 0",
+            e.lander_energy_given_units
+        );
         s.facts.iterations = Some(its);
         s.summarized = true;
         self.clock_end = self
@@ -600,39 +586,37 @@ impl Validator {
         h: &Header,
         g: &proto::GenerationSummary,
     ) -> Result<(), Violation> {
-        ensure(
+        ensure!(
+            c,
             g.method == h.method as i32 && h.method != proto::Method::Heuristic,
-            || {
-                c.bad(
-                    "method",
-                    format!(
-                        "code {}; /run says {} (generations are neuro-evolution records)",
-                        g.method,
-                        h.method.as_str_name()
-                    ),
-                )
-            },
-        )?;
+            "method",
+            "code {}; /run says {} (generations are neuro-evolution records)",
+            g.method,
+            h.method.as_str_name()
+        );
         if let Some(last) = self.last_generation {
-            ensure(g.generation > last, || {
-                c.bad(
-                    "generation",
-                    format!("{} follows generation {last}", g.generation),
-                )
-            })?;
+            ensure!(
+                c,
+                g.generation > last,
+                "generation",
+                "{} follows generation {last}",
+                g.generation
+            );
         }
         if let Some(s) = self.epoch {
-            ensure(s.summarized && s.facts.generation == g.generation, || {
-                c.bad(
-                    "generation",
-                    format!(
-                        "{}; a generation record follows its deployed epoch's summary (the last epoch read is generation {}, {})",
-                        g.generation,
-                        s.facts.generation,
-                        if s.summarized { "finished" } else { "unfinished" }
-                    ),
-                )
-            })?;
+            ensure!(
+                c,
+                s.summarized && s.facts.generation == g.generation,
+                "generation",
+                "{}; a generation record follows its deployed epoch's summary (the last epoch read is generation {}, {})",
+                g.generation,
+                s.facts.generation,
+                if s.summarized {
+                    "finished"
+                } else {
+                    "unfinished"
+                }
+            );
         }
         let n = h.agents();
         let subpopulations = if h.method == proto::Method::Cone {
@@ -650,31 +634,30 @@ impl Validator {
                 g.subpopulation_fitness_max.len(),
             ),
         ] {
-            ensure(len == subpopulations, || {
-                c.bad(
-                    field,
-                    format!(
-                        "{len} values; {} has {subpopulations} sub-populations",
-                        h.method.as_str_name()
-                    ),
-                )
-            })?;
+            ensure!(
+                c,
+                len == subpopulations,
+                field,
+                "{len} values; {} has {subpopulations} sub-populations",
+                h.method.as_str_name()
+            );
         }
         let fov = &g.deployed_fov_counts;
-        ensure(fov.len() == FOV_VOXELS.len(), || {
-            c.bad(
-                "deployed_fov_counts",
-                format!("{} values; one per FOV {FOV_VOXELS:?}", fov.len()),
-            )
-        })?;
+        ensure!(
+            c,
+            fov.len() == FOV_VOXELS.len(),
+            "deployed_fov_counts",
+            "{} values; one per FOV {FOV_VOXELS:?}",
+            fov.len()
+        );
         let agents = u64::from(h.agent_count);
         let fov_sum: u64 = fov.iter().map(|&x| u64::from(x)).sum();
-        ensure(fov_sum <= agents, || {
-            c.bad(
-                "deployed_fov_counts",
-                format!("{fov:?} sum to {fov_sum}; the team has {agents} agents"),
-            )
-        })?;
+        ensure!(
+            c,
+            fov_sum <= agents,
+            "deployed_fov_counts",
+            "{fov:?} sum to {fov_sum}; the team has {agents} agents"
+        );
         let roles = [
             g.deployed_detectors,
             g.deployed_evaluators,
@@ -683,12 +666,12 @@ impl Validator {
             g.deployed_inactive,
         ];
         let role_sum: u64 = roles.iter().map(|&x| u64::from(x)).sum();
-        ensure(role_sum == agents, || {
-            c.bad(
-                "deployed_detectors..deployed_inactive",
-                format!("{roles:?} sum to {role_sum}; the team has {agents} agents"),
-            )
-        })?;
+        ensure!(
+            c,
+            role_sum == agents,
+            "deployed_detectors..deployed_inactive",
+            "{roles:?} sum to {role_sum}; the team has {agents} agents"
+        );
         // Schema 1.2: none in an older file; one per sub-population (CONE) or one.
         let expressed = &g.expressed_input_genes;
         let units = if h.method == proto::Method::Cone {
@@ -696,16 +679,14 @@ impl Validator {
         } else {
             1
         };
-        ensure(expressed.is_empty() || expressed.len() == units, || {
-            c.bad(
-                "expressed_input_genes",
-                format!(
-                    "{} values; {} has {units} (or none in a file before schema 1.2)",
-                    expressed.len(),
-                    h.method.as_str_name()
-                ),
-            )
-        })?;
+        ensure!(
+            c,
+            expressed.is_empty() || expressed.len() == units,
+            "expressed_input_genes",
+            "{} values; {} has {units} (or none in a file before schema 1.2)",
+            expressed.len(),
+            h.method.as_str_name()
+        );
         let genes = FOV_VOXELS.map(|f| 5 + f);
         if let Some(bad) = expressed.iter().find(|&&x| !genes.contains(&x)) {
             return Err(c.bad(
@@ -715,19 +696,20 @@ impl Validator {
         }
         if let Some(t) = g.test_rrvg {
             let rocks = u64::from(h.world_size_voxels).pow(2);
-            ensure(u64::from(t) <= rocks, || {
-                c.bad(
-                    "test_rrvg",
-                    format!("{t}; valid 0..={rocks} (the rocks of the world)"),
-                )
-            })?;
+            ensure!(
+                c,
+                u64::from(t) <= rocks,
+                "test_rrvg",
+                "{t}; valid 0..={rocks} (the rocks of the world)"
+            );
         }
-        ensure(finite_nonnegative(g.lifetime_rrvg_mean), || {
-            c.bad(
-                "lifetime_rrvg_mean",
-                format!("{}; valid: finite, >= 0", g.lifetime_rrvg_mean),
-            )
-        })?;
+        ensure!(
+            c,
+            finite_nonnegative(g.lifetime_rrvg_mean),
+            "lifetime_rrvg_mean",
+            "{}; valid: finite, >= 0",
+            g.lifetime_rrvg_mean
+        );
         self.last_generation = Some(g.generation);
         Ok(())
     }
@@ -738,59 +720,63 @@ impl Validator {
         h: &Header,
         k: &proto::Checkpoint,
     ) -> Result<(), Violation> {
-        ensure(k.method == h.method as i32, || {
-            c.bad(
-                "method",
-                format!("code {}; /run says {}", k.method, h.method.as_str_name()),
-            )
-        })?;
-        ensure(k.seed == h.seed, || {
-            c.bad("seed", format!("{}; /run says {}", k.seed, h.seed))
-        })?;
-        ensure(k.shape.len() == 3, || {
-            c.bad(
-                "shape",
-                format!("{:?}; three dimensions (see the schema)", k.shape),
-            )
-        })?;
+        ensure!(
+            c,
+            k.method == h.method as i32,
+            "method",
+            "code {}; /run says {}",
+            k.method,
+            h.method.as_str_name()
+        );
+        ensure!(
+            c,
+            k.seed == h.seed,
+            "seed",
+            "{}; /run says {}",
+            k.seed,
+            h.seed
+        );
+        ensure!(
+            c,
+            k.shape.len() == 3,
+            "shape",
+            "{:?}; three dimensions (see the schema)",
+            k.shape
+        );
         let product = k
             .shape
             .iter()
             .try_fold(1usize, |p, &d| p.checked_mul(d as usize));
-        ensure(product == Some(k.genes.len()), || {
-            c.bad(
-                "shape",
-                format!("{:?} does not hold the {} genes", k.shape, k.genes.len()),
-            )
-        })?;
+        ensure!(
+            c,
+            product == Some(k.genes.len()),
+            "shape",
+            "{:?} does not hold the {} genes",
+            k.shape,
+            k.genes.len()
+        );
         if h.method == proto::Method::Cone {
-            ensure(k.shape[0] == h.agent_count, || {
-                c.bad(
-                    "shape",
-                    format!(
-                        "{:?}; CONE has one sub-population per agent ({})",
-                        k.shape, h.agent_count
-                    ),
-                )
-            })?;
+            ensure!(
+                c,
+                k.shape[0] == h.agent_count,
+                "shape",
+                "{:?}; CONE has one sub-population per agent ({})",
+                k.shape,
+                h.agent_count
+            );
         }
         let team = h
             .agents()
             .checked_mul(k.hidden_neurons as usize)
             .and_then(|x| x.checked_mul(k.genes_per_neuron as usize));
-        ensure(
+        ensure!(
+            c,
             k.team_genes.is_empty() || Some(k.team_genes.len()) == team,
-            || {
-                c.bad(
-                    "team_genes",
-                    format!(
-                        "{} genes; agents x hidden_neurons x genes_per_neuron is {}",
-                        k.team_genes.len(),
-                        team.map_or_else(|| "past 64 bits".to_owned(), |t| t.to_string())
-                    ),
-                )
-            },
-        )?;
+            "team_genes",
+            "{} genes; agents x hidden_neurons x genes_per_neuron is {}",
+            k.team_genes.len(),
+            team.map_or_else(|| "past 64 bits".to_owned(), |t| t.to_string())
+        );
         for (field, genes) in [("genes", &k.genes), ("team_genes", &k.team_genes)] {
             if let Some(i) = genes.iter().position(|g| !g.is_finite()) {
                 return Err(c.bad(field, format!("gene {i} is {}; genes are finite", genes[i])));
@@ -799,15 +785,14 @@ impl Validator {
         if let Some(s) = self.epoch
             && s.summarized
         {
-            ensure(k.next_global_iteration == self.clock_end, || {
-                c.bad(
-                    "next_global_iteration",
-                    format!(
-                        "{}; the epochs before end at global iteration {}",
-                        k.next_global_iteration, self.clock_end
-                    ),
-                )
-            })?;
+            ensure!(
+                c,
+                k.next_global_iteration == self.clock_end,
+                "next_global_iteration",
+                "{}; the epochs before end at global iteration {}",
+                k.next_global_iteration,
+                self.clock_end
+            );
         }
         Ok(())
     }
