@@ -251,6 +251,18 @@ fn experiment_resume_resumes_a_killed_ne_run() {
     .unwrap();
     let heuristic = out.join("heuristic-A-s5-r00.mcap");
     std::fs::remove_file(&heuristic).unwrap();
+    // The killed segment ran 1000 s by its file times (modified set 1000 s after creation):
+    // the resumed file is made again, so that time is kept beside it for `status`.
+    let partial = redrock_schemas::partial_path(&file);
+    let created = std::fs::metadata(&partial).unwrap().created();
+    if let Ok(created) = created {
+        std::fs::File::options()
+            .write(true)
+            .open(&partial)
+            .unwrap()
+            .set_modified(created + std::time::Duration::from_secs(1000))
+            .unwrap();
+    }
     let mut again: Vec<&str> = args.to_vec();
     again.push("--resume");
     let o = sim(&again);
@@ -267,6 +279,24 @@ fn experiment_resume_resumes_a_killed_ne_run() {
     );
     assert!(heuristic.exists(), "missing heuristic run was rerun");
     assert!(!redrock_schemas::partial_path(&file).exists());
+    let earlier = std::fs::read_to_string(out.join(".conventional-s5-r00.mcap.earlier"));
+    match created {
+        Ok(_) => {
+            let earlier = earlier.expect("the earlier segment's time is kept");
+            let seconds: f64 = earlier
+                .trim()
+                .strip_prefix("seconds_before = ")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("{earlier}"));
+            assert!((seconds - 1000.0).abs() < 1e-6, "{earlier}");
+        }
+        // Without creation times there is no segment time to keep.
+        Err(_) => eprintln!("this file system records no creation times: segment time not checked"),
+    }
+    // A run started from scratch at the same path drops the record.
+    std::fs::remove_file(&file).unwrap();
+    assert!(sim(&again).status.success());
+    assert!(!out.join(".conventional-s5-r00.mcap.earlier").exists());
 }
 
 #[test]

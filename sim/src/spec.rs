@@ -124,6 +124,8 @@ impl RunSpec {
         out: &Path,
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<RunOutcome, redrock_schemas::WriteError> {
+        // From scratch: no earlier segments (a resumed run's, at this path before).
+        crate::status::earlier::clear(out);
         match self {
             Self::Heuristic(h) => {
                 let n = u64::from(h.config.agents.explorers);

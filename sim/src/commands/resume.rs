@@ -189,6 +189,8 @@ pub fn resume_quiet(
     let out = out_of(partial)?;
     let found = scan(partial)?;
     let ne = rebuild(partial, &found)?;
+    // The copy gets a new creation time: keep the time spent so far for `status`.
+    let earlier_seconds = crate::status::earlier::before_resume(partial, &out);
     let mut resuming = partial.as_os_str().to_owned();
     resuming.push(".resuming");
     let resuming = PathBuf::from(resuming);
@@ -203,6 +205,8 @@ pub fn resume_quiet(
     writer
         .rename_partial(partial)
         .context("replacing the partial file")?;
+    // A status figure only: without it `status` undercounts this run's time, as before.
+    let _ = crate::status::earlier::record(&out, earlier_seconds);
     let point = ResumePoint {
         checkpoint: found.checkpoint,
     };

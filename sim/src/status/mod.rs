@@ -7,7 +7,8 @@
 //! when it finishes, which keeps the inode) and last written when it ends, so its creation
 //! time to its modification time is the run's wall time. A run holds one core (experiments
 //! run one run per thread), so that is its core time. `estimate.rs` turns those times into
-//! rates and time left; `render.rs` writes the table.
+//! rates and time left; `render.rs` writes the table. A resumed run's file is made
+//! again when it resumes; `earlier.rs` keeps the time of its segments before.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -21,6 +22,7 @@ use crate::experiment::{ExperimentFile, GridRun};
 use crate::record::RecordLevel;
 use crate::spec::{Method, RunSpec};
 
+pub mod earlier;
 mod estimate;
 mod render;
 #[cfg(test)]
@@ -61,15 +63,21 @@ pub struct RunObservation {
     pub created: Option<SystemTime>,
     /// When the file was last written.
     pub modified: Option<SystemTime>,
+    /// Wall seconds of the run's segments before this file, when it was resumed
+    /// ([`earlier`]).
+    pub earlier_seconds: f64,
 }
 
 impl RunObservation {
     /// Wall seconds from creation to the last write, when both are known and in order (a
-    /// copied directory has creation times after its preserved modification times).
+    /// copied directory has creation times after its preserved modification times), plus
+    /// the segments before a resume.
     #[must_use]
     pub fn seconds(&self) -> Option<f64> {
         let (c, m) = (self.created?, self.modified?);
-        m.duration_since(c).ok().map(|d| d.as_secs_f64())
+        m.duration_since(c)
+            .ok()
+            .map(|d| d.as_secs_f64() + self.earlier_seconds)
     }
 
     fn work_left(&self) -> u64 {
@@ -255,6 +263,7 @@ fn observe(
         work_done_agent_steps: 0,
         created: None,
         modified: None,
+        earlier_seconds: earlier::seconds(&out),
     };
     if out.is_file() {
         (obs.created, obs.modified) = times(&out);

@@ -19,6 +19,7 @@ fn obs(
         work_done_agent_steps: work.1,
         created: times.map(|(c, _)| t(c)),
         modified: times.map(|(_, m)| t(m)),
+        earlier_seconds: 0.0,
     }
 }
 
@@ -52,6 +53,21 @@ fn estimate_from_run_durations() {
     assert!((e.cores.unwrap() - 1.625).abs() < 1e-12);
     assert_eq!(e.cores_window_seconds, Some(80.0));
     assert!((e.wall_seconds_left.unwrap() - 150.0 / 1.625).abs() < 1e-9);
+}
+
+/// A resumed run's file was made again when it resumed: its rate counts the time before.
+/// Killed after 300 s, resumed, done 100 s later: 4e6 agent-steps in 400 s is 100 core-s
+/// per million, not the 25 its last file alone gives.
+#[test]
+fn a_resumed_run_counts_its_earlier_segments() {
+    use RunState::{Done, Missing};
+    let mut resumed = obs(Method::Cone, Done, (4_000_000, 4_000_000), Some((300, 400)));
+    resumed.earlier_seconds = 300.0;
+    let runs = [resumed, obs(Method::Cone, Missing, (4_000_000, 0), None)];
+    let e = estimate(&runs, None);
+    assert!((e.rates["cone"].core_seconds_per_million_agent_steps - 100.0).abs() < 1e-9);
+    assert!((e.core_hours_spent.unwrap() - 400.0 / 3600.0).abs() < 1e-12);
+    assert!((e.core_hours_left.unwrap() - 400.0 / 3600.0).abs() < 1e-12);
 }
 
 #[test]
