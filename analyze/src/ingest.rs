@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use redrock_schemas::validate::{EpochFacts, Header, MAX_ITERATIONS_PER_EPOCH};
 use redrock_schemas::{
     Integrity, LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunSource, TopicSet,
-    Validator, proto,
+    ValidatedReader, Validator, proto,
 };
 
 use crate::roles::Iterations;
@@ -176,38 +176,24 @@ pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
         generations: true,
         ..TopicSet::NONE
     };
-    let mut run = None;
     let mut epochs = Vec::new();
     let mut epoch_log_time_nanos = Vec::new();
     let mut worlds: Vec<EpochFacts> = Vec::new();
     let mut generations = Vec::new();
-    let mut lost = None;
-    let mut reader = source.open(filter, None)?.validated(Validator::new());
-    for msg in reader.by_ref() {
-        match msg {
-            Ok(m) => match m.record {
-                Record::Run(r) => run = Some(r),
-                Record::World(w) => worlds.push(EpochFacts::of(&w)),
-                Record::Epoch(e) => {
-                    // The validator checked that it belongs to the last world read.
-                    if let Some(w) = worlds.last_mut() {
-                        w.iterations = Some(e.iterations);
-                    }
-                    epochs.push(e);
-                    epoch_log_time_nanos.push(m.log_time_nanos);
-                }
-                Record::Generation(g) => generations.push(g),
-                _ => {}
-            },
-            Err(e) if e.is_damage() => {
-                lost = Some(e.to_string());
-                break;
+    let scan = ValidatedReader::scan(&source, filter, |m| match m.record {
+        Record::World(w) => worlds.push(EpochFacts::of(&w)),
+        Record::Epoch(e) => {
+            // The validator checked that it belongs to the last world read.
+            if let Some(w) = worlds.last_mut() {
+                w.iterations = Some(e.iterations);
             }
-            Err(e) => return Err(e.into()),
+            epochs.push(e);
+            epoch_log_time_nanos.push(m.log_time_nanos);
         }
-    }
-    let validator = reader.into_validator();
-    let (Some(run), Some(&header)) = (run, validator.header()) else {
+        Record::Generation(g) => generations.push(g),
+        _ => {}
+    })?;
+    let Some((run, header)) = scan.run else {
         return Err(IngestError::NoRun {
             path: path.to_path_buf(),
         });
@@ -220,8 +206,8 @@ pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
         epoch_log_time_nanos,
         worlds,
         generations,
-        lost,
-        integrity: validator.into_integrity(),
+        lost: scan.lost,
+        integrity: scan.integrity,
     })
 }
 

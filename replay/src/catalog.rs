@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use redrock_schemas::validate::{EpochFacts, Header};
-use redrock_schemas::{Integrity, ReadError, Record, RunSource, TopicSet, Validator, proto};
+use redrock_schemas::{Integrity, ReadError, Record, RunSource, TopicSet, ValidatedReader, proto};
 
 /// Errors of reading the catalog and selecting an epoch.
 #[derive(Debug, thiserror::Error)]
@@ -150,37 +150,23 @@ impl Catalog {
             generations: true,
             genomes: false,
         };
-        let mut run = None;
         let mut epochs: Vec<EpochEntry> = Vec::new();
         let mut generations = Vec::new();
-        let mut lost = None;
-        let mut reader = source.open(filter, None)?.validated(Validator::new());
-        for msg in reader.by_ref() {
-            match msg {
-                Ok(m) => match m.record {
-                    Record::Run(r) => run = Some(r),
-                    Record::World(world) => epochs.push(EpochEntry {
-                        world,
-                        summary: None,
-                    }),
-                    Record::Epoch(e) => {
-                        // The validator checked that it belongs to the last world read.
-                        if let Some(entry) = epochs.last_mut() {
-                            entry.summary = Some(e);
-                        }
-                    }
-                    Record::Generation(g) => generations.push(g),
-                    _ => {}
-                },
-                Err(e) if e.is_damage() => {
-                    lost = Some(e.to_string());
-                    break;
+        let scan = ValidatedReader::scan(&source, filter, |m| match m.record {
+            Record::World(world) => epochs.push(EpochEntry {
+                world,
+                summary: None,
+            }),
+            Record::Epoch(e) => {
+                // The validator checked that it belongs to the last world read.
+                if let Some(entry) = epochs.last_mut() {
+                    entry.summary = Some(e);
                 }
-                Err(e) => return Err(e.into()),
             }
-        }
-        let validator = reader.into_validator();
-        let (Some(run), Some(&header)) = (run, validator.header()) else {
+            Record::Generation(g) => generations.push(g),
+            _ => {}
+        })?;
+        let Some((run, header)) = scan.run else {
             return Err(CatalogError::NoRun {
                 path: path.to_path_buf(),
             });
@@ -191,8 +177,8 @@ impl Catalog {
             header,
             epochs,
             generations,
-            lost,
-            integrity: validator.into_integrity(),
+            lost: scan.lost,
+            integrity: scan.integrity,
         })
     }
 

@@ -39,7 +39,7 @@ pub use reader::{
     check_full, check_structure, last_message, read_run_info, record_limit,
 };
 pub use topic::{Record, Topic, TopicSet, schema_names, topics};
-pub use validate::{Integrity, ValidatedReader, Validator};
+pub use validate::{Integrity, Scan, ValidatedReader, Validator};
 pub use writer::{RunWriter, WriteError, partial_path};
 
 /// Generated protobuf types of `redrock.v1`.

@@ -54,6 +54,31 @@ impl Gen {
 
 const SIZE: u32 = 200;
 
+/// An epoch summary whose every per-agent column holds `n` zeros (the rest default): the
+/// shape the validator wants, for tests to fill in.
+#[must_use]
+pub fn per_agent_summary(n: usize) -> proto::EpochSummary {
+    proto::EpochSummary {
+        iterations_detect: vec![0; n],
+        iterations_evaluate: vec![0; n],
+        iterations_move: vec![0; n],
+        iterations_communicate: vec![0; n],
+        iterations_recharge: vec![0; n],
+        iterations_idle: vec![0; n],
+        energy_final_units: vec![0.0; n],
+        credit: vec![0.0; n],
+        rocks_detected: vec![0; n],
+        rocks_evaluated: vec![0; n],
+        rocks_delivered: vec![0; n],
+        rocks_rejected: vec![0; n],
+        recharges: vec![0; n],
+        fov_final_voxels: vec![0; n],
+        auto_communications: vec![0; n],
+        iterations_evaluate_committed: vec![0; n],
+        ..Default::default()
+    }
+}
+
 /// A small run (10 agents, `iterations` iterations, frames) at `dir/run.mcap`, and a copy
 /// cut at two thirds at `dir/cut.mcap` (a killed run's file as a reader sees it): the
 /// fixtures of the readers' exit-code tests. Returns both paths.
@@ -215,16 +240,8 @@ pub fn write(path: &Path, spec: &SyntheticRun) -> Result<PathBuf, WriteError> {
                 iterations_idle: col(5),
                 energy_final_units: vec![500.0; n],
                 credit: vec![1.0; n],
-                rocks_detected: vec![0; n],
-                rocks_evaluated: vec![0; n],
-                rocks_delivered: vec![0; n],
-                rocks_rejected: vec![0; n],
-                recharges: vec![0; n],
                 fov_final_voxels: vec![9; n],
-                lander_energy_given_units: 0.0,
-                evaluations_lost: 0,
-                auto_communications: vec![0; n],
-                iterations_evaluate_committed: vec![0; n],
+                ..per_agent_summary(n)
             },
         )?;
         if evolution && (epoch == 9 || test) {

@@ -43,7 +43,7 @@
 //! assert!(v.to_string().contains("1..=1000000"), "{v}");
 //! ```
 
-use crate::{LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, RunReader, proto};
+use crate::{LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunReader, TopicSet, proto};
 
 /// Returns, from the enclosing function, the violation of `$field` in the message `$ctx`
 /// names unless `$ok` holds; the problem (`format!` arguments) is built only when it fails.
@@ -204,6 +204,55 @@ impl ValidatedReader {
     #[must_use]
     pub fn reader(&self) -> &RunReader {
         &self.reader
+    }
+}
+
+/// What [`ValidatedReader::scan`] keeps besides the messages it hands on.
+#[derive(Debug)]
+pub struct Scan {
+    /// The valid `/run` and the header the validator read from it (`None`: no valid `/run`).
+    pub run: Option<(proto::RunInfo, Header)>,
+    /// Set if the file ended early: what the reader said.
+    pub lost: Option<String>,
+    /// Messages the validation step left out.
+    pub integrity: Integrity,
+}
+
+impl ValidatedReader {
+    /// Reads the topics of `filter` from `source`, validated, and hands every message but
+    /// `/run` to `each`. Damage ends the reading, with what it says in [`Scan::lost`];
+    /// a file that cannot be opened, or whose header is unusable, is an error.
+    ///
+    /// # Errors
+    /// The file cannot be opened, or its `/run` breaks a rule.
+    pub fn scan(
+        source: &crate::RunSource,
+        filter: TopicSet,
+        mut each: impl FnMut(LogMessage),
+    ) -> Result<Scan, ReadError> {
+        let mut run = None;
+        let mut lost = None;
+        let mut reader = source.open(filter, None)?.validated(Validator::new());
+        for msg in reader.by_ref() {
+            match msg {
+                Ok(LogMessage {
+                    record: Record::Run(r),
+                    ..
+                }) => run = Some(r),
+                Ok(m) => each(m),
+                Err(e) if e.is_damage() => {
+                    lost = Some(e.to_string());
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let validator = reader.into_validator();
+        Ok(Scan {
+            run: run.zip(validator.header().copied()),
+            lost,
+            integrity: validator.into_integrity(),
+        })
     }
 }
 

@@ -63,13 +63,8 @@ fn summary() -> proto::EpochSummary {
         iterations_idle: vec![0, 0, 0],
         energy_final_units: vec![1.0; n],
         credit: vec![0.5; n],
-        rocks_detected: vec![0; n],
-        rocks_evaluated: vec![0; n],
-        rocks_delivered: vec![0; n],
-        rocks_rejected: vec![0; n],
-        recharges: vec![0; n],
         fov_final_voxels: vec![9; n],
-        ..Default::default()
+        ..crate::synthetic::per_agent_summary(n)
     }
 }
 
