@@ -17,6 +17,24 @@ fn record(dir: &std::path::Path, group: &str, extra: &[&str]) -> std::path::Path
     common::record(dir, group, &words, extra)
 }
 
+/// The verdict words of the claims, as a report defines them.
+const VERDICT_WORDS: [&str; 5] = [
+    "holds",
+    "contradicted",
+    "not shown",
+    "not enough data",
+    "at the ceiling",
+];
+
+const CLAIM_IDS: [&str; 7] = ["C1", "C2", "C3", "C4", "C5", "C6", "C7"];
+
+/// The summary row of claim `id` in a report or comparison.
+fn claim_row<'a>(md: &'a str, id: &str) -> &'a str {
+    md.lines()
+        .find(|l| l.starts_with(&format!("| {id}: ")))
+        .unwrap_or_else(|| panic!("{id} row: {md}"))
+}
+
 #[test]
 fn hand_made_castes_are_recognised() {
     let dir = tmp();
@@ -275,20 +293,12 @@ fn report_tables_and_claims_from_an_experiment() {
         assert_eq!(o.status.code(), Some(2), "--equivalence-margin {bad}");
     }
     // One summary row per claim, with one of the four verdict words, then a section each.
-    let words = [
-        "holds",
-        "contradicted",
-        "not shown",
-        "not enough data",
-        "at the ceiling",
-    ];
-    for id in ["C1", "C2", "C3", "C4", "C5", "C6", "C7"] {
-        let row = md
-            .lines()
-            .find(|l| l.starts_with(&format!("| {id}: ")))
-            .unwrap_or_else(|| panic!("{id} row: {md}"));
+    for id in CLAIM_IDS {
+        let row = claim_row(&md, id);
         assert!(
-            words.iter().any(|w| row.contains(&format!("| **{w}** |"))),
+            VERDICT_WORDS
+                .iter()
+                .any(|w| row.contains(&format!("| **{w}** |"))),
             "{row}"
         );
         assert!(md.contains(&format!("### {id}: ")), "{id} section");
@@ -390,23 +400,15 @@ fn compare_names_experiments_by_their_differences() {
         "| claim | `model.discovery=algorithm` | `model.discovery=activities` |"
     );
     assert!(!md.contains("simulation.iterations="), "{md}");
-    let words = [
-        "holds",
-        "contradicted",
-        "not shown",
-        "not enough data",
-        "at the ceiling",
-    ];
-    for id in ["C1", "C2", "C3", "C4", "C5", "C6", "C7"] {
-        let row = md
-            .lines()
-            .find(|l| l.starts_with(&format!("| {id}: ")))
-            .unwrap();
+    for id in CLAIM_IDS {
+        let row = claim_row(&md, id);
         let cells: Vec<&str> = row.split(" | ").skip(1).collect();
         assert_eq!(cells.len(), 2, "{row}");
         for c in cells {
             assert!(
-                words.iter().any(|w| c.contains(&format!("**{w}**"))),
+                VERDICT_WORDS
+                    .iter()
+                    .any(|w| c.contains(&format!("**{w}**"))),
                 "{row}"
             );
         }

@@ -9,7 +9,8 @@ use crate::config::Config;
 use crate::groups::GROUP_TYPES;
 use crate::presets::Preset;
 use crate::rng::derive_seed;
-use crate::spec::Method;
+use crate::record::RecordLevel;
+use crate::spec::{Method, RunSpec, SpecError};
 
 /// One run of the grid, as listed in `experiment.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -27,6 +28,27 @@ pub struct GridRun {
     /// Run seed (shared by every method and group of the same structure and run, so they
     /// face the same worlds: common random numbers).
     pub seed: u64,
+}
+
+impl GridRun {
+    /// The run's spec under `config`, recording at `record` (every frame of the frames it
+    /// records, as an experiment does).
+    ///
+    /// # Errors
+    /// The structure or group is out of range for the spec.
+    pub fn spec(&self, config: Config, record: RecordLevel) -> Result<RunSpec, SpecError> {
+        let group = (self.method == Method::Heuristic).then_some(self.group.as_str());
+        RunSpec::new(
+            self.method,
+            group,
+            self.structure,
+            self.seed,
+            config,
+            record,
+            1,
+            None,
+        )
+    }
 }
 
 /// `experiment.toml`: the grid, the config and the seeds. Shards and `--resume` refuse to

@@ -144,6 +144,16 @@ fn bits(v: &serde_json::Value) -> u64 {
     u64::from_str_radix(s.trim_start_matches("0x"), 16).expect("hex bits")
 }
 
+/// A golden entry's input, as bit patterns.
+fn input_bits(e: &serde_json::Value) -> Vec<u64> {
+    e["input"]
+        .as_array()
+        .expect("input")
+        .iter()
+        .map(bits)
+        .collect()
+}
+
 fn hex32(x: f32) -> String {
     format!("0x{:08x}", x.to_bits())
 }
@@ -185,12 +195,7 @@ fn transcendental_bits_are_pinned() {
     let mut wrong = Vec::new();
     for e in &entries {
         let function = e["function"].as_str().expect("function");
-        let input: Vec<u64> = e["input"]
-            .as_array()
-            .expect("input")
-            .iter()
-            .map(bits)
-            .collect();
+        let input = input_bits(e);
         let got = evaluate(function, &input);
         if got != e["output"] {
             wrong.push(format!(
@@ -225,12 +230,7 @@ fn regenerate_libm_bits() {
     let mut lines = Vec::new();
     for mut e in golden_entries(&text) {
         let function = e["function"].as_str().expect("function").to_owned();
-        let input: Vec<u64> = e["input"]
-            .as_array()
-            .expect("input")
-            .iter()
-            .map(bits)
-            .collect();
+        let input = input_bits(&e);
         e["output"] = evaluate(&function, &input);
         let obj = e.as_object_mut().expect("entry");
         obj.remove("ulp_error");

@@ -43,7 +43,9 @@
 //! assert!(v.to_string().contains("1..=1000000"), "{v}");
 //! ```
 
-use crate::{LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunReader, TopicSet, proto};
+use crate::{
+    LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunReader, TopicSet, proto,
+};
 
 /// Returns, from the enclosing function, the violation of `$field` in the message `$ctx`
 /// names unless `$ok` holds; the problem (`format!` arguments) is built only when it fails.

@@ -480,17 +480,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
             } else {
                 args.record
             };
-            let group = (r.method == Method::Heuristic).then_some(r.group.as_str());
-            let spec = RunSpec::new(
-                r.method,
-                group,
-                r.structure,
-                r.seed,
-                p.config.clone(),
-                record,
-                1,
-                None,
-            )?;
+            let spec = r.spec(p.config.clone(), record)?;
             let out = p.dir.join(&r.file);
             Ok((r, spec, out))
         })

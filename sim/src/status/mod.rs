@@ -241,18 +241,7 @@ fn observe(
     run: &GridRun,
     m: &ExperimentFile,
 ) -> (RunObservation, Option<PartialRun>, Option<CorruptRun>) {
-    let group = (run.method == Method::Heuristic).then_some(run.group.as_str());
-    let spec = RunSpec::new(
-        run.method,
-        group,
-        run.structure,
-        run.seed,
-        m.config.clone(),
-        RecordLevel::Summary,
-        1,
-        None,
-    )
-    .ok();
+    let spec = run.spec(m.config.clone(), RecordLevel::Summary).ok();
     let work_total = spec.as_ref().map_or(0, RunSpec::total_work);
     let out = dir.join(&run.file);
     let partial = redrock_schemas::partial_path(&out);
