@@ -20,12 +20,9 @@
 #
 # Finished runs are kept, so an interrupted call resumes. Each sweep is 1350 heuristic runs
 # per point (27 groups x 10 structures x 5 runs). Prints the chosen point's settings last.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-work=${1:-target/calibration}
-redrock=${REDROCK:-target/release/redrock}
-test -x "$redrock" || { echo "build first: cargo build --release (or set REDROCK)" >&2; exit 2; }
-mkdir -p "$work"
+default_work=target/calibration
+# shellcheck source=scripts/setup.sh
+. "$(dirname "$0")/setup.sh"
 preset=${CALIBRATION_PRESET:-quick}
 
 # The chosen point (the first-ranked replicate) as a config file for `--config`, in

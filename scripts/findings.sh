@@ -24,12 +24,9 @@
 # the sweep out. CALIBRATION=run|keep|skip: the calibration (scripts/calibration.sh; keep,
 # the default, reports its outputs in CALIBRATION_DIR, default target/calibration) and the
 # medium slice at its chosen point (CALIBRATED_MEDIUM=skip leaves that out).
-set -euo pipefail
-cd "$(dirname "$0")/.."
-work=${1:-target/findings}
-redrock=${REDROCK:-target/release/redrock}
-test -x "$redrock" || { echo "build first: cargo build --release (or set REDROCK)" >&2; exit 2; }
-mkdir -p "$work"
+default_work=target/findings
+# shellcheck source=scripts/setup.sh
+. "$(dirname "$0")/setup.sh"
 
 # Each section's command, run exactly as printed in docs/findings.md. Every section but the
 # calibration's ran on the defaults before the calibration, pinned here as configs/uncalibrated.toml

@@ -258,9 +258,9 @@ fn report_tables_and_claims_from_an_experiment() {
     let dir = tmp();
     let exp = dir.path().join("exp");
     let o = common::experiment(
-        "smoke",
+        "smoke --structures 1,6 --set simulation.iterations=300",
         &exp,
-        &["--structures", "1,6", "--set", "simulation.iterations=300"],
+        &[],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = dir.path().join("report");
@@ -369,16 +369,9 @@ fn compare_names_experiments_by_their_differences() {
         let exp = dir.path().join(name);
         let set = format!("model.discovery={reading}");
         let o = common::experiment(
-            "smoke",
+            "smoke --structures 1,6,8 --set simulation.iterations=200 --set",
             &exp,
-            &[
-                "--structures",
-                "1,6,8",
-                "--set",
-                "simulation.iterations=200",
-                "--set",
-                &set,
-            ],
+            &[&set],
         );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         inputs.push(exp);
@@ -439,17 +432,9 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
     let dir = tmp();
     let exp = dir.path().join("exp");
     let o = common::experiment(
-        "smoke",
+        "smoke --structures 1,4,7 --runs 1 --set world.valued_rocks=300 --set simulation.iterations=2500",
         &exp,
         &[
-            "--structures",
-            "1,4,7",
-            "--runs",
-            "1",
-            "--set",
-            "world.valued_rocks=300",
-            "--set",
-            "simulation.iterations=2500",
             // The lander at the centre, as before the calibration: the saturating setting.
             "--config",
             common::UNCALIBRATED,

@@ -57,11 +57,9 @@ fn sensitivity_of_a_sweep() {
     let dir = tmp();
     let sweep = dir.path().join("sweep");
     let o = sim_with(
-        "experiment --preset smoke --structures 1,4,7 --runs 1 --set",
+        "experiment --preset smoke --structures 1,4,7 --runs 1 --set simulation.iterations=2500 \
+         --vary world.valued_rocks=300,30000",
         &[
-            "simulation.iterations=2500",
-            "--vary",
-            "world.valued_rocks=300,30000",
             // The lander at the centre, as before the calibration: 300 rocks saturate.
             "--config",
             common::UNCALIBRATED,

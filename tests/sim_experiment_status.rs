@@ -19,18 +19,9 @@ fn experiment(dir: &Path) -> PathBuf {
     let out = dir.join("e");
     let generations = format!("evolution.generations={GENERATIONS}");
     let o = common::experiment(
-        "smoke",
+        "smoke --structures 2 --runs 2 --set simulation.iterations=100 --set",
         &out,
-        &[
-            "--structures",
-            "2",
-            "--runs",
-            "2",
-            "--set",
-            "simulation.iterations=100",
-            "--set",
-            &generations,
-        ],
+        &[&generations],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out

@@ -12,25 +12,27 @@ use std::time::Duration;
 use common::{kill_when, redrock, s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
-fn generations(path: &Path) -> Vec<proto::GenerationSummary> {
+/// Every record of `path` that `pick` keeps, in order.
+fn records<T>(path: &Path, pick: impl Fn(Record) -> Option<T>) -> Vec<T> {
     RunReader::open(path, TopicSet::ALL)
         .unwrap()
-        .filter_map(|m| match m.unwrap().record {
-            Record::Generation(g) => Some(g),
-            _ => None,
-        })
+        .filter_map(|m| pick(m.unwrap().record))
         .collect()
 }
 
+fn generations(path: &Path) -> Vec<proto::GenerationSummary> {
+    records(path, |r| match r {
+        Record::Generation(g) => Some(g),
+        _ => None,
+    })
+}
+
 fn last_checkpoint(path: &Path) -> proto::Checkpoint {
-    RunReader::open(path, TopicSet::ALL)
-        .unwrap()
-        .filter_map(|m| match m.unwrap().record {
-            Record::Checkpoint(c) => Some(c),
-            _ => None,
-        })
-        .last()
-        .expect("a checkpoint")
+    let mut all = records(path, |r| match r {
+        Record::Checkpoint(c) => Some(c),
+        _ => None,
+    });
+    all.pop().expect("a checkpoint")
 }
 
 fn smoke_run(method: &str, seed: u32, out: &Path) -> std::process::Child {
@@ -152,18 +154,9 @@ fn experiment_is_byte_identical_for_any_jobs() {
     let b = dir.path().join("b");
     for (out, jobs) in [(&a, "1"), (&b, "2")] {
         let o = common::experiment(
-            "smoke",
+            "smoke --structures 2,8 --methods heuristic,conventional,cone --jobs",
             out,
-            &[
-                "--structures",
-                "2,8",
-                "--methods",
-                "heuristic,conventional,cone",
-                "--jobs",
-                jobs,
-                "--set",
-                "simulation.iterations=200",
-            ],
+            &[jobs, "--set", "simulation.iterations=200"],
         );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
@@ -184,15 +177,9 @@ fn experiment_is_byte_identical_for_any_jobs() {
     }
     // Resume skips finished runs; sharding covers disjoint slices.
     let o = common::experiment(
-        "smoke",
+        "smoke --structures 2,8 --resume --set simulation.iterations=200",
         &a,
-        &[
-            "--structures",
-            "2,8",
-            "--resume",
-            "--set",
-            "simulation.iterations=200",
-        ],
+        &[],
     );
     assert!(o.status.success());
     assert!(
@@ -203,15 +190,9 @@ fn experiment_is_byte_identical_for_any_jobs() {
     // Another config in the same directory is refused, nothing overwritten.
     let before = std::fs::read(a.join("experiment.toml")).unwrap();
     let o = common::experiment(
-        "smoke",
+        "smoke --structures 2,8 --resume --set agents.comm_range_voxels=50",
         &a,
-        &[
-            "--structures",
-            "2,8",
-            "--resume",
-            "--set",
-            "agents.comm_range_voxels=50",
-        ],
+        &[],
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(
@@ -226,20 +207,9 @@ fn experiment_is_byte_identical_for_any_jobs() {
 fn experiment_resume_resumes_a_killed_ne_run() {
     let dir = tmp();
     let out = dir.path().join("e");
-    let args = [
-        "experiment",
-        "--preset",
-        "smoke",
-        "--out",
-        s(&out),
-        "--structures",
-        "5",
-        "--methods",
-        "conventional,heuristic",
-        "--set",
-        "simulation.iterations=100",
-    ];
-    assert!(sim(&args).status.success());
+    let words =
+        "smoke --structures 5 --methods conventional,heuristic --set simulation.iterations=100";
+    assert!(common::experiment(words, &out, &[]).status.success());
     let file = out.join("conventional-s5-r00.mcap");
     let whole = std::fs::read(&file).unwrap();
     // As if killed after its second checkpoint: a truncated .partial, no final file.
@@ -263,9 +233,8 @@ fn experiment_resume_resumes_a_killed_ne_run() {
             .set_modified(created + std::time::Duration::from_secs(1000))
             .unwrap();
     }
-    let mut again: Vec<&str> = args.to_vec();
-    again.push("--resume");
-    let o = sim(&again);
+    let again = || common::experiment(words, &out, &["--resume"]);
+    let o = again();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("26 already finished"),
@@ -295,7 +264,7 @@ fn experiment_resume_resumes_a_killed_ne_run() {
     }
     // A run started from scratch at the same path drops the record.
     std::fs::remove_file(&file).unwrap();
-    assert!(sim(&again).status.success());
+    assert!(again().status.success());
     assert!(!out.join(".conventional-s5-r00.mcap.earlier").exists());
 }
 
@@ -306,23 +275,12 @@ fn shards_split_the_grid() {
     // each is byte-identical to the single process's file.
     let dir = tmp();
     let args = |out: &Path, shard: Option<&str>| -> std::process::Output {
-        let mut a = vec![
-            "experiment",
-            "--preset",
-            "smoke",
-            "--out",
-            s(out),
-            "--structures",
-            "4",
-            "--methods",
-            "heuristic,conventional",
-            "--set",
-            "simulation.iterations=100",
-        ];
-        if let Some(sh) = shard {
-            a.extend(["--shard", sh]);
+        let words =
+            "smoke --structures 4 --methods heuristic,conventional --set simulation.iterations=100";
+        match shard {
+            Some(sh) => common::experiment(words, out, &["--shard", sh]),
+            None => common::experiment(words, out, &[]),
         }
-        sim(&a)
     };
     let single = dir.path().join("single");
     let o = args(&single, None);

@@ -265,14 +265,9 @@ fn bad_sweeps_are_usage_errors_and_write_nothing() {
     // A key both set and varied.
     let out = dir.path().join("never");
     let o = common::experiment(
-        "smoke",
+        "smoke --set world.valued_rocks=900 --vary world.valued_rocks=800,3000",
         &out,
-        &[
-            "--set",
-            "world.valued_rocks=900",
-            "--vary",
-            "world.valued_rocks=800,3000",
-        ],
+        &[],
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("also given with --set"));

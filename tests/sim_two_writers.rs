@@ -112,7 +112,7 @@ fn two_experiments_at_once_write_each_run_once() {
     let dir = tmp();
     // The smoke grid: 290 short runs; the two processes interleave over all of them.
     let single = dir.path().join("single");
-    let o = common::experiment("smoke", &single, &["--jobs", "2"]);
+    let o = common::experiment("smoke --jobs 2", &single, &[]);
     assert!(o.status.success());
     let both = dir.path().join("both");
     let args = [

@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::Config;
 use crate::groups::GROUP_TYPES;
 use crate::presets::Preset;
-use crate::rng::derive_seed;
 use crate::record::RecordLevel;
+use crate::rng::derive_seed;
 use crate::spec::{Method, RunSpec, SpecError};
 
 /// One run of the grid, as listed in `experiment.toml`.

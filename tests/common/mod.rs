@@ -92,9 +92,13 @@ pub fn record(dir: &Path, name: &str, words: &str, args: &[&str]) -> PathBuf {
     out
 }
 
-/// Runs `redrock sim experiment --preset PRESET --out OUT EXTRA...`.
-pub fn experiment(preset: &str, out: &Path, extra: &[&str]) -> Output {
+/// Runs `redrock sim experiment --preset PRESET --out OUT WORDS... EXTRA...`, `preset_words`
+/// being the preset and then further arguments, split on white space.
+pub fn experiment(preset_words: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut words = preset_words.split_whitespace();
+    let preset = words.next().expect("a preset");
     let mut args = vec!["experiment", "--preset", preset, "--out", s(out)];
+    args.extend(words);
     args.extend_from_slice(extra);
     sim(&args)
 }

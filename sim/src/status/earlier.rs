@@ -73,9 +73,12 @@ mod tests {
 
     #[test]
     fn recorded_seconds_read_back_and_clear() {
+        assert_eq!(
+            path(Path::new("exp/cone-s5-r00.mcap")),
+            Path::new("exp/.cone-s5-r00.mcap.earlier")
+        );
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("cone-s5-r00.mcap");
-        assert_eq!(path(&out), dir.path().join(".cone-s5-r00.mcap.earlier"));
         assert!((seconds(&out) - 0.0).abs() < f64::EPSILON);
         record(&out, 1234.5).unwrap();
         assert!((seconds(&out) - 1234.5).abs() < 1e-9);
