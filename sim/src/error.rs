@@ -5,6 +5,7 @@
 
 pub use redrock_schemas::exit::{Exit, PartialError, UsageError};
 
+use crate::resume::ResumeError;
 use crate::spec::SpecError;
 
 impl From<SpecError> for UsageError {
@@ -18,4 +19,5 @@ impl From<SpecError> for UsageError {
 #[must_use]
 pub fn is_usage(e: &anyhow::Error) -> bool {
     e.downcast_ref::<SpecError>().is_some()
+        || matches!(e.downcast_ref::<ResumeError>(), Some(ResumeError::Usage(_)))
 }

@@ -27,6 +27,7 @@ pub mod ne;
 pub mod neural;
 pub mod presets;
 pub mod record;
+pub mod resume;
 pub mod rng;
 pub mod sim;
 pub mod spatial;

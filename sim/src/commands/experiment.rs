@@ -503,7 +503,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                 .into());
             }
             if out.exists() {
-                match super::lock::trusted(&out, args.verify) {
+                match crate::experiment::lock::trusted(&out, args.verify) {
                     Ok(()) => {
                         skipped += 1;
                         continue;
@@ -511,7 +511,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                     Err(damage) => eprintln!(
                         "warning: {}: corrupt ({damage}); it will be moved to {} and run again",
                         out.display(),
-                        super::lock::CORRUPT_SUFFIX
+                        crate::experiment::lock::CORRUPT_SUFFIX
                     ),
                 }
             }
@@ -542,7 +542,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                         break;
                     };
                     // One writer per run, whichever process or shard gets there first.
-                    let lock = match super::lock::lock_run(out) {
+                    let lock = match crate::experiment::lock::lock_run(out) {
                         Ok(Some(lock)) => lock,
                         Ok(None) => {
                             notice(
@@ -563,11 +563,11 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
                     // Finished by another process between the first look and the lock, or
                     // a damaged finished file to set aside (under the lock: one mover).
                     if out.exists() {
-                        if super::lock::trusted(out, args.verify).is_ok() {
+                        if crate::experiment::lock::trusted(out, args.verify).is_ok() {
                             held.lock().expect("no poisoning").push(out.clone());
                             continue;
                         }
-                        match super::lock::set_aside(out) {
+                        match crate::experiment::lock::set_aside(out) {
                             Ok(to) => notice(
                                 &bar,
                                 &format!(
@@ -666,7 +666,7 @@ fn execute_one(
 ) -> anyhow::Result<crate::record::RunOutcome> {
     let partial = redrock_schemas::partial_path(out);
     if resume && partial.exists() && matches!(spec, RunSpec::Ne(_)) {
-        match super::resume::resume_quiet(&partial, progress) {
+        match crate::resume::resume(&partial, progress) {
             Ok(o) => return Ok(o),
             // No usable checkpoint: start the run again below.
             Err(e) => eprintln!("note: restarting {}: {e:#}", out.display()),

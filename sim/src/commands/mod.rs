@@ -3,7 +3,6 @@
 pub mod config;
 pub mod experiment;
 pub mod groups;
-pub mod lock;
 pub mod resume;
 pub mod run;
 pub mod status;

@@ -12,6 +12,8 @@ use crate::record::RecordLevel;
 use crate::rng::derive_seed;
 use crate::spec::{Method, RunSpec, SpecError};
 
+pub mod lock;
+
 /// One run of the grid, as listed in `experiment.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GridRun {
