@@ -701,6 +701,47 @@ pub fn all_keys() -> Vec<String> {
     keys
 }
 
+/// `--config` and `--set`, shared by `run`, `config` and `experiment` (the default: neither).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ConfigSource {
+    /// TOML file with parameters (missing fields take the paper's defaults).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Override one field, e.g. `--set agents.comm_range_voxels=50` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl ConfigSource {
+    /// Loads, overrides and validates; every failure is a usage error.
+    ///
+    /// # Errors
+    /// The file, a `--set` or the result is not a valid configuration.
+    pub fn load(&self) -> Result<Config, crate::error::UsageError> {
+        self.load_with_preset(None)
+    }
+
+    /// The config with `preset` applied between the base (defaults or `--config`) and the
+    /// `--set` overrides: the most explicit setting wins.
+    pub fn load_with_preset(
+        &self,
+        preset: Option<crate::presets::Preset>,
+    ) -> Result<Config, crate::error::UsageError> {
+        let mut cfg = match &self.config {
+            Some(path) => Config::from_file(path).map_err(|e| crate::error::UsageError(e.to_string()))?,
+            None => Config::default(),
+        };
+        if let Some(preset) = preset {
+            preset.apply(&mut cfg);
+        }
+        for arg in &self.set {
+            cfg.set(arg).map_err(|e| crate::error::UsageError(e.to_string()))?;
+        }
+        cfg.validate().map_err(|e| crate::error::UsageError(e.to_string()))?;
+        Ok(cfg)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -24,6 +24,17 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// The preset's name, as `--preset` takes it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Smoke => "smoke",
+            Self::Quick => "quick",
+            Self::Medium => "medium",
+            Self::Paper => "paper",
+        }
+    }
+
     /// Sets the preset's evolution and simulation lengths in `cfg`.
     pub fn apply(self, cfg: &mut Config) {
         let e = &mut cfg.evolution;

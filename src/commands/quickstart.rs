@@ -2,20 +2,24 @@
 //! heuristic group type and both neuro-evolution methods on three structures), its analysis
 //! report, and a replay of the best CONE run's test simulation.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Context as _;
-use clap::Parser;
 use redrock_analyze::claims::Options;
 use redrock_replay::catalog::Selection;
 use redrock_replay::export::{RERUN_VERSION, Request, Target, replay};
-use redrock_schemas::exit::{Exit, PartialError, UsageError};
+use redrock_schemas::exit::{Exit, PartialError};
+use redrock_sim::config::ConfigSource;
+use redrock_sim::experiment::runner;
+use redrock_sim::presets::Preset;
+use redrock_sim::record::RecordLevel;
+use redrock_sim::spec::Method;
 
 /// Degrees of structure of the slice: low, middle and high.
-const STRUCTURES: &str = "1,5,9";
+const STRUCTURES: [u32; 3] = [1, 5, 9];
 /// Runs per cell: enough for a mean and a standard deviation.
-const RUNS: &str = "3";
+const RUNS: u32 = 3;
 
 /// Arguments of `quickstart`.
 #[derive(Debug, clap::Args)]
@@ -27,21 +31,8 @@ pub struct QuickstartArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     jobs: Option<u32>,
     /// Experiment preset (tests use `smoke`).
-    #[arg(long, default_value = "quick", hide = true)]
-    preset: String,
-}
-
-/// The experiment's own arguments, parsed as `redrock sim experiment` parses them.
-#[derive(Parser)]
-struct Experiment {
-    #[command(flatten)]
-    args: redrock_sim::commands::experiment::ExperimentArgs,
-}
-
-/// A path as the tools' arguments take it; a path that is not UTF-8 is a usage error.
-fn s(p: &Path) -> anyhow::Result<&str> {
-    p.to_str()
-        .ok_or_else(|| UsageError(format!("--out {}: not valid UTF-8", p.display())).into())
+    #[arg(long, value_enum, default_value_t = Preset::Quick, hide = true)]
+    preset: Preset,
 }
 
 /// Passes on a step's exit code (2 usage, 3 partly readable input) after its own message.
@@ -60,29 +51,29 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
     let runs = args.out.join("runs");
     let report = args.out.join("report");
     let rrd = args.out.join("best-cone.rrd");
-    let jobs = args.jobs.map(|j| j.to_string());
-    let mut sim_args = vec![
-        "redrock sim experiment",
-        "--preset",
-        &args.preset,
-        "--structures",
-        STRUCTURES,
-        "--runs",
-        RUNS,
-        "--resume",
-        "--out",
-        s(&runs)?,
-    ];
-    if let Some(j) = &jobs {
-        sim_args.extend(["--jobs", j]);
-    }
     eprintln!(
-        "quickstart: the {} preset on structures {STRUCTURES}, {RUNS} runs per cell, into {}",
-        args.preset,
+        "quickstart: the {} preset on structures {}, {RUNS} runs per cell, into {}",
+        args.preset.name(),
+        STRUCTURES.map(|s| s.to_string()).join(","),
         runs.display()
     );
-    let experiment = Experiment::try_parse_from(&sim_args)?;
-    let code = redrock_sim::commands::experiment::run(&experiment.args)
+    let request = runner::Request {
+        preset: args.preset,
+        out: runs.clone(),
+        methods: vec![Method::Heuristic, Method::Conventional, Method::Cone],
+        structures: STRUCTURES.to_vec(),
+        runs: Some(RUNS),
+        seed: 1,
+        jobs: args.jobs,
+        shard: (0, 1),
+        resume: true,
+        verify: false,
+        record: RecordLevel::Frames,
+        heuristic_record: RecordLevel::Events,
+        vary: Vec::new(),
+        source: ConfigSource::default(),
+    };
+    let code = redrock_sim::commands::experiment::run_request(&request)
         .unwrap_or_else(|e| redrock_schemas::exit::report(&e, redrock_sim::error::is_usage));
     step!("the experiment", code);
 

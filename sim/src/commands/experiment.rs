@@ -1,23 +1,20 @@
 //! `redrock-sim experiment`: the grid of section 9 (27 heuristic group types, conventional
 //! NE, CONE) x structures x runs, one MCAP per run, in parallel, shardable across machines.
+//! The arguments become a [`Request`] for [`runner::run`]; this prints what it hears.
 
-use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::time::Instant;
-
-use anyhow::Context;
+use std::sync::OnceLock;
 
 use super::ConfigSource;
 use super::progress_bar;
-use crate::config::Config;
-use crate::error::{Exit, UsageError};
-use crate::experiment::{ExperimentFile, GridRun, SweepFile, SweepPoint, Varied, grid};
+use crate::error::Exit;
+use crate::experiment::runner::{
+    self, Observer, Request, parse_shard, parse_structures, parse_vary,
+};
 use crate::presets::Preset;
-use crate::record::RecordLevel;
-use crate::spec::{Method, RunSpec};
+use crate::record::{RecordLevel, RunOutcome};
+use crate::spec::Method;
 
 /// Arguments of `experiment`: run the grid, or `experiment status DIR`.
 #[derive(Debug, clap::Args)]
@@ -87,345 +84,6 @@ pub enum ExperimentAction {
     Verify(super::verify::VerifyArgs),
 }
 
-/// Splits `KEY=V1,V2,...` into the key and its values; commas inside brackets, braces or
-/// quotes belong to a value (`world.lander_voxels=[0,0,0],[100,100,0]`).
-fn parse_vary(arg: &str) -> Result<Varied, UsageError> {
-    let bad = |why: &str| UsageError(format!("--vary {arg}: {why}; expected KEY=V1,V2[,...]"));
-    let (key, list) = arg.split_once('=').ok_or_else(|| bad("no '='"))?;
-    let key = key.trim();
-    if key.is_empty() {
-        return Err(bad("no key"));
-    }
-    let mut values = Vec::new();
-    let (mut depth, mut quote, mut current) = (0i32, None::<char>, String::new());
-    for ch in list.chars() {
-        match (quote, ch) {
-            (Some(q), c) if c == q => quote = None,
-            (None, '"' | '\'') => quote = Some(ch),
-            (None, '[' | '{') => depth += 1,
-            (None, ']' | '}') => depth -= 1,
-            (None, ',') if depth == 0 => {
-                values.push(std::mem::take(&mut current).trim().to_owned());
-                continue;
-            }
-            _ => {}
-        }
-        current.push(ch);
-    }
-    values.push(current.trim().to_owned());
-    if depth != 0 || quote.is_some() {
-        return Err(bad("unbalanced brackets or quotes"));
-    }
-    if values.iter().any(String::is_empty) {
-        return Err(bad("an empty value"));
-    }
-    for (k, v) in values.iter().enumerate() {
-        if values[..k].contains(v) {
-            return Err(bad(&format!("the value {v} is given twice")));
-        }
-    }
-    Ok(Varied {
-        key: key.to_owned(),
-        values,
-    })
-}
-
-/// A point's directory name: `name=value` per key, joined by `,`; the name is the key's
-/// last part (`valued_rocks`) unless two varied keys share it. Characters a shell or a file
-/// system would trip on become `-` or are dropped.
-fn point_dir(names: &[String], values: &[&str]) -> String {
-    let clean = |v: &str| -> String {
-        v.chars()
-            .filter_map(|c| match c {
-                c if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-' | '+') => Some(c),
-                ',' | ' ' | '/' | ':' => Some('-'),
-                _ => None,
-            })
-            .collect()
-    };
-    names
-        .iter()
-        .zip(values)
-        .map(|(n, v)| format!("{n}={}", clean(v)))
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-/// The points of `vary` (cartesian product, the first key outermost), with their dirs.
-fn sweep_points(vary: &[Varied]) -> Result<Vec<SweepPoint>, UsageError> {
-    for (k, v) in vary.iter().enumerate() {
-        if vary[..k].iter().any(|w| w.key == v.key) {
-            return Err(UsageError(format!(
-                "--vary {}: the key is varied twice; give all its values in one --vary",
-                v.key
-            )));
-        }
-    }
-    let short = |key: &str| key.rsplit('.').next().unwrap_or(key).to_owned();
-    let names: Vec<String> = vary
-        .iter()
-        .map(|v| {
-            let n = short(&v.key);
-            if vary.iter().filter(|w| short(&w.key) == n).count() > 1 {
-                v.key.clone()
-            } else {
-                n
-            }
-        })
-        .collect();
-    let mut combos: Vec<Vec<&str>> = vec![Vec::new()];
-    for v in vary {
-        combos = combos
-            .into_iter()
-            .flat_map(|c| {
-                v.values.iter().map(move |x| {
-                    let mut c = c.clone();
-                    c.push(x.as_str());
-                    c
-                })
-            })
-            .collect();
-    }
-    let points: Vec<SweepPoint> = combos
-        .iter()
-        .map(|c| SweepPoint {
-            dir: point_dir(&names, c),
-            settings: vary
-                .iter()
-                .zip(c)
-                .map(|(v, x)| format!("{}={x}", v.key))
-                .collect(),
-        })
-        .collect();
-    for (k, p) in points.iter().enumerate() {
-        if let Some(q) = points[..k].iter().find(|q| q.dir == p.dir) {
-            return Err(UsageError(format!(
-                "--vary: the points {} and {} would share the directory {}",
-                q.settings.join(" "),
-                p.settings.join(" "),
-                p.dir
-            )));
-        }
-    }
-    Ok(points)
-}
-
-/// Writes `DIR/sweep.toml`, or checks that the one there is this sweep's.
-fn write_or_check_sweep(dir: &Path, sweep: &SweepFile) -> Result<(), UsageError> {
-    let path = dir.join("sweep.toml");
-    if dir.join("experiment.toml").exists() {
-        return Err(UsageError(format!(
-            "{}: this directory holds an experiment, not a sweep; use a new --out for --vary",
-            dir.display()
-        )));
-    }
-    match std::fs::read_to_string(&path) {
-        Ok(existing) => match toml::from_str::<SweepFile>(&existing) {
-            Ok(theirs) if theirs == *sweep => Ok(()),
-            Ok(_) => Err(UsageError(format!(
-                "{}: this directory holds another sweep (its preset, seed or --vary differ); use a new --out or the same settings",
-                path.display()
-            ))),
-            Err(e) => Err(UsageError(format!(
-                "{}: unreadable sweep file: {e}",
-                path.display()
-            ))),
-        },
-        Err(_) => write_atomic(
-            dir,
-            "sweep.toml",
-            &toml::to_string(sweep).expect("sweep serializes"),
-        ),
-    }
-}
-
-/// Writes `dir/name` through a temporary file and a rename: shards starting together must
-/// not see a half-written file. The temporary name carries host and pid: shards on
-/// different nodes can have the same pid.
-fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<(), UsageError> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| UsageError(format!("--out {}: {e}", dir.display())))?;
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|h| h.trim().to_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{host}.{}", std::process::id()));
-    std::fs::write(&tmp, text)
-        .and_then(|()| std::fs::rename(&tmp, dir.join(name)))
-        .map_err(|e| UsageError(format!("--out {}: cannot write {name}: {e}", dir.display())))
-}
-
-fn parse_structures(s: &str) -> Result<Vec<u32>, UsageError> {
-    let bad = || {
-        UsageError(format!(
-            "--structures {s}: expected a list of 0..=9 and ranges, e.g. 0-9 or 0,4,7-9"
-        ))
-    };
-    let mut out = Vec::new();
-    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-        let (a, b) = part.split_once('-').unwrap_or((part, part));
-        let (a, b): (u32, u32) = (
-            a.trim().parse().map_err(|_| bad())?,
-            b.trim().parse().map_err(|_| bad())?,
-        );
-        if a > b || b > 9 {
-            return Err(bad());
-        }
-        out.extend(a..=b);
-    }
-    out.sort_unstable();
-    out.dedup();
-    if out.is_empty() {
-        return Err(bad());
-    }
-    Ok(out)
-}
-
-fn parse_shard(s: &str) -> Result<(usize, usize), UsageError> {
-    let bad = |why: &str| {
-        UsageError(format!(
-            "--shard {s}: {why}; expected I/N with 1 <= I <= N (Slurm: --array=1-N)"
-        ))
-    };
-    let (i, n) = s.split_once('/').ok_or_else(|| bad("no '/'"))?;
-    let i: usize = i.trim().parse().map_err(|_| bad("I is not a number"))?;
-    let n: usize = n.trim().parse().map_err(|_| bad("N is not a number"))?;
-    if n == 0 || i == 0 || i > n {
-        return Err(bad("out of range"));
-    }
-    Ok((i - 1, n))
-}
-
-fn level_name(l: RecordLevel) -> String {
-    format!("{l:?}").to_lowercase()
-}
-
-fn write_or_check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<(), UsageError> {
-    if check_manifest(dir, manifest)? {
-        return Ok(());
-    }
-    let text = toml::to_string(manifest).expect("manifest serializes");
-    write_atomic(dir, "experiment.toml", &text)
-}
-
-/// Whether `dir` already holds this experiment's `experiment.toml` (`false`: none yet); an
-/// error when it holds another experiment's, or one that cannot be read.
-fn check_manifest(dir: &Path, manifest: &ExperimentFile) -> Result<bool, UsageError> {
-    let path = dir.join("experiment.toml");
-    match std::fs::read_to_string(&path) {
-        Ok(existing) => {
-            let theirs: Result<ExperimentFile, _> = toml::from_str(&existing);
-            match theirs {
-                Ok(t) if t == *manifest => Ok(true),
-                Ok(t) => {
-                    let what = if t.config == manifest.config {
-                        "grid or seeds"
-                    } else {
-                        "config"
-                    };
-                    Err(UsageError(format!(
-                        "{}: this directory holds another experiment (its {what} differs from this command's); use a new --out or the same settings",
-                        path.display()
-                    )))
-                }
-                Err(e) => Err(UsageError(format!(
-                    "{}: unreadable experiment file: {e}",
-                    path.display()
-                ))),
-            }
-        }
-        Err(_) => Ok(false),
-    }
-}
-
-/// The runs of shard `shard` (0-based) of `shards`: every `shards`-th run of the grid from
-/// the `shard`-th, so each shard gets a mix of methods and structures and the shards' sizes
-/// differ by at most one.
-fn shard_runs<T>(all: Vec<T>, shard: usize, shards: usize) -> Vec<T> {
-    all.into_iter()
-        .enumerate()
-        .filter(|(k, _)| k % shards == shard)
-        .map(|(_, r)| r)
-        .collect()
-}
-
-/// One experiment of the command: the whole grid, or one point of a sweep.
-struct Point {
-    /// Its directory.
-    dir: PathBuf,
-    /// Its `KEY=VALUE` settings (empty outside a sweep).
-    settings: Vec<String>,
-    /// Its effective config.
-    config: Config,
-}
-
-/// The experiments this command runs: `DIR` itself, or one per point of the `--vary`
-/// sweep under it. Every point's config is loaded and validated here, before anything is
-/// written.
-fn points(
-    args: &ExperimentArgs,
-    preset: Preset,
-    dir: &Path,
-) -> Result<(Vec<Point>, Option<SweepFile>), UsageError> {
-    if args.vary.is_empty() {
-        if dir.join("sweep.toml").exists() {
-            return Err(UsageError(format!(
-                "{}: this directory holds a sweep; run it with the same --vary, or use a new --out",
-                dir.display()
-            )));
-        }
-        let config = args.source.load_with_preset(Some(preset))?;
-        return Ok((
-            vec![Point {
-                dir: dir.to_path_buf(),
-                settings: Vec::new(),
-                config,
-            }],
-            None,
-        ));
-    }
-    let vary: Vec<Varied> = args
-        .vary
-        .iter()
-        .map(|v| parse_vary(v))
-        .collect::<Result<_, _>>()?;
-    for v in &vary {
-        let set_key = |s: &String| s.split_once('=').map(|(k, _)| k.trim().to_owned());
-        if args
-            .source
-            .set
-            .iter()
-            .filter_map(set_key)
-            .any(|k| k == v.key)
-        {
-            return Err(UsageError(format!(
-                "--vary {}: the key is also given with --set; give it once",
-                v.key
-            )));
-        }
-    }
-    let sweep_points = sweep_points(&vary)?;
-    let mut out = Vec::new();
-    for p in &sweep_points {
-        let mut source = args.source.clone();
-        source.set.extend(p.settings.iter().cloned());
-        let config = source
-            .load_with_preset(Some(preset))
-            .map_err(|e| UsageError(format!("--vary point {}: {}", p.settings.join(" "), e.0)))?;
-        out.push(Point {
-            dir: dir.join(&p.dir),
-            settings: p.settings.clone(),
-            config,
-        });
-    }
-    let sweep = SweepFile {
-        preset,
-        seed: args.seed,
-        vary,
-        points: sweep_points,
-    };
-    Ok((out, Some(sweep)))
-}
-
 /// Runs the experiment (or this shard of it), or every point of a sweep.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
     match &args.action {
@@ -433,320 +91,129 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         Some(ExperimentAction::Verify(verify)) => return super::verify::run(verify),
         None => {}
     }
-    let (Some(preset), Some(dir)) = (args.preset, args.out.as_deref()) else {
+    let (Some(preset), Some(out)) = (args.preset, args.out.clone()) else {
         unreachable!("clap requires --preset and --out without a subcommand");
     };
     let structures = parse_structures(&args.structures)?;
-    let (shard, shards) = match &args.shard {
+    let shard = match &args.shard {
         Some(s) => parse_shard(s)?,
         None => (0, 1),
     };
-    let (points, sweep) = points(args, preset, dir)?;
-    let runs = args.runs.unwrap_or_else(|| preset.runs());
-    let all = grid(&args.methods, &structures, runs, args.seed);
-    let manifests: Vec<ExperimentFile> = points
+    let vary = args
+        .vary
         .iter()
-        .map(|p| ExperimentFile {
-            preset,
-            seed: args.seed,
-            record: level_name(args.record),
-            heuristic_record: level_name(args.heuristic_record),
-            structures: structures.clone(),
-            runs,
-            point: p.settings.clone(),
-            config: p.config.clone(),
-            grid: all.clone(),
-        })
-        .collect();
-    // Every point's directory is checked before anything is written.
-    for (p, m) in points.iter().zip(&manifests) {
-        check_manifest(&p.dir, m)?;
+        .map(|v| parse_vary(v))
+        .collect::<Result<_, _>>()?;
+    run_request(&Request {
+        preset,
+        out,
+        methods: args.methods.clone(),
+        structures,
+        runs: args.runs,
+        seed: args.seed,
+        jobs: args.jobs,
+        shard,
+        resume: args.resume,
+        verify: args.verify,
+        record: args.record,
+        heuristic_record: args.heuristic_record,
+        vary,
+        source: args.source.clone(),
+    })
+}
+
+/// Runs `request` with a progress bar and prints how it went: the exit code is 0 when
+/// every run finished, 1 when one failed, 3 when runs held by another process are not
+/// finished yet.
+///
+/// # Errors
+/// A usage error, before any run starts.
+pub fn run_request(request: &Request) -> anyhow::Result<ExitCode> {
+    let observer = Bar {
+        dir: request.out.clone(),
+        bar: OnceLock::new(),
+    };
+    let report = runner::run(request, &observer)?;
+    if let Some(bar) = observer.bar.get() {
+        bar.finish_and_clear();
     }
-    if let Some(sweep) = &sweep {
-        write_or_check_sweep(dir, sweep)?;
-    }
-    // Every run of every point, point by point; shards split this whole list, so the
-    // points' runs spread over all shards.
-    let mut every = Vec::new();
-    for (p, m) in points.iter().zip(&manifests) {
-        write_or_check_manifest(&p.dir, m)?;
-        every.extend(all.iter().map(|r| (p, r.clone())));
-    }
-    let mine: Vec<(GridRun, RunSpec, PathBuf)> = shard_runs(every, shard, shards)
-        .into_iter()
-        .map(|(p, r)| {
-            let record = if r.method == Method::Heuristic {
-                args.heuristic_record
-            } else {
-                args.record
-            };
-            let spec = r.spec(p.config.clone(), record)?;
-            let out = p.dir.join(&r.file);
-            Ok((r, spec, out))
-        })
-        .collect::<Result<_, UsageError>>()?;
-    // Decide what to do with each run before starting any.
-    let mut todo = Vec::new();
-    let mut skipped = 0usize;
-    for (r, spec, out) in mine {
-        let partial = redrock_schemas::partial_path(&out);
-        if out.exists() || partial.exists() {
-            if !args.resume {
-                return Err(UsageError(format!(
-                    "{} already exists; add --resume to continue this experiment",
-                    if out.exists() {
-                        out.display()
-                    } else {
-                        partial.display()
-                    }
-                ))
-                .into());
-            }
-            if out.exists() {
-                match crate::experiment::lock::trusted(&out, args.verify) {
-                    Ok(()) => {
-                        skipped += 1;
-                        continue;
-                    }
-                    Err(damage) => eprintln!(
-                        "warning: {}: corrupt ({damage}); it will be moved to {} and run again",
-                        out.display(),
-                        crate::experiment::lock::CORRUPT_SUFFIX
-                    ),
-                }
-            }
-        }
-        todo.push((r, spec, out));
-    }
-    let jobs = super::jobs(args.jobs, todo.len());
-    let total: u64 = todo.iter().map(|(_, s, _)| s.total_work()).sum();
-    eprintln!(
-        "experiment {}: {} runs in this shard ({} already finished), {} jobs",
-        dir.display(),
-        todo.len() + skipped,
-        skipped,
-        jobs
-    );
-    let bar = progress_bar(total, format!("{} runs", todo.len()));
-    let done = AtomicU64::new(0);
-    let next = AtomicUsize::new(0);
-    let failures = Mutex::new(Vec::new());
-    let held: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-    let started = Instant::now();
-    std::thread::scope(|scope| {
-        for _ in 0..jobs {
-            scope.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some((_, spec, out)) = todo.get(k) else {
-                        break;
-                    };
-                    // One writer per run, whichever process or shard gets there first.
-                    let lock = match crate::experiment::lock::lock_run(out) {
-                        Ok(Some(lock)) => lock,
-                        Ok(None) => {
-                            notice(
-                                &bar,
-                                &format!("{}: held by another process, skipped", out.display()),
-                            );
-                            held.lock().expect("no poisoning").push(out.clone());
-                            continue;
-                        }
-                        Err(e) => {
-                            failures
-                                .lock()
-                                .expect("no poisoning")
-                                .push(format!("{}: cannot lock the run: {e}", out.display()));
-                            continue;
-                        }
-                    };
-                    // Finished by another process between the first look and the lock, or
-                    // a damaged finished file to set aside (under the lock: one mover).
-                    if out.exists() {
-                        if crate::experiment::lock::trusted(out, args.verify).is_ok() {
-                            held.lock().expect("no poisoning").push(out.clone());
-                            continue;
-                        }
-                        match crate::experiment::lock::set_aside(out) {
-                            Ok(to) => notice(
-                                &bar,
-                                &format!(
-                                    "{}: corrupt, moved to {}; running it again",
-                                    out.display(),
-                                    to.display()
-                                ),
-                            ),
-                            Err(e) => {
-                                failures.lock().expect("no poisoning").push(format!(
-                                    "{}: corrupt, and cannot be moved aside: {e}",
-                                    out.display()
-                                ));
-                                continue;
-                            }
-                        }
-                    }
-                    let run_started = Instant::now();
-                    let mut last = 0u64;
-                    let result = execute_one(spec, out, args.resume, &mut |d, _| {
-                        done.fetch_add(d.saturating_sub(last), Ordering::Relaxed);
-                        last = d;
-                        bar.set_position(done.load(Ordering::Relaxed));
-                    });
-                    done.fetch_add(spec.total_work().saturating_sub(last), Ordering::Relaxed);
-                    bar.set_position(done.load(Ordering::Relaxed));
-                    match result {
-                        Ok(o) => bar.println(format!(
-                            "{} rrvg={} iterations={} wall={:.3}s",
-                            o.path.display(),
-                            o.rrvg,
-                            o.iterations,
-                            run_started.elapsed().as_secs_f64()
-                        )),
-                        Err(e) => failures
-                            .lock()
-                            .expect("no poisoning")
-                            .push(format!("{}: {e:#}", out.display())),
-                    }
-                    // The finished name is in place (or the run failed): release it.
-                    drop(lock);
-                }
-            });
-        }
-    });
-    bar.finish_and_clear();
-    let failures = failures.into_inner().expect("no poisoning");
-    for f in &failures {
+    for f in &report.failures {
         eprintln!("error: {f}");
     }
-    let held = held.into_inner().expect("no poisoning");
-    let unfinished: Vec<&PathBuf> = held.iter().filter(|o| !o.exists()).collect();
     eprintln!(
         "experiment {}: {} runs done, {} failed, {} held by another process, wall {:.1}s",
-        dir.display(),
-        todo.len() - failures.len() - held.len(),
-        failures.len(),
-        held.len(),
-        started.elapsed().as_secs_f64()
+        request.out.display(),
+        report.done(),
+        report.failures.len(),
+        report.held.len(),
+        report.wall_seconds
     );
-    if !unfinished.is_empty() {
+    if !report.unfinished.is_empty() {
         eprintln!(
             "warning: {} runs held by another process are not finished yet (run experiment status, or --resume once it has ended): {}",
-            unfinished.len(),
-            unfinished
+            report.unfinished.len(),
+            report
+                .unfinished
                 .iter()
                 .map(|p| p.display().to_string())
                 .collect::<Vec<_>>()
                 .join(", ")
         );
     }
-    Ok(if !failures.is_empty() {
+    Ok(if !report.failures.is_empty() {
         ExitCode::FAILURE
-    } else if unfinished.is_empty() {
+    } else if report.unfinished.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(Exit::Partial)
     })
 }
 
-/// A line a log must keep (a run skipped or set aside): above the bar on a terminal, and
-/// on stderr when the bar is hidden (a pipe, a Slurm log), where `println` prints nothing.
-fn notice(bar: &indicatif::ProgressBar, line: &str) {
-    if bar.is_hidden() {
-        eprintln!("{line}");
-    } else {
-        bar.println(line);
-    }
+/// The progress bar of a run of the grid, made once the runs are decided.
+struct Bar {
+    dir: PathBuf,
+    bar: OnceLock<indicatif::ProgressBar>,
 }
 
-fn execute_one(
-    spec: &RunSpec,
-    out: &Path,
-    resume: bool,
-    progress: &mut dyn FnMut(u64, u64),
-) -> anyhow::Result<crate::record::RunOutcome> {
-    let partial = redrock_schemas::partial_path(out);
-    if resume && partial.exists() && matches!(spec, RunSpec::Ne(_)) {
-        match crate::resume::resume(&partial, progress) {
-            Ok(o) => return Ok(o),
-            // No usable checkpoint: start the run again below.
-            Err(e) => eprintln!("note: restarting {}: {e:#}", out.display()),
-        }
-    }
-    // A killed writer's `.partial` (its lock died with it; the caller holds the run now):
-    // the writer creates the file exclusively, so the stale one goes first.
-    match std::fs::remove_file(&partial) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(
-                anyhow::Error::new(e).context(format!("removing the stale {}", partial.display()))
-            );
-        }
-        _ => {}
-    }
-    spec.execute(out, progress)
-        .with_context(|| format!("recording {}", out.display()))
-}
-
-/// Counts of runs per method in a grid (for messages).
-#[must_use]
-pub fn counts(grid: &[GridRun]) -> BTreeMap<String, usize> {
-    let mut c = BTreeMap::new();
-    for r in grid {
-        *c.entry(format!("{:?}", r.method).to_lowercase())
-            .or_default() += 1;
-    }
-    c
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn grid_shards_and_parsing() {
-        let g = grid(
-            &[Method::Heuristic, Method::Conventional, Method::Cone],
-            &[0, 1],
-            2,
-            7,
+impl Observer for Bar {
+    fn start(&self, runs: usize, skipped: usize, jobs: usize, total_agent_steps: u64) {
+        eprintln!(
+            "experiment {}: {runs} runs in this shard ({skipped} already finished), {jobs} jobs",
+            self.dir.display(),
         );
-        assert_eq!(g.len(), (27 + 2) * 2 * 2);
-        assert_eq!(counts(&g)["heuristic"], 27 * 4);
-        // Same (structure, run): same seed for every method and group.
-        let q = g
-            .iter()
-            .find(|r| r.group == "Q" && r.structure == 1 && r.run == 1)
-            .unwrap();
-        let c = g
-            .iter()
-            .find(|r| r.method == Method::Cone && r.structure == 1 && r.run == 1)
-            .unwrap();
-        assert_eq!(q.seed, c.seed);
-        assert_eq!(c.file, "cone-s1-r01.mcap");
-        let mut names: Vec<_> = g.iter().map(|r| r.file.clone()).collect();
-        names.sort();
-        names.dedup();
-        assert_eq!(names.len(), g.len(), "file names are unique");
-        // The shards `run` takes are disjoint, cover the grid, and are balanced.
-        for n in 1..=5 {
-            let mut seen: BTreeMap<String, usize> = BTreeMap::new();
-            let mut sizes = Vec::new();
-            for s in 0..n {
-                let part = shard_runs(g.clone(), s, n);
-                sizes.push(part.len());
-                for r in part {
-                    *seen.entry(r.file).or_default() += 1;
-                }
-            }
-            assert_eq!(seen.len(), g.len(), "{n} shards cover the grid");
-            assert!(seen.values().all(|&c| c == 1), "{n} shards are disjoint");
-            let (lo, hi) = (sizes.iter().min().unwrap(), sizes.iter().max().unwrap());
-            assert!(hi - lo <= 1, "{n} shards are balanced: {sizes:?}");
+        let _ = self.bar.set(progress_bar(
+            total_agent_steps,
+            format!("{} runs", runs - skipped),
+        ));
+    }
+
+    fn advance(&self, done_agent_steps: u64) {
+        if let Some(bar) = self.bar.get() {
+            bar.set_position(done_agent_steps);
         }
-        assert_eq!(parse_structures("0,4,7-9").unwrap(), vec![0, 4, 7, 8, 9]);
-        assert!(parse_structures("3-10").is_err());
-        assert_eq!(parse_shard("2/4").unwrap(), (1, 4));
-        for bad in ["3/2", "0/2", "1/0", "x/2", "2"] {
-            assert!(parse_shard(bad).is_err(), "{bad}");
+    }
+
+    fn finished(&self, o: &RunOutcome, wall_seconds: f64) {
+        if let Some(bar) = self.bar.get() {
+            bar.println(format!(
+                "{} rrvg={} iterations={} wall={wall_seconds:.3}s",
+                o.path.display(),
+                o.rrvg,
+                o.iterations,
+            ));
         }
+    }
+
+    // A line a log must keep: above the bar on a terminal, and on stderr when the bar is
+    // hidden (a pipe, a Slurm log), where `println` prints nothing.
+    fn notice(&self, line: &str) {
+        match self.bar.get() {
+            Some(bar) if !bar.is_hidden() => bar.println(line),
+            _ => eprintln!("{line}"),
+        }
+    }
+
+    fn note(&self, line: &str) {
+        eprintln!("{line}");
     }
 }

@@ -13,6 +13,7 @@ use crate::rng::derive_seed;
 use crate::spec::{Method, RunSpec, SpecError};
 
 pub mod lock;
+pub mod runner;
 
 /// One run of the grid, as listed in `experiment.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
