@@ -1,5 +1,6 @@
 //! Tests of the report's sections on hand-made rows whose answers are worked out here.
 
+use super::learning::learning_curves;
 use super::*;
 
 /// An NE run whose test RRVG per generation is `curve`, on a world of `valued` rocks.

@@ -10,7 +10,6 @@ pub mod verify;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-
 pub use crate::config::ConfigSource;
 pub use crate::experiment::runner::jobs;
 

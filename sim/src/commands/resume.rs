@@ -19,7 +19,9 @@ pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
             )
             .into());
         }
-        Err(e) => return Err(crate::resume::usage(partial, format!("cannot lock the run: {e}")).into()),
+        Err(e) => {
+            return Err(crate::resume::usage(partial, format!("cannot lock the run: {e}")).into());
+        }
     };
     let bar = super::progress_bar(0, format!("resuming {}", partial.display()));
     let outcome = crate::resume::resume(partial, &mut |done, total| {
@@ -30,4 +32,3 @@ pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
     super::run::print_outcome(&outcome, started)?;
     Ok(ExitCode::SUCCESS)
 }
-

@@ -643,14 +643,22 @@ fn execute_one(
         match crate::resume::resume(&partial, progress) {
             Ok(o) => return Ok(o),
             // No usable checkpoint: start the run again below.
-            Err(e) => observer.note(&format!("note: restarting {}: {}", out.display(), chain(&e))),
+            Err(e) => observer.note(&format!(
+                "note: restarting {}: {}",
+                out.display(),
+                chain(&e)
+            )),
         }
     }
     // A killed writer's `.partial` (its lock died with it; the caller holds the run now):
     // the writer creates the file exclusively, so the stale one goes first.
     match std::fs::remove_file(&partial) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-            return Err(format!("removing the stale {}: {}", partial.display(), chain(&e)));
+            return Err(format!(
+                "removing the stale {}: {}",
+                partial.display(),
+                chain(&e)
+            ));
         }
         _ => {}
     }

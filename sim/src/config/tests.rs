@@ -1,0 +1,90 @@
+//! Tests of loading, overriding and validating configurations.
+
+use super::*;
+
+#[test]
+fn uncalibrated_is_the_shipped_file_and_differs_in_the_four_calibrated_keys() {
+    let file = include_str!("../../../configs/uncalibrated.toml");
+    assert_eq!(Config::from_toml_str(file).unwrap(), Config::uncalibrated());
+    let (old, new) = (Config::uncalibrated(), Config::default());
+    assert_ne!(old.world, new.world);
+    assert_ne!(old.heuristic, new.heuristic);
+    assert_eq!(
+        (old.agents, old.evolution, old.detection),
+        (new.agents, new.evolution, new.detection)
+    );
+}
+
+#[test]
+fn a_recorded_config_without_an_added_setting_ran_with_the_value_before_it() {
+    let mut old = Config::default().to_toml();
+    old = old
+        .lines()
+        .filter(|l| !l.starts_with("structure_sigma_scale") && !l.starts_with("discovery"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let c = Config::from_recorded_toml(&old).unwrap();
+    assert!((c.world.structure_sigma_scale - 1.0).abs() < f64::EPSILON);
+    assert_eq!(c.model.discovery, Discovery::Activities);
+    // A config that names them keeps its own values.
+    let c = Config::from_recorded_toml(&Config::default().to_toml()).unwrap();
+    assert_eq!(c, Config::default());
+}
+
+#[test]
+fn defaults_are_valid_and_round_trip() {
+    let c = Config::default();
+    c.validate().unwrap();
+    let back = Config::from_toml_str(&c.to_toml()).unwrap();
+    assert_eq!(c, back);
+    assert_eq!(c.world.structure_sigmas_voxels.len(), 10);
+    assert!((c.world.structure_sigmas_voxels[1] - 100.0).abs() < 1e-9);
+    assert!((c.world.structure_sigmas_voxels[9] - 6.0).abs() < 1e-3);
+}
+
+#[test]
+fn set_overrides_and_rejects() {
+    let mut c = Config::default();
+    c.set("agents.comm_range_voxels=50").unwrap();
+    assert!((c.agents.comm_range_voxels - 50.0).abs() < f64::EPSILON);
+    c.set("credit.mode=group").unwrap();
+    assert_eq!(c.credit.mode, CreditMode::Group);
+    c.set("detection.false_positives=false").unwrap();
+    assert!(!c.detection.false_positives);
+    c.set("world.lander_voxels=[10, 10, 0]").unwrap();
+    assert_eq!(c.world.lander_voxels, [10, 10, 0]);
+    assert!(matches!(
+        c.set("agents.nope=1"),
+        Err(ConfigError::UnknownKey { .. })
+    ));
+    assert!(matches!(c.set("nope"), Err(ConfigError::SetSyntax { .. })));
+    assert!(matches!(
+        c.set("credit.mode=banana"),
+        Err(ConfigError::BadValue { .. })
+    ));
+    assert!(matches!(
+        c.set("agents.explorers=-3"),
+        Err(ConfigError::BadValue { .. })
+    ));
+    c.set("heuristic.fov_voxels=7").unwrap();
+    let err = c.validate().unwrap_err();
+    assert!(err.to_string().contains("heuristic.fov_voxels"), "{err}");
+    // The flat evaluation cells of all explorers: 2^27 at most.
+    let mut c = Config::default();
+    c.set("agents.explorers=65536").unwrap();
+    c.set("agents.memory_targets=1").unwrap();
+    c.set("agents.memory_evaluations=2048").unwrap();
+    c.validate().unwrap();
+    c.set("agents.memory_evaluations=2049").unwrap();
+    let err = c.validate().unwrap_err();
+    assert!(
+        err.to_string().contains("agents.memory_evaluations"),
+        "{err}"
+    );
+}
+
+#[test]
+fn unknown_keys_in_files_are_errors() {
+    let err = Config::from_toml_str("[world]\nsize = 3\n").unwrap_err();
+    assert!(err.contains("size"), "{err}");
+}
