@@ -447,15 +447,8 @@ fn ne_bad_input_exits_2_and_overwrites_nothing() {
     let (c, e) = code(&ne_args(s(&out), "0"));
     assert_eq!(c, Some(2), "{e}");
     assert!(e.contains("evolution.generations"), "{e}");
-    let (c, e) = code(&[
-        "experiment",
-        "--preset",
-        "smoke",
-        "--out",
-        s(&dir.path().join("e")),
-        "--shard",
-        "3/2",
-    ]);
+    let o = common::experiment("smoke --shard 3/2", &dir.path().join("e"), &[]);
+    let (c, e) = (o.status.code(), String::from_utf8_lossy(&o.stderr));
     assert_eq!(c, Some(2));
     assert!(e.contains("--shard 3/2"), "{e}");
     let (c, e) = code(&[

@@ -179,7 +179,6 @@ pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
     let mut epochs = Vec::new();
     let mut epoch_log_time_nanos = Vec::new();
     let mut worlds: Vec<EpochFacts> = Vec::new();
-    let mut generations = Vec::new();
     let scan = ValidatedReader::scan(&source, filter, |m| match m.record {
         Record::World(w) => worlds.push(EpochFacts::of(&w)),
         Record::Epoch(e) => {
@@ -190,22 +189,20 @@ pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
             epochs.push(e);
             epoch_log_time_nanos.push(m.log_time_nanos);
         }
-        Record::Generation(g) => generations.push(g),
         _ => {}
     })?;
-    let Some((run, header)) = scan.run else {
-        return Err(IngestError::NoRun {
-            path: path.to_path_buf(),
-        });
-    };
+    let path = path.to_path_buf();
+    let (run, header) = scan
+        .run
+        .ok_or_else(|| IngestError::NoRun { path: path.clone() })?;
     Ok(RunData {
-        path: path.to_path_buf(),
+        path,
         run,
         header,
         epochs,
         epoch_log_time_nanos,
         worlds,
-        generations,
+        generations: scan.generations,
         lost: scan.lost,
         integrity: scan.integrity,
     })

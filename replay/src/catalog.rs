@@ -151,7 +151,6 @@ impl Catalog {
             genomes: false,
         };
         let mut epochs: Vec<EpochEntry> = Vec::new();
-        let mut generations = Vec::new();
         let scan = ValidatedReader::scan(&source, filter, |m| match m.record {
             Record::World(world) => epochs.push(EpochEntry {
                 world,
@@ -163,20 +162,18 @@ impl Catalog {
                     entry.summary = Some(e);
                 }
             }
-            Record::Generation(g) => generations.push(g),
             _ => {}
         })?;
-        let Some((run, header)) = scan.run else {
-            return Err(CatalogError::NoRun {
-                path: path.to_path_buf(),
-            });
-        };
+        let path = path.to_path_buf();
+        let (run, header) = scan
+            .run
+            .ok_or_else(|| CatalogError::NoRun { path: path.clone() })?;
         Ok(Self {
-            path: path.to_path_buf(),
+            path,
             run,
             header,
             epochs,
-            generations,
+            generations: scan.generations,
             lost: scan.lost,
             integrity: scan.integrity,
         })

@@ -214,6 +214,8 @@ impl ValidatedReader {
 pub struct Scan {
     /// The valid `/run` and the header the validator read from it (`None`: no valid `/run`).
     pub run: Option<(proto::RunInfo, Header)>,
+    /// The `/generations` records, in order (when the filter reads them).
+    pub generations: Vec<proto::GenerationSummary>,
     /// Set if the file ended early: what the reader said.
     pub lost: Option<String>,
     /// Messages the validation step left out.
@@ -222,7 +224,7 @@ pub struct Scan {
 
 impl ValidatedReader {
     /// Reads the topics of `filter` from `source`, validated, and hands every message but
-    /// `/run` to `each`. Damage ends the reading, with what it says in [`Scan::lost`];
+    /// `/run` and `/generations` (kept in the [`Scan`]) to `each`. Damage ends the reading, with what it says in [`Scan::lost`];
     /// a file that cannot be opened, or whose header is unusable, is an error.
     ///
     /// # Errors
@@ -232,8 +234,7 @@ impl ValidatedReader {
         filter: TopicSet,
         mut each: impl FnMut(LogMessage),
     ) -> Result<Scan, ReadError> {
-        let mut run = None;
-        let mut lost = None;
+        let (mut run, mut lost, mut generations) = (None, None, Vec::new());
         let mut reader = source.open(filter, None)?.validated(Validator::new());
         for msg in reader.by_ref() {
             match msg {
@@ -241,6 +242,10 @@ impl ValidatedReader {
                     record: Record::Run(r),
                     ..
                 }) => run = Some(r),
+                Ok(LogMessage {
+                    record: Record::Generation(g),
+                    ..
+                }) => generations.push(g),
                 Ok(m) => each(m),
                 Err(e) if e.is_damage() => {
                     lost = Some(e.to_string());
@@ -252,6 +257,7 @@ impl ValidatedReader {
         let validator = reader.into_validator();
         Ok(Scan {
             run: run.zip(validator.header().copied()),
+            generations,
             lost,
             integrity: validator.into_integrity(),
         })
