@@ -71,6 +71,23 @@ impl Population {
         }
     }
 
+    /// Units of fitness: a conventional genotype, or a CONE neuron (agent x neuron).
+    fn slots(&self) -> usize {
+        match self {
+            Self::Conventional(genomes) => genomes.len(),
+            Self::Cone(subpops) => subpops.len() * subpops[0].len(),
+        }
+    }
+
+    /// Units whose controllers' FOV use is counted: the whole population (conventional),
+    /// or each sub-population (CONE).
+    fn units(&self) -> usize {
+        match self {
+            Self::Conventional(_) => 1,
+            Self::Cone(subpops) => subpops.len(),
+        }
+    }
+
     fn shape_and_genes(&self) -> (Vec<u32>, Vec<f32>) {
         let (Self::Conventional(groups) | Self::Cone(groups)) = self;
         let inner = groups.first().map_or(0, Vec::len);
@@ -530,19 +547,13 @@ impl NeRun {
         let mut done = self.work_through(start);
         for g in start..e.generations {
             rec.set_detail(self.records_frames(g));
-            let slots = match &pop {
-                Population::Conventional(genomes) => genomes.len(),
-                Population::Cone(subpops) => subpops.len() * subpops[0].len(),
-            };
+            let slots = pop.slots();
             let mut sum = vec![0.0f64; slots];
             let mut count = vec![0u32; slots];
             let mut rrvg_sum = 0u64;
             // Active iterations per FOV of the controllers built from each unit of the
             // population (CONE: a sub-population; conventional: the whole population).
-            let units = match &pop {
-                Population::Conventional(_) => 1,
-                Population::Cone(subpops) => subpops.len(),
-            };
+            let units = pop.units();
             let mut fov_use = vec![[0u64; 4]; units];
             for epoch in 0..e.epochs {
                 let (team, used) = self.lifetime_team(&pop, g, epoch);
