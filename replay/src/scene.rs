@@ -1,6 +1,10 @@
 //! What the recording shows, and how it is logged: static world geometry once, then frames
 //! in batches through `send_columns` (one arrow chunk per entity per batch), so memory holds
 //! one batch of frames, never the file.
+//!
+//! About 800 lines, kept in one file on purpose: every entity's columns are fields of the
+//! one `Scene` batch that `flush` sends together, so the entities cannot be split apart
+//! without passing that state between files (the tests are in `scene/tests.rs`).
 
 use std::collections::HashMap;
 
