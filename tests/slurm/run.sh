@@ -395,7 +395,12 @@ say "resubmitted array done in $(($(date +%s) - t0)) s"
 task_times "$(sed -n 's/^Submitted batch job \([0-9]*\).*/\1/p' "$work/log/resubmit.out" | head -1)"
 cd "$repo"
 "$redrock" sim experiment status "$killed" >/dev/null || die "status after the resubmission is not complete"
-diff -r "$work/exp/long-single" "$killed" >"$work/log/diff-killed" ||
+# The resumed run keeps the time of its killed segment for `status`, in a hidden file beside
+# it that is not part of the results: exactly one, then everything else is equal.
+earlier=$(find "$killed" -name '.*.mcap.earlier')
+{ [ "$(printf '%s\n' "$earlier" | grep -c .)" = 1 ] && grep -q '^seconds_before = ' "$earlier"; } ||
+    die "the resumed run did not keep its earlier segment's time (found: ${earlier:-none})"
+diff -r -x '.*.mcap.earlier' "$work/exp/long-single" "$killed" >"$work/log/diff-killed" ||
     { head -20 "$work/log/diff-killed"; die "killed-and-resubmitted experiment differs from the single-process run"; }
-say "killed task resumed: $(find "$killed" -type f | wc -l) files byte-identical to the single-process run"
+say "killed task resumed: $(find "$killed" -type f ! -name '.*.mcap.earlier' | wc -l) files byte-identical to the single-process run, $(basename "$earlier") kept"
 say "PASS in $(($(date +%s) - started_at)) s"
