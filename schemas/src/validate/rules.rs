@@ -94,12 +94,12 @@ impl Ctx {
                 "log_time",
                 "{log_time} ns; {what} is at {e} ns on the simulated clock"
             ),
-            None => ensure!(
-                self,
-                false,
-                "log_time",
-                "{log_time} ns; {what} is past the end of the clock"
-            ),
+            None => {
+                return Err(self.bad(
+                    "log_time",
+                    format!("{log_time} ns; {what} is past the end of the clock"),
+                ));
+            }
         }
         Ok(())
     }
