@@ -276,7 +276,8 @@ fn time_spent_and_left_come_from_the_files_times() {
     assert_eq!(ev["test_every"].as_integer(), Some(1));
     let generation_work =
         agents * (int(&ev["epochs"]) + 1.0) * int(&ev["epoch_iterations"]) + heuristic_work;
-    let ne_work = int(&ev["generations"]) * generation_work + heuristic_work;
+    // The final test, and the random team's test before generation 0.
+    let ne_work = int(&ev["generations"]) * generation_work + 2.0 * heuristic_work;
     assert_eq!(ev["generations"].as_integer(), Some(i64::from(GENERATIONS)));
 
     // Four heuristic runs missing, CONE r01 stopped after 3 generations.
@@ -364,7 +365,9 @@ fn time_spent_and_left_come_from_the_files_times() {
         rates.get("conventional").is_none(),
         "no conventional work left"
     );
-    let left = 4.0 * 10.0 + (ne_work - 3.0 * generation_work) / ne_work * 100.0;
+    // The partial run has done three generations and the random team's test.
+    let partial_done = 3.0 * generation_work + heuristic_work;
+    let left = 4.0 * 10.0 + (ne_work - partial_done) / ne_work * 100.0;
     assert!(
         close(est["core_hours_left"].as_f64().unwrap(), left / 3600.0),
         "{est:#}"
@@ -382,7 +385,7 @@ fn time_spent_and_left_come_from_the_files_times() {
     let cores = spent / window;
     assert!(close(est["cores"].as_f64().unwrap(), cores), "{est:#}");
     // Wall time left: at that many cores, but at least the longest run left (one core).
-    let longest = (ne_work - 3.0 * generation_work) / ne_work * 100.0;
+    let longest = (ne_work - partial_done) / ne_work * 100.0;
     assert!(
         longest > 10.0,
         "the partial CONE run is the longest run left"

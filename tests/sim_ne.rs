@@ -419,18 +419,29 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     );
 }
 
+/// A partial file cut at three fifths resumes to the uninterrupted run's bytes, for
+/// conventional NE and for random search (whose checkpoint carries its archive of the
+/// fittest seen so far).
 #[test]
 fn truncated_partial_resumes_too() {
     let dir = tmp();
-    let whole = dir.path().join("whole.mcap");
-    assert!(sim(&ne_args(s(&whole), "6")).status.success());
-    let bytes = std::fs::read(&whole).unwrap();
-    let cut = dir.path().join("cut.mcap");
-    let partial = redrock_schemas::partial_path(&cut);
-    std::fs::write(&partial, &bytes[..bytes.len() * 3 / 5]).unwrap();
-    let o = sim(&["run", "--resume", s(&partial)]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(last_checkpoint(&whole).genes, last_checkpoint(&cut).genes);
+    for method in ["conventional", "random-search"] {
+        let whole = dir.path().join(format!("{method}-whole.mcap"));
+        let mut args = ne_args(s(&whole), "6");
+        args[2] = method;
+        assert!(sim(&args).status.success());
+        let bytes = std::fs::read(&whole).unwrap();
+        let cut = dir.path().join(format!("{method}-cut.mcap"));
+        let partial = redrock_schemas::partial_path(&cut);
+        std::fs::write(&partial, &bytes[..bytes.len() * 3 / 5]).unwrap();
+        let o = sim(&["run", "--resume", s(&partial)]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(last_checkpoint(&whole).genes, last_checkpoint(&cut).genes);
+        assert!(
+            std::fs::read(&cut).unwrap() == bytes,
+            "{method}: the resumed file differs from the uninterrupted one"
+        );
+    }
 }
 
 #[test]

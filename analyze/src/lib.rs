@@ -4,7 +4,8 @@
 //! Hedges' g, Holm's correction; checked against scipy, statsmodels and pingouin), the
 //! paper's claims tested with verdicts a reviewer can defend (`claims`), and experiments
 //! compared side by side (`compare`), and a `--vary` sweep's points with the verdicts that
-//! change along each varied key (`sensitivity`).
+//! change along each varied key (`sensitivity`), and whether evolution beats the random
+//! team and random search (`baselines`).
 //!
 //! ```
 //! use redrock_analyze::stats;
@@ -16,6 +17,7 @@
 //! assert!((t.statistic - -1.013).abs() < 1e-3 && (t.p_value - 0.324).abs() < 1e-3);
 //! ```
 
+pub mod baselines;
 pub mod calibrate;
 pub mod claims;
 pub mod cli;

@@ -63,9 +63,11 @@ fn fmt_ms(v: &[f64]) -> String {
 
 /// What the supply columns mean, before the tables that have them.
 const SUPPLY_NOTE: &str = "\"Of supply\" is the mean share of the valued rocks on the test \
-    world's base that the runs gathered (RRVG / valued rocks). Where two sets both reach 90%, \
-    the task saturates and a claim comparing them is **at the ceiling**: no test can separate \
-    them.\n\n";
+    world's base that the runs gathered (RRVG / valued rocks); \"evaluated\" the mean share \
+    that they evaluated, delivered or not (the gap between the two is data stranded away \
+    from the lander, not rocks left to find). Where two sets both deliver 90%, or both \
+    evaluate 90%, the task is used up and a claim comparing them is **at the ceiling**: no \
+    test can separate them.\n\n";
 
 /// The mean supply fraction of runs, or "-" when any run's supply is unknown.
 pub(crate) fn fmt_supply(fractions: &[Option<f64>]) -> String {
@@ -83,6 +85,17 @@ fn fmt_paper(p: Option<&(Option<f64>, Option<f64>, String)>) -> String {
         _ => "-".to_owned(),
     }
 }
+
+/// One run's values per generation, for a curve.
+type Pick = fn(&Row) -> &Vec<f64>;
+/// A curve's file, title, y label, values, and the random team's value drawn before it.
+type Curve = (
+    &'static str,
+    &'static str,
+    &'static str,
+    Pick,
+    Option<fn(&Row) -> Option<f64>>,
+);
 
 /// A predicate selecting rows of one result set.
 type RowFilter = dyn Fn(&Row) -> bool;
@@ -130,61 +143,145 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
         &by_structure,
         true,
     )?;
-    for (file, title, y, pick) in [
+    // Per-generation curves of each NE method (mean, band +- sd over the runs that have a
+    // value there). The test curves start from the random team, at generation -1.
+    let curves: [Curve; 6] = [
         (
             "evolution_deployed_rrvg.svg",
             "Deployed team's RRVG per generation (mean, band +- sd over runs)",
             "RRVG in one epoch",
-            0,
+            |r| &r.deployed_rrvg,
+            None,
         ),
         (
             "evolution_fitness.svg",
             "Mean fitness per generation (mean, band +- sd over runs)",
             "fitness",
-            1,
+            |r| &r.fitness_mean,
+            None,
         ),
         (
             "evolution_test_rrvg.svg",
-            "Deployed team's test RRVG on the run's test world (mean, band +- sd over runs)",
+            "Deployed team's test RRVG on the run's test world; generation -1: the random team",
             "RRVG in a test simulation",
-            2,
+            |r| &r.test_rrvg,
+            Some(|r| r.random_team_rrvg.map(f64::from)),
         ),
-    ] {
+        (
+            "evolution_test_evaluated.svg",
+            "Share of the supply the tested team evaluated; generation -1: the random team",
+            "evaluated share of the valued rocks",
+            |r| &r.test_evaluated_fraction,
+            Some(|r| r.random_team_evaluated_fraction),
+        ),
+        (
+            "evolution_gene_spread.svg",
+            "Gene spread of the evaluated population (mean sd per gene position)",
+            "gene spread",
+            |r| &r.gene_spread,
+            None,
+        ),
+        (
+            "evolution_repeatability.svg",
+            "Fitness repeatability: odd against even tests of each genotype (Pearson r)",
+            "r",
+            |r| &r.repeatability,
+            None,
+        ),
+    ];
+    for (file, title, y, pick, before) in curves {
         let mut series = Vec::new();
-        for (name, method) in [("conventional NE", "conventional"), ("CONE", "cone")] {
-            let runs: Vec<&Vec<f64>> = rows
+        let mut methods: Vec<(String, &str, Pick)> = [
+            ("conventional NE", "conventional"),
+            ("CONE", "cone"),
+            ("random search", "random-search"),
+        ]
+        .into_iter()
+        .map(|(n, m)| (n.to_owned(), m, pick))
+        .collect();
+        if file == "evolution_gene_spread.svg" {
+            methods.push(("CONE, within slots".to_owned(), "cone", |r| {
+                &r.slot_gene_spread
+            }));
+        }
+        for (name, method, pick) in methods {
+            let chosen: Vec<&Row> = rows
                 .iter()
-                .filter(|r| r.method == method)
-                .map(|r| match pick {
-                    0 => &r.deployed_rrvg,
-                    1 => &r.fitness_mean,
-                    _ => &r.test_rrvg,
-                })
-                .filter(|v| !v.is_empty())
+                .filter(|r| r.method == method && !pick(r).is_empty())
                 .collect();
+            let runs: Vec<&Vec<f64>> = chosen.iter().map(|r| pick(r)).collect();
             let generations = runs.iter().map(|v| v.len()).min().unwrap_or(0);
+            let mut points = Vec::new();
+            if let Some(f) = before {
+                let v: Vec<f64> = chosen.iter().filter_map(|r| f(r)).collect();
+                if !v.is_empty() {
+                    let (m, sd) = mean_sd(&v);
+                    points.push((-1.0, m, sd));
+                }
+            }
             // Generations without a value (test RRVG: not tested) are left out.
-            let points: Vec<(f64, f64, f64)> = (0..generations)
-                .filter_map(|g| {
-                    let v: Vec<f64> = runs
-                        .iter()
-                        .map(|r| r[g])
-                        .filter(|x| x.is_finite())
-                        .collect();
-                    (!v.is_empty()).then(|| {
-                        let (m, sd) = mean_sd(&v);
-                        (g as f64, m, sd)
-                    })
+            points.extend((0..generations).filter_map(|g| {
+                let v: Vec<f64> = runs
+                    .iter()
+                    .map(|r| r[g])
+                    .filter(|x| x.is_finite())
+                    .collect();
+                (!v.is_empty()).then(|| {
+                    let (m, sd) = mean_sd(&v);
+                    (g as f64, m, sd)
                 })
-                .collect();
-            if !points.is_empty() {
-                series.push(Series {
-                    name: name.to_owned(),
-                    points,
-                });
+            }));
+            if points.len() > usize::from(before.is_some()) {
+                series.push(Series { name, points });
             }
         }
         mean_sd_chart(&dir.join(file), title, "generation", y, &series, false)?;
+    }
+    // The deployed team's actions per generation, per method.
+    for (method, label) in [
+        ("conventional", "conventional NE"),
+        ("cone", "CONE"),
+        ("random-search", "random search"),
+    ] {
+        let runs: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.method == method && !r.deployed_actions.is_empty())
+            .collect();
+        let generations = runs
+            .iter()
+            .map(|r| r.deployed_actions.len())
+            .min()
+            .unwrap_or(0);
+        if generations == 0 {
+            continue;
+        }
+        let names = [
+            "detect",
+            "evaluate",
+            "move",
+            "communicate",
+            "recharge",
+            "idle",
+        ];
+        let series: Vec<Series> = (0..6)
+            .map(|k| Series {
+                name: names[k].to_owned(),
+                points: (0..generations)
+                    .map(|g| {
+                        let v: Vec<f64> = runs.iter().map(|r| r.deployed_actions[g][k]).collect();
+                        (g as f64, stats::mean(&v), f64::NAN)
+                    })
+                    .collect(),
+            })
+            .collect();
+        mean_sd_chart(
+            &dir.join(format!("actions_{method}.svg")),
+            &format!("{label}: deployed team's share of iterations per action (mean over runs)"),
+            "generation",
+            "share",
+            &series,
+            false,
+        )?;
     }
     // Composition over generations, per method: roles and FOV of the deployed team.
     for (method, label) in [("conventional", "conventional NE"), ("cone", "CONE")] {
@@ -440,6 +537,12 @@ pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
             .map(|r| r.supply_fraction)
             .collect()
     };
+    let evaluated = |pred: &dyn Fn(&Row) -> bool, s: u32| -> Vec<Option<f64>> {
+        done.iter()
+            .filter(|r| r.structure == s && pred(r))
+            .map(|r| r.evaluated_fraction)
+            .collect()
+    };
     let heuristic = |r: &Row| r.method == "heuristic";
     let spec = |r: &Row| heuristic(r) && r.specialized_group == Some(true);
     let nonspec = |r: &Row| heuristic(r) && r.specialized_group == Some(false);
@@ -488,7 +591,7 @@ pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
     // Table 8 and 9.
     let _ = writeln!(
         md,
-        "\n## Tables 8 and 9: mean RRVG (sd) per structure\n\n| structure | specialized | of supply | paper | non-specialized | of supply | paper | conventional NE | of supply | paper | CONE | of supply | paper |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "\n## Tables 8 and 9: mean RRVG (sd) per structure\n\n| structure | specialized | of supply | evaluated | paper | non-specialized | of supply | evaluated | paper | conventional NE | of supply | evaluated | paper | CONE | of supply | evaluated | paper |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for &s in &structures {
         type Set<'a> = (&'a dyn Fn(&Row) -> bool, &'a str, &'a str);
@@ -502,14 +605,16 @@ pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
         for (pred, table, series) in sets {
             let _ = write!(
                 md,
-                " {} | {} | {} |",
+                " {} | {} | {} | {} |",
                 fmt_ms(&rrvg(pred, s)),
                 fmt_supply(&supply(pred, s)),
+                fmt_supply(&evaluated(pred, s)),
                 fmt_paper(paper.get(&(table.to_owned(), s, series.to_owned())))
             );
         }
         md.push('\n');
     }
+    md.push_str(&baselines_table(&done, &structures));
     // Table 10.
     let _ = writeln!(
         md,
@@ -549,12 +654,83 @@ pub fn render(rows: &[Row], options: Options) -> (String, Vec<ClaimResult>) {
          ![CONE FOV](plots/fov_cone.svg)\n\n![Conventional NE FOV](plots/fov_conventional.svg)"
     );
     md.push_str(&learning::learning_curves(rows));
+    md.push_str(&learning::population_plots(rows));
+    md.push_str(&learning::learning_verdicts(&crate::baselines::verdicts(
+        rows,
+    )));
     let claims = claims::evaluate(&result_sets(rows), options);
     md.push_str(&claims_section(&claims, options));
     (md, claims)
 }
 
-fn fmt_p(p: f64) -> String {
+/// The baselines per structure: each NE method's random teams (drawn from its runs' random
+/// initial populations before selection) and random search's final teams, with their
+/// delivered and evaluated shares. Empty when no run has a baseline.
+fn baselines_table(done: &[&Row], structures: &[u32]) -> String {
+    let random_team = |method: &str, s: u32| -> (Vec<f64>, Vec<Option<f64>>, Vec<Option<f64>>) {
+        let runs: Vec<&&Row> = done
+            .iter()
+            .filter(|r| r.method == method && r.structure == s && r.random_team_rrvg.is_some())
+            .collect();
+        (
+            runs.iter()
+                .filter_map(|r| r.random_team_rrvg.map(f64::from))
+                .collect(),
+            runs.iter()
+                .map(|r| crate::runs::supply_fraction(r.random_team_rrvg, r.valued_rocks))
+                .collect(),
+            runs.iter()
+                .map(|r| r.random_team_evaluated_fraction)
+                .collect(),
+        )
+    };
+    let search = |s: u32| -> (Vec<f64>, Vec<Option<f64>>, Vec<Option<f64>>) {
+        let runs: Vec<&&Row> = done
+            .iter()
+            .filter(|r| r.method == "random-search" && r.structure == s)
+            .collect();
+        (
+            runs.iter().filter_map(|r| r.rrvg.map(f64::from)).collect(),
+            runs.iter().map(|r| r.supply_fraction).collect(),
+            runs.iter().map(|r| r.evaluated_fraction).collect(),
+        )
+    };
+    let any = done
+        .iter()
+        .any(|r| r.random_team_rrvg.is_some() || r.method == "random-search");
+    if !any {
+        return String::new();
+    }
+    let mut md = String::from(
+        "\n## Baselines: what no selection made\n\nThe random team of each NE run is drawn \
+         from its whole random initial population before any selection and tested on the \
+         run's test world; random search runs conventional NE's budget with fresh random \
+         genotypes every generation and deploys the fittest seen (docs/model.md). Mean test \
+         RRVG (sd), delivered and evaluated shares of the supply.\n\n\
+         | structure | random team (conventional NE's) | of supply | evaluated | random team (CONE's) | of supply | evaluated | random search | of supply | evaluated |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for &s in structures {
+        let _ = write!(md, "| {s} |");
+        for (v, f, e) in [
+            random_team("conventional", s),
+            random_team("cone", s),
+            search(s),
+        ] {
+            let _ = write!(
+                md,
+                " {} | {} | {} |",
+                fmt_ms(&v),
+                fmt_supply(&f),
+                fmt_supply(&e)
+            );
+        }
+        md.push('\n');
+    }
+    md
+}
+
+pub(crate) fn fmt_p(p: f64) -> String {
     if p < 1e-3 {
         format!("{p:.1e}")
     } else {

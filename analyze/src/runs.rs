@@ -15,7 +15,7 @@ use crate::ingest::{collect_inputs, read_run};
 use crate::roles::{agent_roles, composition, iterations_of};
 
 /// One run's row.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct Row {
     /// File.
     pub file: String,
@@ -37,6 +37,24 @@ pub struct Row {
     /// `rrvg / valued_rocks`: the share of the valued supply the team gathered (near 1, the
     /// task saturates and methods cannot be told apart).
     pub supply_fraction: Option<f64>,
+    /// Distinct valued rocks the test simulation evaluated (delivered or not). Files before
+    /// schema 1.3: the sum of the agents' `rocks_evaluated`, which counts each valued rock
+    /// once, at its first evaluation, the same number.
+    pub evaluated: Option<u32>,
+    /// `evaluated / valued_rocks`: the share of the supply used up. Near 1, the rest of a
+    /// gap between it and `supply_fraction` is data stranded away from the lander, not
+    /// rocks left to find.
+    pub evaluated_fraction: Option<f64>,
+    /// The test simulation's iteration at which half the supply had been evaluated (empty:
+    /// never, or a file before schema 1.3).
+    pub iteration_half_evaluated: Option<u32>,
+    /// The iteration at which 90% of the supply had been evaluated.
+    pub iteration_ninety_evaluated: Option<u32>,
+    /// NE runs (schema 1.3): the random team's RRVG on the run's test world: a team drawn
+    /// from the whole random initial population before any selection.
+    pub random_team_rrvg: Option<u32>,
+    /// Its share of the supply evaluated.
+    pub random_team_evaluated_fraction: Option<f64>,
     /// Composition of the test simulation.
     pub detectors: Option<f64>,
     /// Share of evaluators.
@@ -72,6 +90,27 @@ pub struct Row {
     /// NE runs: deployed team's shares at FOV 1, 9, 25, 49 per generation.
     #[serde(skip)]
     pub deployed_fov: Vec<[f64; 4]>,
+    /// NE runs: the tested team's evaluated share of the test world's supply per generation
+    /// (NaN where not tested, or a file before schema 1.3).
+    #[serde(skip)]
+    pub test_evaluated_fraction: Vec<f64>,
+    /// NE runs: the iteration of the test simulation at which 90% of the supply had been
+    /// evaluated, per generation (NaN where not tested or never reached).
+    #[serde(skip)]
+    pub test_ninety_iteration: Vec<f64>,
+    /// NE runs: the gene spread per generation, the mean over units (NaN before 1.3).
+    #[serde(skip)]
+    pub gene_spread: Vec<f64>,
+    /// CONE runs: the within-slot gene spread per generation, the mean over slots.
+    #[serde(skip)]
+    pub slot_gene_spread: Vec<f64>,
+    /// NE runs: the fitness repeatability per generation (NaN where undefined).
+    #[serde(skip)]
+    pub repeatability: Vec<f64>,
+    /// NE runs: the deployed team's action shares per generation (detect, evaluate, move,
+    /// communicate, recharge, idle; empty before 1.3).
+    #[serde(skip)]
+    pub deployed_actions: Vec<[f64; 6]>,
 }
 
 /// The method as the tables spell it.
@@ -81,6 +120,7 @@ pub fn method_name(m: proto::Method) -> &'static str {
         proto::Method::Heuristic => "heuristic",
         proto::Method::Conventional => "conventional",
         proto::Method::Cone => "cone",
+        proto::Method::RandomSearch => "random-search",
         proto::Method::Unspecified => "unknown",
     }
 }
@@ -140,6 +180,34 @@ fn config_id(text: &str) -> String {
     format!("{:08x}", h >> 32)
 }
 
+fn mean_or_nan(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+fn action_shares(g: &proto::GenerationSummary) -> Option<[f64; 6]> {
+    <[f64; 6]>::try_from(g.deployed_action_shares.as_slice()).ok()
+}
+
+/// The exhaustion of a test simulation: from its 1.3 record, or (older files) the evaluated
+/// count from the agents' `rocks_evaluated`, without the iterations.
+fn test_exhaustion(e: &proto::EpochSummary) -> (u32, Option<u32>, Option<u32>) {
+    match &e.exhaustion {
+        Some(x) => (
+            x.valued_evaluated,
+            x.iteration_half_evaluated,
+            x.iteration_ninety_evaluated,
+        ),
+        None => {
+            let sum: u64 = e.rocks_evaluated.iter().map(|&x| u64::from(x)).sum();
+            (u32::try_from(sum).unwrap_or(u32::MAX), None, None)
+        }
+    }
+}
+
 /// `rrvg / valued`, where both are known and the supply is not empty.
 #[must_use]
 pub fn supply_fraction(rrvg: Option<u32>, valued: Option<u32>) -> Option<f64> {
@@ -169,6 +237,18 @@ pub fn row(source: &RunSource) -> RowResult {
         composition(&agents)
     });
     let complete = data.is_whole() && !path.to_string_lossy().ends_with(".partial");
+    let exhaustion = test.map(test_exhaustion);
+    let random = data.generations.first().and_then(|g| {
+        g.random_team_rrvg
+            .map(|r| (r, g.random_team_exhaustion.as_ref()))
+    });
+    let gens = &data.generations;
+    let per_generation = |f: &dyn Fn(&proto::GenerationSummary) -> Option<f64>| -> Vec<f64> {
+        gens.iter().map(|g| f(g).unwrap_or(f64::NAN)).collect()
+    };
+    let share = |x: &proto::Exhaustion| {
+        (x.valued_rocks > 0).then(|| f64::from(x.valued_evaluated) / f64::from(x.valued_rocks))
+    };
     let mut warnings = data.integrity.warnings(path);
     match (&data.lost, test) {
         (Some(lost), _) => warnings.push(lost.clone()),
@@ -197,6 +277,12 @@ pub fn row(source: &RunSource) -> RowResult {
             rrvg: test.map(|e| e.rrvg),
             valued_rocks,
             supply_fraction: supply_fraction(test.map(|e| e.rrvg), valued_rocks),
+            evaluated: exhaustion.map(|x| x.0),
+            evaluated_fraction: supply_fraction(exhaustion.map(|x| x.0), valued_rocks),
+            iteration_half_evaluated: exhaustion.and_then(|x| x.1),
+            iteration_ninety_evaluated: exhaustion.and_then(|x| x.2),
+            random_team_rrvg: random.map(|r| r.0),
+            random_team_evaluated_fraction: random.and_then(|r| r.1).and_then(share),
             detectors: comp.map(|c| c.detectors),
             evaluators: comp.map(|c| c.evaluators),
             communicators: comp.map(|c| c.communicators),
@@ -220,6 +306,19 @@ pub fn row(source: &RunSource) -> RowResult {
                 .collect(),
             deployed_roles: data.generations.iter().map(role_shares).collect(),
             deployed_fov: data.generations.iter().map(fov_shares).collect(),
+            test_evaluated_fraction: per_generation(&|g| {
+                g.test_exhaustion.as_ref().and_then(share)
+            }),
+            test_ninety_iteration: per_generation(&|g| {
+                g.test_exhaustion
+                    .as_ref()
+                    .and_then(|x| x.iteration_ninety_evaluated)
+                    .map(f64::from)
+            }),
+            gene_spread: per_generation(&|g| Some(mean_or_nan(&g.gene_spread))),
+            slot_gene_spread: per_generation(&|g| Some(mean_or_nan(&g.slot_gene_spread))),
+            repeatability: per_generation(&|g| g.fitness_repeatability),
+            deployed_actions: gens.iter().filter_map(action_shares).collect(),
         },
         warnings,
     ))
@@ -257,6 +356,30 @@ pub fn frame(rows: &[Row]) -> polars::prelude::PolarsResult<DataFrame> {
                 rows.iter().map(|r| r.valued_rocks).collect::<Vec<_>>(),
             ),
             o("supply_fraction", |r| r.supply_fraction),
+            Column::new(
+                "evaluated".into(),
+                rows.iter().map(|r| r.evaluated).collect::<Vec<_>>(),
+            ),
+            o("evaluated_fraction", |r| r.evaluated_fraction),
+            Column::new(
+                "iteration_half_evaluated".into(),
+                rows.iter()
+                    .map(|r| r.iteration_half_evaluated)
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "iteration_ninety_evaluated".into(),
+                rows.iter()
+                    .map(|r| r.iteration_ninety_evaluated)
+                    .collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "random_team_rrvg".into(),
+                rows.iter().map(|r| r.random_team_rrvg).collect::<Vec<_>>(),
+            ),
+            o("random_team_evaluated_fraction", |r| {
+                r.random_team_evaluated_fraction
+            }),
             o("detectors", |r| r.detectors),
             o("evaluators", |r| r.evaluators),
             o("communicators", |r| r.communicators),

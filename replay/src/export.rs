@@ -215,6 +215,7 @@ fn markdown(catalog: &Catalog, entry: &EpochEntry, range: (u32, u32)) -> String 
         proto::Method::Heuristic => format!("heuristic, group type {}", run.group_type),
         proto::Method::Conventional => "conventional neuro-evolution".to_owned(),
         proto::Method::Cone => "CONE (collective neuro-evolution)".to_owned(),
+        proto::Method::RandomSearch => "random search (the neuro-evolution baseline)".to_owned(),
         proto::Method::Unspecified => "unknown method".to_owned(),
     };
     let mut md = format!(

@@ -9,8 +9,13 @@
 ///
 /// `structure_sigma_scale` came with the calibration (the structure table as written, 1);
 /// `model.discovery` came with the second reading of section 8.2 (the split reading,
-/// `activities`).
-pub const ADDED_SETTINGS: [(&str, &str, &str); 2] = [
+/// `activities`); `motor_outputs`, `cone_selection` and `mutation_distribution` came with
+/// the exhaustion-and-baselines issue (the raw sigmoids, selection inside each slot, the
+/// Cauchy burst).
+pub const ADDED_SETTINGS: [(&str, &str, &str); 5] = [
     ("world", "structure_sigma_scale", "1.0"),
     ("model", "discovery", "\"activities\""),
+    ("evolution", "motor_outputs", "\"raw\""),
+    ("evolution", "cone_selection", "\"slot\""),
+    ("evolution", "mutation_distribution", "\"cauchy\""),
 ];

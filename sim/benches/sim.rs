@@ -75,7 +75,7 @@ fn step_cost(c: &mut Criterion) {
             b.iter_batched(
                 || {
                     let sim = Simulation::new(&cfg, 7, 1, 0, 0, 9);
-                    (sim, Heuristic::new(&cfg.heuristic, &types))
+                    (sim, Heuristic::new(&cfg, &types))
                 },
                 |(mut sim, mut h)| {
                     sim.run(&mut h, ITERATIONS);

@@ -4,8 +4,8 @@
 
 use rand::RngExt;
 
-use crate::config::EvolutionConfig;
 use crate::config::FOV_SIZES;
+use crate::config::{EvolutionConfig, MutationDistribution};
 use crate::neural::{GENES, INPUTS, NON_VISUAL, Neuron, OUTPUTS};
 use crate::rng::SimRng;
 
@@ -16,6 +16,7 @@ pub struct Operators {
     mutation_range: f64,
     weight_limit: f32,
     cauchy_scale: f64,
+    distribution: MutationDistribution,
 }
 
 impl Operators {
@@ -27,17 +28,24 @@ impl Operators {
             mutation_range: cfg.mutation_range,
             weight_limit: cfg.weight_limit as f32,
             cauchy_scale: cfg.cauchy_scale,
+            distribution: cfg.mutation_distribution,
         }
     }
 
-    /// Each gene with probability p gets a Cauchy offset clipped to [-range, range], then the
-    /// weight is clamped to [-limit, limit]. Returns how many genes mutated.
+    /// Each gene with probability p gets an offset (a Cauchy burst clipped to [-range,
+    /// range], or uniform in it), then the weight is clamped to [-limit, limit]. Returns how
+    /// many genes mutated.
     pub fn mutate(&self, n: &mut Neuron, rng: &mut SimRng) -> usize {
         let mut count = 0;
         for g in n.iter_mut() {
             if rng.random_bool(self.mutation_probability) {
-                let offset = cauchy_quantile(rng.random::<f64>(), self.cauchy_scale)
-                    .clamp(-self.mutation_range, self.mutation_range);
+                let r = self.mutation_range;
+                let offset = match self.distribution {
+                    MutationDistribution::Cauchy => {
+                        cauchy_quantile(rng.random::<f64>(), self.cauchy_scale).clamp(-r, r)
+                    }
+                    MutationDistribution::Uniform => rng.random_range(-r..=r),
+                };
                 *g = (*g + offset as f32).clamp(-self.weight_limit, self.weight_limit);
                 count += 1;
             }
@@ -283,6 +291,45 @@ mod tests {
         assert!(
             n.contains(&10.0),
             "a gene pushed past the limit is clamped to it"
+        );
+    }
+
+    /// `evolution.mutation_distribution = "uniform"`: offsets uniform in [-1, 1], so their
+    /// mean absolute value is 1/2 (the Cauchy burst of scale 0.1, clipped, has a median
+    /// absolute offset of 0.1).
+    #[test]
+    fn uniform_mutation_offsets_fill_the_range() {
+        let cfg = EvolutionConfig {
+            mutation_probability: 1.0,
+            ..EvolutionConfig::default()
+        };
+        let mut rng = rng_for(6, 0, 0, 0);
+        let offsets = |ops: &Operators, rng: &mut SimRng| {
+            let mut all = Vec::new();
+            for _ in 0..400 {
+                let mut n = [0.0f32; GENES];
+                ops.mutate(&mut n, rng);
+                all.extend(n.iter().map(|&g| f64::from(g).abs()));
+            }
+            all.sort_by(f64::total_cmp);
+            all
+        };
+        let uniform = offsets(
+            &Operators::new(&EvolutionConfig {
+                mutation_distribution: MutationDistribution::Uniform,
+                ..cfg.clone()
+            }),
+            &mut rng,
+        );
+        let mean = uniform.iter().sum::<f64>() / uniform.len() as f64;
+        // 23 200 offsets: the mean of |U(-1, 1)| has sd 0.29 / sqrt(23 200) = 0.002.
+        assert!((mean - 0.5).abs() < 0.01, "{mean}");
+        assert!(uniform.iter().all(|&x| x <= 1.0));
+        let cauchy = offsets(&Operators::new(&cfg), &mut rng);
+        let median = cauchy[cauchy.len() / 2];
+        assert!(
+            (median - 0.1).abs() < 0.01,
+            "Cauchy median |offset| {median}"
         );
     }
 

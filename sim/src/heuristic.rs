@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use crate::config::{HeuristicConfig, fov_index};
+use crate::config::{Config, fov_index};
 use crate::groups::AgentType;
 use crate::rng::SimRng;
 use crate::sim::{CHOICES, Controller, Decision, Observation};
@@ -17,9 +17,11 @@ pub struct Heuristic {
 }
 
 impl Heuristic {
-    /// A controller for `types[i]` of each agent.
+    /// A controller for `types[i]` of each agent, with the probabilities and FOV of
+    /// `config` (`heuristic.fov_voxels` resolved: it may name the neural initial FOV).
     #[must_use]
-    pub fn new(cfg: &HeuristicConfig, types: &[AgentType]) -> Self {
+    pub fn new(config: &Config, types: &[AgentType]) -> Self {
+        let cfg = &config.heuristic;
         let scale = |p: [f64; 4]| {
             let mut acc = 0.0;
             [0, 1, 2].map(|k| {
@@ -37,7 +39,7 @@ impl Heuristic {
             .collect();
         Self {
             thresholds,
-            fov_index: fov_index(cfg.fov_voxels).unwrap_or(1),
+            fov_index: fov_index(config.heuristic_fov_voxels()).unwrap_or(1),
         }
     }
 }
@@ -62,8 +64,9 @@ mod tests {
 
     #[test]
     fn choice_frequencies_follow_table_3() {
-        let cfg = HeuristicConfig::default();
-        let mut h = Heuristic::new(&cfg, &[AgentType::Detector, AgentType::Communicator]);
+        let config = Config::default();
+        let cfg = &config.heuristic;
+        let mut h = Heuristic::new(&config, &[AgentType::Detector, AgentType::Communicator]);
         let mut rng = rng_for(1, 0, 0, 0);
         let obs = Observation {
             last_evaluation_value: 0.0,

@@ -8,8 +8,8 @@
 //!
 //! let cfg = Config::default();
 //! let q = groups::group_type("Q").unwrap();
-//! let mut controller = Heuristic::new(&cfg.heuristic, &q.assign(cfg.agents.explorers));
-//! let mut sim = Simulation::new(&cfg, 7, 1, 0, 0, cfg.heuristic.fov_voxels);
+//! let mut controller = Heuristic::new(&cfg, &q.assign(cfg.agents.explorers));
+//! let mut sim = Simulation::new(&cfg, 7, 1, 0, 0, cfg.heuristic_fov_voxels());
 //! sim.run(&mut controller, 200);
 //! assert_eq!(sim.iteration(), 200);
 //! ```

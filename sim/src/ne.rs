@@ -9,14 +9,16 @@ use rand::seq::SliceRandom;
 use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
-use crate::config::{Config, DeployFrom, EvolutionConfig, fov_index};
+use crate::config::{ConeSelection, Config, DeployFrom, EvolutionConfig, fov_index};
 use crate::evolution::{
     Operators, breed, crossover, elite, expressed_inputs, flatten, random_neuron, unflatten,
 };
 use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
-use crate::record::{EpochId, EpochRecorder, RecordLevel, RunOutcome, summary_proto};
+use crate::record::{
+    EpochId, EpochRecorder, RecordLevel, RunOutcome, exhaustion_proto, summary_proto,
+};
 use crate::rng::{SimRng, rng_for, stream};
-use crate::sim::{AgentStats, Simulation};
+use crate::sim::{AgentStats, Exhaustion, Simulation};
 
 /// Which neuro-evolution method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +27,9 @@ pub enum NeMethod {
     Conventional,
     /// One sub-population of neurons per agent.
     Cone,
+    /// Conventional NE's budget and deployment with fresh random genotypes every
+    /// generation: the baseline of what selection adds.
+    RandomSearch,
 }
 
 impl NeMethod {
@@ -32,9 +37,13 @@ impl NeMethod {
         match self {
             Self::Conventional => proto::Method::Conventional,
             Self::Cone => proto::Method::Cone,
+            Self::RandomSearch => proto::Method::RandomSearch,
         }
     }
 }
+
+/// Random search's fittest genotypes seen so far, best first, with their fitness.
+pub type Archive = Vec<(f64, Vec<Neuron>)>;
 
 /// The genotypes of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,6 +52,9 @@ pub enum Population {
     Conventional(Vec<Vec<Neuron>>),
     /// `subpops[i]` holds agent i's neurons; neuron k sits in slot `k / (m / HIDDEN)`.
     Cone(Vec<Vec<Neuron>>),
+    /// Random search: this generation's fresh genomes (as conventional) and the archive of
+    /// the fittest seen before it.
+    RandomSearch(Vec<Vec<Neuron>>, Archive),
 }
 
 impl Population {
@@ -53,15 +65,12 @@ impl Population {
         let m = cfg.evolution.population as usize;
         let limit = cfg.evolution.initial_weight_limit;
         match method {
-            NeMethod::Conventional => Self::Conventional(
-                (0..m)
-                    .map(|_| {
-                        (0..HIDDEN)
-                            .map(|_| random_neuron(&mut rng, limit))
-                            .collect()
-                    })
-                    .collect(),
-            ),
+            NeMethod::Conventional => Self::Conventional(random_genomes(m, limit, &mut rng)),
+            // The same draw as conventional NE: with the same seed both start from the same
+            // population, so their generation 0 and random team are the same.
+            NeMethod::RandomSearch => {
+                Self::RandomSearch(random_genomes(m, limit, &mut rng), Vec::new())
+            }
             // The random ranking of section 5 is the initial order: neuron k's rank is k.
             NeMethod::Cone => Self::Cone(
                 (0..cfg.agents.explorers)
@@ -74,7 +83,7 @@ impl Population {
     /// Units of fitness: a conventional genotype, or a CONE neuron (agent x neuron).
     fn slots(&self) -> usize {
         match self {
-            Self::Conventional(genomes) => genomes.len(),
+            Self::Conventional(genomes) | Self::RandomSearch(genomes, _) => genomes.len(),
             Self::Cone(subpops) => subpops.len() * subpops[0].len(),
         }
     }
@@ -83,13 +92,14 @@ impl Population {
     /// or each sub-population (CONE).
     fn units(&self) -> usize {
         match self {
-            Self::Conventional(_) => 1,
+            Self::Conventional(_) | Self::RandomSearch(..) => 1,
             Self::Cone(subpops) => subpops.len(),
         }
     }
 
     fn shape_and_genes(&self) -> (Vec<u32>, Vec<f32>) {
-        let (Self::Conventional(groups) | Self::Cone(groups)) = self;
+        let (Self::Conventional(groups) | Self::Cone(groups) | Self::RandomSearch(groups, _)) =
+            self;
         let inner = groups.first().map_or(0, Vec::len);
         let genes = groups.iter().flat_map(|g| flatten(g)).collect();
         (vec![groups.len() as u32, inner as u32, GENES as u32], genes)
@@ -108,8 +118,129 @@ impl Population {
         Some(match method {
             NeMethod::Conventional => Self::Conventional(groups),
             NeMethod::Cone => Self::Cone(groups),
+            NeMethod::RandomSearch => {
+                let genomes = unflatten(&c.archive_genes)?;
+                if genomes.len() != c.archive_fitness.len() * HIDDEN {
+                    return None;
+                }
+                let archive = c
+                    .archive_fitness
+                    .iter()
+                    .zip(genomes.chunks(HIDDEN))
+                    .map(|(&f, g)| (f, g.to_vec()))
+                    .collect();
+                Self::RandomSearch(groups, archive)
+            }
         })
     }
+
+    /// The archive's genes and fitness (random search; empty otherwise).
+    fn archive_genes(&self) -> (Vec<f32>, Vec<f64>) {
+        match self {
+            Self::RandomSearch(_, archive) => (
+                archive.iter().flat_map(|(_, g)| flatten(g)).collect(),
+                archive.iter().map(|(f, _)| *f).collect(),
+            ),
+            _ => (Vec::new(), Vec::new()),
+        }
+    }
+
+    /// A team drawn from the whole population before any selection: a genotype per agent
+    /// (with replacement), or a neuron per slot portion of each sub-population (CONE).
+    fn random_team(&self, n: usize, rng: &mut SimRng) -> Vec<Network> {
+        match self {
+            Self::Conventional(genomes) | Self::RandomSearch(genomes, _) => (0..n)
+                .map(|_| Network::from_neurons(&genomes[rng.random_range(0..genomes.len())]))
+                .collect(),
+            Self::Cone(subpops) => subpops
+                .iter()
+                .map(|sub| {
+                    let slot = sub.len() / HIDDEN;
+                    let neurons: Vec<Neuron> = (0..HIDDEN)
+                        .map(|k| sub[k * slot + rng.random_range(0..slot)])
+                        .collect();
+                    Network::from_neurons(&neurons)
+                })
+                .collect(),
+        }
+    }
+
+    /// Gene spread per unit (the population, or each CONE sub-population) and, for CONE,
+    /// per slot portion averaged over the sub-populations (see the schema).
+    fn gene_spread(&self) -> (Vec<f64>, Vec<f64>) {
+        match self {
+            Self::Conventional(genomes) | Self::RandomSearch(genomes, _) => {
+                let genotypes: Vec<Vec<f32>> = genomes.iter().map(|g| flatten(g)).collect();
+                (vec![spread(&genotypes)], Vec::new())
+            }
+            Self::Cone(subpops) => {
+                let slot = subpops[0].len() / HIDDEN;
+                let mut slots = vec![0.0; HIDDEN];
+                let units = subpops
+                    .iter()
+                    .map(|sub| {
+                        let all: Vec<Vec<f32>> = sub.iter().map(|n| n.to_vec()).collect();
+                        for (k, s) in slots.iter_mut().enumerate() {
+                            *s += spread(&all[k * slot..(k + 1) * slot]);
+                        }
+                        spread(&all)
+                    })
+                    .collect();
+                let count = subpops.len() as f64;
+                (units, slots.into_iter().map(|s| s / count).collect())
+            }
+        }
+    }
+}
+
+/// `m` random conventional genomes of `HIDDEN` neurons.
+fn random_genomes(m: usize, limit: f64, rng: &mut SimRng) -> Vec<Vec<Neuron>> {
+    (0..m)
+        .map(|_| (0..HIDDEN).map(|_| random_neuron(rng, limit)).collect())
+        .collect()
+}
+
+/// Mean over gene positions of the population standard deviation across `genotypes` (all of
+/// one length); 0 for fewer than two.
+#[must_use]
+pub fn spread(genotypes: &[Vec<f32>]) -> f64 {
+    let Some(first) = genotypes.first() else {
+        return 0.0;
+    };
+    if genotypes.len() < 2 || first.is_empty() {
+        return 0.0;
+    }
+    let n = genotypes.len() as f64;
+    let positions = first.len();
+    let mut total = 0.0;
+    for p in 0..positions {
+        let mean = genotypes.iter().map(|g| f64::from(g[p])).sum::<f64>() / n;
+        let var = genotypes
+            .iter()
+            .map(|g| (f64::from(g[p]) - mean).powi(2))
+            .sum::<f64>()
+            / n;
+        total += var.sqrt();
+    }
+    total / positions as f64
+}
+
+/// Pearson's r between paired values; `None` for fewer than 3 pairs or a constant side.
+#[must_use]
+pub fn pearson(pairs: &[(f64, f64)]) -> Option<f64> {
+    if pairs.len() < 3 {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    let mx = pairs.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pairs.iter().map(|p| p.1).sum::<f64>() / n;
+    let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+    for &(x, y) in pairs {
+        sxy += (x - mx) * (y - my);
+        sxx += (x - mx) * (x - mx);
+        syy += (y - my) * (y - my);
+    }
+    (sxx > 0.0 && syy > 0.0).then(|| sxy / (sxx * syy).sqrt())
 }
 
 /// Everything that defines one neuro-evolution run.
@@ -152,32 +283,107 @@ fn role_counts(stats: &[AgentStats]) -> [u32; 5] {
     c
 }
 
-/// Adds one epoch's credits to the genotypes that earned them. Conventional: controller
-/// genotype `used[a][0]` gets agent a's credit. CONE (fitness sharing, 4.2): each of the
-/// `HIDDEN` neurons of agent a's controller gets credit / `HIDDEN`.
-fn accumulate_fitness(
-    pop: &Population,
-    m: usize,
-    used: &[Vec<usize>],
-    credits: &[f64],
-    sum: &mut [f64],
-    count: &mut [u32],
-) {
-    for (a, u) in used.iter().enumerate() {
-        let credit = credits[a];
-        match pop {
-            Population::Conventional(_) => {
-                sum[u[0]] += credit;
-                count[u[0]] += 1;
-            }
-            Population::Cone(_) => {
-                for &k in u {
-                    sum[a * m + k] += credit / HIDDEN as f64;
-                    count[a * m + k] += 1;
+/// The credits a lifetime gives each unit of fitness (a genotype, or a CONE neuron): their
+/// sum and count, and the same split by the unit's own test number, odd (1st, 3rd, ...)
+/// and even, for the repeatability.
+struct Credits {
+    sum: Vec<f64>,
+    count: Vec<u32>,
+    odd: Vec<f64>,
+    even: Vec<f64>,
+}
+
+impl Credits {
+    fn new(slots: usize) -> Self {
+        Self {
+            sum: vec![0.0; slots],
+            count: vec![0; slots],
+            odd: vec![0.0; slots],
+            even: vec![0.0; slots],
+        }
+    }
+
+    fn add(&mut self, unit: usize, credit: f64) {
+        if self.count[unit].is_multiple_of(2) {
+            self.odd[unit] += credit;
+        } else {
+            self.even[unit] += credit;
+        }
+        self.sum[unit] += credit;
+        self.count[unit] += 1;
+    }
+
+    /// Adds one epoch's credits to the genotypes that earned them. Conventional and random
+    /// search: controller genotype `used[a][0]` gets agent a's credit. CONE (fitness
+    /// sharing, 4.2): each of the `HIDDEN` neurons of agent a's controller gets credit /
+    /// `HIDDEN`.
+    fn accumulate(&mut self, pop: &Population, m: usize, used: &[Vec<usize>], credits: &[f64]) {
+        for (a, u) in used.iter().enumerate() {
+            let credit = credits[a];
+            match pop {
+                Population::Conventional(_) | Population::RandomSearch(..) => {
+                    self.add(u[0], credit);
+                }
+                Population::Cone(_) => {
+                    for &k in u {
+                        self.add(a * m + k, credit / HIDDEN as f64);
+                    }
                 }
             }
         }
     }
+
+    /// Mean credit per unit; -inf for a unit never tested.
+    fn fitness(&self) -> Vec<f64> {
+        self.sum
+            .iter()
+            .zip(&self.count)
+            .map(|(s, &c)| {
+                if c == 0 {
+                    f64::NEG_INFINITY
+                } else {
+                    s / f64::from(c)
+                }
+            })
+            .collect()
+    }
+
+    /// Pearson's r between the mean of each unit's odd-numbered and even-numbered tests,
+    /// over the units tested at least twice.
+    fn repeatability(&self) -> Option<f64> {
+        let pairs: Vec<(f64, f64)> = (0..self.count.len())
+            .filter(|&u| self.count[u] >= 2)
+            .map(|u| {
+                let c = self.count[u];
+                let odd = f64::from(c.div_ceil(2));
+                let even = f64::from(c / 2);
+                (self.odd[u] / odd, self.even[u] / even)
+            })
+            .collect();
+        pearson(&pairs)
+    }
+}
+
+/// Shares of the team's agent-iterations per activity (detect, evaluate, move, communicate,
+/// recharge, idle).
+fn action_shares(stats: &[AgentStats]) -> Vec<f64> {
+    let mut counts = [0u64; 6];
+    for s in stats {
+        for (c, &it) in counts.iter_mut().zip(&s.iterations) {
+            *c += u64::from(it);
+        }
+    }
+    let total: u64 = counts.iter().sum();
+    counts
+        .iter()
+        .map(|&c| {
+            if total == 0 {
+                0.0
+            } else {
+                c as f64 / total as f64
+            }
+        })
+        .collect()
 }
 
 fn stats_of(values: &[f64]) -> (f64, f64, f64, f64) {
@@ -222,6 +428,29 @@ impl Population {
         let mut sub_mean = Vec::new();
         let mut sub_max = Vec::new();
         let (next, team) = match self {
+            Population::RandomSearch(genomes, archive) => {
+                // The archive: the fittest `elite` count of all genotypes seen so far, best
+                // first; on ties the older (archive) genotype, then the lower index.
+                let keep = elite(fitness, e.elite_fraction).len();
+                let mut candidates: Vec<(f64, &Vec<Neuron>)> =
+                    archive.iter().map(|(f, g)| (*f, g)).collect();
+                candidates.extend(fitness.iter().copied().zip(genomes));
+                let mut order: Vec<usize> = (0..candidates.len()).collect();
+                order.sort_by(|&a, &b| candidates[b].0.total_cmp(&candidates[a].0).then(a.cmp(&b)));
+                let archive: Archive = order
+                    .iter()
+                    .take(keep)
+                    .map(|&i| (candidates[i].0, candidates[i].1.clone()))
+                    .collect();
+                let team: Vec<Network> = (0..n)
+                    .map(|_| {
+                        Network::from_neurons(&archive[deploy_rng.random_range(0..archive.len())].1)
+                    })
+                    .collect();
+                // Fresh random genotypes, drawn as generation 0's were.
+                let fresh = random_genomes(genomes.len(), e.initial_weight_limit, evo_rng);
+                (Population::RandomSearch(fresh, archive), team)
+            }
             Population::Conventional(genomes) => {
                 let best = elite(fitness, e.elite_fraction);
                 let next = breed(
@@ -266,6 +495,44 @@ impl Population {
                     sub_max.push(max);
                     let mut next_sub = Vec::with_capacity(m);
                     let mut neurons = Vec::with_capacity(HIDDEN);
+                    if e.cone_selection == ConeSelection::Subpopulation {
+                        // The fittest share of the whole sub-population breeds every child;
+                        // children fill the slot portions in order of birth.
+                        let best = elite(f, e.elite_fraction);
+                        next_sub = breed(
+                            sub,
+                            &best,
+                            per_pair,
+                            m,
+                            e.cone_elitism,
+                            evo_rng,
+                            |a, b, rng| {
+                                let mut c = crossover(a, b, expressed[i], rng);
+                                mutate(&mut c, rng);
+                                c
+                            },
+                        );
+                        neurons = if offspring {
+                            (0..HIDDEN)
+                                .map(|k| next_sub[k * slot + deploy_rng.random_range(0..slot)])
+                                .collect()
+                        } else {
+                            // HIDDEN distinct elite neurons where the elite has that many.
+                            let mut pool = best.clone();
+                            (0..HIDDEN)
+                                .map(|_| {
+                                    if pool.is_empty() {
+                                        pool.clone_from(&best);
+                                    }
+                                    let j = deploy_rng.random_range(0..pool.len());
+                                    sub[pool.swap_remove(j)]
+                                })
+                                .collect()
+                        };
+                        next_subs.push(next_sub);
+                        team.push(Network::from_neurons(&neurons));
+                        continue;
+                    }
                     // Selection inside each slot portion, so slots keep their function.
                     for k in 0..HIDDEN {
                         let portion = &sub[k * slot..(k + 1) * slot];
@@ -324,7 +591,7 @@ impl NeRun {
     pub fn checkpoint_fits(&self, c: &proto::Checkpoint) -> bool {
         let m = self.config.evolution.population;
         let expect = match self.method {
-            NeMethod::Conventional => [m, HIDDEN as u32, GENES as u32],
+            NeMethod::Conventional | NeMethod::RandomSearch => [m, HIDDEN as u32, GENES as u32],
             NeMethod::Cone => [self.config.agents.explorers, m, GENES as u32],
         };
         c.shape == expect
@@ -357,14 +624,18 @@ impl NeRun {
         }
     }
 
-    /// Whether generation `g` runs a test of its deployed team (`evolution.test_every`).
+    /// Whether generation `g` runs a test of its deployed team (`evolution.test_every`):
+    /// every N-th, the last, and generation 0 (the first selected team, beside the random
+    /// team, so that a curve shows what one round of selection did).
     fn tests_generation(&self, g: u32) -> bool {
         let e = &self.config.evolution;
-        e.test_every > 0 && ((g + 1).is_multiple_of(e.test_every) || g + 1 == e.generations)
+        e.test_every > 0
+            && (g == 0 || (g + 1).is_multiple_of(e.test_every) || g + 1 == e.generations)
     }
 
     /// Agent-iterations of generations `0..generations`: their epochs, the deployed team's
-    /// simulation and the tests of tested generations (for progress, ETA and `status`).
+    /// simulation and the tests of tested generations, and once any generation is done the
+    /// random team's test before generation 0 (for progress, ETA and `status`).
     #[must_use]
     pub fn work_through(&self, generations: u32) -> u64 {
         let e = &self.config.evolution;
@@ -372,7 +643,8 @@ impl NeRun {
         let n = u64::from(self.config.agents.explorers);
         let tests = (0..generations)
             .filter(|&g| self.tests_generation(g))
-            .count() as u64;
+            .count() as u64
+            + u64::from(generations > 0);
         n * (u64::from(generations) * u64::from(e.epochs + 1) * u64::from(e.epoch_iterations)
             + tests * u64::from(self.config.simulation.iterations))
     }
@@ -386,9 +658,15 @@ impl NeRun {
             + u64::from(self.config.agents.explorers) * u64::from(self.config.simulation.iterations)
     }
 
-    /// RRVG of `team` in an unrecorded test simulation on the run's test world (the world of
-    /// the final test: generation index `generations`, epoch 0).
-    fn test_rrvg(&self, team: Vec<Network>) -> u32 {
+    /// `team` as the controllers of a simulation, reading the motor outputs as configured.
+    fn controllers(&self, team: Vec<Network>) -> NeuralTeam {
+        NeuralTeam::new(team).with_outputs(self.config.evolution.motor_outputs)
+    }
+
+    /// How `team` does in an unrecorded test simulation on the run's test world (the world
+    /// of the final test: generation index `generations`, epoch 0): its RRVG is
+    /// `valued_delivered`.
+    fn test_outcome(&self, team: Vec<Network>) -> Exhaustion {
         let cfg = &self.config;
         let mut sim = Simulation::new(
             cfg,
@@ -398,8 +676,8 @@ impl NeRun {
             0,
             cfg.evolution.initial_fov_voxels,
         );
-        sim.run(&mut NeuralTeam::new(team), cfg.simulation.iterations);
-        sim.rrvg()
+        sim.run(&mut self.controllers(team), cfg.simulation.iterations);
+        sim.exhaustion()
     }
 
     /// Runs one epoch of `team` and records it; returns per-agent stats and RRVG.
@@ -424,7 +702,7 @@ impl NeRun {
             fov,
         );
         sim.set_record_events(rec.wants_events());
-        let mut controller = NeuralTeam::new(team);
+        let mut controller = self.controllers(team);
         rec.begin_epoch(w, &sim, id)?;
         while sim.iteration() < iterations {
             sim.step(&mut controller);
@@ -444,7 +722,7 @@ impl NeRun {
     ) -> (Vec<Network>, Vec<Vec<usize>>) {
         let n = self.config.agents.explorers as usize;
         match pop {
-            Population::Conventional(genomes) => {
+            Population::Conventional(genomes) | Population::RandomSearch(genomes, _) => {
                 // Epoch e's team is genotypes e*n .. (e+1)*n of a sequence of shuffled
                 // permutations of the population (a fresh one per cycle): every genotype is
                 // tested as often as every other, up to one, whatever the population size
@@ -544,15 +822,24 @@ impl NeRun {
         };
         let total = self.total_work();
         let epoch_work = n as u64 * u64::from(e.epoch_iterations);
+        let test_work = n as u64 * u64::from(cfg.simulation.iterations);
         let mut done = self.work_through(start);
+        // The random team: before any selection, drawn from the whole initial population and
+        // tested on the run's test world (a resumed run recorded it in generation 0).
+        let mut random_team = (start == 0).then(|| {
+            let mut rng = rng_for(self.seed, 0, 0, stream::RANDOM_TEAM);
+            let outcome = self.test_outcome(pop.random_team(n, &mut rng));
+            done += test_work;
+            progress(done, total);
+            outcome
+        });
         for g in start..e.generations {
             rec.set_detail(self.records_frames(g));
-            let slots = pop.slots();
-            let mut sum = vec![0.0f64; slots];
-            let mut count = vec![0u32; slots];
+            let (gene_spread, slot_gene_spread) = pop.gene_spread();
+            let mut credits = Credits::new(pop.slots());
             let mut rrvg_sum = 0u64;
             // Active iterations per FOV of the controllers built from each unit of the
-            // population (CONE: a sub-population; conventional: the whole population).
+            // population (CONE: a sub-population; otherwise the whole population).
             let units = pop.units();
             let mut fov_use = vec![[0u64; 4]; units];
             for epoch in 0..e.epochs {
@@ -578,29 +865,12 @@ impl NeRun {
                         unit[k] += u64::from(it);
                     }
                 }
-                let credits: Vec<f64> = stats.iter().map(|s| s.credit).collect();
-                accumulate_fitness(
-                    &pop,
-                    e.population as usize,
-                    &used,
-                    &credits,
-                    &mut sum,
-                    &mut count,
-                );
+                let agent_credits: Vec<f64> = stats.iter().map(|s| s.credit).collect();
+                credits.accumulate(&pop, e.population as usize, &used, &agent_credits);
                 done += epoch_work;
                 progress(done, total);
             }
-            let fitness: Vec<f64> = sum
-                .iter()
-                .zip(&count)
-                .map(|(s, &c)| {
-                    if c == 0 {
-                        f64::NEG_INFINITY
-                    } else {
-                        s / f64::from(c)
-                    }
-                })
-                .collect();
+            let fitness = credits.fitness();
             // Selection and the deployed team.
             let mut evo_rng = rng_for(self.seed, u64::from(g), 0, stream::EVOLUTION);
             let mut deploy_rng = rng_for(self.seed, u64::from(g), 0, stream::DEPLOY);
@@ -642,9 +912,9 @@ impl NeRun {
                 e.epoch_iterations,
             )?;
             done += epoch_work;
-            let test_rrvg = self.tests_generation(g).then(|| {
-                done += n as u64 * u64::from(cfg.simulation.iterations);
-                self.test_rrvg(deployed.clone())
+            let test = self.tests_generation(g).then(|| {
+                done += test_work;
+                self.test_outcome(deployed.clone())
             });
             progress(done, total);
             let (mean, max, min, sd) = stats_of(&fitness);
@@ -655,6 +925,7 @@ impl NeRun {
                     fov_counts[k] += 1;
                 }
             }
+            let random = random_team.take();
             let clock = rec.next_global_iteration().saturating_sub(1);
             w.write_generation(
                 clock,
@@ -676,7 +947,14 @@ impl NeRun {
                     deployed_unspecialized: roles[3],
                     deployed_inactive: roles[4],
                     expressed_input_genes: expressed.iter().map(|&x| x as u32).collect(),
-                    test_rrvg,
+                    test_rrvg: test.map(|t| t.valued_delivered),
+                    test_exhaustion: test.map(exhaustion_proto),
+                    random_team_rrvg: random.map(|t| t.valued_delivered),
+                    random_team_exhaustion: random.map(exhaustion_proto),
+                    gene_spread,
+                    slot_gene_spread,
+                    fitness_repeatability: credits.repeatability(),
+                    deployed_action_shares: action_shares(&stats),
                 },
             )?;
             let last = g + 1 == e.generations;
@@ -719,6 +997,7 @@ impl NeRun {
         last: bool,
     ) -> Result<(), WriteError> {
         let (shape, genes) = pop.shape_and_genes();
+        let (archive_genes, archive_fitness) = pop.archive_genes();
         let team_genes = team
             .iter()
             .flat_map(|t| t.weights.iter().copied())
@@ -737,6 +1016,8 @@ impl NeRun {
                 team_genes,
                 next_global_iteration: rec.next_global_iteration(),
                 last,
+                archive_genes,
+                archive_fitness,
             },
         )
     }

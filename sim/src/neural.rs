@@ -9,7 +9,7 @@
 
 use wide::{f32x4, i32x4};
 
-use crate::config::FOV_SIZES;
+use crate::config::{FOV_SIZES, MotorOutputs};
 use crate::rng::SimRng;
 use crate::sim::{Activity, CHOICES, Controller, Decision, Observation};
 
@@ -248,6 +248,19 @@ pub fn winner(outputs: &[f32; OUTPUTS]) -> usize {
     best
 }
 
+/// The motor outputs as the controller uses them: raw, or divided by their sum (shares of
+/// 1; left as they are in the one case without a positive sum, all four 0).
+#[must_use]
+pub fn read_outputs(out: [f32; OUTPUTS], reading: MotorOutputs) -> [f32; OUTPUTS] {
+    match reading {
+        MotorOutputs::Raw => out,
+        MotorOutputs::Normalized => {
+            let sum = out[0] + out[1] + out[2] + out[3];
+            if sum > 0.0 { out.map(|o| o / sum) } else { out }
+        }
+    }
+}
+
 /// Neural controllers for a team: one network per agent, with each agent's previous motor
 /// outputs as teaching inputs.
 #[derive(Debug, Clone)]
@@ -255,6 +268,7 @@ pub struct NeuralTeam {
     networks: Vec<Network>,
     previous: Vec<[f32; OUTPUTS]>,
     adaptive_fov: bool,
+    reading: MotorOutputs,
 }
 
 impl NeuralTeam {
@@ -266,7 +280,15 @@ impl NeuralTeam {
             networks,
             previous: vec![[0.0; OUTPUTS]; n],
             adaptive_fov: true,
+            reading: MotorOutputs::Raw,
         }
+    }
+
+    /// Reads the motor outputs as `reading` says (`evolution.motor_outputs`).
+    #[must_use]
+    pub fn with_outputs(mut self, reading: MotorOutputs) -> Self {
+        self.reading = reading;
+        self
     }
 
     /// Keeps every agent at its initial FOV (an ablation of the adaptive topology, and what
@@ -283,7 +305,10 @@ impl Controller for NeuralTeam {
         let a = agent as usize;
         let [p0, p1, p2, p3] = self.previous[a];
         let non_visual = [p0, p1, p2, p3, obs.last_evaluation_value];
-        let out = self.networks[a].forward_sparse(&non_visual, obs.valued);
+        let out = read_outputs(
+            self.networks[a].forward_sparse(&non_visual, obs.valued),
+            self.reading,
+        );
         self.previous[a] = out;
         let k = winner(&out);
         Decision {
@@ -548,5 +573,39 @@ mod tests {
             Some(3),
             "MO0 = sigmoid(25) > 0.75 selects FOV 49"
         );
+    }
+    /// `evolution.motor_outputs = "normalized"`: shares of the four outputs. The winner is
+    /// the raw winner; with MO0 = sigmoid(25) (about 1) and MO1 = MO2 = sigmoid(5) (0.993),
+    /// and MO3 = sigmoid(0), raw MO0 gives FOV 49 and its share (0.29) FOV 9.
+    #[test]
+    fn normalized_outputs_are_shares_that_keep_the_winner() {
+        let raw = [0.9f32, 0.3, 0.6, 0.2];
+        let n = read_outputs(raw, MotorOutputs::Normalized);
+        assert!((n.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+        assert!((n[0] - 0.45).abs() < 1e-6 && (n[3] - 0.1).abs() < 1e-6);
+        assert_eq!(winner(&n), winner(&raw));
+        assert_eq!(read_outputs(raw, MotorOutputs::Raw), raw);
+        assert_eq!(read_outputs([0.0; 4], MotorOutputs::Normalized), [0.0; 4]);
+
+        let mut neurons = [[0.0f32; GENES]; HIDDEN];
+        for n in &mut neurons {
+            n[INPUTS] = 5.0;
+            n[INPUTS + 1] = 1.0;
+            n[INPUTS + 2] = 1.0;
+        }
+        let obs = Observation {
+            last_evaluation_value: 0.0,
+            fov_index: 1,
+            valued: &[],
+        };
+        let mut rng = crate::rng::rng_for(1, 0, 0, 0);
+        let net = Network::from_neurons(&neurons);
+        let d = NeuralTeam::new(vec![net.clone()]).decide(0, &obs, &mut rng);
+        assert_eq!((d.activity, d.fov_index), (Activity::Detect, Some(3)));
+        let mut team = NeuralTeam::new(vec![net]).with_outputs(MotorOutputs::Normalized);
+        let d = team.decide(0, &obs, &mut rng);
+        assert_eq!((d.activity, d.fov_index), (Activity::Detect, Some(1)));
+        // The next iteration sees the shares as SI0..SI3.
+        assert!((team.previous[0].iter().sum::<f32>() - 1.0).abs() < 1e-6);
     }
 }

@@ -224,6 +224,19 @@ pub fn summary_proto(sim: &Simulation, id: EpochId) -> proto::EpochSummary {
         evaluations_lost: sim.evaluations_lost(),
         auto_communications: col(&|s| s.auto_communications),
         iterations_evaluate_committed: col(&|s| s.iterations_evaluate_committed),
+        exhaustion: Some(exhaustion_proto(sim.exhaustion())),
+    }
+}
+
+/// The schema's `Exhaustion` of a simulation.
+#[must_use]
+pub fn exhaustion_proto(e: crate::sim::Exhaustion) -> proto::Exhaustion {
+    proto::Exhaustion {
+        valued_rocks: e.valued_rocks,
+        valued_evaluated: e.valued_evaluated,
+        valued_delivered: e.valued_delivered,
+        iteration_half_evaluated: e.iteration_half_evaluated,
+        iteration_ninety_evaluated: e.iteration_ninety_evaluated,
     }
 }
 
@@ -322,14 +335,14 @@ impl HeuristicRun {
     ) -> Result<RunOutcome, WriteError> {
         let cfg = &self.config;
         let types = self.group.assign(cfg.agents.explorers);
-        let mut controller = Heuristic::new(&cfg.heuristic, &types);
+        let mut controller = Heuristic::new(cfg, &types);
         let mut sim = Simulation::new(
             cfg,
             self.structure,
             self.seed,
             0,
             0,
-            cfg.heuristic.fov_voxels,
+            cfg.heuristic_fov_voxels(),
         );
         let mut writer = RunWriter::create(out)?;
         writer.write_run(&self.run_info(&types))?;

@@ -94,12 +94,12 @@ fn scan(partial: &Path) -> Result<Found, UsageError> {
     let run = run.ok_or_else(|| usage(partial, "no /run record: not a redrock run"))?;
     if !matches!(
         run.method(),
-        proto::Method::Conventional | proto::Method::Cone
+        proto::Method::Conventional | proto::Method::Cone | proto::Method::RandomSearch
     ) {
         return Err(usage(
             partial,
             format!(
-                "is a {} run; only conventional and CONE runs resume (rerun it instead)",
+                "is a {} run; only neuro-evolution and random search runs resume (rerun it instead)",
                 run.method().as_str_name()
             ),
         ));
@@ -123,11 +123,12 @@ fn rebuild(partial: &Path, found: &Found) -> Result<NeRun, UsageError> {
     let method = match run.method() {
         proto::Method::Conventional => NeMethod::Conventional,
         proto::Method::Cone => NeMethod::Cone,
+        proto::Method::RandomSearch => NeMethod::RandomSearch,
         other => {
             return Err(usage(
                 partial,
                 format!(
-                    "is a {} run; only conventional and CONE runs resume (rerun it instead)",
+                    "is a {} run; only neuro-evolution and random search runs resume (rerun it instead)",
                     other.as_str_name()
                 ),
             ));

@@ -22,6 +22,8 @@ pub mod stream {
     pub const TEAM: u64 = (1 << 40) + 4;
     /// Deployed-team draws of a generation.
     pub const DEPLOY: u64 = (1 << 40) + 5;
+    /// The random team drawn from the initial population before any selection.
+    pub const RANDOM_TEAM: u64 = (1 << 40) + 6;
     /// CONE neuron schedule of sub-population `i` is stream `CONE_SCHEDULE + i`.
     pub const CONE_SCHEDULE: u64 = 1 << 41;
 }

@@ -27,6 +27,32 @@ pub enum Method {
     Conventional,
     /// Collective neuro-evolution (sections 2, 5).
     Cone,
+    /// Random search: conventional NE's budget and deployment rule, fresh random genotypes
+    /// every generation (the baseline of what selection adds).
+    #[value(name = "random-search")]
+    #[serde(rename = "random-search")]
+    RandomSearch,
+}
+
+impl Method {
+    /// The method as file names, tables and `--methods` spell it.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Heuristic => "heuristic",
+            Self::Conventional => "conventional",
+            Self::Cone => "cone",
+            Self::RandomSearch => "random-search",
+        }
+    }
+
+    /// Every method, in grid order.
+    pub const ALL: [Self; 4] = [
+        Self::Heuristic,
+        Self::Conventional,
+        Self::Cone,
+        Self::RandomSearch,
+    ];
 }
 
 /// One fully specified run, as `run` and `experiment` build it.
@@ -59,9 +85,9 @@ impl RunSpec {
         let ne = |m| {
             let e = &config.evolution;
             let tests = u64::from(e.epochs) * u64::from(config.agents.explorers);
-            if m == NeMethod::Conventional && tests < u64::from(e.population) {
+            if m != NeMethod::Cone && tests < u64::from(e.population) {
                 return Err(SpecError(format!(
-                    "evolution.population = {}: conventional NE tests agents.explorers = {} genotypes per epoch, so {} epochs test at most {tests}; every genotype must be tested (population <= epochs x explorers)",
+                    "evolution.population = {}: conventional NE and random search test agents.explorers = {} genotypes per epoch, so {} epochs test at most {tests}; every genotype must be tested (population <= epochs x explorers)",
                     e.population, config.agents.explorers, e.epochs
                 )));
             }
@@ -104,6 +130,7 @@ impl RunSpec {
             }
             Method::Conventional => ne(NeMethod::Conventional),
             Method::Cone => ne(NeMethod::Cone),
+            Method::RandomSearch => ne(NeMethod::RandomSearch),
         }
     }
 

@@ -249,6 +249,12 @@ impl World {
             .collect()
     }
 
+    /// Number of valued rocks on the base (the supply).
+    #[must_use]
+    pub fn valued_count(&self) -> u32 {
+        self.rocks.iter().filter(|&&f| f & VALUED != 0).count() as u32
+    }
+
     /// (x, y) of a base cell.
     #[must_use]
     pub fn cell_xy(&self, cell: u32) -> (u32, u32) {

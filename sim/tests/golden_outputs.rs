@@ -14,6 +14,13 @@
 //! recorded before the change (the model itself did not change); a sixth case pins a run at
 //! the calibrated defaults, its FNV-1a computed with Python from the file.
 //!
+//! Schema 1.3 (the exhaustion-and-baselines issue) added fields and a method to the schema
+//! embedded in every file, the exhaustion of every epoch, the new `/generations` fields
+//! and three settings to the recorded configuration. Decoded with Python's mcap reader,
+//! every message of the old and new files of four of these cases is the same once the new
+//! fields, settings and the minor version are removed: the simulation did not change. The
+//! values below are the new files'; the first was checked with Python's FNV-1a.
+//!
 //! A change that is meant to alter the outputs (the model, a random stream, or the version,
 //! which every file records) updates these values in the same commit, and says so.
 
@@ -55,40 +62,40 @@ fn runs_keep_their_recorded_bytes() {
         (
             "heuristic-Q-s2-frames",
             "--method heuristic --group Q --structure 2 --seed 3 --record frames",
-            0xa507_05be_f5af_acb9,
-            967_734,
+            0xf4d6_1b4c_0481_e92a,
+            974_694,
         ),
         (
             "heuristic-F-s8-events-activities",
             "--method heuristic --group F --structure 8 --seed 3 --record events \
              --set model.discovery=activities",
-            0xe166_64de_5169_4e2e,
-            285_362,
+            0x461a_6a13_4b38_bc64,
+            292_323,
         ),
         (
             "conventional-s2-summary",
             "--method conventional --structure 2 --seed 3 --preset smoke --record summary",
-            0x1593_8607_c98e_9f02,
-            792_479,
+            0x2b39_170b_f081_d828,
+            799_915,
         ),
         (
             "cone-s8-frames",
             "--method cone --structure 8 --seed 3 --preset smoke --record frames",
-            0x0884_116b_3907_2049,
-            5_026_042,
+            0x2eca_50ed_67df_3866,
+            5_034_613,
         ),
         (
             "cone-s2-activities",
             "--method cone --structure 2 --seed 3 --preset smoke \
              --set model.discovery=activities",
-            0x0911_2349_8471_7c88,
-            3_675_871,
+            0xe40a_83b0_9f6d_0e20,
+            3_684_531,
         ),
         (
             "calibrated-heuristic-Q-s5-events",
             "--method heuristic --group Q --structure 5 --seed 3 --record events",
-            0xe847_ebe6_0822_a0fe,
-            259_866,
+            0xe80d_5d50_e997_f6be,
+            266_826,
         ),
     ];
     let mut changed = Vec::new();

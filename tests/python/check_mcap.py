@@ -36,6 +36,11 @@ def check(path: str) -> list[str]:
     last_frame = None
     epochs = []
     deliveries = 0
+    # Per epoch key (generation, epoch, test): the valued cells of its /world, and its rock
+    # events in file order, for the exhaustion recomputed from events alone.
+    worlds = {}
+    rock_events = {}
+    generations = []
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         header = reader.get_header()
@@ -61,9 +66,16 @@ def check(path: str) -> list[str]:
                 last_frame = decoded
             elif channel.topic == "/epochs":
                 epochs.append(decoded)
+            elif channel.topic == "/world":
+                worlds[(decoded.generation, decoded.epoch, decoded.test)] = decoded
+            elif channel.topic == "/generations":
+                generations.append(decoded)
             elif channel.topic == "/events":
                 if decoded.kind == 2:  # EVENT_KIND_DELIVERY
                     deliveries += 1
+                if decoded.kind in (1, 2):
+                    key = (decoded.generation, decoded.epoch, decoded.test)
+                    rock_events.setdefault(key, []).append(decoded)
         attachments = [a.name for a in reader.iter_attachments()]
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
     if run is None:
@@ -85,16 +97,72 @@ def check(path: str) -> list[str]:
     # Events cover the heuristic run, and for NE runs the detail generations and the test.
     if run.record_level >= 2 and run.method == 1 and epochs and deliveries != sum(e.rrvg for e in epochs):
         problems.append(f"{deliveries} delivery events but RRVG {sum(e.rrvg for e in epochs)}")
-    if run.method in (2, 3):
+    if run.method in (2, 3, 4):
         if counts["/generations"] == 0 or counts["/genomes"] == 0:
             problems.append("NE run without /generations or /genomes")
         if sum(1 for e in epochs if e.test) != 1:
             problems.append("NE run without exactly one test simulation")
+    problems += check_exhaustion(run, epochs, worlds, rock_events, generations)
     # The frame of an epoch's last iteration shows its final RRVG (strides may skip it).
     if last_frame is not None and epochs and last_frame.iteration == epochs[-1].iterations - 1 \
             and last_frame.rrvg != epochs[-1].rrvg:
         problems.append(f"last frame rrvg {last_frame.rrvg} != epoch rrvg {epochs[-1].rrvg}")
     print(f"{path}: {sum(counts.values())} messages decoded " + ", ".join(f"{t}={c}" for t, c in sorted(counts.items())))
+    return problems
+
+
+def exhaustion_from_events(world, events):
+    """(valued rocks, distinct evaluated, distinct delivered, iteration of the evaluation that
+    reached ceil(v/2), of the one that reached ceil(9v/10)) from a /world and its events."""
+    v = len(world.valued_rock_cells)
+    size = world.size_voxels
+    evaluated, delivered, firsts = set(), set(), []
+    for e in events:
+        cell = e.rock_x_voxels + e.rock_y_voxels * size
+        if e.kind == 1 and cell not in evaluated:
+            evaluated.add(cell)
+            firsts.append(e.iteration)
+        elif e.kind == 2:
+            delivered.add(cell)
+    half, ninety = -(-v // 2), -(-9 * v // 10)
+    at = lambda k: firsts[k - 1] if v > 0 and len(firsts) >= k else None
+    return v, len(evaluated), len(delivered), at(half), at(ninety)
+
+
+def fields(x):
+    opt = lambda name: getattr(x, name) if x.HasField(name) else None
+    return (x.valued_rocks, x.valued_evaluated, x.valued_delivered,
+            opt("iteration_half_evaluated"), opt("iteration_ninety_evaluated"))
+
+
+def check_exhaustion(run, epochs, worlds, rock_events, generations):
+    """Every epoch recorded with its valued cells and events: its /epochs exhaustion equals
+    the one recomputed from its events. An NE run's last generation, tested on the test
+    world with the team the final test runs, reports the same exhaustion as that test."""
+    problems = []
+    if run.schema_version.minor < 3 or run.record_level < 2:
+        return problems
+    test_epoch = None
+    for e in epochs:
+        key = (e.generation, e.epoch, e.test)
+        if e.test:
+            test_epoch = e
+        world = worlds.get(key)
+        if not e.HasField("exhaustion"):
+            problems.append(f"epoch {key}: no exhaustion in a schema 1.3 file")
+            continue
+        if world is None or world.valued_rocks_omitted:
+            continue
+        want = exhaustion_from_events(world, rock_events.get(key, []))
+        if fields(e.exhaustion) != want:
+            problems.append(f"epoch {key}: exhaustion {fields(e.exhaustion)}, from events {want}")
+    if generations and test_epoch is not None and generations[-1].HasField("test_exhaustion"):
+        if fields(generations[-1].test_exhaustion) != fields(test_epoch.exhaustion):
+            problems.append(f"last generation's test {fields(generations[-1].test_exhaustion)} "
+                            f"differs from the test simulation's {fields(test_epoch.exhaustion)}")
+    if run.method in (2, 3, 4) and generations and generations[0].generation == 0 \
+            and not generations[0].HasField("random_team_rrvg"):
+        problems.append("generation 0 without the random team's test")
     return problems
 
 

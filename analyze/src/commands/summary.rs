@@ -1,4 +1,6 @@
-//! `redrock-analyze summary DIR_OR_FILES...`: one row per run.
+//! `redrock-analyze summary DIR_OR_FILES...`: one row per run. The table's `supply` is the
+//! delivered share of the valued rocks, `evald` the evaluated share and `ex90` the
+//! iteration by which 90% of them had been evaluated (`-`: never, or an older file).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,7 +31,7 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
         Format::Csv => super::print_csv(&mut frame(&rows)?)?,
         Format::Table => {
             redrock_schemas::outln!(
-                "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  caste",
+                "{:<40} {:<8} {:<13} {:<5} {:>3} {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  caste",
                 "file",
                 "exp",
                 "method",
@@ -38,6 +40,8 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
                 "rrvg",
                 "valued",
                 "supply",
+                "evald",
+                "ex90",
                 "det",
                 "eval",
                 "comm",
@@ -49,7 +53,7 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
                     .file_name()
                     .map_or(r.file.clone(), |n| n.to_string_lossy().into_owned());
                 redrock_schemas::outln!(
-                    "{:<40} {:<8} {:<12} {:<5} {:>3} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  {}",
+                    "{:<40} {:<8} {:<13} {:<5} {:>3} {:>6} {:>6} {:>6} {:>6} {:>6} {:>5} {:>5} {:>5} {:>5}  {}",
                     name,
                     r.experiment,
                     r.method,
@@ -58,6 +62,9 @@ pub fn run(args: &SummaryArgs) -> anyhow::Result<ExitCode> {
                     r.rrvg.map_or("-".to_owned(), |v| v.to_string()),
                     r.valued_rocks.map_or("-".to_owned(), |v| v.to_string()),
                     f(r.supply_fraction),
+                    f(r.evaluated_fraction),
+                    r.iteration_ninety_evaluated
+                        .map_or("-".to_owned(), |v| v.to_string()),
                     f(r.detectors),
                     f(r.evaluators),
                     f(r.communicators),

@@ -28,6 +28,7 @@ fn ne_run(method: &str, curve: Vec<f64>, valued: u32) -> Row {
         test_rrvg: curve,
         deployed_roles: Vec::new(),
         deployed_fov: Vec::new(),
+        ..Row::default()
     }
 }
 

@@ -16,7 +16,9 @@ pub use binomial::{Proportion, binomial_test, clopper_pearson};
 pub use effect::hedges_g;
 pub use normality::{kolmogorov_cdf, ks_normal, lilliefors, shapiro_wilk};
 pub use rank::{mann_whitney_u, mann_whitney_u_alt, wilcoxon_signed_rank};
-pub use t::{paired_t, student_t, student_t_alt, tost_paired, welch_t};
+pub use t::{
+    PairedDifference, paired_difference, paired_t, student_t, student_t_alt, tost_paired, welch_t,
+};
 
 /// Errors of the tests.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -84,6 +84,35 @@ pub fn paired_t(a: &[f64], b: &[f64], alt: Alternative) -> Result<TestResult, St
     })
 }
 
+/// The paired differences `a - b` summarised for a one-sided paired t: their mean, its
+/// one-sided confidence bounds, and the standardized mean difference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairedDifference {
+    /// Mean of `a - b`.
+    pub mean: f64,
+    /// One-sided lower bound: the mean exceeds it with the given confidence
+    /// (`scipy.stats.ttest_rel(a, b, alternative="greater").confidence_interval(level).low`).
+    pub lower: f64,
+    /// One-sided upper bound (`alternative="less"`, `.high`).
+    pub upper: f64,
+    /// Cohen's `d_z`: the mean over the differences' standard deviation (n - 1).
+    pub d_z: f64,
+}
+
+/// [`PairedDifference`] at confidence `level` (e.g. 0.95).
+pub fn paired_difference(a: &[f64], b: &[f64], level: f64) -> Result<PairedDifference, StatsError> {
+    let (m, se, df) = differences("paired t-test", a, b)?;
+    let crit = StudentsT::new(0.0, 1.0, df)
+        .expect("df > 0")
+        .inverse_cdf(level);
+    Ok(PairedDifference {
+        mean: m,
+        lower: m - crit * se,
+        upper: m + crit * se,
+        d_z: m / (se * (df + 1.0).sqrt()),
+    })
+}
+
 /// The two one-sided tests of a paired equivalence test.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tost {

@@ -87,7 +87,7 @@ impl Header {
                 c.bad(
                     "method",
                     format!(
-                        "code {}; valid 1 (heuristic), 2 (conventional), 3 (cone)",
+                        "code {}; valid 1 (heuristic), 2 (conventional), 3 (cone), 4 (random search)",
                         run.method
                     ),
                 )

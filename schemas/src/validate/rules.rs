@@ -571,6 +571,25 @@ impl Validator {
             "{}; valid: finite, >= 0",
             e.lander_energy_given_units
         );
+        if let Some(x) = &e.exhaustion {
+            check_exhaustion(c, "exhaustion", x, its)?;
+            ensure!(
+                c,
+                x.valued_rocks == s.facts.valued_rocks,
+                "exhaustion.valued_rocks",
+                "{}; the epoch's /world has {} valued rocks",
+                x.valued_rocks,
+                s.facts.valued_rocks
+            );
+            ensure!(
+                c,
+                x.valued_delivered == e.rrvg,
+                "exhaustion.valued_delivered",
+                "{}; the epoch's rrvg is {}",
+                x.valued_delivered,
+                e.rrvg
+            );
+        }
         s.facts.iterations = Some(its);
         s.summarized = true;
         self.clock_end = self
@@ -694,15 +713,112 @@ impl Validator {
                 format!("{bad}; valid {genes:?} (5 + a field of view)"),
             ));
         }
-        if let Some(t) = g.test_rrvg {
-            let rocks = u64::from(h.world_size_voxels).pow(2);
+        let rocks = u64::from(h.world_size_voxels).pow(2);
+        for (field, rrvg, exhaustion, exhaustion_field) in [
+            (
+                "test_rrvg",
+                g.test_rrvg,
+                &g.test_exhaustion,
+                "test_exhaustion",
+            ),
+            (
+                "random_team_rrvg",
+                g.random_team_rrvg,
+                &g.random_team_exhaustion,
+                "random_team_exhaustion",
+            ),
+        ] {
+            if let Some(t) = rrvg {
+                ensure!(
+                    c,
+                    u64::from(t) <= rocks,
+                    field,
+                    "{t}; valid 0..={rocks} (the rocks of the world)"
+                );
+            }
+            if let Some(x) = exhaustion {
+                check_exhaustion(c, exhaustion_field, x, MAX_ITERATIONS_PER_EPOCH)?;
+                ensure!(
+                    c,
+                    u64::from(x.valued_rocks) <= rocks,
+                    exhaustion_field,
+                    "valued_rocks {}; valid 0..={rocks} (the rocks of the world)",
+                    x.valued_rocks
+                );
+                ensure!(
+                    c,
+                    rrvg == Some(x.valued_delivered),
+                    exhaustion_field,
+                    "valued_delivered {}; {field} is {rrvg:?}",
+                    x.valued_delivered
+                );
+            }
+        }
+        ensure!(
+            c,
+            g.gene_spread.is_empty() || g.gene_spread.len() == units,
+            "gene_spread",
+            "{} values; {} has {units} (or none in a file before schema 1.3)",
+            g.gene_spread.len(),
+            h.method.as_str_name()
+        );
+        let slots = if h.method == proto::Method::Cone {
+            HIDDEN_SLOTS
+        } else {
+            0
+        };
+        ensure!(
+            c,
+            g.slot_gene_spread.is_empty() || g.slot_gene_spread.len() == slots,
+            "slot_gene_spread",
+            "{} values; {} has {slots} (or none in a file before schema 1.3)",
+            g.slot_gene_spread.len(),
+            h.method.as_str_name()
+        );
+        each_value(
+            c,
+            "gene_spread",
+            &g.gene_spread,
+            finite_nonnegative,
+            "finite, >= 0",
+        )?;
+        each_value(
+            c,
+            "slot_gene_spread",
+            &g.slot_gene_spread,
+            finite_nonnegative,
+            "finite, >= 0",
+        )?;
+        if let Some(r) = g.fitness_repeatability {
             ensure!(
                 c,
-                u64::from(t) <= rocks,
-                "test_rrvg",
-                "{t}; valid 0..={rocks} (the rocks of the world)"
+                (-1.0 - 1e-9..=1.0 + 1e-9).contains(&r),
+                "fitness_repeatability",
+                "{r}; a correlation, in -1..=1"
             );
         }
+        let shares = &g.deployed_action_shares;
+        ensure!(
+            c,
+            shares.is_empty() || shares.len() == 6,
+            "deployed_action_shares",
+            "{} values; one per activity (6), or none in a file before schema 1.3",
+            shares.len()
+        );
+        each_value(
+            c,
+            "deployed_action_shares",
+            shares,
+            |x| (0.0..=1.0).contains(&x),
+            "0..=1",
+        )?;
+        let share_sum: f64 = shares.iter().sum();
+        ensure!(
+            c,
+            shares.is_empty() || (share_sum - 1.0).abs() < 1e-6,
+            "deployed_action_shares",
+            "{shares:?} sum to {share_sum}; shares of the team's iterations sum to 1"
+        );
         ensure!(
             c,
             finite_nonnegative(g.lifetime_rrvg_mean),
@@ -777,7 +893,32 @@ impl Validator {
             k.team_genes.len(),
             team.map_or_else(|| "past 64 bits".to_owned(), |t| t.to_string())
         );
-        for (field, genes) in [("genes", &k.genes), ("team_genes", &k.team_genes)] {
+        let per_genotype = (k.hidden_neurons as usize).checked_mul(k.genes_per_neuron as usize);
+        ensure!(
+            c,
+            per_genotype
+                .and_then(|p| p.checked_mul(k.archive_fitness.len()))
+                .is_some_and(|want| want == k.archive_genes.len()),
+            "archive_genes",
+            "{} genes for {} archived genotypes; hidden_neurons x genes_per_neuron each",
+            k.archive_genes.len(),
+            k.archive_fitness.len()
+        );
+        ensure!(
+            c,
+            k.archive_fitness.is_empty() || h.method == proto::Method::RandomSearch,
+            "archive_fitness",
+            "{} values; only random search keeps an archive",
+            k.archive_fitness.len()
+        );
+        if let Some(i) = k.archive_fitness.iter().position(|f| f.is_nan()) {
+            return Err(c.bad("archive_fitness", format!("value {i} is NaN")));
+        }
+        for (field, genes) in [
+            ("genes", &k.genes),
+            ("team_genes", &k.team_genes),
+            ("archive_genes", &k.archive_genes),
+        ] {
             if let Some(i) = genes.iter().position(|g| !g.is_finite()) {
                 return Err(c.bad(field, format!("gene {i} is {}; genes are finite", genes[i])));
             }
@@ -796,4 +937,73 @@ impl Validator {
         }
         Ok(())
     }
+}
+
+/// The first of `values` that fails `ok`, as a violation of `field`.
+fn each_value(
+    c: &Ctx,
+    field: &'static str,
+    values: &[f64],
+    ok: impl Fn(f64) -> bool,
+    valid: &str,
+) -> Result<(), Violation> {
+    match values.iter().position(|&v| !ok(v)) {
+        None => Ok(()),
+        Some(i) => Err(c.bad(field, format!("value {i} is {}; valid {valid}", values[i]))),
+    }
+}
+
+/// Hidden slots of a CONE controller (one `slot_gene_spread` value each).
+const HIDDEN_SLOTS: usize = 10;
+
+/// An `Exhaustion`'s counts and iterations: evaluated within the supply, delivered within
+/// the evaluated, the iterations inside a simulation of at most `iterations`, half before
+/// ninety.
+fn check_exhaustion(
+    c: &Ctx,
+    field: &'static str,
+    x: &proto::Exhaustion,
+    iterations: u32,
+) -> Result<(), Violation> {
+    ensure!(
+        c,
+        x.valued_evaluated <= x.valued_rocks,
+        field,
+        "valued_evaluated {}; valid 0..={} (valued_rocks)",
+        x.valued_evaluated,
+        x.valued_rocks
+    );
+    ensure!(
+        c,
+        x.valued_delivered <= x.valued_evaluated,
+        field,
+        "valued_delivered {}; valid 0..={} (valued_evaluated: a rock is evaluated before it is delivered)",
+        x.valued_delivered,
+        x.valued_evaluated
+    );
+    for (name, it) in [
+        ("iteration_half_evaluated", x.iteration_half_evaluated),
+        ("iteration_ninety_evaluated", x.iteration_ninety_evaluated),
+    ] {
+        if let Some(i) = it {
+            ensure!(
+                c,
+                i < iterations,
+                field,
+                "{name} {i}; valid 0..{iterations} (the simulation's iterations)"
+            );
+        }
+    }
+    let (half, ninety) = (x.iteration_half_evaluated, x.iteration_ninety_evaluated);
+    ensure!(
+        c,
+        match (half, ninety) {
+            (Some(a), Some(b)) => a <= b,
+            (None, Some(_)) => false,
+            _ => true,
+        },
+        field,
+        "iteration_half_evaluated {half:?} after iteration_ninety_evaluated {ninety:?}"
+    );
+    Ok(())
 }

@@ -88,3 +88,48 @@ fn unknown_keys_in_files_are_errors() {
     let err = Config::from_toml_str("[world]\nsize = 3\n").unwrap_err();
     assert!(err.contains("size"), "{err}");
 }
+
+/// `heuristic.fov_voxels = "neural_initial"` follows `evolution.initial_fov_voxels`, in a
+/// file and through `--set`; it round-trips through TOML, and a word other than
+/// `neural_initial` is refused naming the valid values.
+#[test]
+fn the_heuristic_fov_can_be_tied_to_the_neural_initial_fov() {
+    let mut c = Config::default();
+    assert_eq!(c.heuristic_fov_voxels(), 1);
+    c.set("heuristic.fov_voxels=neural_initial").unwrap();
+    assert_eq!(c.heuristic.fov_voxels, HeuristicFov::NeuralInitial);
+    assert_eq!(c.heuristic_fov_voxels(), 9, "Table 1: the initial FOV 9");
+    c.set("evolution.initial_fov_voxels=49").unwrap();
+    assert_eq!(c.heuristic_fov_voxels(), 49);
+    c.validate().unwrap();
+    let text = c.to_toml();
+    assert!(text.contains("fov_voxels = \"neural_initial\""), "{text}");
+    assert_eq!(Config::from_toml_str(&text).unwrap(), c);
+    c.set("heuristic.fov_voxels=25").unwrap();
+    assert_eq!(c.heuristic_fov_voxels(), 25);
+    let err = c.set("heuristic.fov_voxels=widest").unwrap_err();
+    assert!(err.to_string().contains("neural_initial"), "{err}");
+}
+
+/// The readings added as settings parse by their names and keep today's behaviour as the
+/// default.
+#[test]
+fn the_readings_are_settings_with_todays_defaults() {
+    let mut c = Config::default();
+    assert_eq!(c.evolution.motor_outputs, MotorOutputs::Raw);
+    assert_eq!(c.evolution.cone_selection, ConeSelection::Slot);
+    assert_eq!(
+        c.evolution.mutation_distribution,
+        MutationDistribution::Cauchy
+    );
+    c.set("evolution.motor_outputs=normalized").unwrap();
+    c.set("evolution.cone_selection=subpopulation").unwrap();
+    c.set("evolution.mutation_distribution=uniform").unwrap();
+    assert_eq!(c.evolution.motor_outputs, MotorOutputs::Normalized);
+    assert_eq!(c.evolution.cone_selection, ConeSelection::Subpopulation);
+    assert_eq!(
+        c.evolution.mutation_distribution,
+        MutationDistribution::Uniform
+    );
+    assert!(c.set("evolution.motor_outputs=softmax").is_err());
+}

@@ -120,12 +120,12 @@ pub struct SweepPoint {
     pub settings: Vec<String>,
 }
 
-/// The grid in its fixed order: heuristic groups (table order), conventional, CONE; then
-/// structures; then runs.
+/// The grid in its fixed order: heuristic groups (table order), conventional, CONE, random
+/// search; then structures; then runs.
 #[must_use]
 pub fn grid(methods: &[Method], structures: &[u32], runs: u32, seed: u64) -> Vec<GridRun> {
     let mut cells: Vec<(Method, String)> = Vec::new();
-    for m in [Method::Heuristic, Method::Conventional, Method::Cone] {
+    for m in Method::ALL {
         if !methods.contains(&m) {
             continue;
         }
@@ -140,8 +140,7 @@ pub fn grid(methods: &[Method], structures: &[u32], runs: u32, seed: u64) -> Vec
             for run in 0..runs {
                 let name = match method {
                     Method::Heuristic => format!("heuristic-{group}"),
-                    Method::Conventional => "conventional".to_owned(),
-                    Method::Cone => "cone".to_owned(),
+                    m => m.name().to_owned(),
                 };
                 out.push(GridRun {
                     file: format!("{name}-s{structure}-r{run:02}.mcap"),

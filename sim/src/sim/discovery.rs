@@ -129,6 +129,7 @@ impl Simulation {
             return;
         }
         self.world.insert_flags(cell, EVALUATED);
+        self.exhaustion.evaluated(self.iteration);
         self.last_eval[iu] = 1.0;
         self.stats[iu].rocks_evaluated += 1;
         if self.p.credit == CreditMode::Evaluator {

@@ -200,6 +200,47 @@ pub struct AgentStats {
     pub energy_received_units: f64,
 }
 
+/// How far one simulation has used up the valued supply: the distinct valued rocks
+/// evaluated and delivered, and the iterations at which the evaluated count first reached
+/// half and 90% of the supply (the schema's `Exhaustion`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Exhaustion {
+    /// Valued rocks on the base.
+    pub valued_rocks: u32,
+    /// Distinct valued rocks evaluated.
+    pub valued_evaluated: u32,
+    /// Distinct valued rocks delivered (the RRVG).
+    pub valued_delivered: u32,
+    /// Iteration of the evaluation that reached `ceil(valued_rocks / 2)`, if any.
+    pub iteration_half_evaluated: Option<u32>,
+    /// Iteration of the evaluation that reached `ceil(0.9 valued_rocks)`, if any.
+    pub iteration_ninety_evaluated: Option<u32>,
+}
+
+impl Exhaustion {
+    fn new(valued_rocks: u32) -> Self {
+        Self {
+            valued_rocks,
+            ..Self::default()
+        }
+    }
+
+    /// Counts a valued rock's first evaluation in `iteration`. The thresholds are counts,
+    /// `ceil(supply / 2)` and `ceil(9 supply / 10)`, in integers: no float rounding decides
+    /// which evaluation crosses them. An empty supply never reaches them.
+    fn evaluated(&mut self, iteration: u32) {
+        self.valued_evaluated += 1;
+        let v = u64::from(self.valued_rocks);
+        let done = u64::from(self.valued_evaluated);
+        if v > 0 && self.iteration_half_evaluated.is_none() && done >= v.div_ceil(2) {
+            self.iteration_half_evaluated = Some(iteration);
+        }
+        if v > 0 && self.iteration_ninety_evaluated.is_none() && done >= (9 * v).div_ceil(10) {
+            self.iteration_ninety_evaluated = Some(iteration);
+        }
+    }
+}
+
 /// Precomputed per-epoch constants.
 #[derive(Debug, Clone)]
 struct Params {
@@ -268,6 +309,8 @@ pub struct Simulation {
     grid: Grid,
     occupancy: Occupancy,
     rrvg: u32,
+    /// How far the valued supply is used up (see [`Exhaustion`]).
+    exhaustion: Exhaustion,
     iteration: u32,
     evaluations_lost: u32,
     record_events: bool,
@@ -369,6 +412,7 @@ impl Simulation {
             heading.push(flight::random_heading(rng));
         }
         let fov = fov_index(initial_fov).unwrap_or(1) as u8;
+        let valued_rocks = world.valued_count();
         Self {
             world,
             lander,
@@ -398,6 +442,7 @@ impl Simulation {
             grid,
             occupancy,
             rrvg: 0,
+            exhaustion: Exhaustion::new(valued_rocks),
             iteration: 0,
             evaluations_lost: 0,
             record_events: false,
@@ -440,6 +485,14 @@ impl Simulation {
     #[must_use]
     pub fn rrvg(&self) -> u32 {
         self.rrvg
+    }
+    /// How far the valued supply is used up so far.
+    #[must_use]
+    pub fn exhaustion(&self) -> Exhaustion {
+        Exhaustion {
+            valued_delivered: self.rrvg,
+            ..self.exhaustion
+        }
     }
     /// Explorer positions.
     #[must_use]

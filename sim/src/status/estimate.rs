@@ -45,15 +45,12 @@ pub struct Estimate {
 }
 
 pub(super) fn method_name(m: Method) -> &'static str {
-    match m {
-        Method::Heuristic => "heuristic",
-        Method::Conventional => "conventional",
-        Method::Cone => "cone",
-    }
+    m.name()
 }
 
-/// The rate of `method`: its own finished runs, else the other NE method's, else all
-/// finished runs, else the completed generations of partial NE runs.
+/// The rate of `method`: its own finished runs, else the other NE methods' (random search
+/// and conventional NE first for each other: the same teams' shape), else all finished
+/// runs, else the completed generations of partial NE runs.
 fn rate_for(runs: &[RunObservation], method: Method) -> Option<Rate> {
     let measure = |label: &str, pick: &dyn Fn(&RunObservation) -> bool, partial: bool| {
         let (mut seconds, mut work, mut n) = (0.0, 0u64, 0usize);
@@ -75,13 +72,18 @@ fn rate_for(runs: &[RunObservation], method: Method) -> Option<Rate> {
             runs: n,
         })
     };
-    let other_ne = match method {
-        Method::Conventional => Some(Method::Cone),
-        Method::Cone => Some(Method::Conventional),
-        Method::Heuristic => None,
+    let other_ne: &[Method] = match method {
+        Method::Conventional => &[Method::RandomSearch, Method::Cone],
+        Method::RandomSearch => &[Method::Conventional, Method::Cone],
+        Method::Cone => &[Method::Conventional, Method::RandomSearch],
+        Method::Heuristic => &[],
     };
     measure(method_name(method), &|r| r.method == method, false)
-        .or_else(|| other_ne.and_then(|o| measure(method_name(o), &|r| r.method == o, false)))
+        .or_else(|| {
+            other_ne
+                .iter()
+                .find_map(|&o| measure(method_name(o), &|r| r.method == o, false))
+        })
         .or_else(|| measure("all", &|_| true, false))
         .or_else(|| measure("partial", &|r| r.method != Method::Heuristic, true))
 }
@@ -97,7 +99,7 @@ pub fn estimate(runs: &[RunObservation], started: Option<SystemTime>) -> Estimat
         .collect();
     let work_left: u64 = runs.iter().map(RunObservation::work_left).sum();
     let mut rates = BTreeMap::new();
-    for m in [Method::Heuristic, Method::Conventional, Method::Cone] {
+    for m in Method::ALL {
         if runs.iter().any(|r| r.method == m && r.work_left() > 0)
             && let Some(rate) = rate_for(runs, m)
         {

@@ -25,8 +25,8 @@ fn activities_index_the_schema_counts() {
 
 fn heuristic_sim(cfg: &Config, group: &str, seed: u64) -> (Simulation, Heuristic) {
     let g = crate::groups::group_type(group).unwrap();
-    let sim = Simulation::new(cfg, 5, seed, 0, 0, cfg.heuristic.fov_voxels);
-    let h = Heuristic::new(&cfg.heuristic, &g.assign(cfg.agents.explorers));
+    let sim = Simulation::new(cfg, 5, seed, 0, 0, cfg.heuristic_fov_voxels());
+    let h = Heuristic::new(cfg, &g.assign(cfg.agents.explorers));
     (sim, h)
 }
 
