@@ -540,7 +540,7 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
         "{md}"
     );
     assert!(
-        md.contains("both sets gather >= 90% of the valued rocks"),
+        md.contains("both sets deliver >= 90% of the valued rocks"),
         "{md}"
     );
     // Tables 8 and 9 carry an "of supply" column beside each mean.

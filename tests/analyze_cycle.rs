@@ -285,3 +285,100 @@ fn cycle_agrees_with_the_raw_log() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--record events"));
 }
+
+/// A hand-built test simulation: the lander at the corner, four valued rocks evaluated at
+/// (30, 0), (100, 50), (60, 80) and (199, 199), 30, 111.8, 100.0 and 281.4 voxels from it,
+/// and only the first delivered. `cycle` must count three evaluated and never delivered,
+/// one of them within the 100-voxel range, two in the 100-150 bin and one in 250-300, in
+/// the table and the JSON.
+#[test]
+fn evaluated_rocks_never_delivered_are_counted_by_distance() {
+    use redrock_schemas::RunWriter;
+    let dir = tmp();
+    let path = dir.path().join("hand.mcap");
+    let size = 200;
+    let rocks = [(30u32, 0u32), (100, 50), (60, 80), (199, 199)];
+    let mut w = RunWriter::create(&path).unwrap();
+    let mut run = common::valid_run_info(2, 100);
+    run.world_size_voxels = size;
+    run.record_level = proto::RecordLevel::Events as i32;
+    run.config_toml = "[agents]\ncomm_range_voxels = 100.0\n".to_owned();
+    w.write_run(&run).unwrap();
+    let mut cells: Vec<u32> = rocks.iter().map(|(x, y)| x + y * size).collect();
+    cells.sort_unstable();
+    w.write_world(&proto::World {
+        test: true,
+        size_voxels: size,
+        rock_count: size * size,
+        valued_rock_count: 4,
+        valued_rock_cells: cells,
+        ..Default::default()
+    })
+    .unwrap();
+    let event = |iteration: u32, kind: proto::EventKind, (x, y): (u32, u32)| proto::Event {
+        test: true,
+        iteration,
+        kind: kind as i32,
+        rock_x_voxels: x,
+        rock_y_voxels: y,
+        rock_value: 1,
+        ..Default::default()
+    };
+    for (k, &rock) in rocks.iter().enumerate() {
+        let it = k as u32 + 1;
+        w.write_event(
+            u64::from(it),
+            &event(it, proto::EventKind::Evaluation, rock),
+        )
+        .unwrap();
+    }
+    w.write_event(10, &event(10, proto::EventKind::Delivery, rocks[0]))
+        .unwrap();
+    let mut summary = redrock_schemas::synthetic::per_agent_summary(2);
+    summary.test = true;
+    summary.iterations = 100;
+    summary.rrvg = 1;
+    summary.iterations_idle = vec![100, 100];
+    summary.fov_final_voxels = vec![9, 9];
+    w.write_epoch(99, &summary).unwrap();
+    w.finish().unwrap();
+
+    let o = redrock()
+        .args(["analyze", "cycle", "--format", "json", s(&path)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let st = &v[0]["stranded"];
+    assert_eq!(st["evaluated"], 4);
+    assert_eq!(st["never_delivered"], 3);
+    assert_eq!(st["within_range"], 1, "(60, 80) is exactly 100 voxels away");
+    let bins: Vec<(u64, u64)> = st["by_distance"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            (
+                b["from_voxels"].as_u64().unwrap(),
+                b["rocks"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        bins,
+        [(0, 0), (50, 0), (100, 2), (150, 0), (200, 0), (250, 1)],
+        "{st:#}"
+    );
+    let o = redrock()
+        .args(["analyze", "cycle", s(&path)])
+        .output()
+        .unwrap();
+    let table = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        table
+            .contains("3 of 4 evaluated valued rocks (75.0%), 1 of them within the lander's range")
+            && table.contains("100-150: 2")
+            && table.contains("250-300: 1"),
+        "{table}"
+    );
+}

@@ -112,6 +112,8 @@ pub struct Fit {
     /// Mean supply fraction of each of [`TABLE8_SETS`] over its runs, where every run's
     /// supply is known.
     pub supply: [Option<f64>; 2],
+    /// Mean evaluated fraction of each of [`TABLE8_SETS`], where every run's is known.
+    pub evaluated: [Option<f64>; 2],
 }
 
 impl Fit {
@@ -191,6 +193,10 @@ pub fn fit(sets: &ResultSets, paper: &PaperTable8, options: Options) -> Fit {
         supply: [
             supply_of(&sets.specialized, &sets.supply.specialized),
             supply_of(&sets.non_specialized, &sets.supply.non_specialized),
+        ],
+        evaluated: [
+            supply_of(&sets.specialized, &sets.evaluated.specialized),
+            supply_of(&sets.non_specialized, &sets.evaluated.non_specialized),
         ],
     }
 }

@@ -17,7 +17,8 @@
 //!   the same runs;
 //! - C5 and C6 are decided on the runs at the structure they name, by the share showing the
 //!   caste and its exact (Clopper-Pearson) 95% interval;
-//! - a claim whose two sets both gather 90% or more of the valued rocks is *at the ceiling*.
+//! - a claim whose two sets both gather 90% or more of the valued rocks, or both evaluate
+//!   90% or more of them, is *at the ceiling*.
 //!
 //! ```
 //! use std::collections::BTreeMap;
@@ -119,6 +120,9 @@ pub struct ResultSets {
     /// The supply fraction (RRVG / valued rocks) of each run of the four sets above, by
     /// structure; a run whose supply is unknown is not in it.
     pub supply: SupplyFractions,
+    /// The evaluated fraction (distinct valued rocks evaluated / valued rocks) of each run,
+    /// by structure; a run whose count is unknown is not in it.
+    pub evaluated: SupplyFractions,
 }
 
 /// Supply fractions of the runs of each result set, by structure.
@@ -149,46 +153,58 @@ pub fn mean_supply(set: &BTreeMap<u32, Vec<f64>>, structures: &[u32]) -> Option<
 /// Values of a result set's runs by structure.
 type BySet = BTreeMap<u32, Vec<f64>>;
 
+/// One result set as the ceiling reads it: its delivered and evaluated fractions and its
+/// RRVG values (which say how many runs there are), by structure.
+type CeilingSet<'a> = (&'a BySet, &'a BySet, &'a BySet);
+
 /// Turns a two-set claim's verdict into [`Verdict::AtCeiling`] when both sets' mean supply
-/// fractions over the claim's structures reach [`CEILING`]; the test's p and g stay, and
-/// the reason keeps what the test alone would say.
-fn ceiling(
-    c: &mut ClaimResult,
-    (a, ra): (&BySet, &BySet),
-    (b, rb): (&BySet, &BySet),
-    names: (&str, &str),
-) {
+/// fractions over the claim's structures reach [`CEILING`], or failing that both sets'
+/// mean evaluated fractions do (the supply is used up though not all delivered); the
+/// test's p and g stay, and the reason names which share and keeps what the test alone
+/// would say.
+fn ceiling(c: &mut ClaimResult, a: CeilingSet, b: CeilingSet, names: (&str, &str)) {
     if c.verdict == Verdict::NotEnoughData {
         return;
     }
-    // A supply known for only some runs decides nothing (as the report's tables show "-").
+    // A share known for only some runs decides nothing (as the report's tables show "-").
     let known = |f: &BySet, r: &BySet| {
         c.structures
             .iter()
             .all(|s| f.get(s).map_or(0, Vec::len) == r.get(s).map_or(0, Vec::len))
     };
-    if !known(a, ra) || !known(b, rb) {
-        return;
-    }
-    let (Some(fa), Some(fb)) = (mean_supply(a, &c.structures), mean_supply(b, &c.structures))
-    else {
-        return;
-    };
     // A mean of fractions that are exactly 0.9 can round below it.
     let reaches = |f: f64| f >= CEILING - 1e-12;
-    if reaches(fa) && reaches(fb) {
-        c.reason = format!(
-            "both sets gather >= {:.0}% of the valued rocks ({} {:.1}%, {} {:.1}%); the test \
-             cannot separate them. The test alone: {}, {}",
-            100.0 * CEILING,
-            names.0,
-            100.0 * fa,
-            names.1,
-            100.0 * fb,
-            c.verdict,
-            c.reason
-        );
-        c.verdict = Verdict::AtCeiling;
+    for (pick, verb) in [(0, "deliver"), (1, "evaluate")] {
+        let (fa, fb) = if pick == 0 { (a.0, b.0) } else { (a.1, b.1) };
+        if !known(fa, a.2) || !known(fb, b.2) {
+            continue;
+        }
+        let (Some(ma), Some(mb)) = (
+            mean_supply(fa, &c.structures),
+            mean_supply(fb, &c.structures),
+        ) else {
+            continue;
+        };
+        if reaches(ma) && reaches(mb) {
+            c.reason = format!(
+                "both sets {verb} >= {:.0}% of the valued rocks ({} {:.1}%, {} {:.1}%){}; the test \
+                 cannot separate them. The test alone: {}, {}",
+                100.0 * CEILING,
+                names.0,
+                100.0 * ma,
+                names.1,
+                100.0 * mb,
+                if pick == 1 {
+                    ": the supply is used up, what is not delivered is stranded"
+                } else {
+                    ""
+                },
+                c.verdict,
+                c.reason
+            );
+            c.verdict = Verdict::AtCeiling;
+            return;
+        }
     }
 }
 
@@ -463,8 +479,16 @@ fn c1(sets: &ResultSets) -> ClaimResult {
     directional(&mut c, &sets.specialized, &sets.non_specialized, names);
     ceiling(
         &mut c,
-        (&sets.supply.specialized, &sets.specialized),
-        (&sets.supply.non_specialized, &sets.non_specialized),
+        (
+            &sets.supply.specialized,
+            &sets.evaluated.specialized,
+            &sets.specialized,
+        ),
+        (
+            &sets.supply.non_specialized,
+            &sets.evaluated.non_specialized,
+            &sets.non_specialized,
+        ),
         names,
     );
     c
@@ -497,8 +521,12 @@ fn c2(sets: &ResultSets) -> ClaimResult {
     }
     ceiling(
         &mut c,
-        (&sets.supply.cone, &sets.cone),
-        (&sets.supply.conventional, &sets.conventional),
+        (&sets.supply.cone, &sets.evaluated.cone, &sets.cone),
+        (
+            &sets.supply.conventional,
+            &sets.evaluated.conventional,
+            &sets.conventional,
+        ),
         ("CONE", "conventional NE"),
     );
     c
@@ -565,8 +593,16 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
     write_missing(&mut c);
     ceiling(
         &mut c,
-        (&sets.supply.conventional, &sets.conventional),
-        (&sets.supply.specialized, &sets.specialized),
+        (
+            &sets.supply.conventional,
+            &sets.evaluated.conventional,
+            &sets.conventional,
+        ),
+        (
+            &sets.supply.specialized,
+            &sets.evaluated.specialized,
+            &sets.specialized,
+        ),
         ("conventional NE", "specialized groups"),
     );
     c

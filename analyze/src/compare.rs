@@ -147,13 +147,15 @@ fn best_groups(rows: &[Row]) -> BTreeMap<u32, (String, f64, String)> {
         .collect()
 }
 
-/// Mean RRVG and mean supply fraction of each result set over all its runs.
+/// Mean RRVG, mean supply fraction and mean evaluated fraction of each result set over
+/// all its runs (random search last).
 fn set_means(rows: &[Row]) -> Vec<String> {
-    let sets: [&dyn Fn(&Row) -> bool; 4] = [
+    let sets: [&dyn Fn(&Row) -> bool; 5] = [
         &|r| r.method == "heuristic" && r.specialized_group == Some(true),
         &|r| r.method == "heuristic" && r.specialized_group == Some(false),
         &|r| r.method == "conventional",
         &|r| r.method == "cone",
+        &|r| r.method == "random-search",
     ];
     sets.iter()
         .map(|pred| {
@@ -169,10 +171,12 @@ fn set_means(rows: &[Row]) -> Vec<String> {
                 .map(|r| f64::from(r.rrvg.unwrap_or(0)))
                 .collect();
             let f: Vec<Option<f64>> = runs.iter().map(|r| r.supply_fraction).collect();
+            let e: Vec<Option<f64>> = runs.iter().map(|r| r.evaluated_fraction).collect();
             format!(
-                "{:.0} ({})",
+                "{:.0} ({}, {})",
                 stats::mean(&rrvg),
-                crate::report::fmt_supply(&f)
+                crate::report::fmt_supply(&f),
+                crate::report::fmt_supply(&e)
             )
         })
         .collect()
@@ -196,6 +200,55 @@ fn best_team(rows: &[Row], method: &str) -> String {
                 f(r.unspecialized)
             )
         })
+}
+
+/// The learning verdict of each NE method in each experiment (`crate::baselines`): the
+/// verdict, and each baseline's mean against the final teams' with the deciding p.
+fn learning_table(experiments: &[Experiment]) -> String {
+    let all: Vec<Vec<crate::baselines::LearningResult>> = experiments
+        .iter()
+        .map(|e| crate::baselines::verdicts(&e.rows))
+        .collect();
+    if all.iter().all(Vec::is_empty) {
+        return String::new();
+    }
+    let mut md = String::from(
+        "\n## Does evolution learn? (our question, not the paper's)\n\nThe final teams \
+         against their runs' random teams and the random-search runs at the same seeds, \
+         paired by seed (one-sided paired t; a report's section of the same name has the \
+         rule): the verdict, then final vs baseline mean test RRVG and the one-sided p that \
+         the final teams are above.\n\n| experiment | method | verdict | against the random \
+         team | against random search |\n|---|---|---|---|---|\n",
+    );
+    let against = |c: Option<&crate::baselines::Comparison>| {
+        c.map_or("-".to_owned(), |c| {
+            format!(
+                "{:.0} vs {:.0}, p = {} ({} pairs)",
+                c.means.0,
+                c.means.1,
+                fmt_p(c.p_greater),
+                c.pairs
+            )
+        })
+    };
+    for (e, results) in experiments.iter().zip(&all) {
+        for r in results {
+            let _ = writeln!(
+                md,
+                "| `{}` | {} | **{}** | {} | {} |",
+                e.name,
+                if r.method == "cone" {
+                    "CONE"
+                } else {
+                    "conventional NE"
+                },
+                r.verdict,
+                against(r.random_team.as_ref()),
+                against(r.random_search.as_ref())
+            );
+        }
+    }
+    md
 }
 
 /// `compare.md`.
@@ -241,13 +294,15 @@ pub fn markdown(experiments: &[Experiment], options: Options) -> String {
     md.push_str(
         "\n## Mean RRVG and supply fraction per result set\n\nMean test RRVG over all runs of \
          the set, and in brackets the mean share of the valued rocks they gathered (RRVG / \
-         valued rocks on the test world's base): where two sets both reach 0.90, a claim \
-         comparing them is at the ceiling.\n\n| experiment | specialized | non-specialized | \
-         conventional NE | CONE |\n|---|---|---|---|---|\n",
+         valued rocks on the test world's base) and the mean share they evaluated, delivered \
+         or not: where two sets both reach 0.90 of either, a claim comparing them is at the \
+         ceiling.\n\n| experiment | specialized | non-specialized | \
+         conventional NE | CONE | random search |\n|---|---|---|---|---|---|\n",
     );
     for e in experiments {
         let _ = writeln!(md, "| `{}` | {} |", e.name, set_means(&e.rows).join(" | "));
     }
+    md.push_str(&learning_table(experiments));
     md.push_str(
         "\n## Best heuristic group type per structure\n\nThe best group here, its mean RRVG \
          and its supply fraction.\n\n| structure | paper |",

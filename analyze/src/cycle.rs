@@ -6,7 +6,8 @@
 //!
 //! Everything comes from the stored log: `/run` (the comm range, from its config),
 //! `/world` (base size, lander, valued rocks), `/epochs` (activity counts), `/events`
-//! (evaluations and deliveries) and, where recorded, `/frames` (when the rock's detector
+//! (evaluations and deliveries; the evaluated rocks never delivered, by distance from the
+//! lander) and, where recorded, `/frames` (when the rock's detector
 //! first detected with the rock in its field of view).
 
 use std::collections::BTreeMap;
@@ -42,6 +43,36 @@ impl Spread {
             p90: rank(0.9),
         }
     }
+}
+
+/// Width of the distance bins of [`Stranded`], in voxels.
+pub const STRANDED_BIN_VOXELS: u32 = 50;
+
+/// Valued rocks evaluated in the test simulation whose data never reached the lander, and
+/// how far from the lander they lay (Euclidean distance from the lander to the rock's base
+/// voxel).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stranded {
+    /// Distinct valued rocks evaluated (each counted at its first evaluation).
+    pub evaluated: usize,
+    /// Of them, those never delivered.
+    pub never_delivered: usize,
+    /// Of those, the ones within the lander's communication range.
+    pub within_range: usize,
+    /// Histogram: `[from, to)` voxels from the lander and the count, in bins of
+    /// [`STRANDED_BIN_VOXELS`] up to the farthest.
+    pub by_distance: Vec<DistanceBin>,
+}
+
+/// One bin of [`Stranded::by_distance`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct DistanceBin {
+    /// Lower edge, voxels (inclusive).
+    pub from_voxels: u32,
+    /// Upper edge, voxels (exclusive).
+    pub to_voxels: u32,
+    /// Rocks in it.
+    pub rocks: usize,
 }
 
 /// Agent-iterations per delivered rock, by activity.
@@ -111,6 +142,8 @@ pub struct Cycle {
     pub base_in_range: f64,
     /// Share of the valued rocks within it.
     pub valued_in_range: Option<f64>,
+    /// Evaluated rocks whose data never reached the lander.
+    pub stranded: Stranded,
 }
 
 /// Errors of the decomposition.
@@ -306,6 +339,43 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             in_range += u64::from(within(x, y));
         }
     }
+    let distance = |x: u32, y: u32| {
+        let d = [
+            f64::from(x) - lander[0],
+            f64::from(y) - lander[1],
+            -lander[2],
+        ];
+        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+    };
+    let delivered_cells: std::collections::BTreeSet<u32> = deliveries.iter().map(cell).collect();
+    let never: Vec<&proto::Event> = evaluated
+        .iter()
+        .filter(|(c, _)| !delivered_cells.contains(c))
+        .map(|(_, e)| *e)
+        .collect();
+    let mut by_distance: Vec<DistanceBin> = Vec::new();
+    for e in &never {
+        let bin =
+            (distance(e.rock_x_voxels, e.rock_y_voxels) / f64::from(STRANDED_BIN_VOXELS)) as u32;
+        while by_distance.len() <= bin as usize {
+            let k = by_distance.len() as u32;
+            by_distance.push(DistanceBin {
+                from_voxels: k * STRANDED_BIN_VOXELS,
+                to_voxels: (k + 1) * STRANDED_BIN_VOXELS,
+                rocks: 0,
+            });
+        }
+        by_distance[bin as usize].rocks += 1;
+    }
+    let stranded = Stranded {
+        evaluated: evaluated.len(),
+        never_delivered: never.len(),
+        within_range: never
+            .iter()
+            .filter(|e| within(e.rock_x_voxels, e.rock_y_voxels))
+            .count(),
+        by_distance,
+    };
     let valued_in_range = (!world.valued_rocks_omitted && !world.valued_rock_cells.is_empty())
         .then(|| {
             let k = world
@@ -339,6 +409,7 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             per_rock,
             base_in_range: in_range as f64 / f64::from(size).powi(2),
             valued_in_range,
+            stranded,
         },
         warnings,
     ))

@@ -480,24 +480,38 @@ pub fn result_sets(rows: &[Row]) -> ResultSets {
         let Some(rrvg) = r.rrvg.map(f64::from) else {
             continue;
         };
-        let push = |m: &mut BTreeMap<u32, Vec<f64>>, supply: &mut BTreeMap<u32, Vec<f64>>| {
+        type BySet = BTreeMap<u32, Vec<f64>>;
+        let push = |m: &mut BySet, supply: &mut BySet, evaluated: &mut BySet| {
             m.entry(r.structure).or_default().push(rrvg);
             if let Some(f) = r.supply_fraction {
                 supply.entry(r.structure).or_default().push(f);
             }
-        };
-        let supply = &mut sets.supply;
-        match (r.method.as_str(), r.specialized_group) {
-            ("heuristic", Some(true)) => push(&mut sets.specialized, &mut supply.specialized),
-            ("heuristic", Some(false)) => {
-                push(&mut sets.non_specialized, &mut supply.non_specialized);
+            if let Some(f) = r.evaluated_fraction {
+                evaluated.entry(r.structure).or_default().push(f);
             }
+        };
+        let (supply, evaluated) = (&mut sets.supply, &mut sets.evaluated);
+        match (r.method.as_str(), r.specialized_group) {
+            ("heuristic", Some(true)) => push(
+                &mut sets.specialized,
+                &mut supply.specialized,
+                &mut evaluated.specialized,
+            ),
+            ("heuristic", Some(false)) => push(
+                &mut sets.non_specialized,
+                &mut supply.non_specialized,
+                &mut evaluated.non_specialized,
+            ),
             ("conventional", _) => {
-                push(&mut sets.conventional, &mut supply.conventional);
+                push(
+                    &mut sets.conventional,
+                    &mut supply.conventional,
+                    &mut evaluated.conventional,
+                );
                 sets.conventional_teams.push(team(r, rrvg));
             }
             ("cone", _) => {
-                push(&mut sets.cone, &mut supply.cone);
+                push(&mut sets.cone, &mut supply.cone, &mut evaluated.cone);
                 sets.cone_teams.push(team(r, rrvg));
             }
             _ => {}
@@ -755,8 +769,9 @@ fn claims_section(claims: &[ClaimResult], options: Options) -> String {
          **holds** when the one-sided paired t-test in its direction is significant, is \
          **contradicted** when the one in the other direction is, and is otherwise **not \
          shown**; **not enough data** when fewer than three structures have both sets; **at \
-         the ceiling** when both sets gather 90% or more of the valued rocks on average \
-         (the task saturates: no test can separate them; its p and g are still shown). C3 \
+         the ceiling** when both sets gather 90% or more of the valued rocks on average, or \
+         both evaluate 90% or more of them (the task is used up: no test can separate them; \
+         its p and g are still shown). C3 \
          (\"no better than\") holds when conventional NE is significantly worse, or \
          equivalent within +-{margin:.0}% of the specialized heuristic's mean (paired TOST). \
          C4 asks whether the paper's best group gathers significantly less than any other \

@@ -184,6 +184,89 @@ pub struct SetSummary {
     pub sd: f64,
     /// Mean supply fraction, where every run's supply is known.
     pub supply: Option<f64>,
+    /// Mean evaluated fraction, where every run's is known.
+    pub evaluated: Option<f64>,
+}
+
+/// One NE method at one point, against the baselines: what part 6 of the exhaustion issue
+/// asks of each point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearningPoint {
+    /// "conventional" or "cone".
+    pub method: &'static str,
+    /// Mean test RRVG of the random teams, the generation-0 teams (the fittest fifth of the
+    /// random population, tested on the same world), the final teams and the random-search
+    /// final teams at the point.
+    pub rrvg: [Option<f64>; 4],
+    /// The final teams' mean delivered and evaluated shares, and the random teams'
+    /// evaluated share.
+    pub shares: [Option<f64>; 3],
+    /// Mean iteration of the final tests by which 90% of the supply was evaluated, over the
+    /// runs that reached it, and how many of how many did.
+    pub ninety: (Option<f64>, usize, usize),
+    /// The learning verdict.
+    pub verdict: crate::baselines::LearningResult,
+    /// Mean fitness repeatability and gene spread (CONE: within slots) of the last
+    /// generation.
+    pub repeatability: Option<f64>,
+    /// See `repeatability`.
+    pub spread: Option<f64>,
+}
+
+fn finite_mean(v: impl IntoIterator<Item = f64>) -> Option<f64> {
+    let f: Vec<f64> = v.into_iter().filter(|x| x.is_finite()).collect();
+    (!f.is_empty()).then(|| stats::mean(&f))
+}
+
+/// Each NE method's [`LearningPoint`] at a point.
+#[must_use]
+pub fn learning_points(rows: &[Row]) -> Vec<LearningPoint> {
+    let verdicts = crate::baselines::verdicts(rows);
+    let done = |m: &str| -> Vec<&Row> {
+        rows.iter()
+            .filter(|r| r.method == m && r.rrvg.is_some())
+            .collect()
+    };
+    let search = done("random-search");
+    verdicts
+        .into_iter()
+        .map(|verdict| {
+            let runs = done(verdict.method);
+            let mean =
+                |f: &dyn Fn(&Row) -> Option<f64>| finite_mean(runs.iter().filter_map(|r| f(r)));
+            let reached: Vec<f64> = runs
+                .iter()
+                .filter_map(|r| r.iteration_ninety_evaluated.map(f64::from))
+                .collect();
+            let last = |v: &[f64]| v.last().copied().filter(|x| x.is_finite());
+            LearningPoint {
+                method: verdict.method,
+                rrvg: [
+                    mean(&|r| r.random_team_rrvg.map(f64::from)),
+                    mean(&|r| r.test_rrvg.first().copied()),
+                    mean(&|r| r.rrvg.map(f64::from)),
+                    finite_mean(search.iter().filter_map(|r| r.rrvg.map(f64::from))),
+                ],
+                shares: [
+                    mean(&|r| r.supply_fraction),
+                    mean(&|r| r.evaluated_fraction),
+                    mean(&|r| r.random_team_evaluated_fraction),
+                ],
+                ninety: (
+                    finite_mean(reached.iter().copied()),
+                    reached.len(),
+                    runs.len(),
+                ),
+                repeatability: mean(&|r| last(&r.repeatability)),
+                spread: if verdict.method == "cone" {
+                    mean(&|r| last(&r.slot_gene_spread))
+                } else {
+                    mean(&|r| last(&r.gene_spread))
+                },
+                verdict,
+            }
+        })
+        .collect()
 }
 
 /// One point's results.
@@ -197,6 +280,8 @@ pub struct PointResult {
     pub sets: [Option<SetSummary>; 4],
     /// Every claim, C1 to C7.
     pub claims: Vec<ClaimResult>,
+    /// Each NE method against the baselines.
+    pub learning: Vec<LearningPoint>,
     /// Runs read with a test simulation.
     pub runs: usize,
     /// Runs the point's grids hold (all its directories).
@@ -205,12 +290,17 @@ pub struct PointResult {
     pub complete: bool,
 }
 
-fn summary(rrvg: &BTreeMap<u32, Vec<f64>>, supply: &BTreeMap<u32, Vec<f64>>) -> Option<SetSummary> {
+fn summary(
+    rrvg: &BTreeMap<u32, Vec<f64>>,
+    supply: &BTreeMap<u32, Vec<f64>>,
+    evaluated: &BTreeMap<u32, Vec<f64>>,
+) -> Option<SetSummary> {
     let all: Vec<f64> = rrvg.values().flatten().copied().collect();
     if all.is_empty() {
         return None;
     }
     let fractions: Vec<f64> = supply.values().flatten().copied().collect();
+    let used: Vec<f64> = evaluated.values().flatten().copied().collect();
     Some(SetSummary {
         runs: all.len(),
         mean: stats::mean(&all),
@@ -220,6 +310,7 @@ fn summary(rrvg: &BTreeMap<u32, Vec<f64>>, supply: &BTreeMap<u32, Vec<f64>>) -> 
             f64::NAN
         },
         supply: (fractions.len() == all.len()).then(|| stats::mean(&fractions)),
+        evaluated: (used.len() == all.len()).then(|| stats::mean(&used)),
     })
 }
 
@@ -233,7 +324,7 @@ pub fn point(
     whole: bool,
 ) -> PointResult {
     let sets = result_sets(rows);
-    let s = &sets.supply;
+    let (s, e) = (&sets.supply, &sets.evaluated);
     let runs = rows.iter().filter(|r| r.rrvg.is_some()).count();
     PointResult {
         settings: settings.to_vec(),
@@ -242,12 +333,17 @@ pub fn point(
             .map(|kv| kv.split_once('=').map_or(kv.clone(), |(_, v)| v.to_owned()))
             .collect(),
         sets: [
-            summary(&sets.specialized, &s.specialized),
-            summary(&sets.non_specialized, &s.non_specialized),
-            summary(&sets.conventional, &s.conventional),
-            summary(&sets.cone, &s.cone),
+            summary(&sets.specialized, &s.specialized, &e.specialized),
+            summary(
+                &sets.non_specialized,
+                &s.non_specialized,
+                &e.non_specialized,
+            ),
+            summary(&sets.conventional, &s.conventional, &e.conventional),
+            summary(&sets.cone, &s.cone, &e.cone),
         ],
         claims: claims::evaluate(&sets, options),
+        learning: learning_points(rows),
         runs,
         expected_runs,
         complete: whole && runs == expected_runs,
@@ -340,7 +436,8 @@ pub fn markdown(vary: &[Varied], points: &[PointResult], sources: &[String]) -> 
         md,
         "A sweep of {}: {} points, read from {}. Every point runs the same seeds, so its runs \
          face the same worlds. \"Of supply\" is the mean share of the valued rocks gathered \
-         (RRVG / valued rocks); where both sets of a claim reach 0.90 it is **at the ceiling**.\n",
+         (RRVG / valued rocks), \"evaluated\" the mean share evaluated, delivered or not; \
+         where both sets of a claim reach 0.90 of either it is **at the ceiling**.\n",
         keys.join(" x "),
         points.len(),
         sources.join(", ")
@@ -359,8 +456,8 @@ pub fn markdown(vary: &[Varied], points: &[PointResult], sources: &[String]) -> 
     }
     let _ = writeln!(
         md,
-        "## Results per point\n\nMean test RRVG (sd over runs) and supply fraction, per result \
-         set.\n"
+        "## Results per point\n\nMean test RRVG (sd over runs), supply fraction and evaluated \
+         fraction, per result set.\n"
     );
     let names: Vec<String> = vary
         .iter()
@@ -381,14 +478,15 @@ pub fn markdown(vary: &[Varied], points: &[PointResult], sources: &[String]) -> 
             .map(|s| {
                 s.map_or("-".to_owned(), |s| {
                     format!(
-                        "{:.0} ({}), {}",
+                        "{:.0} ({}), {}, {}",
                         s.mean,
                         if s.sd.is_finite() {
                             format!("{:.0}", s.sd)
                         } else {
                             "-".to_owned()
                         },
-                        s.supply.map_or("-".to_owned(), |f| format!("{f:.2}"))
+                        s.supply.map_or("-".to_owned(), |f| format!("{f:.2}")),
+                        s.evaluated.map_or("-".to_owned(), |f| format!("{f:.2}"))
                     )
                 })
             })
@@ -420,6 +518,7 @@ pub fn markdown(vary: &[Varied], points: &[PointResult], sources: &[String]) -> 
             md.push('\n');
         }
     }
+    md.push_str(&learning_markdown(&names, points));
     md.push_str("\n## What changes along each key\n");
     for (key, lines) in changes(vary, points) {
         let _ = writeln!(md, "\n### `{key}`\n");
@@ -428,6 +527,65 @@ pub fn markdown(vary: &[Varied], points: &[PointResult], sources: &[String]) -> 
         }
         for l in lines {
             let _ = writeln!(md, "- {l}");
+        }
+    }
+    md
+}
+
+/// The learning table: per point and NE method, the baselines, the final teams, their
+/// shares, exhaustion, the learning verdict, repeatability and spread at the end.
+fn learning_markdown(names: &[String], points: &[PointResult]) -> String {
+    if points.iter().all(|p| p.learning.is_empty()) {
+        return String::new();
+    }
+    let mut md = format!(
+        "\n## Does evolution learn? (per point)\n\nPer NE method: mean test RRVG on the runs' \
+         test worlds of the random team (drawn before any selection), generation 0's team \
+         (the fittest fifth of the random population), the final team and random search's \
+         final team at the same seeds; the final teams' delivered and evaluated shares and \
+         the random teams' evaluated share; the mean iteration by which the final test had \
+         evaluated 90% of the supply (runs that reached it); the learning verdict with the \
+         one-sided paired-t p that the final teams beat the random team and random search \
+         (a report's section of the same name has the rule); and the last generation's \
+         fitness repeatability and gene spread (CONE: within slots).\n\n\
+         | {} | method | random team | generation 0 | final | random search | delivered / evaluated (random team evaluated) | 90% evaluated by | verdict (p vs random team, vs random search) | repeatability | spread |\n|{}---|---|---|---|---|---|---|---|---|---|---|\n",
+        names.join(" | "),
+        "---|".repeat(names.len())
+    );
+    let f0 = |x: Option<f64>| x.map_or("-".to_owned(), |v| format!("{v:.0}"));
+    let f2 = |x: Option<f64>| x.map_or("-".to_owned(), |v| format!("{v:.2}"));
+    for p in points {
+        for l in &p.learning {
+            let pv = |c: Option<&crate::baselines::Comparison>| {
+                c.map_or("-".to_owned(), |c| fmt_p(c.p_greater))
+            };
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} | {} | {} | {} / {} ({}) | {} | **{}** ({}, {}) | {} | {} |",
+                p.values.join(" | "),
+                if l.method == "cone" {
+                    "CONE"
+                } else {
+                    "conventional NE"
+                },
+                f0(l.rrvg[0]),
+                f0(l.rrvg[1]),
+                f0(l.rrvg[2]),
+                f0(l.rrvg[3]),
+                f2(l.shares[0]),
+                f2(l.shares[1]),
+                f2(l.shares[2]),
+                match l.ninety {
+                    (Some(m), n, of) if n == of => format!("{m:.0}"),
+                    (Some(m), n, of) => format!("{m:.0} ({n} of {of})"),
+                    (None, _, _) => "never".to_owned(),
+                },
+                l.verdict.verdict,
+                pv(l.verdict.random_team.as_ref()),
+                pv(l.verdict.random_search.as_ref()),
+                f2(l.repeatability),
+                f2(l.spread)
+            );
         }
     }
     md
@@ -452,6 +610,7 @@ mod tests {
                 .collect(),
             sets: [None; 4],
             claims,
+            learning: Vec::new(),
             runs: 0,
             expected_runs: 0,
             complete: true,

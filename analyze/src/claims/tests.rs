@@ -342,7 +342,7 @@ fn saturated_sets_are_at_the_ceiling_with_the_test_still_shown() {
     assert!(c.effect.is_some(), "and its g");
     assert!(
         c.reason
-            .starts_with("both sets gather >= 90% of the valued rocks")
+            .starts_with("both sets deliver >= 90% of the valued rocks")
             && c.reason.contains("94.0%")
             && c.reason.contains("91.0%")
             && c.reason.contains("the test cannot separate them")
@@ -385,4 +385,35 @@ fn saturated_sets_are_at_the_ceiling_with_the_test_still_shown() {
     sets.supply.specialized = fractions(&sets.specialized, 5000.0);
     let c3 = claim(&sets, "C3");
     assert_eq!(c3.verdict, Verdict::AtCeiling, "{}", c3.reason);
+}
+
+/// A claim whose sets deliver well under 90% but both evaluate 90% or more of the supply is
+/// at the ceiling too, and says it is the evaluated share: 3000 and 2800 of 5000 delivered
+/// (60% and 56%), 4750 and 4600 evaluated (95% and 92%). One set at 88% evaluated: the
+/// test decides.
+#[test]
+fn used_up_sets_are_at_the_ceiling_though_not_all_delivered() {
+    let all = 0..10;
+    let mut sets = ResultSets {
+        specialized: set(all.clone(), |s| 3000.0 + wobble(s)),
+        non_specialized: set(all.clone(), |s| 2800.0 + wobble(s)),
+        ..ResultSets::default()
+    };
+    sets.supply.specialized = fractions(&sets.specialized, 5000.0);
+    sets.supply.non_specialized = fractions(&sets.non_specialized, 5000.0);
+    assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+    sets.evaluated.specialized = (0..10).map(|s| (s, vec![0.95; 5])).collect();
+    sets.evaluated.non_specialized = (0..10).map(|s| (s, vec![0.92; 5])).collect();
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::AtCeiling, "{}", c.reason);
+    assert!(
+        c.reason
+            .starts_with("both sets evaluate >= 90% of the valued rocks (specialized groups 95.0%, non-specialized groups 92.0%)")
+            && c.reason.contains("stranded")
+            && c.reason.contains("The test alone: holds"),
+        "{}",
+        c.reason
+    );
+    sets.evaluated.non_specialized = (0..10).map(|s| (s, vec![0.88; 5])).collect();
+    assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
 }

@@ -140,14 +140,14 @@ fn objective_cell(f: &Fit) -> String {
 /// The ranking as a markdown table.
 fn ranking_table(points: &[&Point]) -> String {
     let mut md = String::from(
-        "| rank | objective | cells | Table 7 matches | C1 | sd ratio | of supply (spec. / non-spec.) | point |\n\
-         |---|---|---|---|---|---|---|---|\n",
+        "| rank | objective | cells | Table 7 matches | C1 | sd ratio | of supply (spec. / non-spec.) | evaluated (spec. / non-spec.) | point |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for (k, p) in points.iter().enumerate() {
         let f = &p.fit;
         let _ = writeln!(
             md,
-            "| {} | {} | {} of 20 | {} of {} | **{}**{} | {} | {} / {} | {} |",
+            "| {} | {} | {} of 20 | {} of {} | **{}**{} | {} | {} / {} | {} / {} | {} |",
             k + 1,
             objective_cell(f),
             f.cells.len(),
@@ -158,6 +158,8 @@ fn ranking_table(points: &[&Point]) -> String {
             num(f.sd_ratio, 2),
             num(f.supply[0], 2),
             num(f.supply[1], 2),
+            num(f.evaluated[0], 2),
+            num(f.evaluated[1], 2),
             p.label(),
         );
     }
@@ -289,6 +291,14 @@ fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame>
     cols.push(Column::new(
         "supply_non_specialized".into(),
         f(&|x| x.supply[1]),
+    ));
+    cols.push(Column::new(
+        "evaluated_specialized".into(),
+        f(&|x| x.evaluated[0]),
+    ));
+    cols.push(Column::new(
+        "evaluated_non_specialized".into(),
+        f(&|x| x.evaluated[1]),
     ));
     cols.push(Column::new(
         "heuristic_runs".into(),

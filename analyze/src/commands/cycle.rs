@@ -101,6 +101,33 @@ pub fn table(c: &Cycle) -> String {
     for (k, v) in rows {
         let _ = writeln!(t, "  {k:<38} {v}");
     }
+    let st = &c.stranded;
+    let _ = writeln!(
+        t,
+        "  {:<38} {} of {} evaluated valued rocks ({:.1}%), {} of them within the lander's range",
+        "evaluated, never delivered",
+        st.never_delivered,
+        st.evaluated,
+        if st.evaluated == 0 {
+            0.0
+        } else {
+            100.0 * st.never_delivered as f64 / st.evaluated as f64
+        },
+        st.within_range
+    );
+    if !st.by_distance.is_empty() {
+        let bins: Vec<String> = st
+            .by_distance
+            .iter()
+            .map(|b| format!("{}-{}: {}", b.from_voxels, b.to_voxels, b.rocks))
+            .collect();
+        let _ = writeln!(
+            t,
+            "    {:<36} {}",
+            "by distance from the lander (voxels)",
+            bins.join(", ")
+        );
+    }
     if let Some(p) = c.per_rock {
         t.push_str("  agent-iterations per delivered rock:\n");
         for (k, v) in [
