@@ -549,3 +549,109 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
          conventional NE | of supply | paper | CONE | of supply | paper |"
     ));
 }
+
+/// `summary` carries each run's exhaustion and random team, checked against the raw log
+/// read with the schemas' reader: the distinct valued rocks of the test simulation's
+/// evaluation events, the iteration of the one that reached ceil(0.9 supply), and the
+/// random team's RRVG in generation 0. A file written before schema 1.3 (its exhaustion and
+/// random team removed) reads too: the evaluated count from the agents' `rocks_evaluated`,
+/// the iterations and the random team empty.
+#[test]
+fn summary_has_the_exhaustion_and_random_team_of_each_run() {
+    use redrock_schemas::{Record, RunReader, TopicSet, proto};
+    let dir = tmp();
+    let small = common::record(
+        dir.path(),
+        "small",
+        "--method heuristic --group U --structure 5 --seed 3 --record events",
+        &[
+            "--set",
+            "world.valued_rocks=250",
+            "--set",
+            "heuristic.fov_voxels=49",
+            "--set",
+            "world.lander_voxels=[100,100,0]",
+        ],
+    );
+    let ne = common::record(
+        dir.path(),
+        "ne",
+        "--method conventional --structure 5 --seed 3 --preset smoke --record events",
+        &[],
+    );
+    // From the raw log: (supply, distinct evaluated, iteration of the ceil(0.9 supply)-th
+    // first evaluation, the random team's RRVG).
+    let raw = |path: &std::path::Path| {
+        let (mut supply, mut size) = (0usize, 0u32);
+        let mut seen = std::collections::BTreeSet::new();
+        let mut firsts = Vec::new();
+        let mut random = None;
+        for m in RunReader::open(path, TopicSet::ALL).unwrap() {
+            match m.unwrap().record {
+                Record::World(w) if w.test => {
+                    supply = w.valued_rock_cells.len();
+                    size = w.size_voxels;
+                }
+                Record::Event(e) if e.test && e.kind() == proto::EventKind::Evaluation => {
+                    if seen.insert(e.rock_x_voxels + e.rock_y_voxels * size) {
+                        firsts.push(e.iteration);
+                    }
+                }
+                Record::Generation(g) if g.generation == 0 => random = g.random_team_rrvg,
+                _ => {}
+            }
+        }
+        let ninety = (9 * supply).div_ceil(10);
+        (supply, seen.len(), firsts.get(ninety - 1).copied(), random)
+    };
+    let old = dir.path().join("old.mcap");
+    common::with_edited_message(&small, &old, "/epochs", 0, |r| {
+        if let Record::Epoch(e) = r {
+            e.exhaustion = None;
+        }
+        true
+    });
+    let o = analyze(&["summary", "--format", "json", s(&small), s(&ne), s(&old)]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for (k, path) in [&small, &ne].into_iter().enumerate() {
+        let (supply, evaluated, ninety, random) = raw(path);
+        let row = &rows[k];
+        assert_eq!(row["evaluated"], evaluated, "{}", path.display());
+        let f = row["evaluated_fraction"].as_f64().unwrap();
+        assert!((f - evaluated as f64 / supply as f64).abs() < 1e-12);
+        assert_eq!(
+            row["iteration_ninety_evaluated"].as_u64(),
+            ninety.map(u64::from)
+        );
+        assert_eq!(row["random_team_rrvg"].as_u64(), random.map(u64::from));
+    }
+    assert!(
+        rows[0]["iteration_ninety_evaluated"].is_u64(),
+        "the small world is used up"
+    );
+    assert!(
+        rows[1]["random_team_rrvg"].is_u64(),
+        "an NE run has a random team"
+    );
+    let (_, evaluated, ..) = raw(&small);
+    assert_eq!(
+        rows[2]["evaluated"], evaluated,
+        "an old file: from rocks_evaluated"
+    );
+    assert!(rows[2]["iteration_ninety_evaluated"].is_null());
+    assert!(rows[2]["iteration_half_evaluated"].is_null());
+    let csv = analyze(&["summary", "--format", "csv", s(&small)]);
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    for col in [
+        "evaluated",
+        "evaluated_fraction",
+        "iteration_half_evaluated",
+        "iteration_ninety_evaluated",
+        "random_team_rrvg",
+        "random_team_evaluated_fraction",
+    ] {
+        assert!(header.contains(&col), "{col} in {header:?}");
+    }
+}
