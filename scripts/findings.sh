@@ -16,6 +16,8 @@
 #      the quick experiment compared with the one on the old defaults, and the paper's 500
 #      generations for structure 5 (P500=run|keep|skip; keep, the default, reports the runs
 #      already there, finished or not; QUICK_CALIBRATED=skip leaves the quick one out);
+#   6. scripts/findings-learning.sh: the readings of issue 29 swept, "Does evolution learn?"
+#      (LEARNING=skip leaves it out);
 # then writes docs/findings.md. Finished runs are kept, so an interrupted call resumes.
 # Time on this 2-core machine: see BENCHMARKS.md ("scripts/findings.sh", about two hours). QUICK_PRESET and MEDIUM_PRESET
 # (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
@@ -348,4 +350,9 @@ EOF
         fi
     fi
 } >"$out"
+# The section "Does evolution learn?" has a script of its own (it can be regenerated alone);
+# LEARNING=skip leaves it out of a full regeneration.
+if [ "${LEARNING:-run}" != skip ]; then
+    REDROCK=$redrock scripts/findings-learning.sh "$work"
+fi
 echo "$out" >&2

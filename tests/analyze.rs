@@ -450,12 +450,15 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
     let o = analyze(&["summary", s(&exp), "--format", "json"]);
     let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let mut sets = std::collections::BTreeMap::<&str, Vec<f64>>::new();
+    let mut used = std::collections::BTreeMap::<&str, Vec<f64>>::new();
     let mut by_cell = std::collections::BTreeMap::<(u64, String), f64>::new();
     for r in rows.as_array().unwrap() {
-        let (rrvg, valued) =
-            common::test_rrvg_and_supply(std::path::Path::new(r["file"].as_str().unwrap()));
+        let path = std::path::Path::new(r["file"].as_str().unwrap());
+        let (rrvg, valued) = common::test_rrvg_and_supply(path);
         assert_eq!(r["valued_rocks"].as_f64(), Some(valued));
         let f = rrvg / valued;
+        let e = common::test_evaluated(path) / valued;
+        assert!((r["evaluated_fraction"].as_f64().unwrap() - e).abs() < 1e-12);
         let set = match (
             r["method"].as_str().unwrap(),
             r["specialized_group"].as_bool(),
@@ -465,6 +468,7 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
             (m, _) => m,
         };
         sets.entry(set).or_default().push(f);
+        used.entry(set).or_default().push(e);
         by_cell.insert(
             (
                 r["structure"].as_u64().unwrap(),
@@ -474,6 +478,7 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
         );
     }
     let mean = |set: &str| sets[set].iter().sum::<f64>() / sets[set].len() as f64;
+    let mean_used = |set: &str| used[set].iter().sum::<f64>() / used[set].len() as f64;
 
     // Table 7: the best group's supply fraction, per structure.
     let mut table7 = 0;
@@ -490,7 +495,8 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
         }
     }
     assert_eq!(table7, 3, "a Table 7 row per structure");
-    // A claim is at the ceiling exactly when both its sets reach 90% on average.
+    // A claim is at the ceiling exactly when both its sets deliver 90% on average, or both
+    // evaluate 90%.
     for (id, a, b) in [
         ("C1", "specialized", "non-specialized"),
         ("C2", "cone", "conventional"),
@@ -500,7 +506,8 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
             .lines()
             .find(|l| l.starts_with(&format!("| {id}: ")))
             .unwrap();
-        let saturated = mean(a) >= 0.9 && mean(b) >= 0.9;
+        let saturated =
+            (mean(a) >= 0.9 && mean(b) >= 0.9) || (mean_used(a) >= 0.9 && mean_used(b) >= 0.9);
         assert_eq!(
             row.contains("| **at the ceiling** |"),
             saturated,
@@ -543,10 +550,11 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
         md.contains("both sets deliver >= 90% of the valued rocks"),
         "{md}"
     );
-    // Tables 8 and 9 carry an "of supply" column beside each mean.
+    // Tables 8 and 9 carry "of supply" and "evaluated" columns beside each mean.
     assert!(md.contains(
-        "| structure | specialized | of supply | paper | non-specialized | of supply | paper | \
-         conventional NE | of supply | paper | CONE | of supply | paper |"
+        "| structure | specialized | of supply | evaluated | paper | non-specialized | of supply | \
+         evaluated | paper | conventional NE | of supply | evaluated | paper | CONE | of supply | \
+         evaluated | paper |"
     ));
 }
 

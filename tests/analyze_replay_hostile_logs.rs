@@ -394,7 +394,7 @@ fn hostile_frames() {
 #[test]
 fn hostile_summaries() {
     let h = &base().heuristic;
-    let cases: [Case<proto::EpochSummary>; 8] = [
+    let cases: [Case<proto::EpochSummary>; 10] = [
         (
             "short-arrays",
             |e| e.iterations_detect.truncate(12),
@@ -426,6 +426,23 @@ fn hostile_summaries() {
             "committed-over-evaluate",
             |e| e.iterations_evaluate_committed[3] = e.iterations_evaluate[3] + 1,
             "iterations_evaluate_committed",
+        ),
+        (
+            "evaluated-over-supply",
+            |e| {
+                let x = e.exhaustion.as_mut().unwrap();
+                x.valued_evaluated = x.valued_rocks + 1;
+            },
+            "exhaustion",
+        ),
+        (
+            "ninety-before-half",
+            |e| {
+                let x = e.exhaustion.as_mut().unwrap();
+                x.iteration_half_evaluated = Some(9);
+                x.iteration_ninety_evaluated = Some(3);
+            },
+            "exhaustion",
         ),
     ];
     for (name, edit, field) in cases {
@@ -460,7 +477,7 @@ fn a_missing_world() {
 #[test]
 fn hostile_generations() {
     let cone = &base().cone;
-    let cases: [Case<proto::GenerationSummary>; 6] = [
+    let cases: [Case<proto::GenerationSummary>; 10] = [
         (
             "deployed-counts",
             |g| {
@@ -488,6 +505,28 @@ fn hostile_generations() {
             "expressed_input_genes",
         ),
         ("test-rrvg", |g| g.test_rrvg = Some(u32::MAX), "test_rrvg"),
+        (
+            "gene-spread",
+            |g| {
+                g.gene_spread.pop();
+            },
+            "gene_spread",
+        ),
+        (
+            "slot-spread",
+            |g| g.slot_gene_spread[2] = f64::NAN,
+            "slot_gene_spread",
+        ),
+        (
+            "repeatability",
+            |g| g.fitness_repeatability = Some(3.0),
+            "fitness_repeatability",
+        ),
+        (
+            "action-shares",
+            |g| g.deployed_action_shares[0] += 0.5,
+            "deployed_action_shares",
+        ),
     ];
     for (name, edit, field) in cases {
         case(
@@ -553,6 +592,17 @@ fn resume_refuses_a_hostile_prefix() {
             }
         },
         "shape",
+    );
+    resume_case(
+        "resume-archive",
+        "/genomes",
+        0,
+        |r| {
+            if let Record::Checkpoint(c) = r {
+                c.archive_fitness = vec![1.0];
+            }
+        },
+        "archive_genes",
     );
     resume_case(
         "resume-genes",

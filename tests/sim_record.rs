@@ -246,7 +246,7 @@ fn config_is_attached_and_in_metadata() {
     );
     let m = metadata.expect("run metadata");
     assert_eq!(m.name, "redrock.run");
-    assert_eq!(m.metadata["schema_version"], "1.2");
+    assert_eq!(m.metadata["schema_version"], "1.3");
     assert_eq!(m.metadata["group_type"], "Q");
     // Channels embed protobuf schemas.
     let summary = mcap::Summary::read(&bytes)

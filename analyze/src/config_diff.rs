@@ -163,7 +163,11 @@ mod tests {
 
     #[test]
     fn changed_added_and_missing_keys() {
-        let defaults = "[evolution]\ngenerations = 500\nepochs = 50\n[credit]\nmode = \"chain\"\n";
+        // The settings added since runs were first recorded are filled in the run's
+        // [evolution] at their values before; the defaults here have them at those values.
+        let defaults = "[evolution]\ngenerations = 500\nepochs = 50\nmotor_outputs = \"raw\"\n\
+                        cone_selection = \"slot\"\nmutation_distribution = \"cauchy\"\n\
+                        [credit]\nmode = \"chain\"\n";
         let run = "[evolution]\ngenerations = 30\n[credit]\nmode = \"chain\"\n[new]\nx = [1, 2]\n";
         let d = differences_from(run, defaults).unwrap();
         assert_eq!(

@@ -278,3 +278,23 @@ pub fn test_rrvg_and_supply(path: &Path) -> (f64, f64) {
     }
     (rrvg.unwrap(), valued.unwrap())
 }
+
+/// The distinct valued rocks a run's test simulation evaluated, from its agents'
+/// `rocks_evaluated` in `/epochs` (each counts a valued rock at its first evaluation), read
+/// with the schemas' reader: a second source beside the recorded `exhaustion`.
+pub fn test_evaluated(path: &Path) -> f64 {
+    use redrock_schemas::{Record, RunReader, TopicSet};
+    let filter = TopicSet {
+        epochs: true,
+        ..TopicSet::NONE
+    };
+    RunReader::open(path, filter)
+        .unwrap()
+        .find_map(|m| match m.unwrap().record {
+            Record::Epoch(e) if e.test => {
+                Some(e.rocks_evaluated.iter().map(|&x| f64::from(x)).sum())
+            }
+            _ => None,
+        })
+        .expect("a test simulation")
+}

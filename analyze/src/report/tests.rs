@@ -114,7 +114,9 @@ fn an_unfinished_run_is_named_not_averaged() {
     let md = learning_curves(&rows);
     let row = md.lines().find(|l| l.starts_with("| CONE |")).unwrap();
     assert!(
-        row.starts_with("| CONE | 2 | 30 (0..29) | 1010 (generation 0) | 1039 (generation 29) |"),
+        row.starts_with(
+            "| CONE | 2 | - | 30 (0..29) | 1010 (generation 0) | 1039 (generation 29) |"
+        ),
         "{row}"
     );
     assert!(
@@ -127,5 +129,95 @@ fn an_unfinished_run_is_named_not_averaged() {
     }
     let md = learning_curves(&rows);
     let row = md.lines().find(|l| l.starts_with("| CONE |")).unwrap();
-    assert!(row.starts_with("| CONE | 3 | 5 (0..4) |"), "{row}");
+    assert!(row.starts_with("| CONE | 3 | - | 5 (0..4) |"), "{row}");
+}
+
+/// A curve that delivers 60% of the supply but evaluates 95% of it at its last tested
+/// generation is at the ceiling, and says it is the evaluated share; the random team and
+/// the 90% iterations (first and last tested generations) are in the row.
+#[test]
+fn a_used_up_curve_is_at_the_ceiling_on_the_evaluated_share() {
+    let rows: Vec<Row> = [-20.0, 0.0, 20.0]
+        .iter()
+        .map(|&o| {
+            let mut r = ne_run(
+                "conventional",
+                (0..10).map(|g| 6000.0 + o + f64::from(g)).collect(),
+                10_000,
+            );
+            r.random_team_rrvg = Some(3000);
+            r.test_evaluated_fraction = vec![0.95; 10];
+            r.test_ninety_iteration = (0..10).map(|g| f64::from(900 - 10 * g)).collect();
+            r
+        })
+        .collect();
+    let md = learning_curves(&rows);
+    let row = md
+        .lines()
+        .find(|l| l.starts_with("| conventional NE |"))
+        .unwrap();
+    assert!(
+        row.starts_with("| conventional NE | 3 | 3000 | 10 (0..9) |"),
+        "{row}"
+    );
+    assert!(row.contains("| 95.0% | 900, 810 |"), "{row}");
+    assert!(
+        verdict(&md, "conventional NE")
+            .starts_with("at the ceiling: 95.0% of the valued rocks evaluated"),
+        "{row}"
+    );
+    // Evaluated at 80%: no ceiling, the trend decides.
+    let rows: Vec<Row> = rows
+        .into_iter()
+        .map(|mut r| {
+            r.test_evaluated_fraction = vec![0.8; 10];
+            r
+        })
+        .collect();
+    assert!(
+        !verdict(&learning_curves(&rows), "conventional NE").starts_with("at the ceiling"),
+        "{md}"
+    );
+}
+
+/// The learning verdict section: a row per baseline with the verdict, and the reason.
+#[test]
+fn the_learning_verdict_section_names_both_baselines() {
+    let run = |method: &str, seed: u64, rrvg: u32, random: u32| {
+        let mut r = ne_run(method, vec![f64::from(rrvg)], 10_000);
+        r.seed = seed;
+        r.structure = 1 + (seed % 3) as u32;
+        r.rrvg = Some(rrvg);
+        r.random_team_rrvg = Some(random);
+        r
+    };
+    let mut rows = Vec::new();
+    for seed in 0..6 {
+        let s = seed as u32;
+        rows.push(run("conventional", seed, 5000 + 37 * s, 2000 + 11 * s * s));
+        rows.push(run(
+            "random-search",
+            seed,
+            4000 + 23 * s * s,
+            2000 + 11 * s * s,
+        ));
+    }
+    let md = learning::learning_verdicts(&crate::baselines::verdicts(&rows));
+    assert!(md.contains("## Does evolution learn? (our question, not the paper's)"));
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| conventional NE |"))
+        .collect();
+    assert_eq!(rows.len(), 2, "{md}");
+    assert!(
+        rows[0].contains("| **holds** | the random team | 6 |"),
+        "{}",
+        rows[0]
+    );
+    assert!(
+        rows[1].contains("| **holds** | random search | 6 |"),
+        "{}",
+        rows[1]
+    );
+    assert!(md.contains("**conventional NE: holds.** the final teams beat both baselines"));
 }
