@@ -548,7 +548,7 @@ fn learning_markdown(names: &[String], points: &[PointResult]) -> String {
          one-sided paired-t p that the final teams beat the random team and random search \
          (a report's section of the same name has the rule); and the last generation's \
          fitness repeatability and gene spread (CONE: within slots).\n\n\
-         | {} | method | random team | generation 0 | final | random search | delivered / evaluated (random team evaluated) | 90% evaluated by | verdict (p vs random team, vs random search) | repeatability | spread |\n|{}---|---|---|---|---|---|---|---|---|---|---|\n",
+         | {} | method | random team | generation 0 | final | random search | delivered / evaluated (random team evaluated) | 90% evaluated by | verdict (p vs random team, vs random search) | repeatability | spread |\n|{}---|---|---|---|---|---|---|---|---|---|\n",
         names.join(" | "),
         "---|".repeat(names.len())
     );
@@ -662,6 +662,47 @@ mod tests {
                 "C1 (at world.valued_rocks=9000): algorithm at the ceiling; activities contradicted",
                 "C2 (at world.valued_rocks=9000): algorithm holds; activities not shown",
             ]
+        );
+    }
+
+    /// The learning table's header, separator and rows have the same number of columns,
+    /// and a row shows the point's values, the baselines and the verdict.
+    #[test]
+    fn the_learning_table_is_a_well_formed_markdown_table() {
+        use crate::baselines::{LearningResult, Run, Shares};
+        let run = |seed: u64, rrvg: f64| Run {
+            structure: 1,
+            seed,
+            rrvg,
+            shares: Shares::default(),
+            random_team: Some((rrvg / 2.0, Shares::default())),
+        };
+        let runs: Vec<Run> = (0..4)
+            .map(|s| run(s, 100.0 + 7.0 * (s * s) as f64))
+            .collect();
+        let verdict: LearningResult = crate::baselines::verdict("cone", &runs, &runs);
+        let mut p = fake(&["a.x=1"], &[]);
+        p.learning = vec![LearningPoint {
+            method: "cone",
+            rrvg: [Some(50.0), Some(80.0), Some(120.0), Some(110.0)],
+            shares: [Some(0.5), Some(0.7), Some(0.3)],
+            ninety: (Some(400.0), 2, 4),
+            verdict,
+            repeatability: None,
+            spread: Some(0.04),
+        }];
+        let md = learning_markdown(&["x".to_owned()], &[p]);
+        let table: Vec<&str> = md.lines().filter(|l| l.starts_with('|')).collect();
+        assert_eq!(table.len(), 3, "{md}");
+        let columns = |l: &str| l.matches('|').count();
+        assert_eq!(columns(table[0]), columns(table[1]), "{md}");
+        assert_eq!(columns(table[0]), columns(table[2]), "{md}");
+        assert!(
+            table[2].starts_with(
+                "| 1 | CONE | 50 | 80 | 120 | 110 | 0.50 / 0.70 (0.30) | 400 (2 of 4) |"
+            ),
+            "{}",
+            table[2]
         );
     }
 }
