@@ -140,3 +140,136 @@ fn command_modules_do_not_import_the_command_line() {
         offenders.join("\n")
     );
 }
+
+/// No import circles between the modules of a crate: every module's references to another
+/// (`crate::a::b` or `super::b`, outside comments, resolved to the longest path that names a
+/// module file) form a graph without a cycle. A module and its own ancestors or descendants
+/// are one unit here (a child uses its parent's items by design). Test modules are left
+/// out. Two circles in sim were broken by this issue: `commands/run.rs` and
+/// `commands/resume.rs` (`print_outcome` now lives in `commands/mod.rs`), and a 12-module
+/// one through `error.rs` (library modules take `UsageError` from `redrock_schemas::exit`).
+#[test]
+fn modules_import_one_way() {
+    use std::collections::{BTreeMap, BTreeSet};
+    fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                if p.file_name().is_some_and(|n| n != "tests") {
+                    rust_files(&p, out);
+                }
+            } else if p.extension().is_some_and(|x| x == "rs")
+                && p.file_name().is_some_and(|n| n != "tests.rs")
+            {
+                out.push(p);
+            }
+        }
+    }
+    // The module path of a file under src/: a/b.rs and a/b/mod.rs are [a, b].
+    fn module_of(rel: &std::path::Path) -> Vec<String> {
+        let mut parts: Vec<String> = rel
+            .iter()
+            .map(|c| c.to_string_lossy().trim_end_matches(".rs").to_owned())
+            .collect();
+        if matches!(
+            parts.last().map(String::as_str),
+            Some("mod" | "lib" | "main")
+        ) {
+            parts.pop();
+        }
+        parts
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut circles = Vec::new();
+    for krate in ["schemas/src", "sim/src", "analyze/src", "replay/src", "src"] {
+        let src = root.join(krate);
+        let mut files = Vec::new();
+        rust_files(&src, &mut files);
+        let modules: BTreeMap<Vec<String>, String> = files
+            .iter()
+            .map(|f| {
+                let rel = f.strip_prefix(&src).unwrap();
+                (module_of(rel), rel.display().to_string())
+            })
+            .collect();
+        let related = |a: &[String], b: &[String]| a.starts_with(b) || b.starts_with(a);
+        let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
+        for f in &files {
+            let from = module_of(f.strip_prefix(&src).unwrap());
+            let text = std::fs::read_to_string(f).unwrap();
+            for line in text.lines() {
+                let code = line.split("//").next().unwrap_or_default();
+                for (prefix, base) in [
+                    ("crate::", Vec::new()),
+                    ("super::", from[..from.len().saturating_sub(1)].to_vec()),
+                ] {
+                    for (at, _) in code.match_indices(prefix) {
+                        // `redrock_schemas::crate::` never occurs; skip `foo_super::`.
+                        if code[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+                            continue;
+                        }
+                        let rest = &code[at + prefix.len()..];
+                        let path: Vec<String> = rest
+                            .split("::")
+                            .map(|s| {
+                                s.chars()
+                                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                                    .collect::<String>()
+                            })
+                            .take_while(|s| !s.is_empty())
+                            .collect();
+                        let mut target = base.clone();
+                        let mut best = None;
+                        for p in path {
+                            target.push(p);
+                            if modules.contains_key(&target) {
+                                best = Some(target.clone());
+                            }
+                        }
+                        if let Some(to) = best
+                            && !related(&from, &to)
+                        {
+                            edges.entry(from.clone()).or_default().insert(to);
+                        }
+                    }
+                }
+            }
+        }
+        // Strongly connected components with more than one module are circles.
+        let names: Vec<&Vec<String>> = modules.keys().collect();
+        let reach = |start: &Vec<String>| {
+            let mut seen = BTreeSet::new();
+            let mut stack = vec![start.clone()];
+            while let Some(m) = stack.pop() {
+                for n in edges.get(&m).into_iter().flatten() {
+                    if seen.insert(n.clone()) {
+                        stack.push(n.clone());
+                    }
+                }
+            }
+            seen
+        };
+        let reachable: BTreeMap<&Vec<String>, BTreeSet<Vec<String>>> =
+            names.iter().map(|m| (*m, reach(m))).collect();
+        let mut done = BTreeSet::new();
+        for m in &names {
+            if done.contains(*m) || !reachable[m].contains(*m) {
+                continue;
+            }
+            let circle: Vec<String> = names
+                .iter()
+                .filter(|n| reachable[m].contains(**n) && reachable[*n].contains(*m))
+                .map(|n| {
+                    done.insert((*n).clone());
+                    format!("{krate}/{}", modules[*n])
+                })
+                .collect();
+            circles.push(circle.join(" <-> "));
+        }
+    }
+    assert!(
+        circles.is_empty(),
+        "import circles:\n{}",
+        circles.join("\n")
+    );
+}

@@ -3,6 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
+use redrock_schemas::exit::UsageError;
 use redrock_schemas::settings::ADDED_SETTINGS;
 use serde::{Deserialize, Serialize};
 
@@ -837,31 +838,23 @@ impl ConfigSource {
     ///
     /// # Errors
     /// The file, a `--set` or the result is not a valid configuration.
-    pub fn load(&self) -> Result<Config, crate::error::UsageError> {
-        self.load_with_preset(None)
+    pub fn load(&self) -> Result<Config, UsageError> {
+        self.load_with(|_| {})
     }
 
-    /// The config with `preset` applied between the base (defaults or `--config`) and the
-    /// `--set` overrides: the most explicit setting wins.
-    pub fn load_with_preset(
-        &self,
-        preset: Option<crate::presets::Preset>,
-    ) -> Result<Config, crate::error::UsageError> {
+    /// The config with `between` applied between the base (defaults or `--config`) and the
+    /// `--set` overrides (a preset: `ConfigSource::load_with_preset` in `presets.rs`), so
+    /// that the most explicit setting wins.
+    pub fn load_with(&self, between: impl FnOnce(&mut Config)) -> Result<Config, UsageError> {
         let mut cfg = match &self.config {
-            Some(path) => {
-                Config::from_file(path).map_err(|e| crate::error::UsageError(e.to_string()))?
-            }
+            Some(path) => Config::from_file(path).map_err(|e| UsageError(e.to_string()))?,
             None => Config::default(),
         };
-        if let Some(preset) = preset {
-            preset.apply(&mut cfg);
-        }
+        between(&mut cfg);
         for arg in &self.set {
-            cfg.set(arg)
-                .map_err(|e| crate::error::UsageError(e.to_string()))?;
+            cfg.set(arg).map_err(|e| UsageError(e.to_string()))?;
         }
-        cfg.validate()
-            .map_err(|e| crate::error::UsageError(e.to_string()))?;
+        cfg.validate().map_err(|e| UsageError(e.to_string()))?;
         Ok(cfg)
     }
 }

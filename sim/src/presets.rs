@@ -1,7 +1,7 @@
 //! Experiment presets: how long evolution runs and how many runs per cell of the grid.
 //! Agent count and world are never scaled down by a preset.
 
-use crate::config::Config;
+use crate::config::{Config, ConfigSource};
 
 /// A named preset.
 #[derive(
@@ -74,3 +74,21 @@ pub const QUICK_EPOCH_ITERATIONS: u32 = 500;
 /// the 0.50 core-s per million measured on an idle machine (80 generations took 35 min 25 s;
 /// BENCHMARKS.md, "The medium slice", has the time of the 130-generation slice).
 pub const MEDIUM_GENERATIONS: u32 = 130;
+
+impl ConfigSource {
+    /// The config with `preset` applied between the base (defaults or `--config`) and the
+    /// `--set` overrides: the most explicit setting wins.
+    ///
+    /// # Errors
+    /// The file, a `--set` or the result is not a valid configuration.
+    pub fn load_with_preset(
+        &self,
+        preset: Option<Preset>,
+    ) -> Result<Config, redrock_schemas::exit::UsageError> {
+        self.load_with(|cfg| {
+            if let Some(p) = preset {
+                p.apply(cfg);
+            }
+        })
+    }
+}

@@ -11,9 +11,9 @@ use redrock_schemas::{
 };
 
 use crate::config::Config;
-use crate::error::UsageError;
 use crate::ne::{NeMethod, NeRun, ResumePoint};
 use crate::record::{RecordLevel, RunOutcome};
+use redrock_schemas::exit::UsageError;
 
 /// Why a run did not resume.
 #[derive(Debug, thiserror::Error)]

@@ -13,6 +13,20 @@ use indicatif::{ProgressBar, ProgressStyle};
 pub use crate::config::ConfigSource;
 pub use crate::experiment::runner::jobs;
 
+/// The one line `run` prints, for a run and a resumed one.
+pub fn print_outcome(
+    outcome: &crate::record::RunOutcome,
+    started: std::time::Instant,
+) -> std::io::Result<()> {
+    redrock_schemas::outln!(
+        "{} rrvg={} iterations={} wall={:.3}s",
+        outcome.path.display(),
+        outcome.rrvg,
+        outcome.iterations,
+        started.elapsed().as_secs_f64()
+    )
+}
+
 /// A progress bar on stderr (hidden when stderr is not a terminal).
 #[must_use]
 pub fn progress_bar(total: u64, message: String) -> ProgressBar {

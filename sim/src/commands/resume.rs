@@ -29,6 +29,6 @@ pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
         bar.set_position(done);
     })?;
     bar.finish_and_clear();
-    super::run::print_outcome(&outcome, started)?;
+    super::print_outcome(&outcome, started)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -6,11 +6,11 @@ use std::time::Instant;
 
 use anyhow::Context;
 
-use super::{ConfigSource, progress_bar};
+use super::{ConfigSource, print_outcome, progress_bar};
 use crate::config::Config;
 use crate::error::UsageError;
 use crate::presets::Preset;
-use crate::record::{RecordLevel, RunOutcome};
+use crate::record::RecordLevel;
 use crate::spec::{Method, RunSpec};
 
 /// Arguments of `run`.
@@ -136,17 +136,6 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     bar.finish_and_clear();
     print_outcome(&outcome, started)?;
     Ok(ExitCode::SUCCESS)
-}
-
-/// The one line `run` prints.
-pub fn print_outcome(outcome: &RunOutcome, started: Instant) -> std::io::Result<()> {
-    redrock_schemas::outln!(
-        "{} rrvg={} iterations={} wall={:.3}s",
-        outcome.path.display(),
-        outcome.rrvg,
-        outcome.iterations,
-        started.elapsed().as_secs_f64()
-    )
 }
 
 /// Fails early (usage error, nothing left behind) if `<out>.partial` cannot be created.

@@ -10,11 +10,11 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use crate::config::{Config, ConfigSource};
-use crate::error::UsageError;
 use crate::experiment::{ExperimentFile, GridRun, SweepFile, SweepPoint, Varied, grid, lock};
 use crate::presets::Preset;
 use crate::record::{RecordLevel, RunOutcome};
 use crate::spec::{Method, RunSpec};
+use redrock_schemas::exit::UsageError;
 
 /// An experiment to run: the typed form of `sim experiment`'s arguments.
 #[derive(Debug, Clone)]

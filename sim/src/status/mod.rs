@@ -17,10 +17,10 @@ use std::time::SystemTime;
 use redrock_schemas::{ReadError, Record, RunReader, TopicSet};
 use serde::Serialize;
 
-use crate::error::UsageError;
 use crate::experiment::{ExperimentFile, GridRun};
 use crate::record::RecordLevel;
 use crate::spec::{Method, RunSpec};
+use redrock_schemas::exit::UsageError;
 
 pub mod earlier;
 mod estimate;
