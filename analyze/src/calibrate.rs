@@ -201,18 +201,20 @@ pub fn fit(sets: &ResultSets, paper: &PaperTable8, options: Options) -> Fit {
     }
 }
 
-/// The order of the ranking: complete points before points with missing cells, then by
-/// objective (lowest first; a point without an objective last), then by `label`.
+/// The order of the ranking: complete points with a finite objective first (lowest
+/// first), then points with missing cells, and last the points whose objective is
+/// infinite (a mean of 0 somewhere: "ranked last", docs/calibration.md) or undefined; ties
+/// by `label`.
 #[must_use]
 pub fn ranking_order(a: (&Fit, &str), b: (&Fit, &str)) -> std::cmp::Ordering {
     let key = |f: &Fit| {
-        (
-            !f.complete(),
-            f.objective.map_or(
-                f64::INFINITY,
-                |o| if o.is_nan() { f64::INFINITY } else { o },
-            ),
-        )
+        let finite = f.objective.filter(|o| o.is_finite());
+        let tier = match (finite, f.complete()) {
+            (Some(_), true) => 0,
+            (Some(_), false) => 1,
+            (None, _) => 2,
+        };
+        (tier, finite.unwrap_or(f64::INFINITY))
     };
     let (ka, kb) = (key(a.0), key(b.0));
     ka.0.cmp(&kb.0)
@@ -345,8 +347,9 @@ mod tests {
         assert_eq!(f.best_groups[&2], "B");
     }
 
-    /// A point with nothing gathered somewhere ranks after finite ones; an incomplete point
-    /// after every complete one, whatever its objective.
+    /// The pre-registered order (docs/calibration.md): a point with a mean of 0 somewhere
+    /// (infinite objective) is "ranked last", after incomplete points too; an incomplete
+    /// point after every complete one with a finite objective, whatever its own.
     #[test]
     fn ranking_puts_complete_and_finite_first() {
         let paper = paper_table8();
@@ -365,6 +368,6 @@ mod tests {
         let mut all = [(&zero, "d"), (&cut, "a"), (&far, "c"), (&close, "b")];
         all.sort_by(|a, b| ranking_order(*a, *b));
         let order: Vec<&str> = all.iter().map(|x| x.1).collect();
-        assert_eq!(order, ["b", "c", "d", "a"]);
+        assert_eq!(order, ["b", "c", "a", "d"]);
     }
 }

@@ -665,12 +665,7 @@ fn c4(sets: &ResultSets) -> ClaimResult {
     // The table lists the structures where the paper's group is not the best here.
     mismatched.retain(|r| {
         sets.groups.get(&r.structure).is_some_and(|g| {
-            let best = g
-                .iter()
-                .map(|(name, v)| (name.as_str(), stats::mean(v)))
-                .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(a.0)))
-                .map(|(name, _)| name);
-            best != Some(PAPER_BEST_GROUPS[r.structure as usize])
+            best_group(g).as_deref() != Some(PAPER_BEST_GROUPS[r.structure as usize])
         })
     });
     c.per_structure = mismatched;

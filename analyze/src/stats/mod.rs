@@ -9,12 +9,14 @@
 mod binomial;
 mod effect;
 mod normality;
+mod power;
 mod rank;
 mod t;
 
 pub use binomial::{Proportion, binomial_test, clopper_pearson};
 pub use effect::hedges_g;
 pub use normality::{kolmogorov_cdf, ks_normal, lilliefors, shapiro_wilk};
+pub use power::{binomial_min_share, d_z_interval, min_detectable_d_z, nct_sf, paired_t_power};
 pub use rank::{mann_whitney_u, mann_whitney_u_alt, wilcoxon_signed_rank};
 pub use t::{
     PairedDifference, paired_difference, paired_t, student_t, student_t_alt, tost_paired, welch_t,
