@@ -93,11 +93,22 @@ pub fn d_z_interval(t: f64, n: usize, level: f64) -> (f64, f64, f64) {
     // P(T > t | nc) rises with nc: the nc at which it equals `p`.
     let solve = |p: f64| {
         let (mut lo, mut hi) = (t - 10.0, t + 10.0);
-        while nct_sf(t, df, lo) > p {
+        // The tail moves from 0 to 1 over a few units of nc; a bracket 1000 units wide
+        // that still misses `p` means the integral failed: no answer rather than a hang.
+        for _ in 0..100 {
+            if nct_sf(t, df, lo) <= p {
+                break;
+            }
             lo -= 10.0;
         }
-        while nct_sf(t, df, hi) < p {
+        for _ in 0..100 {
+            if nct_sf(t, df, hi) >= p {
+                break;
+            }
             hi += 10.0;
+        }
+        if nct_sf(t, df, lo) > p || nct_sf(t, df, hi) < p {
+            return f64::NAN;
         }
         for _ in 0..100 {
             let mid = 0.5 * (lo + hi);
