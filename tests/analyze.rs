@@ -18,12 +18,13 @@ fn record(dir: &std::path::Path, group: &str, extra: &[&str]) -> std::path::Path
 }
 
 /// The verdict words of the claims, as a report defines them.
-const VERDICT_WORDS: [&str; 5] = [
+const VERDICT_WORDS: [&str; 6] = [
     "holds",
     "contradicted",
     "not shown",
     "not enough data",
     "at the ceiling",
+    "cannot be decided with this design",
 ];
 
 const CLAIM_IDS: [&str; 7] = ["C1", "C2", "C3", "C4", "C5", "C6", "C7"];
@@ -292,16 +293,28 @@ fn report_tables_and_claims_from_an_experiment() {
         let o = with_margin(bad);
         assert_eq!(o.status.code(), Some(2), "--equivalence-margin {bad}");
     }
-    // One summary row per claim, with one of the four verdict words, then a section each.
-    for id in CLAIM_IDS {
+    // One summary row per claim, then a section each. Two structures (1 and 6), one run per
+    // cell: no claim can be decided with this design, and each says why: C1-C3 need three
+    // structures, C4 all ten, C5 and C6 runs at structures 7 and 4, C7 four structures.
+    for (id, needs) in [
+        ("C1", "3 structures with runs of both sets"),
+        ("C2", "all 10 structures with runs of both methods"),
+        ("C3", "3 structures with runs of both sets"),
+        ("C4", "all 10 structures and 8 runs per group type"),
+        ("C5", "5 CONE runs at structure 7"),
+        ("C6", "5 conventional NE runs at structure 4"),
+        ("C7", "4 structures in each of the four result sets"),
+    ] {
         let row = claim_row(&md, id);
         assert!(
-            VERDICT_WORDS
-                .iter()
-                .any(|w| row.contains(&format!("| **{w}** |"))),
+            row.contains("| **cannot be decided with this design** |"),
             "{row}"
         );
         assert!(md.contains(&format!("### {id}: ")), "{id} section");
+        assert!(
+            md.contains(&format!("| {id} | {needs}")),
+            "{id}: the design table names what it needs: {needs}"
+        );
     }
     // Two structures are too few for the paired tests of C1-C3; the sections say which
     // structures were in.
@@ -404,6 +417,14 @@ fn compare_names_experiments_by_their_differences() {
                     .any(|w| c.contains(&format!("**{w}**"))),
                 "{row}"
             );
+            // Three structures, one run per cell: C4 (all ten), C5 and C6 (structures 7 and
+            // 4, not run) and C7 (four) cannot be decided with either reading.
+            if ["C4", "C5", "C6", "C7"].contains(&id) {
+                assert!(
+                    c.contains("**cannot be decided with this design**"),
+                    "{row}"
+                );
+            }
         }
     }
     // Best groups per structure for the three structures run, and both teams' castes.
@@ -417,7 +438,9 @@ fn compare_names_experiments_by_their_differences() {
     assert!(md.contains("| `model.discovery=activities` | "), "{md}");
     let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 7 * 2);
-    assert!(csv.starts_with("claim,experiment,verdict,hedges_g,ci_low,ci_high,p_value"));
+    assert!(csv.starts_with(
+        "claim,experiment,verdict,d_z,d_z_low_90,d_z_high_90,mean_difference,p_value"
+    ));
     let svg = std::fs::read_to_string(out.join("compare.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("C1 · model.discovery=activities"));
     // One experiment is not a comparison.
@@ -523,15 +546,16 @@ fn a_saturated_experiment_is_at_the_ceiling_with_supply_beside_every_mean() {
     assert!(mean("non-specialized") < 0.9, "the heuristic groups do not");
     // The verdicts of this experiment, pinned (its runs' bytes are deterministic): C1 and C3
     // decided by their paired t on three structures, C2 at the ceiling, C4 and C7 without
-    // enough structures, C5 and C6 on one run at their structure.
+    // enough structures and C5 and C6 on one run at their structure: none of those four
+    // can be decided with this design.
     for (id, word) in [
         ("C1", "contradicted"),
         ("C2", "at the ceiling"),
         ("C3", "contradicted"),
-        ("C4", "not enough data"),
-        ("C5", "not shown"),
-        ("C6", "not shown"),
-        ("C7", "not enough data"),
+        ("C4", "cannot be decided with this design"),
+        ("C5", "cannot be decided with this design"),
+        ("C6", "cannot be decided with this design"),
+        ("C7", "cannot be decided with this design"),
     ] {
         let row = md
             .lines()
@@ -600,10 +624,12 @@ fn summary_has_the_exhaustion_and_random_team_of_each_run() {
                     supply = w.valued_rock_cells.len();
                     size = w.size_voxels;
                 }
-                Record::Event(e) if e.test && e.kind() == proto::EventKind::Evaluation => {
-                    if seen.insert(e.rock_x_voxels + e.rock_y_voxels * size) {
-                        firsts.push(e.iteration);
-                    }
+                Record::Event(e)
+                    if e.test
+                        && e.kind() == proto::EventKind::Evaluation
+                        && seen.insert(e.rock_x_voxels + e.rock_y_voxels * size) =>
+                {
+                    firsts.push(e.iteration);
                 }
                 Record::Generation(g) if g.generation == 0 => random = g.random_team_rrvg,
                 _ => {}

@@ -46,6 +46,10 @@ fn read(path: &Path) -> Recorded {
 /// (supply, distinct evaluated, distinct delivered, iteration of the evaluation that made
 /// the count reach half the supply, rounded up, and 90% of it, rounded up), from the events
 /// alone: the evaluation events in file order, each rock counted at its first.
+#[allow(
+    clippy::manual_div_ceil,
+    reason = "the ceilings are written out by hand, not with the simulator's div_ceil"
+)]
 fn from_events(
     world: &proto::World,
     events: &[proto::Event],

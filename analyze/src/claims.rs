@@ -37,7 +37,7 @@
 use std::collections::BTreeMap;
 use std::fmt::{self, Write as _};
 
-use crate::stats::{self, Alternative, EffectSize};
+use crate::stats::{self, Alternative};
 
 mod castes;
 use castes::{c5, c6};
@@ -63,6 +63,9 @@ pub enum Verdict {
     /// ([`CEILING`] of the supply or more): the task saturates, and no test can separate
     /// them. The test is still run and reported.
     AtCeiling,
+    /// The design (structures, runs per cell) cannot reach one of the claim's decisive
+    /// verdicts, whatever the data: the reason says what it would need.
+    CannotDecide,
 }
 
 /// The mean supply fraction (RRVG / valued rocks) from which a result set is at the
@@ -79,6 +82,7 @@ impl Verdict {
             Self::NotShown => "not shown",
             Self::NotEnoughData => "not enough data",
             Self::AtCeiling => "at the ceiling",
+            Self::CannotDecide => "cannot be decided with this design",
         }
     }
 }
@@ -263,6 +267,63 @@ pub struct StructureTest {
     pub p_holm: f64,
 }
 
+/// The effect of a paired claim: the per-structure differences (claim direction first)
+/// as Cohen's `d_z` and as a mean, each with its two-sided 90% interval. 90% because the
+/// claims' tests are one-sided at 0.05: the interval excludes 0 on one side exactly when the
+/// one-sided paired t on that side is significant, and it is the interval a paired TOST
+/// at 0.05 reads (C3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairedEffect {
+    /// Cohen's `d_z`: the mean difference over the differences' sd.
+    pub d_z: f64,
+    /// Its 90% interval, by inverting the noncentral t.
+    pub d_z_interval: (f64, f64),
+    /// The mean difference, RRVG.
+    pub mean: f64,
+    /// Its 90% interval (the t interval).
+    pub mean_interval: (f64, f64),
+}
+
+/// What a design detects with 80% power at alpha 0.05, one-sided.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Power {
+    /// The paired t on `pairs` pairs: the smallest `d_z`, and what that is in RRVG at the
+    /// observed sd of the differences (`None` without spread).
+    PairedT {
+        /// Pairs (structures).
+        pairs: usize,
+        /// The smallest `d_z` detected with 80% power.
+        d_z: f64,
+        /// `d_z` times the observed sd of the differences.
+        rrvg: Option<f64>,
+    },
+    /// The exact binomial test on `runs` runs: the smallest share of runs showing the
+    /// caste that it detects with 80% power.
+    Binomial {
+        /// Runs at the claim's structure.
+        runs: usize,
+        /// The smallest share.
+        share: f64,
+    },
+}
+
+impl fmt::Display for Power {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::PairedT { pairs, d_z, rrvg } => {
+                write!(f, "d_z >= {d_z:.2} over {pairs} structures")?;
+                if let Some(r) = rrvg {
+                    write!(f, " (about {r:.0} RRVG at the observed spread)")?;
+                }
+                Ok(())
+            }
+            Self::Binomial { runs, share } => {
+                write!(f, "a share >= {share:.2} of {runs} runs")
+            }
+        }
+    }
+}
+
 /// One claim tested.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClaimResult {
@@ -282,8 +343,15 @@ pub struct ClaimResult {
     pub missing: Vec<u32>,
     /// The deciding p-value.
     pub p_value: Option<f64>,
-    /// Effect size (Hedges' g of the per-structure means, claim direction first).
-    pub effect: Option<EffectSize>,
+    /// The test that decided (its p is `p_value`).
+    pub decided_by: Option<String>,
+    /// The paired effect of the per-structure means (claim direction first), where the
+    /// paired t is defined.
+    pub effect: Option<PairedEffect>,
+    /// What the design can detect at 80% power, where that has a closed form.
+    pub power: Option<Power>,
+    /// The smallest design that can decide the claim (structures, runs per cell).
+    pub needs: String,
     /// Every test reported.
     pub tests: Vec<TestLine>,
     /// Run-level evidence per structure.
@@ -301,7 +369,10 @@ impl ClaimResult {
             structures: Vec::new(),
             missing: Vec::new(),
             p_value: None,
+            decided_by: None,
             effect: None,
+            power: None,
+            needs: String::new(),
             tests: Vec::new(),
             per_structure: Vec::new(),
         }
@@ -368,9 +439,42 @@ fn holm_into(rows: &mut [StructureTest], p: fn(&StructureTest) -> f64) {
 /// Fewest structures a paired test of per-structure means is run on.
 const MIN_STRUCTURES: usize = 3;
 
+/// The test name the paired claims' reasons use when the signed-rank test decides.
+const WILCOXON_FALLBACK: &str =
+    "Wilcoxon signed-rank (the paired t is undefined: every per-structure difference is the same)";
+
+/// The paired effect and power of per-structure means `ma` against `mb`, where the paired
+/// t is defined.
+fn paired_effect(ma: &[f64], mb: &[f64]) -> (Option<PairedEffect>, Option<Power>) {
+    let n = ma.len();
+    let effect = stats::paired_t(ma, mb, Alternative::Greater)
+        .ok()
+        .and_then(|t| {
+            let d = stats::paired_difference(ma, mb, 0.95).ok()?;
+            let (d_z, lo, hi) = stats::d_z_interval(t.statistic, n, 0.90);
+            Some(PairedEffect {
+                d_z,
+                d_z_interval: (lo, hi),
+                mean: d.mean,
+                mean_interval: (d.lower, d.upper),
+            })
+        });
+    let power = stats::min_detectable_d_z(n, ALPHA, 0.8).map(|d_z| {
+        let diffs: Vec<f64> = ma.iter().zip(mb).map(|(a, b)| a - b).collect();
+        let sd = stats::variance(&diffs).sqrt();
+        Power::PairedT {
+            pairs: n,
+            d_z,
+            rrvg: (sd > 0.0).then_some(d_z * sd),
+        }
+    });
+    (effect, power)
+}
+
 /// Fills the common parts of a two-set claim: alignment, the paper's unpaired t, the paired
-/// tests in both directions, the effect size and the run-level table. Returns the paired
-/// t-tests' one-sided p-values (a > b, a < b), or `None` if there is too little data.
+/// tests in both directions, the test that decides, the effect, the power and the run-level
+/// table. Returns the deciding test's one-sided p-values (a > b, a < b), or `None` if the
+/// design or the data leave nothing to decide.
 fn two_sets(
     c: &mut ClaimResult,
     a: &BTreeMap<u32, Vec<f64>>,
@@ -381,7 +485,7 @@ fn two_sets(
     c.structures.clone_from(&both);
     c.missing = missing;
     if both.len() < MIN_STRUCTURES {
-        c.verdict = Verdict::NotEnoughData;
+        c.verdict = Verdict::CannotDecide;
         c.reason = format!(
             "{} structures have runs of both {} and {}; the paired test needs {MIN_STRUCTURES}",
             both.len(),
@@ -404,21 +508,23 @@ fn two_sets(
         }
     }
     // The paired t decides; when the differences have no spread (t undefined) the
-    // signed-rank test, which only needs their signs, does.
+    // signed-rank test, which only needs their signs, does, and is named.
     let decide = match (&t, &w) {
-        ([Ok(g), Ok(l)], _) | (_, [Ok(g), Ok(l)]) => Some((g.p_value, l.p_value)),
+        ([Ok(g), Ok(l)], _) => Some(("paired t", g.p_value, l.p_value)),
+        (_, [Ok(g), Ok(l)]) => Some((WILCOXON_FALLBACK, g.p_value, l.p_value)),
         _ => None,
     };
-    let Some((p_greater, p_less)) = decide else {
+    let Some((test, p_greater, p_less)) = decide else {
         c.verdict = Verdict::NotEnoughData;
         "every per-structure difference is zero: there is nothing to test"
             .clone_into(&mut c.reason);
         return None;
     };
+    c.decided_by = Some(test.to_owned());
     if let Ok(t) = stats::student_t(&ma, &mb) {
         c.line("as in the paper: independent t (pooled), two-sided", &t);
     }
-    c.effect = stats::hedges_g(&ma, &mb).ok();
+    (c.effect, c.power) = paired_effect(&ma, &mb);
     c.per_structure = per_structure(&both, a, b, Alternative::Greater);
     Some((p_greater, p_less, ma, mb))
 }
@@ -430,26 +536,27 @@ fn directional(
     names: (&str, &str),
 ) -> Option<usize> {
     let (p_greater, p_less, ma, mb) = two_sets(c, a, b, names)?;
+    let test = c.decided_by.clone().unwrap_or_default();
     let ahead = ma.iter().zip(&mb).filter(|(x, y)| x > y).count();
     if p_greater < ALPHA {
         c.verdict = Verdict::Holds;
         c.p_value = Some(p_greater);
         c.reason = format!(
-            "{} gather more than {} (paired t, one-sided p = {p_greater:.2e} < {ALPHA})",
+            "{} gather more than {} ({test}, one-sided p = {p_greater:.2e} < {ALPHA})",
             names.0, names.1
         );
     } else if p_less < ALPHA {
         c.verdict = Verdict::Contradicted;
         c.p_value = Some(p_less);
         c.reason = format!(
-            "{} gather less than {} (paired t, one-sided p = {p_less:.2e} < {ALPHA})",
+            "{} gather less than {} ({test}, one-sided p = {p_less:.2e} < {ALPHA})",
             names.0, names.1
         );
     } else {
         c.verdict = Verdict::NotShown;
         c.p_value = Some(p_greater);
         c.reason = format!(
-            "no significant difference either way (paired t, one-sided p = {p_greater:.3} \
+            "no significant difference either way ({test}, one-sided p = {p_greater:.3} \
              for more, {p_less:.3} for less)"
         );
     }
@@ -476,6 +583,7 @@ fn c1(sets: &ResultSets) -> ClaimResult {
         "Table 8; t-test p = 0.00003",
     );
     let names = ("specialized groups", "non-specialized groups");
+    c.needs = format!("{MIN_STRUCTURES} structures with runs of both sets");
     directional(&mut c, &sets.specialized, &sets.non_specialized, names);
     ceiling(
         &mut c,
@@ -500,6 +608,7 @@ fn c2(sets: &ResultSets) -> ClaimResult {
         "CONE gathers more than conventional NE in every one of the 10 structures",
         "Table 9; t-test p = 0.00007",
     );
+    "all 10 structures with runs of both methods".clone_into(&mut c.needs);
     let Some(ahead) = directional(
         &mut c,
         &sets.cone,
@@ -510,14 +619,17 @@ fn c2(sets: &ResultSets) -> ClaimResult {
     };
     let n = c.structures.len();
     let _ = write!(c.reason, "; CONE ahead in {ahead} of {n} structures");
-    if c.verdict == Verdict::Holds && (n < 10 || ahead < n) {
+    if c.verdict == Verdict::Holds && n == 10 && ahead < n {
         // The claim is about every structure: overall significance is not enough.
         c.verdict = Verdict::NotShown;
-        c.reason.push_str(if n < 10 {
-            " (the claim is about all ten structures)"
-        } else {
-            " (the claim is about every structure)"
-        });
+        c.reason.push_str(" (the claim is about every structure)");
+    } else if n < 10 && c.verdict != Verdict::Contradicted {
+        // Fewer than ten structures can contradict the claim but never show it.
+        c.verdict = Verdict::CannotDecide;
+        let _ = write!(
+            c.reason,
+            " (the claim is about all ten structures: {n} can contradict it, never show it)"
+        );
     }
     ceiling(
         &mut c,
@@ -538,6 +650,7 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
         "conventional NE does no better than the specialized heuristic",
         "t-test p = 0.32 (read by the paper as no difference)",
     );
+    c.needs = format!("{MIN_STRUCTURES} structures with runs of both sets");
     let Some((p_better, p_worse, conv, spec)) = two_sets(
         &mut c,
         &sets.conventional,
@@ -546,6 +659,7 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
     ) else {
         return c;
     };
+    let deciding = c.decided_by.clone().unwrap_or_default();
     let margin = options.equivalence_margin * stats::mean(&spec);
     let tost = stats::tost_paired(&conv, &spec, -margin, margin).ok();
     if let Some(t) = &tost {
@@ -562,19 +676,20 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
         c.verdict = Verdict::Contradicted;
         c.p_value = Some(p_better);
         c.reason = format!(
-            "conventional NE gathers more than the specialized heuristic (paired t, one-sided \
+            "conventional NE gathers more than the specialized heuristic ({deciding}, one-sided \
              p = {p_better:.2e} < {ALPHA})"
         );
     } else if p_worse < ALPHA {
         c.verdict = Verdict::Holds;
         c.p_value = Some(p_worse);
         c.reason = format!(
-            "conventional NE gathers less than the specialized heuristic (paired t, one-sided \
+            "conventional NE gathers less than the specialized heuristic ({deciding}, one-sided \
              p = {p_worse:.2e} < {ALPHA})"
         );
     } else if let Some(t) = tost.filter(|t| t.p_value < ALPHA) {
         c.verdict = Verdict::Holds;
         c.p_value = Some(t.p_value);
+        c.decided_by = Some("paired TOST".to_owned());
         c.reason = format!(
             "conventional NE and the specialized heuristic are equivalent within +-{margin:.0} \
              RRVG (paired TOST p = {:.2e} < {ALPHA}); not better (one-sided p = {p_better:.3})",
@@ -584,7 +699,7 @@ fn c3(sets: &ResultSets, options: Options) -> ClaimResult {
         c.verdict = Verdict::NotShown;
         c.p_value = Some(p_better);
         c.reason = format!(
-            "conventional NE is not shown better (paired t, one-sided p = {p_better:.3}), nor worse \
+            "conventional NE is not shown better ({deciding}, one-sided p = {p_better:.3}), nor worse \
              (p = {p_worse:.3}), nor equivalent within +-{margin:.0} RRVG (TOST p = {}): \
              absence of a difference is not evidence of none",
             tost.map_or("undefined".to_owned(), |t| format!("{:.3}", t.p_value))
@@ -622,6 +737,7 @@ fn c4(sets: &ResultSets) -> ClaimResult {
     // the structures tested.
     let mut matches = 0;
     let mut mismatched = Vec::new();
+    let mut reach: Vec<f64> = Vec::new();
     for s in 0..10u32 {
         let Some(groups) = sets.groups.get(&s).filter(|g| !g.is_empty()) else {
             c.missing.push(s);
@@ -651,6 +767,17 @@ fn c4(sets: &ResultSets) -> ClaimResult {
             })
             .collect();
         holm_into(&mut alternatives, |r| r.p_value);
+        // The best this structure's runs could do: the alternative with the most runs
+        // entirely above the paper's group, corrected over the alternatives.
+        let most = groups
+            .iter()
+            .filter(|(g, _)| g.as_str() != paper)
+            .map(|(_, v)| v.len())
+            .max()
+            .unwrap_or(0);
+        if most > 0 {
+            reach.push(mann_whitney_floor(most, theirs.len()) * alternatives.len() as f64);
+        }
         if let Some(row) = alternatives
             .iter()
             .min_by(|a, b| a.p_holm.total_cmp(&b.p_holm))
@@ -670,7 +797,16 @@ fn c4(sets: &ResultSets) -> ClaimResult {
     });
     c.per_structure = mismatched;
     let n = c.structures.len();
+    c.needs = c4_runs_needed(26, 10).map_or_else(
+        || "more runs per group type than this build searches".to_owned(),
+        |r| format!("all 10 structures and {r} runs per group type (26 alternatives at each)"),
+    );
     c.reason = format!("the paper's best group is the best here in {matches} of {n} structures");
+    // Whether any structure's rank test could reach significance after both corrections:
+    // the smallest one-sided p of its runs (every alternative run above every run of the
+    // paper's group) times its alternatives, times the structures.
+    let floor = reach.iter().copied().fold(f64::INFINITY, f64::min) * n as f64;
+    let can_contradict = floor < ALPHA;
     if worse > 0 {
         c.verdict = Verdict::Contradicted;
         let _ = write!(
@@ -681,11 +817,23 @@ fn c4(sets: &ResultSets) -> ClaimResult {
         );
     } else if n == 10 && matches == 10 {
         c.verdict = Verdict::Holds;
-    } else if n < 10 {
-        c.verdict = Verdict::NotEnoughData;
+    } else if !can_contradict || n < 10 {
+        c.verdict = Verdict::CannotDecide;
         write_missing(&mut c);
-        c.reason
-            .push_str(" (the claim is about all ten structures)");
+        if n < 10 {
+            c.reason
+                .push_str(" (the claim is about all ten structures)");
+        }
+        if !can_contradict {
+            let _ = write!(
+                c.reason,
+                "; with these runs no structure can show the paper's group significantly \
+                 worse: the smallest one-sided Mann-Whitney p its runs allow, Holm-corrected \
+                 over the other groups there and across the {n} structures, is at least \
+                 {floor:.3} (needs {})",
+                c.needs
+            );
+        }
     } else {
         c.verdict = Verdict::NotShown;
         c.reason.push_str(
@@ -694,6 +842,22 @@ fn c4(sets: &ResultSets) -> ClaimResult {
         );
     }
     c
+}
+
+/// The smallest one-sided Mann-Whitney U p that `a` runs can reach against `b` runs
+/// (every one of the `a` above every one of the `b`), by the test itself.
+fn mann_whitney_floor(a: usize, b: usize) -> f64 {
+    let x: Vec<f64> = (0..a).map(|k| 1e6 + k as f64).collect();
+    let y: Vec<f64> = (0..b).map(|k| k as f64).collect();
+    stats::mann_whitney_u_alt(&x, &y, Alternative::Greater).map_or(1.0, |t| t.p_value)
+}
+
+/// The fewest runs per group type at which C4 can be contradicted with `alternatives` other
+/// groups at each of `structures` structures: the smallest r whose Mann-Whitney floor,
+/// times both Holm factors, is below alpha (searched up to 200).
+#[must_use]
+pub fn c4_runs_needed(alternatives: usize, structures: usize) -> Option<usize> {
+    (2..=200).find(|&r| mann_whitney_floor(r, r) * ((alternatives * structures) as f64) < ALPHA)
 }
 
 fn c7(sets: &ResultSets) -> ClaimResult {
@@ -732,8 +896,9 @@ fn c7(sets: &ResultSets) -> ClaimResult {
             rejected.push(*name);
         }
     }
+    "4 structures in each of the four result sets".clone_into(&mut c.needs);
     if tested < 4 {
-        c.verdict = Verdict::NotEnoughData;
+        c.verdict = Verdict::CannotDecide;
         c.reason =
             format!("{tested} of the 4 sets have the 4 or more per-structure means the tests need");
     } else if rejected.is_empty() {

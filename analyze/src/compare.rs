@@ -107,7 +107,10 @@ fn cell(c: &ClaimResult) -> String {
         .p_value
         .map_or(String::new(), |p| format!(", p = {}", fmt_p(p)));
     let g = c.effect.map_or(String::new(), |e| {
-        format!(", g = {:.2} [{:.2}, {:.2}]", e.g, e.ci_low, e.ci_high)
+        format!(
+            ", d_z = {:.2} [{:.2}, {:.2}]",
+            e.d_z, e.d_z_interval.0, e.d_z_interval.1
+        )
     });
     format!("**{}**{g}{p}", c.verdict)
 }

@@ -202,11 +202,11 @@ pub struct Effect {
     pub label: String,
     /// Series (colour) index: the experiment.
     pub series: usize,
-    /// Hedges' g and its 95% interval.
+    /// Cohen's `d_z` of the per-structure differences and its 90% interval.
     pub g: (f64, f64, f64),
 }
 
-/// A forest plot: one row per effect, g as a dot with its interval, a line at zero.
+/// A forest plot: one row per effect, `d_z` as a dot with its interval, a line at zero.
 pub fn effect_chart(
     path: &Path,
     title: &str,
@@ -237,7 +237,7 @@ pub fn effect_chart(
         .map_err(err)?;
     chart
         .configure_mesh()
-        .x_desc("Hedges' g of the per-structure means (95% interval)")
+        .x_desc("Cohen's d_z of the per-structure differences (90% interval: the one-sided tests at 0.05)")
         .y_labels(rows + legend.len())
         .y_label_formatter(&|y| {
             let k = y.round();

@@ -470,6 +470,7 @@ fn evaluation_budget(config_toml: &str, rows: &[Row]) -> String {
 /// The result sets the claims are tested on, from the runs with a test simulation.
 #[must_use]
 pub fn result_sets(rows: &[Row]) -> ResultSets {
+    type BySet = BTreeMap<u32, Vec<f64>>;
     let team = |r: &Row, rrvg: f64| claims::Team {
         structure: r.structure,
         rrvg,
@@ -480,7 +481,6 @@ pub fn result_sets(rows: &[Row]) -> ResultSets {
         let Some(rrvg) = r.rrvg.map(f64::from) else {
             continue;
         };
-        type BySet = BTreeMap<u32, Vec<f64>>;
         let push = |m: &mut BySet, supply: &mut BySet, evaluated: &mut BySet| {
             m.entry(r.structure).or_default().push(rrvg);
             if let Some(f) = r.supply_fraction {
@@ -760,7 +760,8 @@ fn fmt_structures(s: &[u32]) -> String {
     format!("{} ({})", list.join(", "), s.len())
 }
 
-/// The claims: a summary table, then each claim with every test and the run-level table.
+/// The claims: a summary table, what each design can decide and detect, then each claim
+/// with every test and the run-level table.
 fn claims_section(claims: &[ClaimResult], options: Options) -> String {
     let mut md = format!(
         "\n## The paper's claims on this data\n\n\
@@ -768,39 +769,73 @@ fn claims_section(claims: &[ClaimResult], options: Options) -> String {
          structures both sets have, paired by structure (alpha {alpha}). A directional claim \
          **holds** when the one-sided paired t-test in its direction is significant, is \
          **contradicted** when the one in the other direction is, and is otherwise **not \
-         shown**; **not enough data** when fewer than three structures have both sets; **at \
-         the ceiling** when both sets gather 90% or more of the valued rocks on average, or \
-         both evaluate 90% or more of them (the task is used up: no test can separate them; \
-         its p and g are still shown). C3 \
-         (\"no better than\") holds when conventional NE is significantly worse, or \
-         equivalent within +-{margin:.0}% of the specialized heuristic's mean (paired TOST). \
-         C4 asks whether the paper's best group gathers significantly less than any other \
-         group run at the structure (one-sided Mann-Whitney U on the runs, Holm-corrected over \
-         those alternatives, 26 in the full grid, and across the structures: choosing the best \
-         group and testing it on the same runs would favour \"contradicted\"). C5 and C6 are \
-         decided on the runs at the structure they name: they hold when most of those runs \
-         show the caste with the exact 95% interval of the share above one half, are \
-         contradicted when the interval is below one half; the best run, the paper's \
-         illustration, is reported beside. \
-         The paper's own test (independent t on the per-structure means) is reported beside, \
+         shown**. When every per-structure difference is the same the paired t is undefined \
+         (no spread), and the Wilcoxon signed-rank test, which needs only the differences' \
+         signs, decides instead; the claim's reason and the table name the test that decided. \
+         **Cannot be decided with this design** when the experiment's structures or runs per \
+         cell cannot reach one of the claim's decisive verdicts whatever the data (the \
+         reason says what it would need; the table below gives each claim's smallest \
+         design); **not enough data** when the data leave nothing to test; **at the ceiling** \
+         when both sets gather 90% or more of the valued rocks on average, or both evaluate \
+         90% or more of them (the task is used up: no test can separate them; its p and \
+         effect are still shown). C3 (\"no better than\") holds when conventional NE is \
+         significantly worse, or equivalent within +-{margin:.0}% of the specialized \
+         heuristic's mean (paired TOST). C4 asks whether the paper's best group gathers \
+         significantly less than any other group run at the structure (one-sided Mann-Whitney \
+         U on the runs, Holm-corrected over those alternatives, 26 in the full grid, and \
+         across the structures: choosing the best group and testing it on the same runs would \
+         favour \"contradicted\"). C5 and C6 are decided on the runs at the structure they \
+         name by the one-sided exact binomial test against one half (holds: most runs show \
+         the caste; contradicted: fewer than half do), the 90% exact interval beside it (the \
+         interval the one-sided tests at 0.05 read); the best run, the paper's illustration, \
+         is reported beside. The effect of a paired claim is Cohen's d_z of the per-structure \
+         differences (mean over sd, claim direction first) with its 90% interval, by \
+         inverting the noncentral t: it excludes 0 on one side exactly when the one-sided \
+         paired t on that side is significant, and it is the interval the TOST reads. The \
+         paper's own test (independent t on the per-structure means) is reported beside, \
          labelled \"as in the paper\".\n\n\
-         | claim | the paper | verdict here | deciding p | Hedges' g [95% CI] |\n|---|---|---|---|---|\n",
+         | claim | the paper | verdict here | deciding test | deciding p | d_z [90% CI] |\n|---|---|---|---|---|---|\n",
         alpha = claims::ALPHA,
         margin = 100.0 * options.equivalence_margin
     );
     for c in claims {
         let _ = writeln!(
             md,
-            "| {}: {} | {} | **{}** | {} | {} |",
+            "| {}: {} | {} | **{}** | {} | {} | {} |",
             c.id,
             c.statement,
             c.paper,
             c.verdict,
+            c.decided_by.as_deref().unwrap_or("-"),
             c.p_value.map_or("-".to_owned(), fmt_p),
             c.effect.map_or("-".to_owned(), |e| format!(
                 "{:.2} [{:.2}, {:.2}]",
-                e.g, e.ci_low, e.ci_high
+                e.d_z, e.d_z_interval.0, e.d_z_interval.1
             ))
+        );
+    }
+    md.push_str(
+        "\n### What this design can decide and detect\n\nThe smallest design that can reach \
+         each claim's decisive verdicts, whether this experiment's does, and what its tests \
+         detect with 80% power at alpha 0.05 (one-sided): for the paired claims the smallest \
+         d_z of the per-structure differences (and what that is in RRVG at the spread \
+         observed here), for C5 and C6 the smallest share of runs showing the caste. C4's \
+         rank tests over 26 alternatives and C7's normality tests have no closed form: their \
+         row gives the design's reach only.\n\n\
+         | claim | smallest design that can decide it | this design | detects with 80% power |\n|---|---|---|---|\n",
+    );
+    for c in claims {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} |",
+            c.id,
+            c.needs,
+            if c.verdict == claims::Verdict::CannotDecide {
+                "cannot decide it"
+            } else {
+                "can decide it"
+            },
+            c.power.map_or("-".to_owned(), |p| p.to_string())
         );
     }
     for c in claims {

@@ -365,7 +365,7 @@ fn fmt_p(p: f64) -> String {
 fn cell(c: &ClaimResult) -> String {
     let g = c
         .effect
-        .map_or(String::new(), |e| format!(", g = {:.2}", e.g));
+        .map_or(String::new(), |e| format!(", d_z = {:.2}", e.d_z));
     let p = c
         .p_value
         .map_or(String::new(), |p| format!(", p = {}", fmt_p(p)));

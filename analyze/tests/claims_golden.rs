@@ -1,13 +1,15 @@
-//! The claims' verdicts on fixtures whose per-structure differences have spread, so the
-//! paired t (or, for C3's equivalence, the paired TOST) decides: the verdict, the deciding
-//! test, its p and Hedges' g against `golden/claims_golden.json`, made by
-//! `golden/make_claims_golden.py` with scipy, statsmodels and pingouin. For C5 and C6 only
-//! their building blocks are checked here, the exact binomial interval and test against
-//! scipy's `binomtest`; their verdicts on hand-computed shares are unit tests in claims.rs.
+//! The claims' verdicts against `golden/claims_golden.json`, made by
+//! `golden/make_claims_golden.py` with scipy and statsmodels: on fixtures whose
+//! per-structure differences have spread, so the paired t (or, for C3's equivalence, the
+//! paired TOST) decides, the verdict, the deciding test, its p, the paired effect (`d_z` and
+//! the mean difference with their 90% intervals) and the smallest `d_z` detected with 80%
+//! power; a fixture of constant differences, decided by the signed-rank test and named so;
+//! designs that cannot decide (two structures, C2 on nine, C5 on four runs); C5 and C6 by
+//! the one-sided exact binomial test; and the runs per group type C4 needs.
 
 use std::collections::BTreeMap;
 
-use redrock_analyze::claims::{Options, ResultSets, evaluate};
+use redrock_analyze::claims::{self, ClaimResult, Options, Power, ResultSets, Team, evaluate};
 use redrock_analyze::stats;
 use serde_json::Value;
 
@@ -86,6 +88,7 @@ fn every_outcome_of_c1_to_c3_is_decided_as_scipy_says() {
             1e-6,
         );
         let test = f["deciding_test"].as_str().unwrap();
+        assert_eq!(c.decided_by.as_deref(), Some(test), "{what}");
         assert!(
             c.reason.contains(test),
             "{what}: decided by {test}: {}",
@@ -104,28 +107,52 @@ fn every_outcome_of_c1_to_c3_is_decided_as_scipy_says() {
                 1e-6,
             );
         }
+        let want = &f["effect"];
         let e = c.effect.unwrap();
+        let num = |k: &str| want[k].as_f64().unwrap();
+        let pair = |k: &str, i: usize| want[k][i].as_f64().unwrap();
+        close(&format!("{what}: d_z"), e.d_z, num("d_z"), 1e-9);
         close(
-            &format!("{what}: g"),
-            e.g,
-            f["hedges_g"].as_f64().unwrap(),
+            &format!("{what}: d_z low"),
+            e.d_z_interval.0,
+            pair("d_z_ci", 0),
+            1e-6,
+        );
+        close(
+            &format!("{what}: d_z high"),
+            e.d_z_interval.1,
+            pair("d_z_ci", 1),
+            1e-6,
+        );
+        close(&format!("{what}: mean"), e.mean, num("mean"), 1e-9);
+        close(
+            &format!("{what}: mean low"),
+            e.mean_interval.0,
+            pair("mean_ci", 0),
             1e-9,
         );
         close(
-            &format!("{what}: g's interval"),
-            e.ci_low,
-            f["hedges_ci"][0].as_f64().unwrap(),
+            &format!("{what}: mean high"),
+            e.mean_interval.1,
+            pair("mean_ci", 1),
             1e-9,
         );
+        let Some(Power::PairedT { d_z, .. }) = c.power else {
+            panic!("{what}: no power")
+        };
         close(
-            &format!("{what}: g's interval"),
-            e.ci_high,
-            f["hedges_ci"][1].as_f64().unwrap(),
-            1e-9,
+            &format!("{what}: detectable d_z"),
+            d_z,
+            num("power_d_z"),
+            1e-6,
         );
         seen.push((claim.to_owned(), c.verdict.word()));
     }
     // Every outcome of every claim is among the fixtures.
+    assert!(
+        seen.iter()
+            .any(|(c, w)| c == "C2" && *w == "cannot be decided with this design")
+    );
     for claim in ["C1", "C2", "C3"] {
         for word in ["holds", "contradicted", "not shown"] {
             assert!(
@@ -159,4 +186,120 @@ fn exact_binomial_intervals_and_tests_are_scipys() {
     assert!(stats::clopper_pearson(1, 0, 0.95).is_none());
     assert!(stats::clopper_pearson(3, 2, 0.95).is_none());
     assert!(stats::clopper_pearson(3, 5, 1.5).is_none());
+}
+
+fn c1(a: &Value, b: &Value) -> ClaimResult {
+    let sets = ResultSets {
+        specialized: set(a),
+        non_specialized: set(b),
+        ..ResultSets::default()
+    };
+    evaluate(&sets, Options::default()).swap_remove(0)
+}
+
+/// Constant per-structure differences: the signed-rank test decides, with scipy's p, and
+/// both the reason and `decided_by` name it; two structures cannot be decided.
+#[test]
+fn the_fallback_and_a_design_too_small_are_named() {
+    let g = golden();
+    let f = &g["fallback"];
+    let c = c1(&f["a"], &f["b"]);
+    assert_eq!(
+        c.verdict.word(),
+        f["verdict"].as_str().unwrap(),
+        "{}",
+        c.reason
+    );
+    let test = c.decided_by.clone().unwrap();
+    assert!(
+        test.starts_with(f["deciding_test"].as_str().unwrap()),
+        "{test}"
+    );
+    assert!(c.reason.contains("Wilcoxon signed-rank") && !c.reason.contains("paired t,"));
+    close(
+        "fallback p",
+        c.p_value.unwrap(),
+        f["deciding_p"].as_f64().unwrap(),
+        1e-9,
+    );
+    let f = &g["two_structures"];
+    let c = c1(&f["a"], &f["b"]);
+    assert_eq!(
+        c.verdict.word(),
+        f["verdict"].as_str().unwrap(),
+        "{}",
+        c.reason
+    );
+}
+
+/// C5 and C6 on counts of castes among the runs at their structure: verdict, deciding p and
+/// the exact 90% interval, as scipy's one-sided `binomtest` gives them; C4's runs needed.
+#[test]
+fn caste_claims_and_c4s_design_agree_with_scipy() {
+    let g = golden();
+    for f in g["castes"].as_array().unwrap() {
+        let claim = f["claim"].as_str().unwrap();
+        let (k, n) = (
+            f["k"].as_u64().unwrap() as usize,
+            f["n"].as_u64().unwrap() as usize,
+        );
+        let (structure, caste) = if claim == "C5" {
+            (7, Some("detector".to_owned()))
+        } else {
+            (4, None)
+        };
+        let other = if claim == "C5" {
+            None
+        } else {
+            Some("evaluator".to_owned())
+        };
+        let teams: Vec<Team> = (0..n)
+            .map(|i| Team {
+                structure,
+                rrvg: 1000.0 + i as f64,
+                caste: if i < k { caste.clone() } else { other.clone() },
+            })
+            .collect();
+        let sets = if claim == "C5" {
+            ResultSets {
+                cone_teams: teams,
+                ..ResultSets::default()
+            }
+        } else {
+            ResultSets {
+                conventional_teams: teams,
+                ..ResultSets::default()
+            }
+        };
+        let c = evaluate(&sets, Options::default())
+            .into_iter()
+            .find(|c| c.id == claim)
+            .unwrap();
+        let what = format!("{claim} {k} of {n}");
+        assert_eq!(
+            c.verdict.word(),
+            f["verdict"].as_str().unwrap(),
+            "{what}: {}",
+            c.reason
+        );
+        close(
+            &what,
+            c.p_value.unwrap(),
+            f["deciding_p"].as_f64().unwrap(),
+            1e-9,
+        );
+        let ci = stats::clopper_pearson(k, n, 0.90).unwrap();
+        close(&what, ci.ci_low, f["ci90"][0].as_f64().unwrap(), 1e-9);
+        close(&what, ci.ci_high, f["ci90"][1].as_f64().unwrap(), 1e-9);
+        assert!(
+            c.reason
+                .contains(&format!("[{:.2}, {:.2}]", ci.ci_low, ci.ci_high)),
+            "{what}: {}",
+            c.reason
+        );
+    }
+    assert_eq!(
+        claims::c4_runs_needed(26, 10),
+        g["c4_runs_needed"].as_u64().map(|r| r as usize)
+    );
 }

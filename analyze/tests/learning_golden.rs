@@ -1,7 +1,7 @@
 //! The learning verdict (`baselines`) against scipy: each fixture of
 //! `golden/learning_golden.json` (made by `golden/make_learning_golden.py`) gives nine runs,
 //! their random teams and the random-search runs at the same seeds; the one-sided paired t
-//! p-values, the one-sided 95% bounds of the mean difference and Cohen's d_z of each
+//! p-values, the one-sided 95% bounds of the mean difference and Cohen's `d_z` of each
 //! comparison, and the verdict of the stated rule, all computed by scipy and numpy.
 
 use redrock_analyze::baselines::{self, Comparison, Run, Shares};

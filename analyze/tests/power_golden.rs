@@ -1,6 +1,6 @@
 //! What a design can detect, against scipy and statsmodels (`golden/power_golden.json`,
 //! made by `golden/make_power_golden.py`): the noncentral t's tail, the one-sided paired
-//! t's power and smallest detectable d_z at 80%, the 90% interval of d_z, and the smallest
+//! t's power and smallest detectable `d_z` at 80%, the 90% interval of `d_z`, and the smallest
 //! share the one-sided exact binomial test detects.
 
 use redrock_analyze::stats;

@@ -578,6 +578,10 @@ mod tests {
     /// the raw winner; with MO0 = sigmoid(25) (about 1) and MO1 = MO2 = sigmoid(5) (0.993),
     /// and MO3 = sigmoid(0), raw MO0 gives FOV 49 and its share (0.29) FOV 9.
     #[test]
+    #[allow(
+        clippy::float_cmp,
+        reason = "the raw reading returns its input unchanged: exact equality is the claim"
+    )]
     fn normalized_outputs_are_shares_that_keep_the_winner() {
         let raw = [0.9f32, 0.3, 0.6, 0.2];
         let n = read_outputs(raw, MotorOutputs::Normalized);

@@ -1,9 +1,10 @@
-//! C5 and C6, the caste claims: decided on the runs at the structure each names, by the
-//! share of them whose test team shows the caste, with its exact 95% interval.
+//! C5 and C6, the caste claims: decided on the runs at the structure each names by the
+//! one-sided exact binomial test against one half on the number whose test team shows the
+//! caste, with the exact 90% interval beside (the one the one-sided tests at 0.05 read).
 
 use std::fmt::Write as _;
 
-use super::{ClaimResult, ResultSets, Team, TestLine, Verdict};
+use super::{ALPHA, ClaimResult, Power, ResultSets, Team, TestLine, Verdict};
 use crate::stats;
 
 /// The best team of a method by test RRVG.
@@ -22,10 +23,20 @@ fn caste_words(caste: Option<&str>) -> String {
     caste.map_or("no caste".to_owned(), |c| format!("a {c} caste"))
 }
 
-/// A caste claim, decided on the runs at the structure its statement names: the share of
-/// them whose test team is `caste` (`None`: no caste), with its exact 95% interval. It
-/// holds when most runs show it with the interval above one half, is contradicted when the
-/// interval is below one half, and is otherwise not shown. The single best run at any
+/// The fewest runs at which the one-sided exact binomial test against one half can be
+/// significant at alpha (all of them showing the trait, or none).
+#[must_use]
+pub fn runs_needed() -> usize {
+    (1..=64)
+        .find(|&n| stats::binomial_test(n, n, 0.5, true).is_some_and(|p| p < ALPHA))
+        .unwrap_or(64)
+}
+
+/// A caste claim, decided on the runs at the structure its statement names: the number of
+/// them whose test team is `caste` (`None`: no caste), by the one-sided exact binomial test
+/// against one half. It holds when more than half is significant, is contradicted when
+/// fewer than half is, is otherwise not shown; below [`runs_needed`] runs (or with none at
+/// the structure) it cannot be decided with the design. The single best run at any
 /// structure, the paper's illustration, is reported beside.
 fn caste_claim(
     c: &mut ClaimResult,
@@ -34,6 +45,8 @@ fn caste_claim(
     caste: Option<&str>,
     method: &str,
 ) {
+    let needed = runs_needed();
+    c.needs = format!("{needed} {method} runs at structure {structure}");
     let at: Vec<_> = teams
         .iter()
         .filter(|t| t.structure == structure)
@@ -41,13 +54,15 @@ fn caste_claim(
         .collect();
     let (k, n) = castes_among(&at, caste);
     let shows = caste_words(caste);
-    let Some(share) = stats::clopper_pearson(k, n, 0.95) else {
-        c.verdict = Verdict::NotEnoughData;
+    let Some(share) = stats::clopper_pearson(k, n, 0.90) else {
+        c.verdict = Verdict::CannotDecide;
         c.missing.push(structure);
-        c.reason = format!("no {method} runs at structure {structure}");
+        c.reason = format!("no {method} runs at structure {structure} (needs {needed})");
         return;
     };
     c.structures.push(structure);
+    c.power =
+        stats::binomial_min_share(n, ALPHA, 0.8).map(|share| Power::Binomial { runs: n, share });
     let greater = stats::binomial_test(k, n, 0.5, true).unwrap_or(1.0);
     let less = stats::binomial_test(k, n, 0.5, false).unwrap_or(1.0);
     c.tests.push(TestLine {
@@ -64,32 +79,36 @@ fn caste_claim(
         statistic: share.share,
         p_value: less,
     });
+    c.decided_by = Some("exact binomial, one-sided".to_owned());
     let interval = format!(
-        "{k} of {n} {method} runs at structure {structure} show {shows} ({:.0}%, exact 95% \
+        "{k} of {n} {method} runs at structure {structure} show {shows} ({:.0}%, exact 90% \
          interval [{:.2}, {:.2}])",
         100.0 * share.share,
         share.ci_low,
         share.ci_high
     );
-    if 2 * k > n && share.ci_low > 0.5 {
+    if greater < ALPHA {
         c.verdict = Verdict::Holds;
         c.p_value = Some(greater);
-        c.reason = format!("{interval}: most do, the interval above one half");
-    } else if share.ci_high < 0.5 {
+        c.reason = format!("{interval}: more than half (one-sided p = {greater:.3})");
+    } else if less < ALPHA {
         c.verdict = Verdict::Contradicted;
         c.p_value = Some(less);
-        c.reason = format!("{interval}: the interval is below one half");
+        c.reason = format!("{interval}: fewer than half (one-sided p = {less:.3})");
+    } else if n < needed {
+        c.verdict = Verdict::CannotDecide;
+        c.p_value = Some(greater);
+        c.reason = format!(
+            "{interval}: with fewer than {needed} runs no count is significant either way \
+             (even {n} of {n} gives p = {:.3}); needs {needed} runs at structure {structure}",
+            stats::binomial_test(n, n, 0.5, true).unwrap_or(1.0)
+        );
     } else {
         c.verdict = Verdict::NotShown;
         c.p_value = Some(greater);
         c.reason = format!(
-            "{interval}: the interval holds one half, so neither most nor few are shown{}",
-            if n < 6 {
-                " (with fewer than 6 runs the interval always holds one half: even 5 of 5 \
-                 leave its low end at 0.48)"
-            } else {
-                ""
-            }
+            "{interval}: neither more nor fewer than half is shown (one-sided p = {greater:.3} \
+             and {less:.3})"
         );
     }
     if let Some(Team {

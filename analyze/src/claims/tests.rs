@@ -35,23 +35,61 @@ fn claim(sets: &ResultSets, id: &str) -> ClaimResult {
 #[test]
 fn directional_claims_hold_contradict_or_are_not_shown() {
     let all = 0..10;
+    // Differences of 400 plus the wobble: spread, so the paired t decides.
     let mut sets = ResultSets {
-        specialized: set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + 400.0),
+        specialized: set(all.clone(), |s| {
+            3000.0 + 10.0 * wobble(s) + 400.0 + wobble(s)
+        }),
         non_specialized: set(all.clone(), |s| 3000.0 + 10.0 * wobble(s)),
         ..ResultSets::default()
     };
-    assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+    assert_eq!(c.decided_by.as_deref(), Some("paired t"));
+    assert!(
+        c.reason.contains("(paired t, one-sided p ="),
+        "{}",
+        c.reason
+    );
     std::mem::swap(&mut sets.specialized, &mut sets.non_specialized);
     let c = claim(&sets, "C1");
     assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+    assert_eq!(c.decided_by.as_deref(), Some("paired t"));
     // Differences that change sign from structure to structure: no direction.
     sets.specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s) + wobble(s));
     sets.non_specialized = set(all.clone(), |s| 3000.0 + 10.0 * wobble(s));
     let c = claim(&sets, "C1");
     assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
-    // Two structures are too few.
+    // Two structures are too few: the design cannot decide it.
     sets.specialized = set([1, 2], |s| 4000.0 + wobble(s));
-    assert_eq!(claim(&sets, "C1").verdict, Verdict::NotEnoughData);
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
+    assert_eq!(c.verdict.word(), "cannot be decided with this design");
+}
+
+/// Every per-structure difference exactly 400: the paired t is undefined and the
+/// signed-rank test decides, named as such in the reason and `decided_by` (exact p of ten
+/// positive differences: 1/1024).
+#[test]
+fn constant_differences_are_decided_by_the_signed_rank_test_and_say_so() {
+    let sets = ResultSets {
+        specialized: set(0..10, |s| 3000.0 + 10.0 * wobble(s) + 400.0),
+        non_specialized: set(0..10, |s| 3000.0 + 10.0 * wobble(s)),
+        ..ResultSets::default()
+    };
+    let c = claim(&sets, "C1");
+    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+    assert!(
+        c.decided_by
+            .as_deref()
+            .is_some_and(|t| t.starts_with("Wilcoxon signed-rank")),
+        "{:?}",
+        c.decided_by
+    );
+    assert!(c.reason.contains("(Wilcoxon signed-rank"), "{}", c.reason);
+    assert!(!c.reason.contains("paired t,"), "{}", c.reason);
+    assert!((c.p_value.unwrap() - 1.0 / 1024.0).abs() < 1e-12);
+    assert!(c.effect.is_none(), "no spread: no d_z");
 }
 
 #[test]
@@ -67,12 +105,16 @@ fn c2_needs_every_structure() {
     let c = claim(&sets, "C2");
     assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
     assert!(c.reason.contains("ahead in 9 of 10"), "{}", c.reason);
-    // Ahead everywhere, but only nine structures were run.
+    // Ahead everywhere, but only nine structures were run: nine can contradict the claim
+    // but never show it.
     sets.conventional.insert(3, runs(3500.0, 50.0));
     sets.cone.remove(&9);
     let c = claim(&sets, "C2");
-    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
+    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
     assert_eq!(c.missing, vec![9]);
+    // Behind everywhere on nine structures: contradicted all the same.
+    sets.cone = set(0..9, |s| 2500.0 + 10.0 * wobble(s) + wobble(s));
+    assert_eq!(claim(&sets, "C2").verdict, Verdict::Contradicted);
 }
 
 #[test]
@@ -193,6 +235,10 @@ fn c4_holds_only_over_all_ten_structures() {
         g4.insert(name.to_owned(), runs(3000.0, 50.0));
     }
     assert_eq!(g4.len(), 27);
+    // Six runs against 26 alternatives at structure 4: its smallest possible p, 26 x 10 /
+    // 924 = 0.28, can never be significant; the other structures have one alternative of
+    // five runs each, whose smallest p (1/252, times 10 structures: 0.04) could: the design
+    // can decide it, and this data does not.
     let c = claim(&sets, "C4");
     assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
     let row = c.per_structure.iter().find(|r| r.structure == 4).unwrap();
@@ -205,18 +251,18 @@ fn c4_holds_only_over_all_ten_structures() {
         c.missing.contains(&4) && !c.structures.contains(&4),
         "{c:?}"
     );
-    assert_eq!(c.verdict, Verdict::NotEnoughData, "{}", c.reason);
-    // Structures missing, and nothing contradicts: not enough data.
+    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
+    // Structures missing, and nothing contradicts: the design cannot decide it.
     sets.groups.retain(|s, _| *s < 5 && *s != 4);
     let c = claim(&sets, "C4");
-    assert_eq!(c.verdict, Verdict::NotEnoughData, "{}", c.reason);
+    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
 }
 
 #[test]
 fn caste_claims_are_decided_on_the_runs_at_their_structure() {
     let mut sets = ResultSets::default();
-    assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
-    assert_eq!(claim(&sets, "C6").verdict, Verdict::NotEnoughData);
+    assert_eq!(claim(&sets, "C5").verdict, Verdict::CannotDecide);
+    assert_eq!(claim(&sets, "C6").verdict, Verdict::CannotDecide);
     let teams = |s: u32, caste: Option<&str>, n: usize, rrvg: f64| {
         vec![
             Team {
@@ -227,9 +273,9 @@ fn caste_claims_are_decided_on_the_runs_at_their_structure() {
             n
         ]
     };
-    // 9 of 10 CONE runs at structure 7 are detector castes: [0.555, 0.997] (9/10's exact
-    // interval), above one half. The best run elsewhere, an evaluator caste, changes
-    // nothing: it is the illustration.
+    // 9 of 10 CONE runs at structure 7 are detector castes: one-sided p = 11/1024, with
+    // the exact 90% interval [0.606, 0.995]. The best run elsewhere, an evaluator caste,
+    // changes nothing: it is the illustration.
     sets.cone_teams = teams(7, Some("detector"), 9, 4000.0);
     sets.cone_teams.extend(teams(7, None, 1, 3000.0));
     sets.cone_teams
@@ -241,7 +287,7 @@ fn caste_claims_are_decided_on_the_runs_at_their_structure() {
         "{}",
         c.reason
     );
-    assert!(c.reason.contains("[0.55, 1.00]"), "{}", c.reason);
+    assert!(c.reason.contains("[0.61, 0.99]"), "{}", c.reason);
     assert!(
         c.reason
             .contains("(structure 2, RRVG 6000), is a evaluator caste"),
@@ -250,23 +296,33 @@ fn caste_claims_are_decided_on_the_runs_at_their_structure() {
     );
     // p = P(X >= 9 | 10, 1/2) = 11/1024.
     assert!((c.p_value.unwrap() - 11.0 / 1024.0).abs() < 1e-12);
-    // 5 of 5: the interval's low end is 0.025^(1/5) = 0.478: not shown.
+    // 5 of 5: p = 1/32, holds (the decision and its p are the one test).
     sets.cone_teams = teams(7, Some("detector"), 5, 4000.0);
     let c = claim(&sets, "C5");
-    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
-    assert!(c.reason.contains("with fewer than 6 runs"), "{}", c.reason);
+    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
+    assert!((c.p_value.unwrap() - 1.0 / 32.0).abs() < 1e-12);
+    // 4 of 4: p = 1/16, and no count of 4 can be significant: the design cannot decide.
+    sets.cone_teams = teams(7, Some("detector"), 4, 4000.0);
+    let c = claim(&sets, "C5");
+    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
+    assert!(
+        c.reason.contains("needs 5 runs at structure 7"),
+        "{}",
+        c.reason
+    );
     // 1 of 10: [0.003, 0.445], below one half.
     sets.cone_teams = teams(7, Some("detector"), 1, 4000.0);
     sets.cone_teams
         .extend(teams(7, Some("communicator"), 9, 4000.0));
     let c = claim(&sets, "C5");
     assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
-    // No runs at structure 7, many elsewhere: not enough data.
+    // No runs at structure 7, many elsewhere: the design cannot decide it.
     sets.cone_teams = teams(3, Some("detector"), 10, 4000.0);
-    assert_eq!(claim(&sets, "C5").verdict, Verdict::NotEnoughData);
+    assert_eq!(claim(&sets, "C5").verdict, Verdict::CannotDecide);
 
-    // C6 counts the runs at structure 4 with no caste: 10 of 10 hold ([0.69, 1]); 8 of
-    // 10 do not show it ([0.44, 0.97]).
+    // C6 counts the runs at structure 4 with no caste: 10 of 10 hold (p = 1/1024); 8 of
+    // 10 do too (p = 56/1024 = 0.055: not shown); 2 of 10 are contradicted (p = 0.055: not
+    // shown either), 1 of 10 is (p = 11/1024).
     sets.conventional_teams = teams(4, None, 10, 3000.0);
     sets.conventional_teams
         .extend(teams(5, Some("detector"), 10, 9000.0));
@@ -275,6 +331,12 @@ fn caste_claims_are_decided_on_the_runs_at_their_structure() {
     sets.conventional_teams
         .extend(teams(4, Some("evaluator"), 2, 3000.0));
     assert_eq!(claim(&sets, "C6").verdict, Verdict::NotShown);
+    sets.conventional_teams = teams(4, None, 1, 3000.0);
+    sets.conventional_teams
+        .extend(teams(4, Some("evaluator"), 9, 3000.0));
+    let c = claim(&sets, "C6");
+    assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
+    assert!((c.p_value.unwrap() - 11.0 / 1024.0).abs() < 1e-12);
 }
 
 #[test]
@@ -306,7 +368,7 @@ fn normality_claim_uses_corrected_tests() {
     assert_eq!(c.verdict, Verdict::Contradicted, "{}", c.reason);
     assert!(c.reason.contains("CONE"));
     sets.cone = set(0..3, |_| 4500.0);
-    assert_eq!(claim(&sets, "C7").verdict, Verdict::NotEnoughData);
+    assert_eq!(claim(&sets, "C7").verdict, Verdict::CannotDecide);
 }
 
 /// Supply fractions of a set's runs against `valued` rocks, from their RRVG.
@@ -322,7 +384,7 @@ fn saturated_sets_are_at_the_ceiling_with_the_test_still_shown() {
     // average (94% and 91%): C1's test would say "holds", but the task saturates.
     let all = 0..10;
     let mut sets = ResultSets {
-        specialized: set(all.clone(), |s| 4700.0 + wobble(s)),
+        specialized: set(all.clone(), |s| 4700.0 + wobble(s) + wobble(s) / 5.0),
         non_specialized: set(all.clone(), |s| 4550.0 + wobble(s)),
         ..ResultSets::default()
     };
@@ -339,7 +401,7 @@ fn saturated_sets_are_at_the_ceiling_with_the_test_still_shown() {
     assert_eq!(c.verdict, Verdict::AtCeiling, "{}", c.reason);
     assert_eq!(c.verdict.word(), "at the ceiling");
     assert_eq!(c.p_value, p, "the test's p is kept");
-    assert!(c.effect.is_some(), "and its g");
+    assert!(c.effect.is_some(), "and its d_z");
     assert!(
         c.reason
             .starts_with("both sets deliver >= 90% of the valued rocks")
@@ -417,3 +479,44 @@ fn used_up_sets_are_at_the_ceiling_though_not_all_delivered() {
     sets.evaluated.non_specialized = (0..10).map(|s| (s, vec![0.88; 5])).collect();
     assert_eq!(claim(&sets, "C1").verdict, Verdict::Holds);
 }
+
+/// The quick preset's design, 27 group types of 5 runs at every structure: the smallest
+/// one-sided Mann-Whitney p of 5 against 5 is 1/252, and Holm over 26 alternatives and 10
+/// structures makes it at least 260/252 = 1.03: C4 can never be contradicted, and unless
+/// the paper's group is the best everywhere it cannot be decided. The smallest design that
+/// can: 8 runs per group type (exact U: 260 / C(16, 8) = 260 / 12870 = 0.020; 7 runs give
+/// 260 / 3432 = 0.076).
+#[test]
+fn c4_at_five_runs_per_group_cannot_be_decided() {
+    let mut sets = ResultSets::default();
+    for (s, best) in PAPER_BEST_GROUPS.iter().enumerate() {
+        let mut g: BTreeMap<String, Vec<f64>> = crate::claims::tests::ALL_GROUPS
+            .iter()
+            .map(|name| {
+                (
+                    (*name).to_owned(),
+                    runs(3000.0 + 37.0 * (name.len() as f64), 50.0),
+                )
+            })
+            .collect();
+        // The paper's group second best, and its rival far above it.
+        g.insert((*best).to_owned(), runs(3500.0, 50.0));
+        g.insert(
+            if *best == "A" { "B" } else { "A" }.to_owned(),
+            runs(9000.0, 50.0),
+        );
+        sets.groups.insert(s as u32, g);
+    }
+    assert!(sets.groups.values().all(|g| g.len() == 27));
+    let c = claim(&sets, "C4");
+    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
+    assert!(c.reason.contains("is at least 1.032"), "{}", c.reason);
+    assert_eq!(c4_runs_needed(26, 10), Some(8));
+    assert!(c.needs.contains("8 runs per group type"), "{}", c.needs);
+}
+
+/// The 27 group types of Tables 4 and 5.
+const ALL_GROUPS: [&str; 27] = [
+    "A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "M", "N", "O", "P", "Q", "R", "S",
+    "T", "U", "V", "W", "X", "Y", "Z", "ZA",
+];

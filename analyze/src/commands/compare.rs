@@ -51,9 +51,10 @@ fn claims_frame(experiments: &[compare::Experiment]) -> anyhow::Result<DataFrame
             text("claim", &|_, c| c.id.to_owned()),
             text("experiment", &|e, _| e.name.clone()),
             text("verdict", &|_, c| c.verdict.word().to_owned()),
-            num("hedges_g", &|c| c.effect.map(|x| x.g)),
-            num("ci_low", &|c| c.effect.map(|x| x.ci_low)),
-            num("ci_high", &|c| c.effect.map(|x| x.ci_high)),
+            num("d_z", &|c| c.effect.map(|x| x.d_z)),
+            num("d_z_low_90", &|c| c.effect.map(|x| x.d_z_interval.0)),
+            num("d_z_high_90", &|c| c.effect.map(|x| x.d_z_interval.1)),
+            num("mean_difference", &|c| c.effect.map(|x| x.mean)),
             num("p_value", &|c| c.p_value),
         ],
     )?)
@@ -106,7 +107,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<ExitCode> {
                     claim.effect.map(|x| Effect {
                         label: format!("{} · {}", claim.id, e.name),
                         series: k,
-                        g: (x.g, x.ci_low, x.ci_high),
+                        g: (x.d_z, x.d_z_interval.0, x.d_z_interval.1),
                     })
                 })
         })

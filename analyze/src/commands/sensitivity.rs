@@ -101,17 +101,14 @@ fn verdicts_frame(keys: &[String], points: &[PointResult]) -> anyhow::Result<Dat
             .map(|(p, c)| p.claims[*c].verdict.word())
             .collect::<Vec<_>>(),
     ));
+    cols.push(Column::new("d_z".into(), num(&|c| c.effect.map(|e| e.d_z))));
     cols.push(Column::new(
-        "hedges_g".into(),
-        num(&|c| c.effect.map(|e| e.g)),
+        "d_z_low_90".into(),
+        num(&|c| c.effect.map(|e| e.d_z_interval.0)),
     ));
     cols.push(Column::new(
-        "ci_low".into(),
-        num(&|c| c.effect.map(|e| e.ci_low)),
-    ));
-    cols.push(Column::new(
-        "ci_high".into(),
-        num(&|c| c.effect.map(|e| e.ci_high)),
+        "d_z_high_90".into(),
+        num(&|c| c.effect.map(|e| e.d_z_interval.1)),
     ));
     cols.push(Column::new("p_value".into(), num(&|c| c.p_value)));
     Ok(DataFrame::new(rows.len(), cols)?)

@@ -1,6 +1,6 @@
 //! What a design can detect: the noncentral t distribution (by integration over the
 //! chi-square of its denominator), the power of the one-sided paired t, the smallest
-//! standardized effect it detects at a given power, the interval of Cohen's d_z by
+//! standardized effect it detects at a given power, the interval of Cohen's `d_z` by
 //! inverting the noncentral t, and the smallest share the one-sided exact binomial test
 //! detects.
 
@@ -54,7 +54,7 @@ pub fn paired_t_power(n: usize, d_z: f64, alpha: f64) -> f64 {
     nct_sf(crit, df, d_z * (n as f64).sqrt())
 }
 
-/// The smallest standardized effect d_z that the one-sided paired t-test at `alpha` on `n`
+/// The smallest standardized effect `d_z` that the one-sided paired t-test at `alpha` on `n`
 /// pairs detects with probability `power` (`TTestPower().solve_power(nobs=n, alpha=alpha,
 /// power=power, alternative="larger")`); `None` below 2 pairs.
 #[must_use]
@@ -80,8 +80,8 @@ pub fn min_detectable_d_z(n: usize, alpha: f64, power: f64) -> Option<f64> {
     Some(0.5 * (lo + hi))
 }
 
-/// Cohen's d_z of `n` paired differences whose paired t statistic is `t`, and its
-/// two-sided `level` interval by inverting the noncentral t (the d_z whose distribution
+/// Cohen's `d_z` of `n` paired differences whose paired t statistic is `t`, and its
+/// two-sided `level` interval by inverting the noncentral t (the `d_z` whose distribution
 /// puts `t` at its upper and lower `(1 - level) / 2` tails). At `level` 0.90 the interval
 /// excludes 0 on one side exactly when the one-sided paired t at 0.05 is significant on
 /// that side, and it is the interval a paired TOST at 0.05 reads.

@@ -532,11 +532,11 @@ fn the_random_team_comes_from_the_whole_population() {
         "drawn from all 100 genotypes: {}",
         distinct.len()
     );
-    let cone = Population::random(NeMethod::Cone, &cfg, 4);
-    let Population::Cone(subpops) = &cone else {
+    let collective = Population::random(NeMethod::Cone, &cfg, 4);
+    let Population::Cone(subpops) = &collective else {
         panic!("a CONE population")
     };
-    let team = cone.random_team(100, &mut rng_for(4, 0, 0, stream::RANDOM_TEAM));
+    let team = collective.random_team(100, &mut rng_for(4, 0, 0, stream::RANDOM_TEAM));
     for (sub, t) in subpops.iter().zip(&team) {
         for k in 0..HIDDEN {
             let n = bits(&t.weights[k * GENES..(k + 1) * GENES]);
