@@ -18,7 +18,11 @@ fn quantile(mut v: Vec<u32>, q: f64) -> u32 {
 
 struct Raw {
     to_delivery: Vec<u32>,
+    /// From the frames: the first detect of the detector whose patch held the rock (an
+    /// upper bound on the latency).
     to_evaluation: Vec<u32>,
+    /// From the detection events: the detection of the rock by its detector (exact).
+    to_evaluation_events: Vec<u32>,
     direct: usize,
     not_found: usize,
     delivered: usize,
@@ -41,6 +45,7 @@ fn raw(path: &Path) -> Raw {
     let mut detect_iterations = 0;
     let mut previous_fov: Option<Vec<u32>> = None;
     let mut valued = Vec::new();
+    let mut detections: BTreeMap<(u32, u32, u32), u32> = BTreeMap::new();
     for m in RunReader::open(path, all).unwrap() {
         match m.unwrap().record {
             Record::World(w) if w.test => {
@@ -56,6 +61,11 @@ fn raw(path: &Path) -> Raw {
             }
             Record::Event(e) if e.test && e.kind() == proto::EventKind::Delivery => {
                 deliveries.push(e);
+            }
+            Record::Event(e) if e.test && e.kind() == proto::EventKind::Detection => {
+                detections
+                    .entry((e.agent, e.rock_x_voxels, e.rock_y_voxels))
+                    .or_insert(e.iteration);
             }
             Record::Frame(f) if f.test => {
                 // The FOV a detect scanned with is the one the agent had before this
@@ -80,6 +90,7 @@ fn raw(path: &Path) -> Raw {
     let mut out = Raw {
         to_delivery: Vec::new(),
         to_evaluation: Vec::new(),
+        to_evaluation_events: Vec::new(),
         direct: 0,
         not_found: 0,
         delivered: deliveries.len(),
@@ -114,8 +125,35 @@ fn raw(path: &Path) -> Raw {
             Some(t) => out.to_evaluation.push(e.iteration - t),
             None => out.not_found += 1,
         }
+        let detected = detections[&(e.detector, e.rock_x_voxels, e.rock_y_voxels)];
+        assert!(
+            detected <= e.iteration,
+            "a rock is detected before it is evaluated"
+        );
+        out.to_evaluation_events.push(e.iteration - detected);
+        // The frames' first covering detect is at or before the detection itself.
+        if let Some(t) = first {
+            assert!(
+                t <= detected,
+                "the frames' bound is an upper bound on the latency"
+            );
+        }
     }
     out
+}
+
+/// A copy of `src` without its detection events: a file as a build before schema 1.3
+/// recorded it, for which `cycle` falls back to the frames' bound.
+fn without_detections(src: &Path, dst: &Path) {
+    let mut w = redrock_schemas::RunWriter::create(dst).unwrap();
+    for m in RunReader::open(src, TopicSet::ALL).unwrap() {
+        let m = m.unwrap();
+        if matches!(&m.record, Record::Event(e) if e.kind() == proto::EventKind::Detection) {
+            continue;
+        }
+        w.copy(&m).unwrap();
+    }
+    w.finish().unwrap();
 }
 
 /// Base cells (x, y) of a `size`^2 base within `range` of a lander at (lx, ly, 0), counted
@@ -209,12 +247,38 @@ fn cycle_agrees_with_the_raw_log() {
         let d = &c["evaluation_to_delivery"];
         assert_eq!(d["median"], quantile(r.to_delivery.clone(), 0.5), "{what}");
         assert_eq!(d["p90"], quantile(r.to_delivery.clone(), 0.9), "{what}");
-        assert_eq!(c["detection_not_found"], r.not_found, "{what}");
+        // Detection events: every delivered rock's detection is known, exactly.
+        assert_eq!(c["detection_source"], "detection events", "{what}");
+        assert_eq!(c["detection_not_found"], 0, "{what}");
+        let e = &c["detection_to_evaluation"];
+        assert_eq!(e["n"], r.to_evaluation_events.len(), "{what}");
+        assert_eq!(
+            e["median"],
+            quantile(r.to_evaluation_events.clone(), 0.5),
+            "{what}"
+        );
+        assert_eq!(
+            e["p90"],
+            quantile(r.to_evaluation_events.clone(), 0.9),
+            "{what}"
+        );
+        // Without them (an older file), the frames' upper bound.
+        let old = dir.path().join(format!("old-{k}.mcap"));
+        without_detections(path, &old);
+        let o = redrock()
+            .args(["analyze", "cycle", s(&old), "--format", "json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let old_c: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let old_c = &old_c[0];
+        assert_eq!(old_c["detection_source"], "frames", "{what}");
+        assert_eq!(old_c["detection_not_found"], r.not_found, "{what}");
         assert!(
             r.not_found * 20 < r.delivered,
             "{what}: nearly every detection is in the frames"
         );
-        let e = &c["detection_to_evaluation"];
+        let e = &old_c["detection_to_evaluation"];
         assert_eq!(e["n"], r.to_evaluation.len(), "{what}");
         assert_eq!(
             e["median"],
@@ -381,4 +445,104 @@ fn evaluated_rocks_never_delivered_are_counted_by_distance() {
             && table.contains("250-300: 1"),
         "{table}"
     );
+}
+
+/// Hand-built events with known latencies and relays: rock A detected by agent 0 at 5,
+/// evaluated by it at 12 and delivered at 20 by agent 2 through agent 1; rock B detected by
+/// agent 1 at 3, evaluated by agent 3 at 30 (another agent than its detector) and delivered
+/// by agent 3 itself at 31. By hand: detection -> evaluation 7 and 27 (median 7, p90 27),
+/// evaluation -> delivery 8 and 1 (median 1, p90 8), one direct and one relayed delivery,
+/// hops 2 (agent 1, and agent 2 is not the evaluator) and 0: mean 1.
+#[test]
+fn known_latencies_and_relays_from_hand_built_events() {
+    use redrock_schemas::RunWriter;
+    let dir = tmp();
+    let path = dir.path().join("hand.mcap");
+    let size = 200;
+    let (a, b) = ((40u32, 10u32), (150u32, 160u32));
+    let mut w = RunWriter::create(&path).unwrap();
+    let mut run = common::valid_run_info(4, 100);
+    run.world_size_voxels = size;
+    run.record_level = proto::RecordLevel::Events as i32;
+    run.config_toml = "[agents]\ncomm_range_voxels = 100.0\n".to_owned();
+    w.write_run(&run).unwrap();
+    let mut cells = vec![a.0 + a.1 * size, b.0 + b.1 * size];
+    cells.sort_unstable();
+    w.write_world(&proto::World {
+        test: true,
+        size_voxels: size,
+        rock_count: size * size,
+        valued_rock_count: 2,
+        valued_rock_cells: cells,
+        ..Default::default()
+    })
+    .unwrap();
+    let event = |iteration: u32,
+                 kind: proto::EventKind,
+                 (x, y): (u32, u32),
+                 agent: u32,
+                 detector: u32,
+                 evaluator: u32,
+                 relays: Vec<u32>| proto::Event {
+        test: true,
+        iteration,
+        kind: kind as i32,
+        agent,
+        rock_x_voxels: x,
+        rock_y_voxels: y,
+        rock_value: 1,
+        detector,
+        evaluator,
+        relays,
+        ..Default::default()
+    };
+    use proto::EventKind::{Delivery, Detection, Evaluation};
+    for e in [
+        event(3, Detection, b, 1, 1, 1, vec![]),
+        event(5, Detection, a, 0, 0, 0, vec![]),
+        event(12, Evaluation, a, 0, 0, 0, vec![]),
+        event(20, Delivery, a, 2, 0, 0, vec![1]),
+        event(30, Evaluation, b, 3, 1, 3, vec![]),
+        event(31, Delivery, b, 3, 1, 3, vec![]),
+    ] {
+        w.write_event(u64::from(e.iteration), &e).unwrap();
+    }
+    let mut summary = redrock_schemas::synthetic::per_agent_summary(4);
+    summary.test = true;
+    summary.iterations = 100;
+    summary.rrvg = 2;
+    summary.iterations_idle = vec![100; 4];
+    summary.fov_final_voxels = vec![9; 4];
+    w.write_epoch(99, &summary).unwrap();
+    w.finish().unwrap();
+    let o = redrock()
+        .args(["analyze", "cycle", "--format", "json", s(&path)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v[0];
+    assert_eq!(c["detection_source"], "detection events");
+    let spread = |k: &str| {
+        (
+            c[k]["n"].clone(),
+            c[k]["median"].clone(),
+            c[k]["p90"].clone(),
+        )
+    };
+    assert_eq!(
+        spread("detection_to_evaluation"),
+        (2.into(), 7.into(), 27.into())
+    );
+    assert_eq!(
+        spread("evaluation_to_delivery"),
+        (2.into(), 1.into(), 8.into())
+    );
+    assert_eq!(
+        (c["direct"].clone(), c["relayed"].clone()),
+        (1.into(), 1.into())
+    );
+    assert_eq!(c["mean_hops"], 1.0);
+    assert_eq!(c["evaluated_by_another"], 1);
+    assert_eq!(c["stranded"]["never_delivered"], 0);
 }

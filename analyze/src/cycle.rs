@@ -115,10 +115,15 @@ pub struct Cycle {
     pub delivered: usize,
     /// Valued rocks on the base.
     pub valued_rocks: u32,
-    /// Per delivered rock: iterations from its first sighting (the first detect iteration
-    /// of the event's detector whose field-of-view patch covered the rock: its detection,
-    /// or an earlier miss, so an upper bound) to its evaluation (`None` without frames).
+    /// Per delivered rock: iterations from its detection to its evaluation. Exact from
+    /// the detection events (schema 1.3: the detect of the rock's detector that made it a
+    /// target); in older files an upper bound from the frames (the first detect of the
+    /// detector whose field-of-view patch covered the rock: its detection, or an earlier
+    /// miss); `None` with neither.
     pub detection_to_evaluation: Option<Spread>,
+    /// Where `detection_to_evaluation` comes from: "detection events" (exact), "frames"
+    /// (an upper bound), or "none".
+    pub detection_source: &'static str,
     /// Delivered rocks whose detection is not in the frames (no detect of their detector
     /// covered them before the evaluation: frames thinned by a stride, or none recorded).
     pub detection_not_found: usize,
@@ -193,6 +198,9 @@ pub fn cycle(source: &RunSource) -> CycleResult {
     let mut reader = source.open(filter, None)?.validated(Validator::new());
     let (mut run, mut world, mut summary) = (None, None, None);
     let (mut evaluations, mut deliveries) = (Vec::new(), Vec::new());
+    // Per (detector, cell), the iteration of the detection that made the rock its target.
+    let mut detected: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+    let mut detection_events = false;
     // Per agent, its detect iterations in the test simulation: (iteration, x, y, half the
     // patch width). The patch is the k x k base cells centred under the agent, k^2 its FOV.
     let mut detects: BTreeMap<u32, Vec<(u32, u32, u32, u32)>> = BTreeMap::new();
@@ -208,6 +216,13 @@ pub fn cycle(source: &RunSource) -> CycleResult {
                 Record::Event(e) if e.test => match e.kind() {
                     proto::EventKind::Evaluation => evaluations.push(e),
                     proto::EventKind::Delivery => deliveries.push(e),
+                    proto::EventKind::Detection => {
+                        detection_events = true;
+                        let size = world.as_ref().map_or(0, |w: &proto::World| w.size_voxels);
+                        detected
+                            .entry((e.agent, e.rock_x_voxels + e.rock_y_voxels * size))
+                            .or_insert(e.iteration);
+                    }
                     _ => {}
                 },
                 Record::Frame(f) if f.test => {
@@ -290,11 +305,19 @@ pub fn cycle(source: &RunSource) -> CycleResult {
                 && x.abs_diff(e.rock_x_voxels) <= half
                 && y.abs_diff(e.rock_y_voxels) <= half
         };
-        match detects
-            .get(&e.detector)
-            .and_then(|its| its.iter().find(covers))
-        {
-            Some(&(t, ..)) => to_evaluation.push(e.iteration - t),
+        let found = if detection_events {
+            detected
+                .get(&(e.detector, cell(e)))
+                .copied()
+                .filter(|&t| t <= e.iteration)
+        } else {
+            detects
+                .get(&e.detector)
+                .and_then(|its| its.iter().find(covers))
+                .map(|&(t, ..)| t)
+        };
+        match found {
+            Some(t) => to_evaluation.push(e.iteration - t),
             None => not_found += 1,
         }
     }
@@ -394,8 +417,20 @@ pub fn cycle(source: &RunSource) -> CycleResult {
             rrvg: summary.rrvg,
             delivered,
             valued_rocks: world.valued_rock_count,
-            detection_to_evaluation: frames.then(|| Spread::of(to_evaluation)),
-            detection_not_found: if frames { not_found } else { 0 },
+            detection_to_evaluation: (detection_events || frames)
+                .then(|| Spread::of(to_evaluation)),
+            detection_source: if detection_events {
+                "detection events"
+            } else if frames {
+                "frames"
+            } else {
+                "none"
+            },
+            detection_not_found: if detection_events || frames {
+                not_found
+            } else {
+                0
+            },
             evaluated_by_another: by_another,
             deliveries_without_evaluation: without_evaluation,
             evaluation_to_delivery: Spread::of(to_delivery),

@@ -454,6 +454,9 @@ impl<'a> Scene<'a> {
     fn event_text(e: &proto::Event) -> (String, &'static str) {
         let rock = format!("rock ({}, {})", e.rock_x_voxels, e.rock_y_voxels);
         match e.kind() {
+            proto::EventKind::Detection => {
+                (format!("agent {} detected valued {rock}", e.agent), "TRACE")
+            }
             proto::EventKind::Evaluation => (
                 format!(
                     "agent {} evaluated valued {rock} (detected by agent {})",

@@ -242,13 +242,17 @@ pub fn exhaustion_proto(e: crate::sim::Exhaustion) -> proto::Exhaustion {
 
 fn event_proto(e: &Event, id: EpochId, size_voxels: u32) -> proto::Event {
     let kind = match e.kind {
+        EventKind::Detection => proto::EventKind::Detection,
         EventKind::Evaluation => proto::EventKind::Evaluation,
         EventKind::Delivery => proto::EventKind::Delivery,
         EventKind::Recharge => proto::EventKind::Recharge,
         EventKind::Docked => proto::EventKind::Docked,
         EventKind::Depleted => proto::EventKind::Depleted,
     };
-    let rock = matches!(e.kind, EventKind::Evaluation | EventKind::Delivery);
+    let rock = matches!(
+        e.kind,
+        EventKind::Detection | EventKind::Evaluation | EventKind::Delivery
+    );
     proto::Event {
         generation: id.generation,
         epoch: id.epoch,

@@ -19,7 +19,10 @@
 //! and three settings to the recorded configuration. Decoded with Python's mcap reader,
 //! every message of the old and new files of four of these cases is the same once the new
 //! fields, settings and the minor version are removed: the simulation did not change. The
-//! values below are the new files'; the first was checked with Python's FNV-1a.
+//! values below are the new files'; the first was checked with Python's FNV-1a. The
+//! detection events of the verdicts issue (`EVENT_KIND_DETECTION`, schema 1.3) changed
+//! them again: with those events also removed, the same four cases still decode to the
+//! old files' messages.
 //!
 //! A change that is meant to alter the outputs (the model, a random stream, or the version,
 //! which every file records) updates these values in the same commit, and says so.
@@ -62,40 +65,40 @@ fn runs_keep_their_recorded_bytes() {
         (
             "heuristic-Q-s2-frames",
             "--method heuristic --group Q --structure 2 --seed 3 --record frames",
-            0xf4d6_1b4c_0481_e92a,
-            974_694,
+            0xcf4f_e59d_8920_e96c,
+            1_207_842,
         ),
         (
             "heuristic-F-s8-events-activities",
             "--method heuristic --group F --structure 8 --seed 3 --record events \
              --set model.discovery=activities",
-            0x461a_6a13_4b38_bc64,
-            292_323,
+            0x5639_72d1_7d17_bc79,
+            387_116,
         ),
         (
             "conventional-s2-summary",
             "--method conventional --structure 2 --seed 3 --preset smoke --record summary",
-            0x2b39_170b_f081_d828,
-            799_915,
+            0xc9dd_2e40_f32f_b35d,
+            800_107,
         ),
         (
             "cone-s8-frames",
             "--method cone --structure 8 --seed 3 --preset smoke --record frames",
-            0x2eca_50ed_67df_3866,
-            5_034_613,
+            0x4995_8652_b714_bf75,
+            7_044_851,
         ),
         (
             "cone-s2-activities",
             "--method cone --structure 2 --seed 3 --preset smoke \
              --set model.discovery=activities",
-            0xe40a_83b0_9f6d_0e20,
-            3_684_531,
+            0x5ccc_5539_4317_8389,
+            4_304_888,
         ),
         (
             "calibrated-heuristic-Q-s5-events",
             "--method heuristic --group Q --structure 5 --seed 3 --record events",
-            0xe80d_5d50_e997_f6be,
-            266_826,
+            0xb8ad_4052_55c7_adfa,
+            339_197,
         ),
     ];
     let mut changed = Vec::new();

@@ -73,7 +73,7 @@ def check(path: str) -> list[str]:
             elif channel.topic == "/events":
                 if decoded.kind == 2:  # EVENT_KIND_DELIVERY
                     deliveries += 1
-                if decoded.kind in (1, 2):
+                if decoded.kind in (1, 2, 6):
                     key = (decoded.generation, decoded.epoch, decoded.test)
                     rock_events.setdefault(key, []).append(decoded)
         attachments = [a.name for a in reader.iter_attachments()]
@@ -118,6 +118,8 @@ def exhaustion_from_events(world, events):
     size = world.size_voxels
     evaluated, delivered, firsts = set(), set(), []
     for e in events:
+        if e.kind == 6:
+            continue
         cell = e.rock_x_voxels + e.rock_y_voxels * size
         if e.kind == 1 and cell not in evaluated:
             evaluated.add(cell)
@@ -153,9 +155,22 @@ def check_exhaustion(run, epochs, worlds, rock_events, generations):
             continue
         if world is None or world.valued_rocks_omitted:
             continue
-        want = exhaustion_from_events(world, rock_events.get(key, []))
+        events = rock_events.get(key, [])
+        want = exhaustion_from_events(world, events)
         if fields(e.exhaustion) != want:
             problems.append(f"epoch {key}: exhaustion {fields(e.exhaustion)}, from events {want}")
+        # Every valued rock's evaluation follows a detection of it by its detector.
+        detected = {}
+        for ev in events:
+            if ev.kind == 6:
+                detected.setdefault((ev.agent, ev.rock_x_voxels, ev.rock_y_voxels), ev.iteration)
+            elif ev.kind == 1:
+                t = detected.get((ev.detector, ev.rock_x_voxels, ev.rock_y_voxels))
+                if t is None or t > ev.iteration:
+                    problems.append(f"epoch {key}: rock ({ev.rock_x_voxels}, {ev.rock_y_voxels}) "
+                                    f"evaluated at {ev.iteration} without an earlier detection "
+                                    f"by its detector {ev.detector}")
+                    break
     if generations and test_epoch is not None and generations[-1].HasField("test_exhaustion"):
         if fields(generations[-1].test_exhaustion) != fields(test_epoch.exhaustion):
             problems.append(f"last generation's test {fields(generations[-1].test_exhaustion)} "

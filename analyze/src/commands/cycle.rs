@@ -61,11 +61,21 @@ pub fn table(c: &Cycle) -> String {
             100.0 * k as f64 / c.delivered as f64
         }
     };
+    let (label, missing) = match c.detection_source {
+        "detection events" => (
+            "detection -> evaluation (iterations)",
+            "without their detection event",
+        ),
+        _ => (
+            "detection -> evaluation, upper bound",
+            "not found in the frames",
+        ),
+    };
     let rows = [
         (
-            "detection -> evaluation (iterations)".to_owned(),
+            label.to_owned(),
             format!(
-                "{}; {} not found in the frames; {} evaluated by another agent than their detector",
+                "{}; {} {missing}; {} evaluated by another agent than their detector",
                 spread(c.detection_to_evaluation.as_ref()),
                 c.detection_not_found,
                 c.evaluated_by_another

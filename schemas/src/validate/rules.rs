@@ -441,14 +441,14 @@ impl Validator {
             .ok_or_else(|| {
                 c.bad(
                     "kind",
-                    format!("code {}; valid 1..=5 (the EventKind enum)", e.kind),
+                    format!("code {}; valid 1..=6 (the EventKind enum)", e.kind),
                 )
             })?;
         let n = h.agent_count;
         c.agent("agent", e.agent, n)?;
         if matches!(
             kind,
-            proto::EventKind::Evaluation | proto::EventKind::Delivery
+            proto::EventKind::Evaluation | proto::EventKind::Delivery | proto::EventKind::Detection
         ) {
             let size = h.world_size_voxels;
             for (field, v) in [

@@ -48,13 +48,43 @@ impl Simulation {
         } else {
             None
         };
+        // Which of the seen rocks were unknown before, to record those that become known
+        // (only when events are recorded: the hot path stays as it is).
+        let unknown: Vec<u32> = if self.record_events {
+            seen.iter()
+                .filter(|t| Some(t.cell) != closest && !self.targets.contains(i, t.cell))
+                .map(|t| t.cell)
+                .collect()
+        } else {
+            Vec::new()
+        };
         let new_targets = seen.iter().filter(|t| Some(t.cell) != closest).copied();
         let added = self.targets.learn_each(i, new_targets, px, py);
         self.stats[i as usize].rocks_detected += added as u32;
+        for cell in unknown {
+            if self.targets.contains(i, cell) {
+                self.detection_event(i, cell);
+            }
+        }
         if let Some(cell) = closest {
             self.commit_to(i, cell);
         }
         self.view_targets = seen;
+    }
+
+    /// Records that `i`'s detect made `cell` a target of its own, when the rock has value
+    /// (false positives, three in four detections at the defaults, are left out: what the
+    /// analysis times is the way of a valued rock from detection to delivery).
+    fn detection_event(&mut self, i: u32, cell: u32) {
+        if !self.record_events || self.world.flags(cell) & VALUED == 0 {
+            return;
+        }
+        if let Some(e) = self.event(EventKind::Detection, i) {
+            e.cell = cell;
+            e.value = 1;
+            e.detector = i;
+            e.evaluator = i;
+        }
     }
 
     /// Commits `i` to evaluate `cell`. A rock it already knew keeps the detector it came with
@@ -69,6 +99,7 @@ impl Simulation {
             }
             None => {
                 self.stats[iu].rocks_detected += 1;
+                self.detection_event(i, cell);
                 i
             }
         };

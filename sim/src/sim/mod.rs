@@ -132,6 +132,9 @@ struct Pending {
 /// Kinds of simulation events.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EventKind {
+    /// A valued rock the agent's detect classified as valued became a target it knows, or
+    /// the rock the detect committed it to (false positives are not recorded).
+    Detection,
     /// A valued rock was evaluated.
     Evaluation,
     /// Evaluation data reached the lander.
