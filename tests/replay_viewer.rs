@@ -1,6 +1,9 @@
-//! `redrock replay --spawn` starts a real rerun viewer: it listens on loopback unless
-//! `--bind` says otherwise. The listening socket is read from the kernel's table
-//! (`/proc/net/tcp`, `/proc/net/tcp6`), not from anything redrock or rerun prints.
+//! `redrock replay --spawn` starts the rerun viewer bound to loopback unless `--bind` says
+//! otherwise. Everywhere: a stand-in `rerun` on PATH records the arguments it was started
+//! with. With the real viewer (ignored by `cargo test`, run by `.ci/run`, which installs
+//! rerun-sdk, as `cargo test --test replay_viewer -- --ignored`): the listening socket is
+//! read from the kernel's table (`/proc/net/tcp`, `/proc/net/tcp6`), not from anything
+//! redrock or rerun prints.
 
 mod common;
 
@@ -159,16 +162,91 @@ fn spawn_and_look(
     (stderr, addrs)
 }
 
+/// A stand-in `rerun` that writes the arguments it was started with to `args` and exits
+/// without listening: redrock then reports that the viewer did not start (exit 1, after
+/// its 15 s wait), and the arguments say what it asked of the viewer.
+fn stand_in(dir: &Path) -> PathBuf {
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let script = format!(
+        "#!/bin/sh
+case \"$1\" in --version) echo 'rerun-cli 0.36.3'; exit 0;; esac
+\
+         for a in \"$@\"; do echo \"$a\"; done > '{}'\n",
+        dir.join("args").display()
+    );
+    let path = bin.join("rerun");
+    std::fs::write(&path, script).unwrap();
+    let mut perms = std::fs::metadata(&path).unwrap().permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o755);
+    std::fs::set_permissions(&path, perms).unwrap();
+    bin
+}
+
+/// Runs everywhere: the viewer is asked to bind 127.0.0.1 by default, and the given address
+/// with `--bind` (the two replays run side by side, each with its own stand-in).
 #[test]
-fn spawned_viewer_listens_on_loopback_unless_bound_elsewhere() {
-    let Some(real) = real_rerun() else {
+fn the_viewer_is_asked_to_bind_loopback_by_default() {
+    let dir = tmp();
+    let mcap = dir.path().join("q.mcap");
+    let o = sim_with(
+        "run --group Q --structure 7 --seed 1 --iterations 40 --record frames",
+        &["--out", s(&mcap)],
+    );
+    assert!(o.status.success(), "{o:?}");
+    let cases = [("default", &[][..]), ("any", &["--bind", "0.0.0.0"][..])];
+    let runs: Vec<_> = cases
+        .iter()
+        .map(|(name, bind)| {
+            let case = dir.path().join(name);
+            std::fs::create_dir_all(&case).unwrap();
+            let bin = stand_in(&case);
+            let path = format!(
+                "{}:{}",
+                bin.display(),
+                std::env::var("PATH").unwrap_or_default()
+            );
+            let child = common::redrock()
+                .args([
+                    "replay",
+                    s(&mcap),
+                    "--spawn",
+                    "--port",
+                    &free_port().to_string(),
+                ])
+                .args(*bind)
+                .env("PATH", &path)
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            (case, child)
+        })
+        .collect();
+    for ((case, child), (name, _)) in runs.into_iter().zip(cases) {
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
         assert!(
-            std::env::var_os("CI").is_none(),
-            "CI installs rerun-sdk: `rerun` must be on PATH"
+            stderr.contains("did not start listening"),
+            "{name}: {stderr}"
         );
-        eprintln!("skipped: no `rerun` on PATH (pip install rerun-sdk==0.36.3)");
-        return;
-    };
+        let args = std::fs::read_to_string(case.join("args")).expect("the stand-in ran");
+        let args: Vec<&str> = args.lines().collect();
+        let want = if name == "default" {
+            "--bind=127.0.0.1"
+        } else {
+            "--bind=0.0.0.0"
+        };
+        assert!(args.contains(&want), "{name}: {args:?}");
+        assert!(args.iter().any(|a| a.starts_with("--port=")), "{args:?}");
+    }
+}
+
+#[test]
+#[ignore = "needs the real rerun viewer on PATH (pip install rerun-sdk==0.36.3); .ci/run installs it and runs this with --ignored"]
+fn spawned_viewer_listens_on_loopback_unless_bound_elsewhere() {
+    let real = real_rerun().expect("`rerun` on PATH: pip install rerun-sdk==0.36.3");
     let dir = tmp();
     let mcap = dir.path().join("q.mcap");
     let o = sim_with(

@@ -15,6 +15,34 @@ fn uncalibrated_is_the_shipped_file_and_differs_in_the_four_calibrated_keys() {
     );
 }
 
+/// `configs/calibrated.toml` names the calibrated point, which by the calibration's rule is
+/// the defaults: read with today's defaults for the rest, it is `Config::default()`, and
+/// each value it names is one the calibration fitted (it differs from the uncalibrated
+/// file, or is a reading the calibration chose between).
+#[test]
+fn calibrated_is_the_shipped_file_and_the_defaults() {
+    let file = include_str!("../../../configs/calibrated.toml");
+    assert_eq!(Config::from_toml_str(file).unwrap(), Config::default());
+    let named: toml::Table = toml::from_str(file).unwrap();
+    let fitted = [
+        "world.valued_rocks",
+        "world.structure_sigma_scale",
+        "world.lander_voxels",
+        "heuristic.fov_voxels",
+        "model.discovery",
+        "detection.false_positives",
+    ];
+    for (section, table) in &named {
+        for key in table.as_table().unwrap().keys() {
+            let k = format!("{section}.{key}");
+            assert!(
+                fitted.contains(&k.as_str()),
+                "{k} is not a calibrated setting"
+            );
+        }
+    }
+}
+
 #[test]
 fn a_recorded_config_without_an_added_setting_ran_with_the_value_before_it() {
     let mut old = Config::default().to_toml();
