@@ -334,7 +334,7 @@ Never used to choose: \`$paper500\`, then \`$paper500_report\`. Where the runs s
 this page was generated (\`$paper500_status\`; unfinished runs are reported as far as they
 go, and \`P500=run scripts/findings.sh\` resumes them). A run resumed by a build before
 \`.NAME.mcap.earlier\` existed counts only from its last resumption, so rates measured on it
-are too fast (README, "How time is measured"):
+are too fast (docs/usage.md, "How time is measured"):
 
 \`\`\`
 EOF
