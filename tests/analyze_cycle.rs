@@ -455,6 +455,7 @@ fn evaluated_rocks_never_delivered_are_counted_by_distance() {
 /// hops 2 (agent 1, and agent 2 is not the evaluator) and 0: mean 1.
 #[test]
 fn known_latencies_and_relays_from_hand_built_events() {
+    use proto::EventKind::{Delivery, Detection, Evaluation};
     use redrock_schemas::RunWriter;
     let dir = tmp();
     let path = dir.path().join("hand.mcap");
@@ -496,7 +497,6 @@ fn known_latencies_and_relays_from_hand_built_events() {
         relays,
         ..Default::default()
     };
-    use proto::EventKind::{Delivery, Detection, Evaluation};
     for e in [
         event(3, Detection, b, 1, 1, 1, vec![]),
         event(5, Detection, a, 0, 0, 0, vec![]),

@@ -1,0 +1,350 @@
+//! The checks of neuro-evolution's records: `/generations` (against the header and the
+//! epoch before) and `/genomes` checkpoints.
+
+use super::{Ctx, check_exhaustion, each_value, finite_nonnegative};
+use crate::proto;
+use crate::validate::{FOV_VOXELS, Header, MAX_ITERATIONS_PER_EPOCH, Validator, Violation};
+
+/// Hidden slots of a CONE controller (one `slot_gene_spread` value each).
+const HIDDEN_SLOTS: usize = 10;
+
+impl Validator {
+    pub(super) fn generation(
+        &mut self,
+        c: &Ctx,
+        h: &Header,
+        g: &proto::GenerationSummary,
+    ) -> Result<(), Violation> {
+        ensure!(
+            c,
+            g.method == h.method as i32 && h.method != proto::Method::Heuristic,
+            "method",
+            "code {}; /run says {} (generations are neuro-evolution records)",
+            g.method,
+            h.method.as_str_name()
+        );
+        if let Some(last) = self.last_generation {
+            ensure!(
+                c,
+                g.generation > last,
+                "generation",
+                "{} follows generation {last}",
+                g.generation
+            );
+        }
+        if let Some(s) = self.epoch {
+            ensure!(
+                c,
+                s.summarized && s.facts.generation == g.generation,
+                "generation",
+                "{}; a generation record follows its deployed epoch's summary (the last epoch read is generation {}, {})",
+                g.generation,
+                s.facts.generation,
+                if s.summarized {
+                    "finished"
+                } else {
+                    "unfinished"
+                }
+            );
+        }
+        let n = h.agents();
+        let subpopulations = if h.method == proto::Method::Cone {
+            n
+        } else {
+            0
+        };
+        for (field, len) in [
+            (
+                "subpopulation_fitness_mean",
+                g.subpopulation_fitness_mean.len(),
+            ),
+            (
+                "subpopulation_fitness_max",
+                g.subpopulation_fitness_max.len(),
+            ),
+        ] {
+            ensure!(
+                c,
+                len == subpopulations,
+                field,
+                "{len} values; {} has {subpopulations} sub-populations",
+                h.method.as_str_name()
+            );
+        }
+        let fov = &g.deployed_fov_counts;
+        ensure!(
+            c,
+            fov.len() == FOV_VOXELS.len(),
+            "deployed_fov_counts",
+            "{} values; one per FOV {FOV_VOXELS:?}",
+            fov.len()
+        );
+        let agents = u64::from(h.agent_count);
+        let fov_sum: u64 = fov.iter().map(|&x| u64::from(x)).sum();
+        ensure!(
+            c,
+            fov_sum <= agents,
+            "deployed_fov_counts",
+            "{fov:?} sum to {fov_sum}; the team has {agents} agents"
+        );
+        let roles = [
+            g.deployed_detectors,
+            g.deployed_evaluators,
+            g.deployed_communicators,
+            g.deployed_unspecialized,
+            g.deployed_inactive,
+        ];
+        let role_sum: u64 = roles.iter().map(|&x| u64::from(x)).sum();
+        ensure!(
+            c,
+            role_sum == agents,
+            "deployed_detectors..deployed_inactive",
+            "{roles:?} sum to {role_sum}; the team has {agents} agents"
+        );
+        // Schema 1.2: none in an older file; one per sub-population (CONE) or one.
+        let expressed = &g.expressed_input_genes;
+        let units = if h.method == proto::Method::Cone {
+            n
+        } else {
+            1
+        };
+        ensure!(
+            c,
+            expressed.is_empty() || expressed.len() == units,
+            "expressed_input_genes",
+            "{} values; {} has {units} (or none in a file before schema 1.2)",
+            expressed.len(),
+            h.method.as_str_name()
+        );
+        let genes = FOV_VOXELS.map(|f| 5 + f);
+        if let Some(bad) = expressed.iter().find(|&&x| !genes.contains(&x)) {
+            return Err(c.bad(
+                "expressed_input_genes",
+                format!("{bad}; valid {genes:?} (5 + a field of view)"),
+            ));
+        }
+        let rocks = u64::from(h.world_size_voxels).pow(2);
+        for (field, rrvg, exhaustion, exhaustion_field) in [
+            (
+                "test_rrvg",
+                g.test_rrvg,
+                &g.test_exhaustion,
+                "test_exhaustion",
+            ),
+            (
+                "random_team_rrvg",
+                g.random_team_rrvg,
+                &g.random_team_exhaustion,
+                "random_team_exhaustion",
+            ),
+        ] {
+            if let Some(t) = rrvg {
+                ensure!(
+                    c,
+                    u64::from(t) <= rocks,
+                    field,
+                    "{t}; valid 0..={rocks} (the rocks of the world)"
+                );
+            }
+            if let Some(x) = exhaustion {
+                check_exhaustion(c, exhaustion_field, x, MAX_ITERATIONS_PER_EPOCH)?;
+                ensure!(
+                    c,
+                    u64::from(x.valued_rocks) <= rocks,
+                    exhaustion_field,
+                    "valued_rocks {}; valid 0..={rocks} (the rocks of the world)",
+                    x.valued_rocks
+                );
+                ensure!(
+                    c,
+                    rrvg == Some(x.valued_delivered),
+                    exhaustion_field,
+                    "valued_delivered {}; {field} is {rrvg:?}",
+                    x.valued_delivered
+                );
+            }
+        }
+        ensure!(
+            c,
+            g.gene_spread.is_empty() || g.gene_spread.len() == units,
+            "gene_spread",
+            "{} values; {} has {units} (or none in a file before schema 1.3)",
+            g.gene_spread.len(),
+            h.method.as_str_name()
+        );
+        let slots = if h.method == proto::Method::Cone {
+            HIDDEN_SLOTS
+        } else {
+            0
+        };
+        ensure!(
+            c,
+            g.slot_gene_spread.is_empty() || g.slot_gene_spread.len() == slots,
+            "slot_gene_spread",
+            "{} values; {} has {slots} (or none in a file before schema 1.3)",
+            g.slot_gene_spread.len(),
+            h.method.as_str_name()
+        );
+        each_value(
+            c,
+            "gene_spread",
+            &g.gene_spread,
+            finite_nonnegative,
+            "finite, >= 0",
+        )?;
+        each_value(
+            c,
+            "slot_gene_spread",
+            &g.slot_gene_spread,
+            finite_nonnegative,
+            "finite, >= 0",
+        )?;
+        if let Some(r) = g.fitness_repeatability {
+            ensure!(
+                c,
+                (-1.0 - 1e-9..=1.0 + 1e-9).contains(&r),
+                "fitness_repeatability",
+                "{r}; a correlation, in -1..=1"
+            );
+        }
+        let shares = &g.deployed_action_shares;
+        ensure!(
+            c,
+            shares.is_empty() || shares.len() == 6,
+            "deployed_action_shares",
+            "{} values; one per activity (6), or none in a file before schema 1.3",
+            shares.len()
+        );
+        each_value(
+            c,
+            "deployed_action_shares",
+            shares,
+            |x| (0.0..=1.0).contains(&x),
+            "0..=1",
+        )?;
+        let share_sum: f64 = shares.iter().sum();
+        ensure!(
+            c,
+            shares.is_empty() || (share_sum - 1.0).abs() < 1e-6,
+            "deployed_action_shares",
+            "{shares:?} sum to {share_sum}; shares of the team's iterations sum to 1"
+        );
+        ensure!(
+            c,
+            finite_nonnegative(g.lifetime_rrvg_mean),
+            "lifetime_rrvg_mean",
+            "{}; valid: finite, >= 0",
+            g.lifetime_rrvg_mean
+        );
+        self.last_generation = Some(g.generation);
+        Ok(())
+    }
+
+    pub(super) fn checkpoint(
+        &mut self,
+        c: &Ctx,
+        h: &Header,
+        k: &proto::Checkpoint,
+    ) -> Result<(), Violation> {
+        ensure!(
+            c,
+            k.method == h.method as i32,
+            "method",
+            "code {}; /run says {}",
+            k.method,
+            h.method.as_str_name()
+        );
+        ensure!(
+            c,
+            k.seed == h.seed,
+            "seed",
+            "{}; /run says {}",
+            k.seed,
+            h.seed
+        );
+        ensure!(
+            c,
+            k.shape.len() == 3,
+            "shape",
+            "{:?}; three dimensions (see the schema)",
+            k.shape
+        );
+        let product = k
+            .shape
+            .iter()
+            .try_fold(1usize, |p, &d| p.checked_mul(d as usize));
+        ensure!(
+            c,
+            product == Some(k.genes.len()),
+            "shape",
+            "{:?} does not hold the {} genes",
+            k.shape,
+            k.genes.len()
+        );
+        if h.method == proto::Method::Cone {
+            ensure!(
+                c,
+                k.shape[0] == h.agent_count,
+                "shape",
+                "{:?}; CONE has one sub-population per agent ({})",
+                k.shape,
+                h.agent_count
+            );
+        }
+        let team = h
+            .agents()
+            .checked_mul(k.hidden_neurons as usize)
+            .and_then(|x| x.checked_mul(k.genes_per_neuron as usize));
+        ensure!(
+            c,
+            k.team_genes.is_empty() || Some(k.team_genes.len()) == team,
+            "team_genes",
+            "{} genes; agents x hidden_neurons x genes_per_neuron is {}",
+            k.team_genes.len(),
+            team.map_or_else(|| "past 64 bits".to_owned(), |t| t.to_string())
+        );
+        let per_genotype = (k.hidden_neurons as usize).checked_mul(k.genes_per_neuron as usize);
+        ensure!(
+            c,
+            per_genotype
+                .and_then(|p| p.checked_mul(k.archive_fitness.len()))
+                .is_some_and(|want| want == k.archive_genes.len()),
+            "archive_genes",
+            "{} genes for {} archived genotypes; hidden_neurons x genes_per_neuron each",
+            k.archive_genes.len(),
+            k.archive_fitness.len()
+        );
+        ensure!(
+            c,
+            k.archive_fitness.is_empty() || h.method == proto::Method::RandomSearch,
+            "archive_fitness",
+            "{} values; only random search keeps an archive",
+            k.archive_fitness.len()
+        );
+        if let Some(i) = k.archive_fitness.iter().position(|f| f.is_nan()) {
+            return Err(c.bad("archive_fitness", format!("value {i} is NaN")));
+        }
+        for (field, genes) in [
+            ("genes", &k.genes),
+            ("team_genes", &k.team_genes),
+            ("archive_genes", &k.archive_genes),
+        ] {
+            if let Some(i) = genes.iter().position(|g| !g.is_finite()) {
+                return Err(c.bad(field, format!("gene {i} is {}; genes are finite", genes[i])));
+            }
+        }
+        if let Some(s) = self.epoch
+            && s.summarized
+        {
+            ensure!(
+                c,
+                k.next_global_iteration == self.clock_end,
+                "next_global_iteration",
+                "{}; the epochs before end at global iteration {}",
+                k.next_global_iteration,
+                self.clock_end
+            );
+        }
+        Ok(())
+    }
+}
