@@ -11,11 +11,13 @@
 /// `model.discovery` came with the second reading of section 8.2 (the split reading,
 /// `activities`); `motor_outputs`, `cone_selection` and `mutation_distribution` came with
 /// the exhaustion-and-baselines issue (the raw sigmoids, selection inside each slot, the
-/// Cauchy burst).
-pub const ADDED_SETTINGS: [(&str, &str, &str); 5] = [
+/// Cauchy burst); `detection.max_altitude_voxels` with the recalibration's mechanics (every
+/// altitude).
+pub const ADDED_SETTINGS: [(&str, &str, &str); 6] = [
     ("world", "structure_sigma_scale", "1.0"),
     ("model", "discovery", "\"activities\""),
     ("evolution", "motor_outputs", "\"raw\""),
     ("evolution", "cone_selection", "\"slot\""),
     ("evolution", "mutation_distribution", "\"cauchy\""),
+    ("detection", "max_altitude_voxels", "4096"),
 ];

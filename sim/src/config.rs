@@ -366,6 +366,9 @@ pub struct DetectionConfig {
     /// (so unvalued rocks are misreported as valued with 1 - PODS); if false, PODS is only the
     /// chance of seeing a valued rock and unvalued rocks are never reported.
     pub false_positives: bool,
+    /// The highest altitude (z, voxels above the base) from which the sensor sees the base;
+    /// above it the view is empty. The default, 4096 (the largest world), is every altitude.
+    pub max_altitude_voxels: u32,
 }
 
 /// Heuristic method parameters (Table 3, section 8).
@@ -459,6 +462,7 @@ impl Default for DetectionConfig {
         Self {
             pods: [0.69, 0.79, 0.89, 0.99],
             false_positives: true,
+            max_altitude_voxels: redrock_schemas::validate::MAX_WORLD_SIZE_VOXELS,
         }
     }
 }

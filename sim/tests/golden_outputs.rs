@@ -22,7 +22,9 @@
 //! values below are the new files'; the first was checked with Python's FNV-1a. The
 //! detection events of the verdicts issue (`EVENT_KIND_DETECTION`, schema 1.3) changed
 //! them again: with those events also removed, the same four cases still decode to the
-//! old files' messages.
+//! old files' messages. `detection.max_altitude_voxels` (the recalibration's sensing reach,
+//! every altitude by default) adds a line to every recorded configuration: the same check
+//! holds with it removed.
 //!
 //! A change that is meant to alter the outputs (the model, a random stream, or the version,
 //! which every file records) updates these values in the same commit, and says so.
@@ -65,40 +67,40 @@ fn runs_keep_their_recorded_bytes() {
         (
             "heuristic-Q-s2-frames",
             "--method heuristic --group Q --structure 2 --seed 3 --record frames",
-            0xcf4f_e59d_8920_e96c,
-            1_207_842,
+            0x52d7_4afe_baff_e35a,
+            1_207_910,
         ),
         (
             "heuristic-F-s8-events-activities",
             "--method heuristic --group F --structure 8 --seed 3 --record events \
              --set model.discovery=activities",
-            0x5639_72d1_7d17_bc79,
-            387_116,
+            0x0877_81e6_5160_ddc9,
+            387_185,
         ),
         (
             "conventional-s2-summary",
             "--method conventional --structure 2 --seed 3 --preset smoke --record summary",
-            0xc9dd_2e40_f32f_b35d,
-            800_107,
+            0xe9fd_43bd_f399_428e,
+            800_176,
         ),
         (
             "cone-s8-frames",
             "--method cone --structure 8 --seed 3 --preset smoke --record frames",
-            0x4995_8652_b714_bf75,
-            7_044_851,
+            0xc1da_2a4c_05b4_f9ec,
+            7_044_920,
         ),
         (
             "cone-s2-activities",
             "--method cone --structure 2 --seed 3 --preset smoke \
              --set model.discovery=activities",
-            0x5ccc_5539_4317_8389,
-            4_304_888,
+            0x9c70_82e5_4251_2f2e,
+            4_304_956,
         ),
         (
             "calibrated-heuristic-Q-s5-events",
             "--method heuristic --group Q --structure 5 --seed 3 --record events",
-            0xb8ad_4052_55c7_adfa,
-            339_197,
+            0x5058_a20f_71f4_ff90,
+            339_265,
         ),
     ];
     let mut changed = Vec::new();

@@ -261,6 +261,8 @@ struct Params {
     /// pods`); `None` where `q = 0`.
     ln_keep: [Option<f64>; 4],
     false_positives: bool,
+    /// `detection.max_altitude_voxels`: above it the sensor sees nothing.
+    max_altitude: u32,
     heading_change: f64,
     relay_targets: bool,
     deliver_on_dock: bool,
@@ -385,6 +387,7 @@ impl Simulation {
             max_per_voxel: cfg.world.max_agents_per_voxel.min(255) as u8,
             ln_keep,
             false_positives: cfg.detection.false_positives,
+            max_altitude: cfg.detection.max_altitude_voxels,
             heading_change: a.heading_change_probability,
             relay_targets: a.relay_targets,
             deliver_on_dock: a.deliver_on_dock,

@@ -95,10 +95,19 @@ impl Simulation {
     /// views have none, and then the whole patch costs one population count.
     pub(super) fn sample_view(&mut self, i: u32) {
         let iu = i as usize;
-        let [x, y, _] = self.pos[iu];
+        let [x, y, z] = self.pos[iu];
         let (x, y) = (i32::from(x), i32::from(y));
         let fov = self.fov[iu] as usize;
         let half = [0i32, 1, 2, 3][fov];
+        if u32::from(z) > self.p.max_altitude {
+            // Too high to see the base (`detection.max_altitude_voxels`): an empty view,
+            // and no draw (the misclassification gap waits for the next real view).
+            self.view_len = 0;
+            self.view_corner = [x - half, y - half];
+            self.view_fov = fov;
+            self.view_of = i;
+            return;
+        }
         let width = 2 * half + 1;
         #[allow(clippy::cast_sign_loss, reason = "a width is 1 to 7")]
         let width_u32 = width as u32;

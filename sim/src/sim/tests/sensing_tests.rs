@@ -401,3 +401,36 @@ fn a_detection_breaks_ties_in_scan_order() {
         }
     }
 }
+
+/// `detection.max_altitude_voxels`: an explorer above it sees nothing (its detect finds no
+/// rock, however many lie under it); at it, and below, the view is as ever. Every rock under
+/// the agent has value and the sensor never errs here (PODS 1), so the view is all of them.
+#[test]
+fn above_the_sensing_altitude_the_view_is_empty() {
+    let mut cfg = Config::uncalibrated();
+    cfg.agents.explorers = 1;
+    cfg.detection.pods = [1.0; 4];
+    cfg.detection.max_altitude_voxels = 20;
+    let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 49);
+    for y in 97..=103u32 {
+        for x in 97..=103u32 {
+            sim.world.set_flags(x + 200 * y, VALUED);
+        }
+    }
+    for (z, seen) in [(21u16, 0usize), (20, 49), (0, 49), (150, 0)] {
+        place(&mut sim, 0, [100, 100, z]);
+        sim.sample_view(0);
+        assert_eq!(sim.view_valued().len(), seen, "altitude {z}");
+    }
+    // Without the limit (the default), the view from 150 is the whole patch.
+    cfg.detection.max_altitude_voxels = Config::default().detection.max_altitude_voxels;
+    let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 49);
+    for y in 97..=103u32 {
+        for x in 97..=103u32 {
+            sim.world.set_flags(x + 200 * y, VALUED);
+        }
+    }
+    place(&mut sim, 0, [100, 100, 150]);
+    sim.sample_view(0);
+    assert_eq!(sim.view_valued().len(), 49);
+}
