@@ -23,9 +23,11 @@
 # (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
 # leaves the medium slice out (its section then says so and how to add it); MEDIUM=keep
 # copies that section from the page as it is, saying from which commit. SWEEP=skip leaves
-# the sweep out. CALIBRATION=run|keep|skip: the calibration (scripts/calibration.sh; keep,
-# the default, reports its outputs in CALIBRATION_DIR, default target/calibration) and the
-# medium slice at its chosen point (CALIBRATED_MEDIUM=skip leaves that out).
+# the sweep out; SWEEP=keep copies its section likewise. CALIBRATION=run|keep|skip: the
+# calibration (scripts/calibration.sh; keep, the default, reports its outputs in
+# CALIBRATION_DIR, default target/calibration, or copies its section from the page when they
+# are not there) and the medium slice at its chosen point (CALIBRATED_MEDIUM=skip leaves that
+# out). P500=keep copies the 500-generation section from the page when its runs are not here.
 default_work=target/findings
 # shellcheck source=scripts/setup.sh
 . "$(dirname "$0")/setup.sh"
@@ -70,7 +72,7 @@ paper500_status="redrock sim experiment status $work/paper500-calibrated"
 
 commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$cycle_run" "$cycle")
 case "${MEDIUM:-run}" in skip | keep) ;; *) commands+=("$medium" "$medium_report") ;; esac
-[ "${SWEEP:-run}" = skip ] || commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity")
+case "${SWEEP:-run}" in skip | keep) ;; *) commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity") ;; esac
 if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ] && [ "${CALIBRATED_MEDIUM:-run}" = run ]; then
     commands+=("$calibrated_medium" "$calibrated_medium_report")
 fi
@@ -103,6 +105,33 @@ span() { # an experiment's wall time from its run files: the first created to th
 }
 bare_span() { span "$1" | sed 's/, from its run files//'; }
 previous_commit=$(git log -1 --format=%h -- docs/findings.md)
+previous_page=$(git show "$previous_commit:docs/findings.md")
+# The commit the previous page was generated at (its header names it).
+previous_generated=$(printf '%s\n' "$previous_page" | sed -n 's/^(commit \([0-9a-f]*\)).*/\1/p' | awk 'NR == 1')
+previous_generated=${previous_generated:-$previous_commit}
+
+# The previous page's lines after the first one starting with $1, up to (not including) the
+# next line starting with any of the other arguments, a heading of $1's level or higher, or
+# the learning section's marker: a section whose runs are not here is kept from it.
+kept() {
+    printf '%s\n' "$previous_page" | awk -v start="$1" -v stops="$(printf '%s\n' "${@:2}")" '
+        BEGIN { n = split(stops, stop, "\n"); level = index(start, " ") }
+        !on && index($0, start) == 1 { on = 1; next }
+        !on { next }
+        /^<!-- learning:begin/ { exit }
+        /^#/ && index($0, " ") <= level { exit }
+        { for (i = 1; i <= n; i++) if (stop[i] != "" && index($0, stop[i]) == 1) exit; print }'
+}
+# Says where a kept section comes from, unless its text already names the commit it was kept from.
+kept_note() { # $1: the kept text, $2: what was not run again, $3: the switch that keeps it
+    if printf '%s\n' "$1" | grep -q '^Kept from the page of commit'; then return 0; fi
+    cat <<EOF
+Kept from the page of commit $previous_generated: $2 not run again for this version
+(\`$3 scripts/findings.sh\`; its runs were not on the machine), so its tables are in that
+commit's report format and its claims were decided by that commit's tests.
+
+EOF
+}
 
 # A section of a markdown file: from the line starting with $2 up to the next heading of the
 # same level (exclusive), its headings one level down (they sit under this page's sections).
@@ -202,7 +231,12 @@ EOF
 EOF
     cat "$work/cycle.txt"
     echo '```'
-    if [ "${SWEEP:-run}" != skip ]; then
+    if [ "${SWEEP:-run}" = keep ]; then
+        text=$(kept "## Sensitivity: the valued supply")
+        printf '\n%s\n\n' "$(printf '%s\n' "$previous_page" | grep -m1 '^## Sensitivity: the valued supply')"
+        kept_note "$text" "the sensitivity sweep was" SWEEP=keep
+        printf '%s\n' "$text" | sed '1{/^$/d}'
+    elif [ "${SWEEP:-run}" != skip ]; then
         cat <<EOF
 
 ## Sensitivity: the valued supply and the reading of section 8.2
@@ -216,7 +250,8 @@ EOF
         echo
         section "$work/sensitivity/sensitivity.md" "## What changes along each key"
     fi
-    if [ "${CALIBRATION:-keep}" != skip ] && [ -f "$cal/calibrate-replicates/calibration.md" ]; then
+    if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ]; then
+    if [ -f "$cal/calibrate-replicates/calibration.md" ]; then
         prereg=$(git log --diff-filter=A --format=%h -- docs/calibration.md | tail -1)
         cat <<EOF
 
@@ -304,6 +339,17 @@ The medium slice at the chosen point (\`$calibrated_medium\`, then
 learning curves and the NE supply fractions) are not shown yet.
 EOF
         fi
+    elif [ "${CALIBRATION:-keep}" = keep ] &&
+        printf '%s\n' "$previous_page" | grep -q '^## Calibration: the heuristic tables fitted'; then
+        # The calibration's outputs are not here: its section, with the predictions whose runs
+        # are not here either, as the previous page has it.
+        text=$(kept "## Calibration: the heuristic tables fitted" \
+            "### Predictions at the chosen point: the quick experiment" \
+            "### Predictions at the chosen point: the paper's 500")
+        printf '\n## Calibration: the heuristic tables fitted, the neuro-evolution results predicted\n\n'
+        kept_note "$text" "the calibration (and the medium slice at its chosen point) were" CALIBRATION=keep
+        printf '%s\n' "$text" | sed '1{/^$/d}'
+    fi
         if [ -f "$work/compare-calibrated/compare.md" ]; then
             cat <<EOF
 
@@ -347,6 +393,13 @@ EOF
             section "$work/paper500-calibrated-report/report.md" "## Tables 8 and 9" | sed 's/^#/##/'
             echo
             section "$work/paper500-calibrated-report/report.md" "## Table 10" | sed 's/^#/##/'
+        elif [ "${P500:-keep}" = keep ] &&
+            printf '%s\n' "$previous_page" | grep -q "^### Predictions at the chosen point: the paper's 500"; then
+            heading=$(printf '%s\n' "$previous_page" | grep -m1 "^### Predictions at the chosen point: the paper's 500")
+            text=$(kept "$heading")
+            printf '\n%s\n\n' "$heading"
+            kept_note "$text" "the 500-generation slice was" P500=keep
+            printf '%s\n' "$text" | sed '1{/^$/d}'
         fi
     fi
 } >"$out"
