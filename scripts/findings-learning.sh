@@ -13,6 +13,7 @@
 #      evolution.mutation_distribution (4 points), at the defaults;
 #   3. the same 4 points with normalized outputs and initial weights in [-1, 1];
 # then `analyze sensitivity` on each, and copies each one's learning table into the page.
+# SELECTION_NORMALIZED=skip leaves the third sweep out (the page then says so).
 # Finished runs are kept, so an interrupted call resumes. About an hour on 2 cores (the
 # section gives each sweep's wall time from its run files).
 default_work=target/findings
@@ -24,10 +25,16 @@ readings="redrock sim experiment $common --vary evolution.motor_outputs=raw,norm
 selection="redrock sim experiment $common --vary evolution.cone_selection=slot,subpopulation --vary evolution.mutation_distribution=cauchy,uniform --out $work/learning-selection"
 selection_normalized="redrock sim experiment $common --set evolution.motor_outputs=normalized --set evolution.initial_weight_limit=1 --vary evolution.cone_selection=slot,subpopulation --vary evolution.mutation_distribution=cauchy,uniform --out $work/learning-selection-normalized"
 analyses=()
-for sweep in readings selection selection-normalized; do
+sweeps=(readings selection selection-normalized)
+runs=("$readings" "$selection" "$selection_normalized")
+if [ "${SELECTION_NORMALIZED:-run}" = skip ]; then
+    sweeps=(readings selection)
+    runs=("$readings" "$selection")
+fi
+for sweep in "${sweeps[@]}"; do
     analyses+=("redrock analyze sensitivity $work/learning-$sweep --out $work/learning-$sweep-sensitivity")
 done
-for c in "$readings" "$selection" "$selection_normalized" "${analyses[@]}"; do
+for c in "${runs[@]}" "${analyses[@]}"; do
     echo "+ $c" >&2
     status=0
     # shellcheck disable=SC2086 # the commands are split into words on purpose
@@ -66,12 +73,16 @@ random search at the same seeds (conventional NE's budget with fresh random geno
 
 - \`$readings\` (wall time $(span "$work/learning-readings"), from its run files)
 - \`$selection\` (wall time $(span "$work/learning-selection"))
-- \`$selection_normalized\` (wall time $(span "$work/learning-selection-normalized"))
+$(if [ "${SELECTION_NORMALIZED:-run}" = skip ]; then
+    echo "- not run for this version (\`SELECTION_NORMALIZED=skip\`): \`$selection_normalized\`"
+else
+    echo "- \`$selection_normalized\` (wall time $(span "$work/learning-selection-normalized"))"
+fi)
 
 then \`redrock analyze sensitivity\` on each (\`$work/learning-*-sensitivity\`).
 
 EOF
-    for sweep in readings selection selection-normalized; do
+    for sweep in "${sweeps[@]}"; do
         case $sweep in
             readings) title="Output normalisation, initial weights and credit" ;;
             selection) title="CONE's selection scope and the mutation offset, at the defaults" ;;
