@@ -174,3 +174,203 @@ fn calibrate_ranks_points_by_the_objective() {
         );
     }
 }
+
+/// A CSV file's rows as header -> value maps (double-quoted fields may hold commas).
+fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
+    fn split(line: &str) -> Vec<String> {
+        let (mut fields, mut field, mut quoted) = (Vec::new(), String::new(), false);
+        for c in line.chars() {
+            match c {
+                '"' => quoted = !quoted,
+                ',' if !quoted => fields.push(std::mem::take(&mut field)),
+                c => field.push(c),
+            }
+        }
+        fields.push(field);
+        fields
+    }
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = split(lines.next().unwrap());
+    lines
+        .map(|l| header.iter().cloned().zip(split(l)).collect())
+        .collect()
+}
+
+/// The share of the valued supply that a run's recorded test simulation evaluates, from its
+/// raw `/world` and `/events`: distinct valued cells with an evaluation event, over the
+/// valued cells.
+fn test_evaluated_share(path: &Path) -> f64 {
+    use redrock_schemas::{Record, RunReader, TopicSet, proto};
+    let (mut valued, mut evaluated) = (None::<std::collections::BTreeSet<u32>>, Vec::new());
+    let mut size = 0;
+    for m in RunReader::open(path, TopicSet::ALL).unwrap() {
+        match m.unwrap().record {
+            Record::World(w) if w.test => {
+                assert!(valued.is_none(), "{}: one test simulation", path.display());
+                size = w.size_voxels;
+                valued = Some(w.valued_rock_cells.iter().copied().collect());
+            }
+            Record::Event(e) if e.test && e.kind == proto::EventKind::Evaluation as i32 => {
+                evaluated.push((e.rock_x_voxels, e.rock_y_voxels));
+            }
+            _ => {}
+        }
+    }
+    let valued = valued.expect("a test world");
+    let hit: std::collections::BTreeSet<u32> = evaluated
+        .into_iter()
+        .map(|(x, y)| x + y * size)
+        .filter(|c| valued.contains(c))
+        .collect();
+    hit.len() as f64 / valued.len() as f64
+}
+
+/// `calibrate --headroom` on a real generation-0 NE sweep (two supplies x two initial weight
+/// limits, conventional NE and CONE at structures 1, 5, 9, two runs): each cell's share and
+/// each point's verdict against those computed here from the raw test simulations, and each
+/// heuristic point matched, by its supply, with the first reading in the order of preference
+/// that meets the condition there (or none measured, for a supply no NE point has).
+#[test]
+fn calibrate_headroom_is_what_generation_0s_test_events_show() {
+    let dir = tmp();
+    let ne = dir.path().join("ne");
+    let o = common::experiment(
+        "smoke",
+        &ne,
+        &[
+            "--methods",
+            "conventional,cone",
+            "--structures",
+            "1,5,9",
+            "--runs",
+            "2",
+            "--set",
+            "evolution.generations=1",
+            "--record",
+            "events",
+            "--vary",
+            "world.valued_rocks=300,40000",
+            "--vary",
+            "evolution.initial_weight_limit=10,1",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let heuristic = dir.path().join("heuristic");
+    sweep(&heuristic, &["--vary", "world.valued_rocks=300,40000"]);
+    let unmatched = dir.path().join("unmatched");
+    sweep(&unmatched, &["--set", "world.valued_rocks=3000"]);
+    let out = dir.path().join("cal");
+    let o = redrock()
+        .args([
+            "analyze",
+            "calibrate",
+            s(&heuristic),
+            s(&unmatched),
+            "--headroom",
+            s(&ne),
+            "--out",
+            s(&out),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // From the files: (supply, limit) -> (method, structure) -> shares.
+    let mut want: BTreeMap<(u32, String), BTreeMap<(String, u32), Vec<f64>>> = BTreeMap::new();
+    for (supply, limit) in [(300, "10"), (300, "1"), (40000, "10"), (40000, "1")] {
+        let point = ne.join(format!(
+            "valued_rocks={supply},initial_weight_limit={limit}"
+        ));
+        for f in common::files(&point) {
+            let name = f.file_name().unwrap().to_string_lossy().into_owned();
+            let Some(stem) = name.strip_suffix(".mcap") else {
+                continue;
+            };
+            // <method>-s<S>-r<R>
+            let parts: Vec<&str> = stem.split('-').collect();
+            let structure: u32 = parts[1][1..].parse().unwrap();
+            want.entry((supply, limit.to_owned()))
+                .or_default()
+                .entry((parts[0].to_owned(), structure))
+                .or_default()
+                .push(test_evaluated_share(&f));
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let meets = |cells: &BTreeMap<(String, u32), Vec<f64>>| {
+        cells.len() == 6 && cells.values().all(|v| v.len() == 2 && mean(v) < 0.5)
+    };
+    let verdicts: BTreeMap<(u32, String), bool> =
+        want.iter().map(|(k, c)| (k.clone(), meets(c))).collect();
+    assert!(
+        verdicts.values().any(|m| *m) && verdicts.values().any(|m| !*m),
+        "the sweep has points that meet the condition and points that fail it: {verdicts:?}"
+    );
+
+    let cells = csv_rows(&out.join("tables/headroom_cells.csv"));
+    assert_eq!(cells.len(), 4 * 6);
+    for c in &cells {
+        let point = Path::new(&c["point_dir"])
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
+        let (supply, limit) = point
+            .strip_prefix("valued_rocks=")
+            .and_then(|p| p.split_once(",initial_weight_limit="))
+            .unwrap();
+        let key = (supply.parse::<u32>().unwrap(), limit.to_owned());
+        let shares = &want[&key][&(c["method"].clone(), c["structure"].parse().unwrap())];
+        let got: f64 = c["generation0_evaluated_fraction"].parse().unwrap();
+        assert!(
+            (got - mean(shares)).abs() < 1e-12,
+            "{point} {} s{}: {got} against {} from the events",
+            c["method"],
+            c["structure"],
+            mean(shares)
+        );
+        assert_eq!(c["runs"], "2");
+    }
+    for p in csv_rows(&out.join("tables/headroom_points.csv")) {
+        let key = (
+            p["world.valued_rocks"].parse::<u32>().unwrap(),
+            p["evolution.initial_weight_limit"].clone(),
+        );
+        let word = if verdicts[&key] { "meets" } else { "fails" };
+        assert_eq!(p["headroom"], word, "{key:?}");
+    }
+
+    // Each heuristic point: the first reading (limit 10 before 1) that meets it at its supply.
+    let points = csv_rows(&out.join("tables/points.csv"));
+    assert_eq!(points.len(), 3);
+    for p in &points {
+        let supply: u32 = p
+            .get("world.valued_rocks")
+            .filter(|v| !v.is_empty())
+            .map_or(3000, |v| v.parse().unwrap());
+        let first = ["10", "1"]
+            .into_iter()
+            .find(|l| verdicts.get(&(supply, (*l).to_owned())) == Some(&true));
+        let (word, reading) = match first {
+            _ if supply == 3000 => ("not measured", String::new()),
+            Some(l) => (
+                "meets",
+                format!("motor_outputs=raw, initial_weight_limit={l}"),
+            ),
+            None => ("fails", String::new()),
+        };
+        assert_eq!(
+            (p["headroom"].as_str(), p["headroom_reading"].as_str()),
+            (word, reading.as_str()),
+            "{}",
+            p["point_dir"]
+        );
+    }
+    let md = std::fs::read_to_string(out.join("calibration.md")).unwrap();
+    assert!(
+        md.contains("## Headroom: generation 0's evaluated share"),
+        "{md}"
+    );
+    assert!(md.contains("## Eligible points"), "{md}");
+}

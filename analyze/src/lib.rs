@@ -5,7 +5,8 @@
 //! paper's claims tested with verdicts a reviewer can defend (`claims`), and experiments
 //! compared side by side (`compare`), and a `--vary` sweep's points with the verdicts that
 //! change along each varied key (`sensitivity`), and whether evolution beats the random
-//! team and random search (`baselines`).
+//! team and random search (`baselines`), and the calibration's objective (`calibrate`) and
+//! headroom condition (`headroom`).
 //!
 //! ```
 //! use redrock_analyze::stats;
@@ -26,6 +27,7 @@ pub mod compare;
 pub mod config_diff;
 pub mod cycle;
 pub mod error;
+pub mod headroom;
 pub mod ingest;
 pub mod plots;
 pub mod report;

@@ -1,6 +1,10 @@
-//! `redrock-analyze calibrate SWEEP_DIR... --out OUT`: ranks the points of heuristic sweeps
-//! by the pre-registered objective of `docs/calibration.md` (`calibration.md`, tables as
-//! CSV and Parquet, the objective plotted against each varied key).
+//! `redrock-analyze calibrate SWEEP_DIR... [--headroom NE_SWEEP_DIR...] --out OUT`: ranks the
+//! points of heuristic sweeps by the pre-registered objective of `docs/calibration.md`
+//! (`calibration.md`, tables as CSV and Parquet, the objective plotted against each varied
+//! key), and with `--headroom` the headroom condition of `docs/calibration-2.md` at each point
+//! of generation-0 NE sweeps, matched with the heuristic points by task mechanics.
+
+mod headroom;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -24,8 +28,14 @@ pub struct CalibrateArgs {
     /// Sweep directories (`sim experiment --vary ... --out DIR`) of heuristic runs, ranked
     /// together (say a coarse and a fine sweep), or plain experiment directories (one point
     /// each, e.g. today's defaults).
-    #[arg(required = true, num_args = 1..)]
+    #[arg(required_unless_present = "headroom", num_args = 0..)]
     dirs: Vec<PathBuf>,
+    /// Sweep or experiment directories of generation-0 NE runs (conventional and CONE,
+    /// structures 1, 5, 9, `--set evolution.generations=1`): the headroom condition of
+    /// docs/calibration-2.md at each of their points, and at each heuristic point the first
+    /// reading, in the pre-registered order, that meets it at the same task mechanics.
+    #[arg(long, num_args = 1..)]
+    headroom: Vec<PathBuf>,
     /// Directory for calibration.md, tables/ and plots/.
     #[arg(long)]
     out: PathBuf,
@@ -46,6 +56,10 @@ struct Point {
     expected: Option<usize>,
     /// Files that could not be read whole.
     bad: usize,
+    /// Its task mechanics, from its runs' configuration.
+    mechanics: Option<toml::Table>,
+    /// With `--headroom`: the condition at its mechanics, and the reading that meets it.
+    headroom: Option<(&'static str, Option<(String, f64)>)>,
 }
 
 impl Point {
@@ -101,6 +115,9 @@ fn read_point(source: &str, dir: PathBuf, settings: Vec<String>) -> anyhow::Resu
         .filter(|r| r.method == "heuristic")
         .collect();
     let runs = rows.iter().filter(|r| r.rrvg.is_some()).count();
+    let mechanics = rows
+        .first()
+        .and_then(|r| crate::headroom::mechanics(&r.config_toml));
     let fit = calibrate::fit(
         &result_sets(&rows),
         &calibrate::paper_table8(),
@@ -114,6 +131,8 @@ fn read_point(source: &str, dir: PathBuf, settings: Vec<String>) -> anyhow::Resu
         runs,
         expected,
         bad,
+        mechanics,
+        headroom: None,
     })
 }
 
@@ -139,15 +158,25 @@ fn objective_cell(f: &Fit) -> String {
 
 /// The ranking as a markdown table.
 fn ranking_table(points: &[&Point]) -> String {
+    let with_headroom = points.iter().any(|p| p.headroom.is_some());
     let mut md = String::from(
-        "| rank | objective | cells | Table 7 matches | C1 | sd ratio | of supply (spec. / non-spec.) | evaluated (spec. / non-spec.) | point |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+        "| rank | objective | cells | Table 7 matches | C1 | sd ratio | of supply (spec. / non-spec.) | evaluated (spec. / non-spec.) |",
     );
+    md.push_str(if with_headroom {
+        " headroom | point |\n|---|---|---|---|---|---|---|---|---|---|\n"
+    } else {
+        " point |\n|---|---|---|---|---|---|---|---|---|\n"
+    });
     for (k, p) in points.iter().enumerate() {
         let f = &p.fit;
+        let headroom = match &p.headroom {
+            None => String::new(),
+            Some((word, None)) => format!(" {word} |"),
+            Some((word, Some(r))) => format!(" {word} ({}) |", headroom::reading_label(r)),
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} of 20 | {} of {} | **{}**{} | {} | {} / {} | {} / {} | {} |",
+            "| {} | {} | {} of 20 | {} of {} | **{}**{} | {} | {} / {} | {} / {} |{headroom} {} |",
             k + 1,
             objective_cell(f),
             f.cells.len(),
@@ -304,6 +333,27 @@ fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame>
         "heuristic_runs".into(),
         ranked.iter().map(|p| p.runs as u64).collect::<Vec<_>>(),
     ));
+    if ranked.iter().any(|p| p.headroom.is_some()) {
+        cols.push(Column::new(
+            "headroom".into(),
+            ranked
+                .iter()
+                .map(|p| p.headroom.as_ref().map(|h| h.0))
+                .collect::<Vec<_>>(),
+        ));
+        cols.push(Column::new(
+            "headroom_reading".into(),
+            ranked
+                .iter()
+                .map(|p| {
+                    p.headroom
+                        .as_ref()
+                        .and_then(|h| h.1.as_ref())
+                        .map(headroom::reading_label)
+                })
+                .collect::<Vec<_>>(),
+        ));
+    }
     Ok(DataFrame::new(ranked.len(), cols)?)
 }
 
@@ -443,14 +493,74 @@ fn plots(dir: &Path, points: &[Point]) -> anyhow::Result<Vec<String>> {
     Ok(names)
 }
 
+/// The heuristic points that meet the headroom condition, in rank order (of those, the ones
+/// over the most Table 8 cells: objectives over different cells do not compare), and the
+/// one the rule of docs/calibration-2.md picks among them (the tie-break on Table 7).
+fn choice_section(ranked: &[&Point]) -> String {
+    let meeting = |p: &Point| {
+        matches!(&p.headroom, Some((_, Some(_)))) && p.fit.objective.is_some_and(f64::is_finite)
+    };
+    let most = ranked
+        .iter()
+        .filter(|p| meeting(p))
+        .map(|p| p.fit.cells.len())
+        .max()
+        .unwrap_or(0);
+    let eligible: Vec<&Point> = ranked
+        .iter()
+        .copied()
+        .filter(|p| meeting(p) && p.fit.cells.len() == most)
+        .collect();
+    let mut md = String::from("\n## Eligible points: the objective among those with headroom\n\n");
+    let candidates: Vec<(f64, usize)> = eligible
+        .iter()
+        .map(|p| {
+            (
+                p.fit.objective.unwrap_or(f64::INFINITY),
+                p.fit.table7_matches,
+            )
+        })
+        .collect();
+    match crate::headroom::choose(&candidates) {
+        None => md.push_str(
+            "No heuristic point meets the headroom condition with any reading measured at \
+             its task mechanics.\n",
+        ),
+        Some(k) => {
+            let p = eligible[k];
+            let _ = write!(
+                md,
+                "{} of {} points meet it (over {most} of Table 8's 20 cells). By the rule of \
+                 docs/calibration-2.md (the lowest objective; points within {} of it ordered \
+                 by Table 7 matches) the choice among them is **{}**, objective {}, {} of {} \
+                 Table 7 matches, with {}.\n\n{}",
+                eligible.len(),
+                ranked.len(),
+                crate::headroom::TIE_OBJECTIVE,
+                p.label(),
+                objective_cell(&p.fit),
+                p.fit.table7_matches,
+                p.fit.best_groups.len(),
+                p.headroom
+                    .as_ref()
+                    .and_then(|h| h.1.as_ref())
+                    .map_or_else(String::new, headroom::reading_label),
+                ranking_table(&eligible)
+            );
+        }
+    }
+    md
+}
+
 /// Ranks the points of `args.dirs` and writes the calibration report.
 pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
-    for (k, d) in args.dirs.iter().enumerate() {
+    let all: Vec<&PathBuf> = args.dirs.iter().chain(&args.headroom).collect();
+    for (k, d) in all.iter().enumerate() {
         if !d.is_dir() {
             return Err(UsageError(format!("{}: no such directory", d.display())).into());
         }
         let canon = |p: &PathBuf| std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-        if args.dirs[..k].iter().any(|e| canon(e) == canon(d)) {
+        if all[..k].iter().any(|e| canon(e) == canon(d)) {
             return Err(
                 UsageError(format!("{}: given twice; each directory once", d.display())).into(),
             );
@@ -474,6 +584,13 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
             points.push(p);
         }
     }
+    let headroom_points = headroom::read_points(&args.headroom)?;
+    if !args.headroom.is_empty() {
+        let by = headroom::by_mechanics(&headroom_points);
+        for p in &mut points {
+            p.headroom = Some(headroom::at_point(&by, p.mechanics.as_ref()));
+        }
+    }
     let mut ranked: Vec<&Point> = points.iter().collect();
     ranked.sort_by(|a, b| calibrate::ranking_order((&a.fit, &a.label()), (&b.fit, &b.label())));
     let out = &args.out;
@@ -488,6 +605,23 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
         &mut points_frame(&keys, &ranked)?,
     )?;
     write_table(&out.join("tables"), "cells", &mut cells_frame(&ranked)?)?;
+    if !args.headroom.is_empty() {
+        let hkeys: Vec<String> = {
+            let mut k: Vec<String> = Vec::new();
+            for p in &headroom_points {
+                for kv in p.settings() {
+                    let key = kv.split_once('=').map_or(kv.as_str(), |(k, _)| k);
+                    if !k.iter().any(|e| e == key) {
+                        k.push(key.to_owned());
+                    }
+                }
+            }
+            k
+        };
+        let (mut hp, mut hc) = headroom::frames(&hkeys, &headroom_points)?;
+        write_table(&out.join("tables"), "headroom_points", &mut hp)?;
+        write_table(&out.join("tables"), "headroom_cells", &mut hc)?;
+    }
     let plot_names = plots(&out.join("plots"), &points)?;
 
     let ranking = ranking_table(&ranked);
@@ -511,8 +645,10 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
         calibrate::GOOD_FIT,
         calibrate::FAIR_FIT,
     );
-    md.push_str("## Ranking\n\n");
-    md.push_str(&ranking);
+    if !points.is_empty() {
+        md.push_str("## Ranking\n\n");
+        md.push_str(&ranking);
+    }
     let missing: Vec<String> = ranked
         .iter()
         .filter(|p| !p.fit.missing.is_empty())
@@ -544,6 +680,10 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
             table8(best)
         );
     }
+    if !args.headroom.is_empty() {
+        md.push_str(&choice_section(&ranked));
+        md.push_str(&headroom::section(&headroom_points, &args.headroom));
+    }
     if !plot_names.is_empty() {
         md.push_str("\n## The objective against each varied key\n\n");
         for name in &plot_names {
@@ -551,9 +691,13 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
         }
     }
     std::fs::write(out.join("calibration.md"), &md)?;
-    redrock_schemas::exit::print(&ranking)?;
+    redrock_schemas::exit::print(&if points.is_empty() {
+        headroom::table(&headroom_points)
+    } else {
+        ranking
+    })?;
     eprintln!("{}", out.join("calibration.md").display());
-    let partial = points.iter().any(|p| !p.whole());
+    let partial = points.iter().any(|p| !p.whole()) || headroom_points.iter().any(|p| !p.whole());
     Ok(if partial {
         ExitCode::from(Exit::Partial)
     } else {

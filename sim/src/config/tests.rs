@@ -15,13 +15,15 @@ fn uncalibrated_is_the_shipped_file_and_differs_in_the_four_calibrated_keys() {
     );
 }
 
-/// `configs/calibrated.toml` names the calibrated point, which by the calibration's rule is
-/// the defaults: read with today's defaults for the rest, it is `Config::default()`, and
-/// each value it names is one the calibration fitted (it differs from the uncalibrated
-/// file, or is a reading the calibration chose between).
+/// `configs/calibrated-1.toml` names the first calibration's point, which by its rule is the
+/// defaults: read with today's defaults for the rest, it is `Config::default()`, and each
+/// value it names is one the calibration fitted (it differs from the uncalibrated file, or
+/// is a reading the calibration chose between). `configs/calibrated.toml`, the defaults'
+/// calibrated point, is the same file.
 #[test]
 fn calibrated_is_the_shipped_file_and_the_defaults() {
-    let file = include_str!("../../../configs/calibrated.toml");
+    let file = include_str!("../../../configs/calibrated-1.toml");
+    assert_eq!(include_str!("../../../configs/calibrated.toml"), file);
     assert_eq!(Config::from_toml_str(file).unwrap(), Config::default());
     let named: toml::Table = toml::from_str(file).unwrap();
     let fitted = [
