@@ -197,6 +197,9 @@ fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
         .collect()
 }
 
+/// Generation 0's evaluated shares of a point's runs, by (method, structure).
+type Shares = BTreeMap<(String, u32), Vec<f64>>;
+
 /// The share of the valued supply that a run's recorded test simulation evaluates, from its
 /// raw `/world` and `/events`: distinct valued cells with an evaluation event, over the
 /// valued cells.
@@ -277,7 +280,7 @@ fn calibrate_headroom_is_what_generation_0s_test_events_show() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 
     // From the files: (supply, limit) -> (method, structure) -> shares.
-    let mut want: BTreeMap<(u32, String), BTreeMap<(String, u32), Vec<f64>>> = BTreeMap::new();
+    let mut want: BTreeMap<(u32, String), Shares> = BTreeMap::new();
     for (supply, limit) in [(300, "10"), (300, "1"), (40000, "10"), (40000, "1")] {
         let point = ne.join(format!(
             "valued_rocks={supply},initial_weight_limit={limit}"
@@ -298,9 +301,8 @@ fn calibrate_headroom_is_what_generation_0s_test_events_show() {
         }
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    let meets = |cells: &BTreeMap<(String, u32), Vec<f64>>| {
-        cells.len() == 6 && cells.values().all(|v| v.len() == 2 && mean(v) < 0.5)
-    };
+    let meets =
+        |cells: &Shares| cells.len() == 6 && cells.values().all(|v| v.len() == 2 && mean(v) < 0.5);
     let verdicts: BTreeMap<(u32, String), bool> =
         want.iter().map(|(k, c)| (k.clone(), meets(c))).collect();
     assert!(

@@ -204,10 +204,14 @@ pub fn choose(candidates: &[(f64, usize)]) -> Option<usize> {
 /// Objectives this close are a tie (`docs/calibration-2.md`).
 pub const TIE_OBJECTIVE: f64 = 0.005;
 
-/// Headroom points grouped by their mechanics, for matching.
+/// A reading of the neural controller: (motor outputs, initial weight limit).
+pub type Reading = (String, f64);
+
+/// Headroom points grouped by their mechanics, for matching: each group's mechanics and the
+/// readings measured there, with their verdicts.
 #[derive(Debug, Default)]
 pub struct ByMechanics {
-    groups: Vec<(toml::Table, Vec<((String, f64), Verdict)>)>,
+    groups: Vec<(toml::Table, Vec<(Reading, Verdict)>)>,
 }
 
 impl ByMechanics {
