@@ -106,7 +106,7 @@ if what == "B":
         if t not in seen:
             seen.append(t)
     for t in seen:
-        print(name(t), one_value(t))
+        print(name(t), one_value(t), sep="\t")
 elif what == "C":
     # The fine sweep around B's first-ranked point b.
     b = next(r for r in rows("B-points") if r["rank"] == "1")
@@ -134,18 +134,16 @@ elif what in ("D", "E"):
     for r in pick:
         kv = sets(r)
         reading = r.get("headroom_reading", "")
-        print(name(kv), one_value(kv), reading.replace("motor_outputs=", "").replace(" initial_weight_limit=", ""))
+        print(name(kv), one_value(kv),
+              reading.replace("motor_outputs=", "").replace(" initial_weight_limit=", ""), sep="\t")
 elif what == "chosen":
-    # The choice among E's candidates, by E's calibrate (eligible, lowest seed-2 objective,
-    # the tie-break on Table 7): its row, as a config file.
-    md = open(f"{tables}/E.md").read()
-    cands = [r for r in rows("E-points") if r.get("headroom") == "meets" and r["objective"] not in ("", "inf")]
-    if not cands:
-        print("none")
+    # The point E's `analyze calibrate` chose (the `chosen` column: eligible on seed 2, the
+    # lowest seed-2 objective, the tie-break on Table 7), as a config file.
+    chosen = [r for r in rows("E-points") if r.get("chosen") == "true"]
+    if not chosen:
+        print("# no candidate meets the headroom condition on seed 2: nothing chosen")
         sys.exit(0)
-    best = min(float(r["objective"]) for r in cands)
-    tied = [r for r in cands if float(r["objective"]) <= best + 0.005]
-    r = max(tied, key=lambda r: (int(r["table7_matches"]), -float(r["objective"])))
+    r = chosen[0]
     outputs, limit = r["headroom_reading"].replace("motor_outputs=", "").split(", initial_weight_limit=")
     lines = ["# The second calibration's chosen point (docs/calibration-2.md), chosen by",
              f"# scripts/calibration-2.sh from {tables}/E-points.csv: seed-2 objective "
@@ -173,7 +171,7 @@ A)
     ;;
 B)
     dirs=()
-    while read -r label held; do
+    while IFS=$'\t' read -r label held; do
         [ -n "$label" ] || continue
         sweep "$heuristic $held --vary world.structure_sigma_scale=0.5,1,2 --vary world.lander_voxels=[0,0,0],[100,100,0] --vary detection.false_positives=true --out $work/B/$label"
         dirs+=("$work/B/$label")
@@ -189,7 +187,7 @@ C)
     ;;
 D)
     ne=()
-    while read -r label held _; do
+    while IFS=$'\t' read -r label held _; do
         [ -n "$label" ] || continue
         sweep "$headroom $held $readings --out $work/D/$label"
         ne+=("$work/D/$label")
@@ -200,7 +198,7 @@ D)
 E)
     h=()
     ne=()
-    while read -r label held reading; do
+    while IFS=$'\t' read -r label held reading; do
         [ -n "$label" ] || continue
         outputs=${reading%,*}
         limit=${reading#*,}

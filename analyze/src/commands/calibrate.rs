@@ -261,6 +261,7 @@ fn keys(points: &[Point]) -> Vec<String> {
 }
 
 fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame> {
+    let chosen = choice(ranked).1.map(|p| p.dir.clone());
     let mut cols = vec![
         Column::new("rank".into(), (1..=ranked.len() as u64).collect::<Vec<_>>()),
         Column::new(
@@ -351,6 +352,13 @@ fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame>
                         .and_then(|h| h.1.as_ref())
                         .map(headroom::reading_label)
                 })
+                .collect::<Vec<_>>(),
+        ));
+        cols.push(Column::new(
+            "chosen".into(),
+            ranked
+                .iter()
+                .map(|p| chosen.as_ref() == Some(&p.dir))
                 .collect::<Vec<_>>(),
         ));
     }
@@ -494,9 +502,10 @@ fn plots(dir: &Path, points: &[Point]) -> anyhow::Result<Vec<String>> {
 }
 
 /// The heuristic points that meet the headroom condition, in rank order (of those, the ones
-/// over the most Table 8 cells: objectives over different cells do not compare), and the
-/// one the rule of docs/calibration-2.md picks among them (the tie-break on Table 7).
-fn choice_section(ranked: &[&Point]) -> String {
+/// over the most Table 8 cells: objectives over different cells do not compare), the one the
+/// rule of docs/calibration-2.md picks among them (the tie-break on Table 7), and that count
+/// of cells.
+fn choice<'a>(ranked: &[&'a Point]) -> (Vec<&'a Point>, Option<&'a Point>, usize) {
     let meeting = |p: &Point| {
         matches!(&p.headroom, Some((_, Some(_)))) && p.fit.objective.is_some_and(f64::is_finite)
     };
@@ -511,7 +520,6 @@ fn choice_section(ranked: &[&Point]) -> String {
         .copied()
         .filter(|p| meeting(p) && p.fit.cells.len() == most)
         .collect();
-    let mut md = String::from("\n## Eligible points: the objective among those with headroom\n\n");
     let candidates: Vec<(f64, usize)> = eligible
         .iter()
         .map(|p| {
@@ -521,19 +529,26 @@ fn choice_section(ranked: &[&Point]) -> String {
             )
         })
         .collect();
-    match crate::headroom::choose(&candidates) {
+    let chosen = crate::headroom::choose(&candidates).map(|k| eligible[k]);
+    (eligible, chosen, most)
+}
+
+/// The section on the eligible points and the choice among them.
+fn choice_section(ranked: &[&Point]) -> String {
+    let (eligible, chosen, most) = choice(ranked);
+    let mut md = String::from("\n## Eligible points: the objective among those with headroom\n\n");
+    match chosen {
         None => md.push_str(
             "No heuristic point meets the headroom condition with any reading measured at \
              its task mechanics.\n",
         ),
-        Some(k) => {
-            let p = eligible[k];
+        Some(p) => {
             let _ = write!(
                 md,
                 "{} of {} points meet it (over {most} of Table 8's 20 cells). By the rule of \
                  docs/calibration-2.md (the lowest objective; points within {} of it ordered \
                  by Table 7 matches) the choice among them is **{}**, objective {}, {} of {} \
-                 Table 7 matches, with {}.\n\n{}",
+                 Table 7 matches, with {} (`chosen` in tables/points).\n\n{}",
                 eligible.len(),
                 ranked.len(),
                 crate::headroom::TIE_OBJECTIVE,
