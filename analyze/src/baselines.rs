@@ -255,8 +255,14 @@ fn decide(team: Option<&Comparison>, search: Option<&Comparison>) -> (Verdict, S
     };
     let line = |c: &Comparison| {
         format!(
-            "against {}: {:.0} vs {:.0} over {} pairs, {} p = {:.3} (above) / {:.3} (below)",
-            c.baseline, c.means.0, c.means.1, c.pairs, c.test, c.p_greater, c.p_less
+            "against {}: {:.0} vs {:.0} over {} pairs, {} p = {} (above) / {} (below)",
+            c.baseline,
+            c.means.0,
+            c.means.1,
+            c.pairs,
+            c.test,
+            crate::report::fmt_p(c.p_greater),
+            crate::report::fmt_p(c.p_less)
         )
     };
     let both = format!("{}; {}", line(team), line(search));
