@@ -228,6 +228,15 @@ pub fn verdict(method: &'static str, runs: &[Run], random_search: &[Run]) -> Lea
     }
 }
 
+/// A p value as the reasons print it (as the report's tables do).
+fn fmt_p(p: f64) -> String {
+    if p < 1e-3 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.3}")
+    }
+}
+
 fn decide(team: Option<&Comparison>, search: Option<&Comparison>) -> (Verdict, String) {
     let few = |c: Option<&Comparison>, what: &str| match c {
         None => Some(format!("no {what} to pair with the runs")),
@@ -261,8 +270,8 @@ fn decide(team: Option<&Comparison>, search: Option<&Comparison>) -> (Verdict, S
             c.means.1,
             c.pairs,
             c.test,
-            crate::report::fmt_p(c.p_greater),
-            crate::report::fmt_p(c.p_less)
+            fmt_p(c.p_greater),
+            fmt_p(c.p_less)
         )
     };
     let both = format!("{}; {}", line(team), line(search));
