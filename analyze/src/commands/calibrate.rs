@@ -239,7 +239,12 @@ fn table8(p: &Point) -> String {
 
 /// The value of `key` at a point, if it varies it.
 fn value_of<'a>(p: &'a Point, key: &str) -> Option<&'a str> {
-    p.settings.iter().find_map(|kv| {
+    setting(&p.settings, key)
+}
+
+/// The value of `key` in `KEY=VALUE` settings, if they name it.
+fn setting<'a>(settings: &'a [String], key: &str) -> Option<&'a str> {
+    settings.iter().find_map(|kv| {
         kv.split_once('=')
             .filter(|(k, _)| *k == key)
             .map(|(_, v)| v)
@@ -248,9 +253,14 @@ fn value_of<'a>(p: &'a Point, key: &str) -> Option<&'a str> {
 
 /// Every varied key, in first-seen order.
 fn keys(points: &[Point]) -> Vec<String> {
+    keys_of(points.iter().map(|p| p.settings.as_slice()))
+}
+
+/// Every key of the `KEY=VALUE` settings lists, in first-seen order.
+fn keys_of<'a>(settings: impl Iterator<Item = &'a [String]>) -> Vec<String> {
     let mut keys: Vec<String> = Vec::new();
-    for p in points {
-        for kv in &p.settings {
+    for list in settings {
+        for kv in list {
             let k = kv.split_once('=').map_or(kv.as_str(), |(k, _)| k);
             if !keys.iter().any(|e| e == k) {
                 keys.push(k.to_owned());
@@ -621,18 +631,11 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
     )?;
     write_table(&out.join("tables"), "cells", &mut cells_frame(&ranked)?)?;
     if !args.headroom.is_empty() {
-        let hkeys: Vec<String> = {
-            let mut k: Vec<String> = Vec::new();
-            for p in &headroom_points {
-                for kv in p.settings() {
-                    let key = kv.split_once('=').map_or(kv.as_str(), |(k, _)| k);
-                    if !k.iter().any(|e| e == key) {
-                        k.push(key.to_owned());
-                    }
-                }
-            }
-            k
-        };
+        let hkeys = keys_of(
+            headroom_points
+                .iter()
+                .map(headroom::HeadroomPoint::settings),
+        );
         let (mut hp, mut hc) = headroom::frames(&hkeys, &headroom_points)?;
         write_table(&out.join("tables"), "headroom_points", &mut hp)?;
         write_table(&out.join("tables"), "headroom_cells", &mut hc)?;

@@ -10,7 +10,7 @@ use crate::headroom::{self, ByMechanics, HEADROOM_SHARE, Headroom, METHODS, STRU
 use crate::runs::read_rows;
 use crate::sensitivity;
 
-use super::{has_runs, points_of};
+use super::{has_runs, points_of, setting};
 
 /// One point of a headroom sweep.
 pub(super) struct HeadroomPoint {
@@ -220,13 +220,7 @@ pub(super) fn frames(
     keys: &[String],
     points: &[HeadroomPoint],
 ) -> anyhow::Result<(DataFrame, DataFrame)> {
-    let value_of = |p: &HeadroomPoint, key: &str| {
-        p.settings.iter().find_map(|kv| {
-            kv.split_once('=')
-                .filter(|(k, _)| *k == key)
-                .map(|(_, v)| v.to_owned())
-        })
-    };
+    let value_of = |p: &HeadroomPoint, key: &str| setting(&p.settings, key).map(str::to_owned);
     let mut cols = vec![
         Column::new(
             "source".into(),
