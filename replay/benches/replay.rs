@@ -1,5 +1,6 @@
-//! Replay benchmark: frames per second written to `.rrd` for 100 agents (a 2500-iteration
-//! run with frames and two events per iteration), and `.rrd` bytes per frame.
+//! Replay benchmark: frames per second written to `.rrd`, and to a Foxglove MCAP file
+//! (`--foxglove`), for 100 agents (a 2500-iteration run with frames and two events per
+//! iteration), and each output's bytes per frame.
 //! Run with `cargo bench -p redrock-replay --bench replay`; results in BENCHMARKS.md.
 
 use clap::Parser;
@@ -42,5 +43,34 @@ fn frames_to_rrd(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, frames_to_rrd);
+fn frames_to_foxglove(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mcap = write(&dir.path().join("run.mcap"), &SyntheticRun::default()).expect("writes");
+    let out = dir.path().join("run-foxglove.mcap");
+    let args = Args::parse_from([
+        "bench",
+        mcap.to_str().expect("utf-8"),
+        "--foxglove",
+        out.to_str().expect("utf-8"),
+    ])
+    .args
+    .request();
+    let mut group = c.benchmark_group("replay_100_agents");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(2500));
+    group.bench_function("frames_to_foxglove", |b| {
+        b.iter(|| {
+            let outcome = replay(&args).expect("replays");
+            assert_eq!(outcome.logged.frames, 2500);
+        });
+    });
+    group.finish();
+    let bytes = std::fs::metadata(&out).expect("written").len();
+    eprintln!(
+        "Foxglove MCAP: {bytes} bytes for 2500 frames = {:.0} bytes per frame",
+        bytes as f64 / 2500.0
+    );
+}
+
+criterion_group!(benches, frames_to_rrd, frames_to_foxglove);
 criterion_main!(benches);

@@ -49,6 +49,8 @@ pub enum Target {
     },
     /// A running viewer, e.g. `rerun+http://127.0.0.1:9876/proxy`.
     Connect(String),
+    /// A Foxglove MCAP file of Foxglove's well-known schemas (`crate::foxglove`).
+    Foxglove(PathBuf),
 }
 
 /// An iteration range `A..B` (either end optional).
@@ -147,9 +149,63 @@ pub struct Streamed {
     pub integrity: Integrity,
 }
 
+/// One record of the replayed epoch, in file order.
+#[derive(Debug)]
+pub enum EpochRecord<'a> {
+    /// A frame (iteration below the end asked for).
+    Frame(&'a proto::Frame),
+    /// An event (events precede their iteration's frame).
+    Event(proto::Event),
+}
+
+/// Reads the frames and events of epoch `entry` of `catalog` (from `source`) up to
+/// iteration `end`, every one validated against the header and the epoch's world, and
+/// hands each to `take` in file order. Returns what the reader said if the input ended
+/// early, and what the validation step left out. Both outputs read through this one loop.
+pub fn read_epoch(
+    catalog: &Catalog,
+    entry: &EpochEntry,
+    source: &RunSource,
+    end: u32,
+    take: &mut dyn FnMut(EpochRecord<'_>) -> anyhow::Result<()>,
+) -> anyhow::Result<(Option<String>, Integrity)> {
+    let filter = TopicSet {
+        frames: true,
+        events: true,
+        ..TopicSet::NONE
+    };
+    let mut lost = None;
+    let key = (entry.world.generation, entry.world.epoch, entry.world.test);
+    let mut reader = source
+        .open(filter, Some(entry.log_time_range(0, end)))?
+        .validated(Validator::for_epoch(catalog.header, entry.facts()));
+    for msg in reader.by_ref() {
+        match msg {
+            Ok(m) => match m.record {
+                Record::Frame(f) if (f.generation, f.epoch, f.test) == key => {
+                    if f.iteration >= end {
+                        break;
+                    }
+                    take(EpochRecord::Frame(&f))?;
+                }
+                Record::Event(e) if (e.generation, e.epoch, e.test) == key => {
+                    take(EpochRecord::Event(e))?;
+                }
+                _ => {}
+            },
+            Err(e) if e.is_damage() => {
+                lost = Some(e.to_string());
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    Ok((lost, reader.into_validator().into_integrity()))
+}
+
 /// Logs epoch `entry` of `catalog` (read from `source`) into `rec`: its static world, then
-/// its frames and events of iterations `first..end`, every one validated against the header
-/// and the epoch's world. `progress` is called with each frame's iteration.
+/// its frames and events of iterations `first..end` (see [`read_epoch`]). `progress` is
+/// called with each frame's iteration.
 pub fn log_epoch(
     rec: &rerun::RecordingStream,
     catalog: &Catalog,
@@ -169,43 +225,21 @@ pub fn log_epoch(
         first,
         options,
     )?;
-    let filter = TopicSet {
-        frames: true,
-        events: true,
-        ..TopicSet::NONE
-    };
-    let mut lost = None;
-    let key = (entry.world.generation, entry.world.epoch, entry.world.test);
-    let mut reader = source
-        .open(filter, Some(entry.log_time_range(0, end)))?
-        .validated(Validator::for_epoch(catalog.header, entry.facts()));
-    for msg in reader.by_ref() {
-        match msg {
-            Ok(m) => match m.record {
-                Record::Frame(f) if (f.generation, f.epoch, f.test) == key => {
-                    if f.iteration >= end {
-                        break;
-                    }
-                    scene.push_frame(&f)?;
-                    progress(f.iteration);
-                }
-                Record::Event(e) if (e.generation, e.epoch, e.test) == key => {
-                    scene.push_event(e);
-                }
-                _ => {}
-            },
-            Err(e) if e.is_damage() => {
-                lost = Some(e.to_string());
-                break;
+    let (lost, integrity) = read_epoch(catalog, entry, source, end, &mut |record| {
+        match record {
+            EpochRecord::Frame(f) => {
+                scene.push_frame(f)?;
+                progress(f.iteration);
             }
-            Err(e) => return Err(e.into()),
+            EpochRecord::Event(e) => scene.push_event(e),
         }
-    }
+        Ok(())
+    })?;
     let logged = scene.finish()?;
     Ok(Streamed {
         logged,
         lost,
-        integrity: reader.into_validator().into_integrity(),
+        integrity,
     })
 }
 
@@ -286,6 +320,13 @@ pub fn replay(request: &Request) -> anyhow::Result<Outcome> {
             entry.name()
         ))
         .into());
+    }
+    let options = SceneOptions {
+        fov_footprint: args.fov,
+        stride: args.stride,
+    };
+    if let Target::Foxglove(out) = &args.target {
+        return replay_foxglove(&catalog, &entry, &source, (first, end), options, out);
     }
     let sink = if let Target::Spawn { port, bind } = args.target {
         if which("rerun").is_none() {
@@ -376,10 +417,6 @@ pub fn replay(request: &Request) -> anyhow::Result<Outcome> {
     rec.set_log_time_enabled(false);
     // With an explicit recording id the builder sends no properties; name it here.
     rec.send_recording_name(format!("{stem}: {}", entry.name()))?;
-    let options = SceneOptions {
-        fov_footprint: args.fov,
-        stride: args.stride,
-    };
     let bar = progress(u64::from(end - first));
     let streamed = log_epoch(
         &rec,
@@ -402,15 +439,58 @@ pub fn replay(request: &Request) -> anyhow::Result<Outcome> {
         }
         Sink::Spawn { .. } | Sink::Connect(_) => None,
     };
+    Ok(outcome(&catalog, out, streamed))
+}
+
+/// What a replay did, with what the catalog and the epoch's pass lost.
+fn outcome(catalog: &Catalog, out: Option<PathBuf>, streamed: Streamed) -> Outcome {
     let mut warnings = catalog.integrity.warnings(&catalog.path);
     warnings.extend(streamed.integrity.warnings(&catalog.path));
     // The catalog's pass reads the whole file; a cut it found stands for the frames' too.
     warnings.extend(catalog.lost.clone().or(streamed.lost));
-    Ok(Outcome {
+    Outcome {
         out,
         logged: streamed.logged,
         warnings,
-    })
+    }
+}
+
+/// `--foxglove OUT`: the epoch as a Foxglove MCAP file, written to `OUT.partial` and renamed
+/// when whole (a failed replay leaves nothing behind).
+fn replay_foxglove(
+    catalog: &Catalog,
+    entry: &EpochEntry,
+    source: &RunSource,
+    (first, end): (u32, u32),
+    options: SceneOptions,
+    out: &Path,
+) -> anyhow::Result<Outcome> {
+    // Writing over the input would lose the run: refuse it, whatever the spelling.
+    let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
+    if same(out, &catalog.path) {
+        return Err(UsageError(format!(
+            "--foxglove {}: that is the run file being replayed; name another output",
+            out.display()
+        ))
+        .into());
+    }
+    let partial = PathBuf::from(format!("{}.partial", out.display()));
+    let mut cleanup = RemoveOnDrop(Some(partial.clone()));
+    let bar = progress(u64::from(end - first));
+    let streamed = crate::foxglove::write_epoch(
+        catalog,
+        entry,
+        source,
+        (first, end),
+        options,
+        (&partial, out),
+        &mut |iteration| bar.set_position(u64::from(iteration.saturating_sub(first))),
+    )?;
+    bar.finish_and_clear();
+    std::fs::rename(&partial, out)
+        .map_err(|e| UsageError(format!("cannot write {}: {e}", out.display())))?;
+    cleanup.0 = None;
+    Ok(outcome(catalog, Some(out.to_path_buf()), streamed))
 }
 
 /// The spawn options for a viewer on `port` bound to `bind`, and the address to reach it at.

@@ -21,4 +21,5 @@ pub mod cli;
 pub mod commands;
 pub mod error;
 pub mod export;
+pub mod foxglove;
 pub mod scene;

@@ -133,6 +133,49 @@ pub fn role_of(summary: &proto::EpochSummary, agent: usize) -> &'static str {
     Role::of(&redrock_schemas::roles::iterations_of(summary, agent)).name()
 }
 
+/// An event as the event logs say it, with its level (`TRACE`, `DEBUG`, `INFO`, `WARN`).
+pub(crate) fn event_text(e: &proto::Event) -> (String, &'static str) {
+    let rock = format!("rock ({}, {})", e.rock_x_voxels, e.rock_y_voxels);
+    match e.kind() {
+        proto::EventKind::Detection => {
+            (format!("agent {} detected valued {rock}", e.agent), "TRACE")
+        }
+        proto::EventKind::Evaluation => (
+            format!(
+                "agent {} evaluated valued {rock} (detected by agent {})",
+                e.agent, e.detector
+            ),
+            "DEBUG",
+        ),
+        proto::EventKind::Delivery => (
+            format!(
+                "agent {} delivered {rock}, value {} (evaluator {}, detector {}, relays {:?})",
+                e.agent, e.rock_value, e.evaluator, e.detector, e.relays
+            ),
+            "INFO",
+        ),
+        proto::EventKind::Recharge => (
+            format!(
+                "agent {} recharged +{:.1} to {:.1} energy units",
+                e.agent, e.energy_reward_units, e.energy_units
+            ),
+            "DEBUG",
+        ),
+        proto::EventKind::Docked => (
+            format!(
+                "agent {} docked for the rest of the run at {:.1} energy units",
+                e.agent, e.energy_units
+            ),
+            "WARN",
+        ),
+        proto::EventKind::Depleted => (
+            format!("agent {} ran out of energy away from the lander", e.agent),
+            "WARN",
+        ),
+        proto::EventKind::Unspecified => (format!("agent {}: unknown event", e.agent), "WARN"),
+    }
+}
+
 /// Options of what to draw.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct SceneOptions {
@@ -207,8 +250,98 @@ fn rgb(c: [u8; 3]) -> Rgba32 {
     Rgba32::from_rgb(c[0], c[1], c[2])
 }
 
-fn voxel_center(x: u32, y: u32, z: u32) -> [f32; 3] {
+/// The centre of voxel (x, y, z), where both outputs draw what stands in it.
+pub(crate) fn voxel_center(x: u32, y: u32, z: u32) -> [f32; 3] {
     [x as f32 + 0.5, y as f32 + 0.5, z as f32 + 0.5]
+}
+
+/// Half the side of a square FOV footprint of `fov_voxels` base cells.
+pub(crate) fn fov_half_side(fov_voxels: u32) -> f32 {
+    (f64::from(fov_voxels).sqrt() as f32) / 2.0
+}
+
+/// The base cell (x + y * size) of an event's rock; `None` off the base (validated events
+/// never are).
+pub(crate) fn rock_cell(e: &proto::Event, size_voxels: u32) -> Option<u32> {
+    (e.rock_x_voxels < size_voxels)
+        .then(|| {
+            e.rock_y_voxels
+                .checked_mul(size_voxels)?
+                .checked_add(e.rock_x_voxels)
+        })
+        .flatten()
+}
+
+/// A delivery's chain as drawn: evaluator, relays, deliverer (those with a known position),
+/// then the lander.
+pub(crate) fn delivery_chain(
+    e: &proto::Event,
+    positions: &[[f32; 3]],
+    lander: [f32; 3],
+) -> Vec<[f32; 3]> {
+    std::iter::once(e.evaluator)
+        .chain(e.relays.iter().copied())
+        .chain(std::iter::once(e.agent))
+        .filter_map(|a| positions.get(a as usize).copied())
+        .chain(std::iter::once(lander))
+        .collect()
+}
+
+/// What the series show of one frame, computed once for the rerun and the Foxglove outputs.
+pub(crate) struct FrameStats {
+    /// Each agent's activity slot (a missing or unknown code is idle).
+    pub(crate) activities: Vec<usize>,
+    /// Share of the frame's agents in each activity (`ACTIVITIES` order).
+    pub(crate) activity_share: [f64; 6],
+    /// Share of the active agents in each role so far (`ROLES` order).
+    pub(crate) role_share: [f64; 4],
+    /// Mean energy of the frame's agents.
+    pub(crate) energy_mean_units: f64,
+    /// Minimum energy of the frame's agents.
+    pub(crate) energy_min_units: f64,
+}
+
+impl FrameStats {
+    /// The statistics of frame `f` with `n` agents, whose activity counts so far (this frame
+    /// included) are `so_far`.
+    pub(crate) fn of(f: &proto::Frame, n: usize, so_far: &[ActivityIterations]) -> Self {
+        // A missing or unknown code is drawn as idle (a negative one used to read as detect).
+        let activities: Vec<usize> = (0..n)
+            .map(|a| {
+                f.activity
+                    .get(a)
+                    .and_then(|&code| activity::slot(code))
+                    .unwrap_or(activity::IDLE)
+            })
+            .collect();
+        let mut counts = [0u32; 6];
+        for &a in &activities {
+            counts[a] += 1;
+        }
+        let mut roles = [0u32; 4];
+        for c in so_far {
+            if let Some(r) = role_index(c) {
+                roles[r] += 1;
+            }
+        }
+        let active: u32 = roles.iter().sum();
+        let energies: Vec<f64> = f
+            .energy_deciunits
+            .iter()
+            .map(|&d| f64::from(d) / 10.0)
+            .collect();
+        Self {
+            activities,
+            activity_share: counts.map(|c| f64::from(c) / n.max(1) as f64),
+            role_share: roles.map(|r| f64::from(r) / f64::from(active.max(1))),
+            energy_mean_units: energies.iter().sum::<f64>() / energies.len().max(1) as f64,
+            energy_min_units: energies
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+                .min(1e12),
+        }
+    }
 }
 
 impl<'a> Scene<'a> {
@@ -428,15 +561,7 @@ impl<'a> Scene<'a> {
     }
 
     fn rock_event(&mut self, e: &proto::Event, state: u16) {
-        let size = self.size_voxels as u32;
-        // A rock off the base is no cell of it (validated events never are).
-        let cell = (e.rock_x_voxels < size)
-            .then(|| {
-                e.rock_y_voxels
-                    .checked_mul(size)?
-                    .checked_add(e.rock_x_voxels)
-            })
-            .flatten();
+        let cell = rock_cell(e, self.size_voxels as u32);
         if let Some(&(t, i)) = cell.and_then(|c| self.rock_index.get(&c)) {
             let tile = &mut self.tiles[t];
             if tile.states[i] < state {
@@ -451,48 +576,6 @@ impl<'a> Scene<'a> {
         self.pending_events.push(e);
     }
 
-    fn event_text(e: &proto::Event) -> (String, &'static str) {
-        let rock = format!("rock ({}, {})", e.rock_x_voxels, e.rock_y_voxels);
-        match e.kind() {
-            proto::EventKind::Detection => {
-                (format!("agent {} detected valued {rock}", e.agent), "TRACE")
-            }
-            proto::EventKind::Evaluation => (
-                format!(
-                    "agent {} evaluated valued {rock} (detected by agent {})",
-                    e.agent, e.detector
-                ),
-                "DEBUG",
-            ),
-            proto::EventKind::Delivery => (
-                format!(
-                    "agent {} delivered {rock}, value {} (evaluator {}, detector {}, relays {:?})",
-                    e.agent, e.rock_value, e.evaluator, e.detector, e.relays
-                ),
-                "INFO",
-            ),
-            proto::EventKind::Recharge => (
-                format!(
-                    "agent {} recharged +{:.1} to {:.1} energy units",
-                    e.agent, e.energy_reward_units, e.energy_units
-                ),
-                "DEBUG",
-            ),
-            proto::EventKind::Docked => (
-                format!(
-                    "agent {} docked for the rest of the run at {:.1} energy units",
-                    e.agent, e.energy_units
-                ),
-                "WARN",
-            ),
-            proto::EventKind::Depleted => (
-                format!("agent {} ran out of energy away from the lander", e.agent),
-                "WARN",
-            ),
-            proto::EventKind::Unspecified => (format!("agent {}: unknown event", e.agent), "WARN"),
-        }
-    }
-
     /// Applies the pending events (they precede the frame being taken); returns the delivery
     /// chains to draw at that frame. `log`: also put them in the event log.
     fn take_events(&mut self, log: bool) -> Vec<Vec<[f32; 3]>> {
@@ -503,19 +586,12 @@ impl<'a> Scene<'a> {
                 proto::EventKind::Evaluation => self.rock_event(&e, 1),
                 proto::EventKind::Delivery => {
                     self.rock_event(&e, 2);
-                    let pos = |a: u32| self.positions.get(a as usize).copied();
-                    let chain: Vec<[f32; 3]> = std::iter::once(e.evaluator)
-                        .chain(e.relays.iter().copied())
-                        .chain(std::iter::once(e.agent))
-                        .filter_map(pos)
-                        .chain(std::iter::once(self.lander))
-                        .collect();
-                    links.push(chain);
+                    links.push(delivery_chain(&e, &self.positions, self.lander));
                 }
                 _ => {}
             }
             if log {
-                let (text, level) = Self::event_text(&e);
+                let (text, level) = event_text(&e);
                 self.batch.event_iterations.push(i64::from(e.iteration));
                 self.batch.event_texts.push(text);
                 self.batch.event_levels.push(level);
@@ -572,54 +648,26 @@ impl<'a> Scene<'a> {
         b.iterations.push(it);
         b.agents_per_frame.push(n);
         b.positions.extend_from_slice(&self.positions[..n]);
-        let mut counts = [0u32; 6];
-        for a in 0..n {
-            // A missing or unknown code is drawn as idle (a negative one used to read as
-            // detect).
-            let act = f
-                .activity
-                .get(a)
-                .and_then(|&code| activity::slot(code))
-                .unwrap_or(activity::IDLE);
-            counts[act] += 1;
-            b.class_ids.push(act as u16);
-        }
+        let stats = FrameStats::of(f, n, &self.activity_counts);
+        b.class_ids
+            .extend(stats.activities.iter().map(|&a| a as u16));
         if self.options.fov_footprint {
             for a in 0..n {
                 let fov = f.fov_voxels.get(a).copied().unwrap_or(1).max(1);
-                let half = (f64::from(fov).sqrt() as f32) / 2.0;
+                let half = fov_half_side(fov);
                 let p = self.positions[a];
                 b.fov_centers.push([p[0], p[1], 0.1]);
                 b.fov_half_sizes.push([half, half, 0.05]);
             }
         }
-        let energies: Vec<f64> = f
-            .energy_deciunits
-            .iter()
-            .map(|&d| f64::from(d) / 10.0)
-            .collect();
         b.rrvg.push(f64::from(f.rrvg));
-        b.energy_mean
-            .push(energies.iter().sum::<f64>() / energies.len().max(1) as f64);
-        b.energy_min.push(
-            energies
-                .iter()
-                .copied()
-                .fold(f64::INFINITY, f64::min)
-                .min(1e12),
-        );
-        for (k, c) in counts.iter().enumerate() {
-            b.activity_share[k].push(f64::from(*c) / n.max(1) as f64);
+        b.energy_mean.push(stats.energy_mean_units);
+        b.energy_min.push(stats.energy_min_units);
+        for (k, share) in stats.activity_share.iter().enumerate() {
+            b.activity_share[k].push(*share);
         }
-        let mut roles = [0u32; 4];
-        for c in &self.activity_counts {
-            if let Some(r) = role_index(c) {
-                roles[r] += 1;
-            }
-        }
-        let active: u32 = roles.iter().sum();
-        for (k, r) in roles.iter().enumerate() {
-            b.role_share[k].push(f64::from(*r) / f64::from(active.max(1)));
+        for (k, share) in stats.role_share.iter().enumerate() {
+            b.role_share[k].push(*share);
         }
         self.logged.frames += 1;
         if self.batch.iterations.len() >= FRAMES_PER_BATCH {

@@ -50,6 +50,10 @@ pub struct ReplayArgs {
     /// Stream to a running viewer, e.g. `rerun+http://127.0.0.1:9876/proxy`.
     #[arg(long)]
     pub connect: Option<String>,
+    /// Write a Foxglove MCAP file instead of an `.rrd`: Foxglove's own schemas (3D scene,
+    /// plots, event log), opened as is by Foxglove (docs/foxglove.md).
+    #[arg(long, value_name = "OUT.mcap", conflicts_with_all = ["out", "spawn", "connect"])]
+    pub foxglove: Option<PathBuf>,
 }
 
 impl ReplayArgs {
@@ -61,7 +65,9 @@ impl ReplayArgs {
             (false, Some(generation), Some(epoch)) => Selection::Epoch { generation, epoch },
             _ => Selection::Default,
         };
-        let target = if self.spawn {
+        let target = if let Some(out) = &self.foxglove {
+            Target::Foxglove(out.clone())
+        } else if self.spawn {
             Target::Spawn {
                 port: self.port,
                 bind: self.bind,
@@ -118,10 +124,17 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<ExitCode> {
         outcome.logged.frames,
         outcome.logged.events,
         outcome.logged.links,
-        outcome.out.as_ref().map_or(String::new(), |o| format!(
-            "; view it with `rerun {}` (pip install rerun-sdk=={RERUN_VERSION})",
-            o.display()
-        ))
+        match (&outcome.out, args.foxglove.is_some()) {
+            (Some(o), true) => format!(
+                "; open {} in Foxglove, with the layout contrib/foxglove/redrock.json",
+                o.display()
+            ),
+            (Some(o), false) => format!(
+                "; view it with `rerun {}` (pip install rerun-sdk=={RERUN_VERSION})",
+                o.display()
+            ),
+            (None, _) => String::new(),
+        }
     );
     for w in &outcome.warnings {
         eprintln!("warning: {w}");
