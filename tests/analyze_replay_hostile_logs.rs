@@ -142,6 +142,7 @@ fn check(name: &str, file: &Path, field: &str, expect: Expect) {
     let dir = file.parent().unwrap();
     let report = dir.join("report");
     let rrd = dir.join("out.rrd");
+    let foxglove = dir.join("out-foxglove.mcap");
     for (command, args, code) in [
         (
             "roles",
@@ -161,6 +162,12 @@ fn check(name: &str, file: &Path, field: &str, expect: Expect) {
         (
             "replay",
             vec!["replay", s(file), "-o", s(&rrd)],
+            expect.replay,
+        ),
+        // The Foxglove output reads through the same catalog and epoch pass.
+        (
+            "replay --foxglove",
+            vec!["replay", s(file), "--foxglove", s(&foxglove)],
             expect.replay,
         ),
     ] {

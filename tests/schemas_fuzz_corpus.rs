@@ -23,8 +23,16 @@ fn inputs(dir: &Path) -> Vec<PathBuf> {
 
 /// Runs every committed input of `target` through `entry`; names each input that panics.
 fn replay(target: &str, entry: fn(&[u8])) {
+    replay_corpus(target, target, entry);
+}
+
+/// [`replay`], with the minimized corpus of `corpus` (a target that reads the same inputs).
+fn replay_corpus(target: &str, corpus_of: &str, entry: fn(&[u8])) {
     let fuzz = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz");
-    let corpus = inputs(&fuzz.join("corpus").join(target));
+    let mut corpus = inputs(&fuzz.join("corpus").join(corpus_of));
+    if corpus_of != target {
+        corpus.extend(inputs(&fuzz.join("corpus").join(target)));
+    }
     assert!(
         corpus.len() >= 10,
         "fuzz/corpus/{target} holds the minimized corpus ({} inputs)",
@@ -64,6 +72,13 @@ fn catalog_corpus() {
 #[test]
 fn scene_corpus() {
     replay("scene", entries::scene);
+}
+
+/// The Foxglove writer reads the scene builder's inputs (the same catalog, selection and
+/// epoch pass), so it replays the scene corpus and its own findings.
+#[test]
+fn foxglove_corpus() {
+    replay_corpus("foxglove", "scene", entries::foxglove);
 }
 
 #[test]

@@ -157,6 +157,37 @@ pub fn scene(data: &[u8]) {
     );
 }
 
+/// The Foxglove writer (`replay --foxglove`): the default epoch into an in-memory MCAP file,
+/// with field-of-view footprints and a stride, which must then read back as MCAP.
+pub fn foxglove(data: &[u8]) {
+    let src = source(data);
+    let Ok(catalog) = Catalog::read(&src) else {
+        return;
+    };
+    let Ok(entry) = catalog.select(Selection::Default) else {
+        return;
+    };
+    let end = entry.iterations(&catalog.run);
+    let options = redrock_replay::scene::SceneOptions {
+        fov_footprint: true,
+        stride: 3,
+    };
+    if let Ok((_, out)) = redrock_replay::foxglove::write_epoch_to(
+        &catalog,
+        entry,
+        &src,
+        (0, end),
+        options,
+        std::io::Cursor::new(Vec::new()),
+        &mut |_| {},
+    ) {
+        let bytes = out.into_inner();
+        for m in mcap::MessageStream::new(&bytes).expect("the output is MCAP") {
+            m.expect("every message of the output reads back");
+        }
+    }
+}
+
 /// The analyze ingest: `roles` of the default epoch (its summary and frames, or its frames
 /// alone), and the `summary` row and report of the file.
 pub fn ingest(data: &[u8]) {

@@ -111,14 +111,14 @@ impl Encode for SwarmStats {
     }
 }
 
-/// A file whose first write error is kept: the foxglove writer only traces the errors of
+/// A writer whose first error is kept: the foxglove writer only traces the errors of the
 /// messages it logs, so a full disk would otherwise go unnoticed until the file is read.
-struct Latched {
-    file: BufWriter<File>,
+struct Latched<W> {
+    inner: W,
     error: Arc<Mutex<Option<String>>>,
 }
 
-impl Latched {
+impl<W> Latched<W> {
     fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
         if let Err(e) = &r {
             let mut slot = self.error.lock().unwrap_or_else(PoisonError::into_inner);
@@ -128,21 +128,21 @@ impl Latched {
     }
 }
 
-impl Write for Latched {
+impl<W: Write> Write for Latched<W> {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        let r = self.file.write(buf);
+        let r = self.inner.write(buf);
         self.keep(r)
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        let r = self.file.flush();
+        let r = self.inner.flush();
         self.keep(r)
     }
 }
 
-impl Seek for Latched {
+impl<W: Seek> Seek for Latched<W> {
     fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
-        let r = self.file.seek(pos);
+        let r = self.inner.seek(pos);
         self.keep(r)
     }
 }
@@ -671,6 +671,11 @@ fn comm_range_voxels(run: &proto::RunInfo) -> Option<f64> {
         .filter(|r| r.is_finite() && *r > 0.0)
 }
 
+/// The output could not be written (what the system said).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct WriteError(String);
+
 /// Writes epoch `entry` of `catalog` (iterations `first..end`) to `partial` as a Foxglove
 /// MCAP file; `out` names it in errors. `progress` is called with each frame's iteration.
 ///
@@ -681,7 +686,7 @@ pub fn write_epoch(
     catalog: &Catalog,
     entry: &EpochEntry,
     source: &redrock_schemas::RunSource,
-    (first, end): (u32, u32),
+    range: (u32, u32),
     options: SceneOptions,
     (partial, out): (&Path, &Path),
     progress: &mut dyn FnMut(u32),
@@ -689,11 +694,50 @@ pub fn write_epoch(
     let cannot =
         |e: &dyn std::fmt::Display| UsageError(format!("cannot write {}: {e}", out.display()));
     let file = File::create(partial).map_err(|e| cannot(&e))?;
+    let written = write_epoch_to(
+        catalog,
+        entry,
+        source,
+        range,
+        options,
+        BufWriter::new(file),
+        progress,
+    );
+    let (streamed, file) = match written {
+        Ok(ok) => ok,
+        Err(e) => {
+            return Err(match e.downcast::<WriteError>() {
+                Ok(w) => cannot(&w).into(),
+                Err(e) => e,
+            });
+        }
+    };
+    file.into_inner()
+        .map_err(|e| cannot(&e.into_error()))?
+        .sync_all()
+        .map_err(|e| cannot(&e))?;
+    Ok(streamed)
+}
+
+/// [`write_epoch`] into any seekable writer, which is handed back flushed.
+///
+/// # Errors
+/// [`WriteError`] when `sink` fails; read errors of the input as [`read_epoch`] gives them.
+pub fn write_epoch_to<W: Write + Seek + Send + 'static>(
+    catalog: &Catalog,
+    entry: &EpochEntry,
+    source: &redrock_schemas::RunSource,
+    (first, end): (u32, u32),
+    options: SceneOptions,
+    sink: W,
+    progress: &mut dyn FnMut(u32),
+) -> anyhow::Result<(Streamed, W)> {
     let error = Arc::new(Mutex::new(None));
     let latched = Latched {
-        file: BufWriter::new(file),
+        inner: sink,
         error: Arc::clone(&error),
     };
+    let failed = |e: &dyn std::fmt::Display| WriteError(e.to_string());
     let ctx = Context::new();
     let write_options = McapWriteOptions::new()
         .compression(Some(McapCompression::Zstd))
@@ -704,7 +748,7 @@ pub fn write_epoch(
     let handle = ctx
         .mcap_writer_with_options(write_options)
         .create(latched)
-        .map_err(|e| cannot(&e))?;
+        .map_err(|e| failed(&e))?;
     // What was replayed, for readers of the file (and the independent check).
     let w = &entry.world;
     let metadata = [
@@ -727,7 +771,7 @@ pub fn write_epoch(
                 .map(|(k, v)| (k.to_owned(), v))
                 .collect(),
         )
-        .map_err(|e| cannot(&e))?;
+        .map_err(|e| failed(&e))?;
     let mut writer = Writer::new(Channels::new(&ctx), catalog, entry, first, options);
     let (lost, integrity) = read_epoch(catalog, entry, source, end, &mut |record| {
         match record {
@@ -740,17 +784,19 @@ pub fn write_epoch(
         Ok(())
     })?;
     let logged = writer.finish();
-    let mut inner = handle.close().map_err(|e| cannot(&e))?;
-    inner.flush().map_err(|e| cannot(&e))?;
-    inner.file.get_ref().sync_all().map_err(|e| cannot(&e))?;
+    let mut latched = handle.close().map_err(|e| failed(&e))?;
+    latched.flush().map_err(|e| failed(&e))?;
     if let Some(e) = error.lock().unwrap_or_else(PoisonError::into_inner).take() {
-        return Err(cannot(&e).into());
+        return Err(failed(&e).into());
     }
-    Ok(Streamed {
-        logged,
-        lost,
-        integrity,
-    })
+    Ok((
+        Streamed {
+            logged,
+            lost,
+            integrity,
+        },
+        latched.inner,
+    ))
 }
 
 #[cfg(test)]
