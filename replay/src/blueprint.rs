@@ -52,8 +52,12 @@ pub fn default_blueprint(evolution: bool) -> Blueprint {
     series.push(Tabs::new(tabs).into());
     Blueprint::new(
         Horizontal::new([
+            // Without the world's bounds: the viewer frames its eye on what the view holds,
+            // and the 200^3 wireframe made it frame a mostly empty volume with the base small
+            // in a corner. The base, the rocks and the swarm set the frame instead.
             Spatial3DView::new("swarm")
                 .with_origin(format!("/{}", paths::WORLD))
+                .with_contents(["$origin/**".to_owned(), format!("- /{}", paths::BOUNDS)])
                 .into(),
             Vertical::new(series).into(),
         ])
