@@ -597,6 +597,7 @@ impl<'a> Writer<'a> {
 
     /// One cloud per state, each holding every rock in it.
     fn log_rocks(&mut self, iteration: u32) {
+        use packed_element_field::NumericType::{Float32, Uint8};
         let (nanos, stamp) = time_of(iteration);
         let field = |name: &str, offset: u32, numeric: packed_element_field::NumericType| {
             PackedElementField {
@@ -605,7 +606,6 @@ impl<'a> Writer<'a> {
                 r#type: numeric as i32,
             }
         };
-        use packed_element_field::NumericType::{Float32, Uint8};
         let fields = vec![
             field("x", 0, Float32),
             field("y", 4, Float32),
