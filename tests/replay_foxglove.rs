@@ -28,8 +28,16 @@ fn contents(
 ) {
     let bytes = std::fs::read(path).unwrap();
     let mut topics = BTreeMap::new();
+    let mut last_log_time = 0;
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
+        // Written in time order, so a reader streaming the file plays it as it comes.
+        assert!(
+            m.log_time >= last_log_time,
+            "{} goes back in time",
+            m.channel.topic
+        );
+        last_log_time = m.log_time;
         let schema = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap();
         assert_eq!(
             m.log_time % 1_000_000_000,

@@ -255,8 +255,8 @@ struct Writer<'a> {
     pending_events: Vec<proto::Event>,
     deferred_links: Vec<Vec<[f32; 3]>>,
     first_iteration: u32,
-    /// The last frame read in range and whether it was logged.
-    last_frame: Option<(u32, bool)>,
+    /// Iteration of the last frame read in range.
+    last_frame: Option<u32>,
     logged: Logged,
 }
 
@@ -470,7 +470,7 @@ impl<'a> Writer<'a> {
         if !in_range {
             return;
         }
-        self.last_frame = Some((f.iteration, on_stride));
+        self.last_frame = Some(f.iteration);
         if !on_stride {
             self.deferred_links.append(&mut links);
             return;
@@ -650,8 +650,15 @@ impl<'a> Writer<'a> {
     /// Logs what is still pending: events after the last frame, and the rock clouds as they
     /// end.
     fn finish(mut self) -> Logged {
+        // Events after the last frame (a cut file) come later in time than it: the last
+        // clouds go at the latest of both, so the file stays in time order.
+        let last_event = self.pending_events.iter().map(|e| e.iteration).max();
         let _undrawn_links = self.take_events(true);
-        if let Some((iteration, _)) = self.last_frame
+        let end = match (self.last_frame, last_event) {
+            (Some(f), Some(e)) => Some(f.max(e)),
+            (f, e) => f.or(e),
+        };
+        if let Some(iteration) = end
             && (self.rocks_changed || self.rocks_sent != Some(iteration))
         {
             self.log_rocks(iteration);

@@ -28,7 +28,7 @@ import sys
 from collections import Counter, defaultdict
 
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
-from mcap.reader import make_reader
+from mcap.reader import NonSeekingReader, make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 # Topic -> schema name: the output's contract (replay/src/foxglove.rs, docs/foxglove.md).
@@ -80,8 +80,18 @@ def read_run(path):
     worlds, frames, events = {}, defaultdict(list), defaultdict(list)
     kind_name = None
     with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _, channel, _, m in reader.iter_decoded_messages(log_time_order=False):
+        # Streamed, not seeking: a killed run's .partial has no summary, and is read as far
+        # as it goes, as redrock reads it.
+        reader = NonSeekingReader(f, decoder_factories=[DecoderFactory()])
+        messages = reader.iter_decoded_messages(log_time_order=False)
+        while True:
+            try:
+                _, channel, _, m = next(messages)
+            except StopIteration:
+                break
+            except Exception as e:  # noqa: BLE001 - where a cut file ends
+                print(f"  {path}: read up to: {type(e).__name__}", file=sys.stderr)
+                break
             if channel.topic == "/world":
                 worlds[(m.generation, m.epoch, m.test)] = m
             elif channel.topic == "/frames":
