@@ -90,8 +90,8 @@ fn a_heuristic_run_becomes_foxglove_schemas_one_message_per_frame_and_event() {
     assert_eq!(schema("/stats"), Some("redrock.foxglove.v1.SwarmStats"));
     for t in ["/rocks/unseen", "/rocks/evaluated", "/rocks/delivered"] {
         assert_eq!(schema(t), Some("foxglove.PointCloud"), "{t}");
-        // At most one cloud per 10 iterations, plus the last.
-        assert!((1..=31).contains(&n(t)), "{t}: {}", n(t));
+        // At most 100 sends over the range (a period of 3 iterations here), plus the last.
+        assert!((1..=101).contains(&n(t)), "{t}: {}", n(t));
     }
     assert_eq!(n("/scene/agents"), frames);
     assert_eq!(n("/stats"), frames);

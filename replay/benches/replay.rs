@@ -36,11 +36,14 @@ fn frames_to_rrd(c: &mut Criterion) {
         });
     });
     group.finish();
-    let bytes = std::fs::metadata(&rrd).expect("written").len();
-    eprintln!(
-        ".rrd: {bytes} bytes for 2500 frames = {:.0} bytes per frame",
-        bytes as f64 / 2500.0
-    );
+    // Absent when a filter left the function out.
+    if let Ok(m) = std::fs::metadata(&rrd) {
+        eprintln!(
+            ".rrd: {} bytes for 2500 frames = {:.0} bytes per frame",
+            m.len(),
+            m.len() as f64 / 2500.0
+        );
+    }
 }
 
 fn frames_to_foxglove(c: &mut Criterion) {
@@ -65,11 +68,13 @@ fn frames_to_foxglove(c: &mut Criterion) {
         });
     });
     group.finish();
-    let bytes = std::fs::metadata(&out).expect("written").len();
-    eprintln!(
-        "Foxglove MCAP: {bytes} bytes for 2500 frames = {:.0} bytes per frame",
-        bytes as f64 / 2500.0
-    );
+    if let Ok(m) = std::fs::metadata(&out) {
+        eprintln!(
+            "Foxglove MCAP: {} bytes for 2500 frames = {:.0} bytes per frame",
+            m.len(),
+            m.len() as f64 / 2500.0
+        );
+    }
 }
 
 criterion_group!(benches, frames_to_rrd, frames_to_foxglove);

@@ -9,9 +9,12 @@
 //! Colours come from the tables the rerun replay uses ([`crate::scene::ACTIVITIES`],
 //! [`crate::scene::ROCK_STATES`]).
 
+use std::cell::Cell;
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::marker::PhantomData;
 use std::path::Path;
+use std::sync::mpsc::{SyncSender, sync_channel};
 use std::sync::{Arc, Mutex, PoisonError};
 
 use foxglove::schemas::{
@@ -19,7 +22,9 @@ use foxglove::schemas::{
     PackedElementField, Point3, PointCloud, Pose, Quaternion, SceneEntity, SceneUpdate,
     SpherePrimitive, TextPrimitive, Timestamp, Vector3, line_primitive, log, packed_element_field,
 };
-use foxglove::{Channel, Context, Encode, McapCompression, McapWriteOptions, Schema};
+use foxglove::{
+    Context, Encode, McapCompression, McapWriteOptions, PartialMetadata, RawChannel, Schema,
+};
 use redrock_schemas::proto;
 use redrock_schemas::roles::ActivityIterations;
 
@@ -34,10 +39,17 @@ use crate::scene::{
 /// Log time of one iteration: one simulated second, as in the run files.
 pub const NANOS_PER_ITERATION: u64 = 1_000_000_000;
 
-/// The rock clouds are sent again at most every this many iterations (and at the first and
-/// last frame): a cloud holds every rock of its state, so sending it at each of 2 500 frames
-/// would outweigh the swarm. Between two sends the colours lag by at most this.
-pub const ROCK_PERIOD_ITERATIONS: u32 = 10;
+/// The rock clouds are sent again at most this many times over the replayed iterations (and
+/// at the first and last frame): a cloud holds every rock of its state, so sending it at each
+/// of 2 500 frames would outweigh the swarm ten times. Between two sends the colours lag by at
+/// most the period, 1% of the range (25 iterations of 2 500).
+pub const ROCK_SENDS: u32 = 100;
+
+/// Iterations between two sends of the rock clouds over the range `first..end`.
+#[must_use]
+pub fn rock_period_iterations(first: u32, end: u32) -> u32 {
+    end.saturating_sub(first).div_ceil(ROCK_SENDS).max(1)
+}
 
 /// Topics of the Foxglove output: a public contract (the committed layout names them).
 pub mod topics {
@@ -210,28 +222,90 @@ const ROCK_Z_VOXELS: f32 = 0.2;
 /// fields from which Foxglove colours a `foxglove.PointCloud` by itself.
 const ROCK_STRIDE_BYTES: u32 = 16;
 
+/// An encoded message on its way to the writing thread: channel index, bytes, log time.
+type Encoded = (usize, Vec<u8>, u64);
+
+/// A channel of Foxglove's schema for `T`. Messages are encoded here (prost into a plain
+/// buffer: the crate's typed channels grow a small vector per message, which took a third
+/// of the time) and written, in the order sent, by the one writing thread, which compresses
+/// while this thread reads the run and builds the next frame.
+struct Topic<T> {
+    index: usize,
+    tx: SyncSender<Encoded>,
+    /// The last message's size, to size the next buffer.
+    capacity: Cell<usize>,
+    message: PhantomData<T>,
+}
+
+impl<T: Encode + prost::Message> Topic<T> {
+    fn log_with_time(&self, msg: &T, log_time_nanos: u64) {
+        let mut buf = Vec::with_capacity(self.capacity.get());
+        // Into a Vec, which grows as needed, encoding cannot fail.
+        let _ = prost::Message::encode(msg, &mut buf);
+        self.capacity.set(buf.len());
+        // A writing thread that is gone is reported when it is joined.
+        let _ = self.tx.send((self.index, buf, log_time_nanos));
+    }
+}
+
 /// The channels of one output, in one context of its own (no global state).
 struct Channels {
-    tf: Channel<FrameTransform>,
-    world: Channel<SceneUpdate>,
-    agents: Channel<SceneUpdate>,
-    links: Channel<SceneUpdate>,
-    rocks: [Channel<PointCloud>; 3],
-    stats: Channel<SwarmStats>,
-    events: Channel<Log>,
+    tf: Topic<FrameTransform>,
+    world: Topic<SceneUpdate>,
+    agents: Topic<SceneUpdate>,
+    links: Topic<SceneUpdate>,
+    rocks: [Topic<PointCloud>; 3],
+    stats: Topic<SwarmStats>,
+    events: Topic<Log>,
+}
+
+/// Builds the raw channels of a context, in a fixed order.
+struct Builder<'c> {
+    ctx: &'c Arc<Context>,
+    tx: SyncSender<Encoded>,
+    raws: Vec<Arc<RawChannel>>,
+}
+
+impl Builder<'_> {
+    fn topic<T: Encode>(&mut self, topic: &str) -> Result<Topic<T>, foxglove::FoxgloveError> {
+        self.raws.push(
+            self.ctx
+                .channel_builder(topic)
+                .message_encoding(T::get_message_encoding())
+                .schema(T::get_schema())
+                .build_raw()?,
+        );
+        Ok(Topic {
+            index: self.raws.len() - 1,
+            tx: self.tx.clone(),
+            capacity: Cell::new(0),
+            message: PhantomData,
+        })
+    }
 }
 
 impl Channels {
-    fn new(ctx: &Arc<Context>) -> Self {
-        Self {
-            tf: ctx.channel_builder(topics::TF).build(),
-            world: ctx.channel_builder(topics::WORLD).build(),
-            agents: ctx.channel_builder(topics::AGENTS).build(),
-            links: ctx.channel_builder(topics::LINKS).build(),
-            rocks: topics::ROCKS.map(|t| ctx.channel_builder(t).build()),
-            stats: ctx.channel_builder(topics::STATS).build(),
-            events: ctx.channel_builder(topics::EVENTS).build(),
-        }
+    /// The channels, and the raw channels the writing thread logs to (by index).
+    fn new(
+        ctx: &Arc<Context>,
+        tx: SyncSender<Encoded>,
+    ) -> Result<(Self, Vec<Arc<RawChannel>>), foxglove::FoxgloveError> {
+        let mut b = Builder {
+            ctx,
+            tx,
+            raws: Vec::new(),
+        };
+        let [unseen, evaluated, delivered] = topics::ROCKS;
+        let channels = Self {
+            tf: b.topic(topics::TF)?,
+            world: b.topic(topics::WORLD)?,
+            agents: b.topic(topics::AGENTS)?,
+            links: b.topic(topics::LINKS)?,
+            rocks: [b.topic(unseen)?, b.topic(evaluated)?, b.topic(delivered)?],
+            stats: b.topic(topics::STATS)?,
+            events: b.topic(topics::EVENTS)?,
+        };
+        Ok((channels, b.raws))
     }
 }
 
@@ -248,9 +322,12 @@ struct Writer<'a> {
     /// Rocks in each state.
     rock_counts: [u32; 3],
     rocks_changed: bool,
-    /// Iteration of the last rock clouds sent.
+    /// Iteration of the last rock clouds sent, and the iterations between two sends.
     rocks_sent: Option<u32>,
+    rock_period: u32,
     positions: Vec<[f32; 3]>,
+    /// The explorers' entities, updated in place at each replayed frame.
+    agents: SceneUpdate,
     activity_counts: Vec<ActivityIterations>,
     pending_events: Vec<proto::Event>,
     deferred_links: Vec<Vec<[f32; 3]>>,
@@ -267,6 +344,7 @@ impl<'a> Writer<'a> {
         entry: &'a EpochEntry,
         first_iteration: u32,
         options: SceneOptions,
+        rock_period: u32,
     ) -> Self {
         let world = &entry.world;
         let lander = voxel_center(
@@ -289,7 +367,9 @@ impl<'a> Writer<'a> {
             rock_cells: world.valued_rock_cells.clone(),
             rocks_changed: false,
             rocks_sent: None,
+            rock_period,
             positions: vec![lander; agents],
+            agents: SceneUpdate::default(),
             activity_counts: vec![[0; 6]; agents],
             pending_events: Vec::new(),
             deferred_links: Vec::new(),
@@ -369,7 +449,29 @@ impl<'a> Writer<'a> {
             color: Some(color([240, 240, 240], 1.0)),
             text: "lander".to_owned(),
         });
-        let mut entities = vec![bounds, base, lander];
+        // A legend along the base's front edge: Foxglove has none for entity colours.
+        let mut legend = entity("legend", stamp);
+        let names = ACTIVITIES
+            .iter()
+            .chain(&ROCK_STATES)
+            .enumerate()
+            .map(|(k, (name, rgb))| (k, *name, *rgb));
+        for (k, name, rgb) in names {
+            let step = size / 9.0;
+            legend.texts.push(TextPrimitive {
+                pose: Some(at([
+                    (step * (k as f64 + 0.5)) as f32,
+                    -0.06 * size as f32,
+                    0.0,
+                ])),
+                billboard: true,
+                font_size: 13.0,
+                scale_invariant: true,
+                color: Some(color(rgb, 1.0)),
+                text: name.to_owned(),
+            });
+        }
+        let mut entities = vec![bounds, base, lander, legend];
         if let Some(r) = comm_range_voxels {
             let mut range = entity("lander-range", stamp);
             range.metadata.push(KeyValuePair {
@@ -478,50 +580,51 @@ impl<'a> Writer<'a> {
         links.append(&mut self.deferred_links);
         let (nanos, stamp) = time_of(f.iteration);
         let stats = FrameStats::of(f, n, &self.activity_counts);
-        let entities = (0..n)
-            .map(|a| {
-                let mut e = entity(&format!("agent-{a}"), stamp);
-                let act = stats.activities[a];
+        // One entity per explorer, kept between frames and updated in place: the ids,
+        // frame ids and metadata keys are not rebuilt 100 times a frame.
+        let entities = &mut self.agents.entities;
+        entities.truncate(n);
+        while entities.len() < n {
+            let a = entities.len();
+            let mut e = entity(&format!("agent-{a}"), stamp);
+            // The activity is the colour (the legend on the base says which); the role is
+            // the one thing a click on an explorer adds.
+            if let Some(s) = self.summary.filter(|s| a < s.iterations_detect.len()) {
                 e.metadata.push(KeyValuePair {
-                    key: "activity".to_owned(),
-                    value: ACTIVITIES[act].0.to_owned(),
+                    key: "role".to_owned(),
+                    value: role_of(s, a).to_owned(),
                 });
-                if let Some(s) = self.summary.filter(|s| a < s.iterations_detect.len()) {
-                    e.metadata.push(KeyValuePair {
-                        key: "role".to_owned(),
-                        value: role_of(s, a).to_owned(),
-                    });
-                }
-                e.spheres.push(SpherePrimitive {
-                    pose: Some(at(self.positions[a])),
-                    size: Some(Vector3 {
-                        x: AGENT_SIZE_VOXELS,
-                        y: AGENT_SIZE_VOXELS,
-                        z: AGENT_SIZE_VOXELS,
-                    }),
-                    color: Some(color(ACTIVITIES[act].1, 1.0)),
-                });
-                if self.options.fov_footprint {
-                    let fov = f.fov_voxels.get(a).copied().unwrap_or(1).max(1);
-                    let side = 2.0 * f64::from(fov_half_side(fov));
-                    let p = self.positions[a];
-                    e.cubes.push(cube(
-                        [p[0], p[1], 0.1],
-                        [side, side, 0.1],
-                        ACTIVITIES[act].1,
-                        0.35,
-                    ));
-                }
-                e
-            })
-            .collect();
-        self.ch.agents.log_with_time(
-            &SceneUpdate {
-                deletions: Vec::new(),
-                entities,
-            },
-            nanos,
-        );
+            }
+            e.spheres.push(SpherePrimitive {
+                pose: None,
+                size: Some(Vector3 {
+                    x: AGENT_SIZE_VOXELS,
+                    y: AGENT_SIZE_VOXELS,
+                    z: AGENT_SIZE_VOXELS,
+                }),
+                color: None,
+            });
+            entities.push(e);
+        }
+        for (a, e) in entities.iter_mut().enumerate() {
+            let act = stats.activities[a];
+            e.timestamp = Some(stamp);
+            e.spheres[0].pose = Some(at(self.positions[a]));
+            e.spheres[0].color = Some(color(ACTIVITIES[act].1, 1.0));
+            e.cubes.clear();
+            if self.options.fov_footprint {
+                let fov = f.fov_voxels.get(a).copied().unwrap_or(1).max(1);
+                let side = 2.0 * f64::from(fov_half_side(fov));
+                let p = self.positions[a];
+                e.cubes.push(cube(
+                    [p[0], p[1], 0.1],
+                    [side, side, 0.1],
+                    ACTIVITIES[act].1,
+                    0.35,
+                ));
+            }
+        }
+        self.ch.agents.log_with_time(&self.agents, nanos);
         if !links.is_empty() {
             self.logged.links += links.len() as u64;
             let mut e = entity("links", stamp);
@@ -559,7 +662,7 @@ impl<'a> Writer<'a> {
         }
         let due = self
             .rocks_sent
-            .is_none_or(|s| f.iteration >= s + ROCK_PERIOD_ITERATIONS);
+            .is_none_or(|s| f.iteration >= s.saturating_add(self.rock_period));
         if self.rocks_sent.is_none() || (self.rocks_changed && due) {
             self.log_rocks(f.iteration);
         }
@@ -768,7 +871,10 @@ pub fn write_epoch_to<W: Write + Seek + Send + 'static>(
         ("end_iteration", end.to_string()),
         ("stride", options.stride.max(1).to_string()),
         ("nanos_per_iteration", NANOS_PER_ITERATION.to_string()),
-        ("rock_period_iterations", ROCK_PERIOD_ITERATIONS.to_string()),
+        (
+            "rock_period_iterations",
+            rock_period_iterations(first, end).to_string(),
+        ),
     ];
     handle
         .write_metadata(
@@ -779,7 +885,22 @@ pub fn write_epoch_to<W: Write + Seek + Send + 'static>(
                 .collect(),
         )
         .map_err(|e| failed(&e))?;
-    let mut writer = Writer::new(Channels::new(&ctx), catalog, entry, first, options);
+    // Messages in flight between the two threads: enough to keep both busy, few enough
+    // that memory holds a handful of frames.
+    let (tx, rx) = sync_channel::<Encoded>(256);
+    let (channels, raws) = Channels::new(&ctx, tx).map_err(|e| failed(&e))?;
+    let writing = std::thread::spawn(move || {
+        for (index, bytes, log_time) in rx {
+            raws[index].log_with_meta(
+                &bytes,
+                PartialMetadata {
+                    log_time: Some(log_time),
+                },
+            );
+        }
+    });
+    let period = rock_period_iterations(first, end);
+    let mut writer = Writer::new(channels, catalog, entry, first, options, period);
     let (lost, integrity) = read_epoch(catalog, entry, source, end, &mut |record| {
         match record {
             EpochRecord::Frame(f) => {
@@ -790,7 +911,11 @@ pub fn write_epoch_to<W: Write + Seek + Send + 'static>(
         }
         Ok(())
     })?;
+    // The writer holds the senders: once it is done, the writing thread drains and ends.
     let logged = writer.finish();
+    writing
+        .join()
+        .map_err(|_| failed(&"the writing thread panicked"))?;
     let mut latched = handle.close().map_err(|e| failed(&e))?;
     latched.flush().map_err(|e| failed(&e))?;
     if let Some(e) = error.lock().unwrap_or_else(PoisonError::into_inner).take() {
