@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use redrock_schemas::{Integrity, Record, RunSource, TopicSet, Validator, proto};
+use redrock_schemas::{RunSource, proto};
 
 use crate::catalog::{Catalog, EpochEntry, Selection};
+pub use crate::epoch::{EpochRecord, Streamed, read_epoch};
 use crate::error::{PartialError, UsageError};
 use crate::scene::{Logged, Scene, SceneOptions};
 
@@ -136,71 +137,6 @@ pub struct Outcome {
     /// What was lost, one line each: the input ended early, or messages were left out as
     /// invalid. Empty for a whole, valid file.
     pub warnings: Vec<String>,
-}
-
-/// What [`log_epoch`] logged, and what it lost on the way.
-#[derive(Debug, Clone)]
-pub struct Streamed {
-    /// What was logged.
-    pub logged: Logged,
-    /// The input ended early: what the reader said.
-    pub lost: Option<String>,
-    /// Frames and events the validation step left out.
-    pub integrity: Integrity,
-}
-
-/// One record of the replayed epoch, in file order.
-#[derive(Debug)]
-pub enum EpochRecord<'a> {
-    /// A frame (iteration below the end asked for).
-    Frame(&'a proto::Frame),
-    /// An event (events precede their iteration's frame).
-    Event(proto::Event),
-}
-
-/// Reads the frames and events of epoch `entry` of `catalog` (from `source`) up to
-/// iteration `end`, every one validated against the header and the epoch's world, and
-/// hands each to `take` in file order. Returns what the reader said if the input ended
-/// early, and what the validation step left out. Both outputs read through this one loop.
-pub fn read_epoch(
-    catalog: &Catalog,
-    entry: &EpochEntry,
-    source: &RunSource,
-    end: u32,
-    take: &mut dyn FnMut(EpochRecord<'_>) -> anyhow::Result<()>,
-) -> anyhow::Result<(Option<String>, Integrity)> {
-    let filter = TopicSet {
-        frames: true,
-        events: true,
-        ..TopicSet::NONE
-    };
-    let mut lost = None;
-    let key = (entry.world.generation, entry.world.epoch, entry.world.test);
-    let mut reader = source
-        .open(filter, Some(entry.log_time_range(0, end)))?
-        .validated(Validator::for_epoch(catalog.header, entry.facts()));
-    for msg in reader.by_ref() {
-        match msg {
-            Ok(m) => match m.record {
-                Record::Frame(f) if (f.generation, f.epoch, f.test) == key => {
-                    if f.iteration >= end {
-                        break;
-                    }
-                    take(EpochRecord::Frame(&f))?;
-                }
-                Record::Event(e) if (e.generation, e.epoch, e.test) == key => {
-                    take(EpochRecord::Event(e))?;
-                }
-                _ => {}
-            },
-            Err(e) if e.is_damage() => {
-                lost = Some(e.to_string());
-                break;
-            }
-            Err(e) => return Err(e.into()),
-        }
-    }
-    Ok((lost, reader.into_validator().into_integrity()))
 }
 
 /// Logs epoch `entry` of `catalog` (read from `source`) into `rec`: its static world, then

@@ -29,8 +29,8 @@ use redrock_schemas::proto;
 use redrock_schemas::roles::ActivityIterations;
 
 use crate::catalog::{Catalog, EpochEntry};
+use crate::epoch::{EpochRecord, Streamed, read_epoch};
 use crate::error::UsageError;
-use crate::export::{EpochRecord, Streamed, read_epoch};
 use crate::scene::{
     ACTIVITIES, FrameStats, Logged, ROCK_STATES, SceneOptions, delivery_chain, event_text,
     fov_half_side, rock_cell, role_of, voxel_center,

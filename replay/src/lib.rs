@@ -19,6 +19,7 @@ pub mod blueprint;
 pub mod catalog;
 pub mod cli;
 pub mod commands;
+pub mod epoch;
 pub mod error;
 pub mod export;
 pub mod foxglove;
