@@ -33,7 +33,7 @@ use crate::epoch::{EpochRecord, Streamed, read_epoch};
 use crate::error::UsageError;
 use crate::scene::{
     ACTIVITIES, FrameStats, Logged, ROCK_STATES, SceneOptions, delivery_chain, event_text,
-    fov_half_side, rock_cell, role_of, voxel_center,
+    fov_half_side, links_to_draw, read_frame, rock_cell, role_of, voxel_center,
 };
 
 /// Log time of one iteration: one simulated second, as in the run files.
@@ -557,27 +557,21 @@ impl<'a> Writer<'a> {
     }
 
     fn push_frame(&mut self, f: &proto::Frame) {
-        let n = f.x_voxels.len().min(f.y_voxels.len()).min(f.z_voxels.len());
-        if self.positions.len() < n {
-            self.positions.resize(n, self.lander);
-        }
-        for a in 0..n {
-            self.positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
-        }
-        redrock_schemas::roles::count_frame(&mut self.activity_counts, f);
+        let n = read_frame(
+            f,
+            &mut self.positions,
+            &mut self.activity_counts,
+            self.lander,
+        );
         let in_range = f.iteration >= self.first_iteration;
-        let on_stride = (f.iteration - self.first_iteration.min(f.iteration))
-            .is_multiple_of(self.options.stride.max(1));
-        let mut links = self.take_events(in_range);
-        if !in_range {
-            return;
+        let links = self.take_events(in_range);
+        if in_range {
+            self.last_frame = Some(f.iteration);
         }
-        self.last_frame = Some(f.iteration);
-        if !on_stride {
-            self.deferred_links.append(&mut links);
+        let range = (self.first_iteration, self.options.stride);
+        let Some(links) = links_to_draw(range, f.iteration, links, &mut self.deferred_links) else {
             return;
-        }
-        links.append(&mut self.deferred_links);
+        };
         let (nanos, stamp) = time_of(f.iteration);
         let stats = FrameStats::of(f, n, &self.activity_counts);
         // One entity per explorer, kept between frames and updated in place: the ids,

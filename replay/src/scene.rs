@@ -287,6 +287,46 @@ pub(crate) fn delivery_chain(
         .collect()
 }
 
+/// Reads frame `f` into the agents' latest positions (new agents start at `lander`) and
+/// their activity counts so far, as both outputs track them; returns the frame's agents.
+pub(crate) fn read_frame(
+    f: &proto::Frame,
+    positions: &mut Vec<[f32; 3]>,
+    activity_counts: &mut Vec<ActivityIterations>,
+    lander: [f32; 3],
+) -> usize {
+    let n = f.x_voxels.len().min(f.y_voxels.len()).min(f.z_voxels.len());
+    if positions.len() < n {
+        positions.resize(n, lander);
+    }
+    for a in 0..n {
+        positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
+    }
+    // The analyzer's count of the same frames (an unknown code is no activity).
+    redrock_schemas::roles::count_frame(activity_counts, f);
+    n
+}
+
+/// The delivery chains to draw at a frame of `iteration` with its own `links`, or `None` if
+/// the frame is not drawn: before the range starting at `first` (its links are dropped), or
+/// off the `stride` (its links wait in `deferred` for the next drawn frame).
+pub(crate) fn links_to_draw(
+    (first, stride): (u32, u32),
+    iteration: u32,
+    mut links: Vec<Vec<[f32; 3]>>,
+    deferred: &mut Vec<Vec<[f32; 3]>>,
+) -> Option<Vec<Vec<[f32; 3]>>> {
+    if iteration < first {
+        return None;
+    }
+    if !(iteration - first).is_multiple_of(stride.max(1)) {
+        deferred.append(&mut links);
+        return None;
+    }
+    links.append(deferred);
+    Some(links)
+}
+
 /// What the series show of one frame, computed once for the rerun and the Foxglove outputs.
 pub(crate) struct FrameStats {
     /// Each agent's activity slot (a missing or unknown code is idle).
@@ -604,34 +644,23 @@ impl<'a> Scene<'a> {
     /// Takes a frame. Frames before the selected range only update state; frames off the
     /// stride update positions and events but are not logged.
     pub fn push_frame(&mut self, f: &proto::Frame) -> Result<(), SceneError> {
-        let n = f.x_voxels.len().min(f.y_voxels.len()).min(f.z_voxels.len());
-        if self.positions.len() < n {
-            self.positions.resize(n, self.lander);
-        }
+        let n = read_frame(
+            f,
+            &mut self.positions,
+            &mut self.activity_counts,
+            self.lander,
+        );
         if self.labels_logged < n {
             // No summary (an unfinished epoch): label the agents the frames show.
             Self::log_labels(self.rec, None, n)?;
             self.labels_logged = n;
         }
-        for a in 0..n {
-            self.positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
-        }
-        // The analyzer's count of the same frames (an unknown code is no activity).
-        redrock_schemas::roles::count_frame(&mut self.activity_counts, f);
-        let in_range = f.iteration >= self.first_iteration;
-        let on_stride = (f.iteration - self.first_iteration.min(f.iteration))
-            .is_multiple_of(self.options.stride.max(1));
-        let links = self.take_events(in_range);
-        if !in_range {
+        let links = self.take_events(f.iteration >= self.first_iteration);
+        let range = (self.first_iteration, self.options.stride);
+        // Off the stride, links and rock colours wait for the next logged frame.
+        let Some(links) = links_to_draw(range, f.iteration, links, &mut self.deferred_links) else {
             return Ok(());
-        }
-        if !on_stride {
-            // Links and rock colours wait for the next logged frame.
-            self.deferred_links.extend(links);
-            return Ok(());
-        }
-        let mut links = links;
-        links.append(&mut self.deferred_links);
+        };
         let it = i64::from(f.iteration);
         self.log_rock_states(it, false)?;
         if !links.is_empty() || self.links_shown {
