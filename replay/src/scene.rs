@@ -299,8 +299,8 @@ pub(crate) fn read_frame(
     if positions.len() < n {
         positions.resize(n, lander);
     }
-    for a in 0..n {
-        positions[a] = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
+    for (a, p) in positions.iter_mut().take(n).enumerate() {
+        *p = voxel_center(f.x_voxels[a], f.y_voxels[a], f.z_voxels[a]);
     }
     // The analyzer's count of the same frames (an unknown code is no activity).
     redrock_schemas::roles::count_frame(activity_counts, f);
