@@ -25,6 +25,7 @@ pub mod heuristic;
 pub mod memory;
 pub mod ne;
 pub mod neural;
+pub mod parallel;
 pub mod presets;
 pub mod record;
 pub mod resume;

@@ -9,10 +9,11 @@ use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
 use crate::config::{Config, fov_index};
-use crate::evolution::{Operators, expressed_inputs, unflatten};
+use crate::evolution::{Operators, expressed_inputs};
 use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
+use crate::parallel;
 use crate::record::{
-    EpochId, EpochRecorder, RecordLevel, RunOutcome, exhaustion_proto, summary_proto,
+    EpochId, EpochLog, EpochRecorder, RecordLevel, RunOutcome, exhaustion_proto, summary_proto,
 };
 use crate::rng::{rng_for, stream};
 use crate::sim::{AgentStats, Exhaustion, Simulation};
@@ -57,6 +58,8 @@ pub struct NeRun {
     /// Record frames and events of every N-th generation (and the last); `None`: first and
     /// last only. The test simulation always has them; epoch summaries are always written.
     pub frame_generations: Option<u32>,
+    /// Threads the epochs of a generation run on (the bytes are the same for every count).
+    pub threads: usize,
 }
 
 /// Where a resumed run continues.
@@ -209,18 +212,20 @@ impl NeRun {
         sim.exhaustion()
     }
 
-    /// Runs one epoch of `team` and records it; returns per-agent stats and RRVG.
+    /// Runs one epoch of `team`, its records kept in an [`EpochLog`] for the run's thread to
+    /// write: the world of (`world_generation`, `world_epoch`), `iterations` long, its clock
+    /// starting at global iteration `clock`, with frames and events if `detail`.
     #[allow(clippy::too_many_arguments)]
     fn epoch(
         &self,
-        w: &mut RunWriter,
-        rec: &mut EpochRecorder,
         team: Vec<Network>,
         id: EpochId,
         world_generation: u64,
         world_epoch: u64,
         iterations: u32,
-    ) -> Result<(Vec<AgentStats>, u32, Vec<u32>), WriteError> {
+        clock: u64,
+        detail: bool,
+    ) -> Result<EpochDone, WriteError> {
         let fov = self.config.evolution.initial_fov_voxels;
         let mut sim = Simulation::new(
             &self.config,
@@ -230,16 +235,95 @@ impl NeRun {
             world_epoch,
             fov,
         );
+        let mut rec = EpochRecorder::new(self.record, self.frame_stride);
+        rec.set_detail(detail);
+        rec.set_next_global_iteration(clock);
         sim.set_record_events(rec.wants_events());
         let mut controller = self.controllers(team);
-        rec.begin_epoch(w, &sim, id)?;
+        let mut log = EpochLog::default();
+        rec.begin_epoch(&mut log, &sim, id)?;
         while sim.iteration() < iterations {
             sim.step(&mut controller);
-            rec.after_step(w, &mut sim, id)?;
+            rec.after_step(&mut log, &mut sim, id)?;
         }
-        rec.end_epoch(w, &sim, id)?;
+        rec.end_epoch(&mut log, &sim, id)?;
         let summary = summary_proto(&sim, id);
-        Ok((sim.stats().to_vec(), sim.rrvg(), summary.fov_final_voxels))
+        Ok(EpochDone {
+            log,
+            stats: sim.stats().to_vec(),
+            rrvg: sim.rrvg(),
+            fovs: summary.fov_final_voxels,
+            used: Vec::new(),
+        })
+    }
+
+    /// Does one task of a generation's batch (on any thread: it reads only `pop`, the
+    /// population of generation `g`, and its own inputs).
+    fn work(&self, pop: &Population, g: u32, task: Task) -> Result<Done, WriteError> {
+        let e = &self.config.evolution;
+        Ok(match task {
+            Task::RandomTeam => {
+                let mut rng = rng_for(self.seed, 0, 0, stream::RANDOM_TEAM);
+                let n = self.config.agents.explorers as usize;
+                Done::RandomTeam(self.test_outcome(pop.random_team(n, &mut rng)))
+            }
+            Task::Lifetime { epoch, clock } => {
+                let (team, used) = self.lifetime_team(pop, g, epoch);
+                let id = EpochId {
+                    generation: g,
+                    epoch,
+                    test: false,
+                };
+                let mut done = self.epoch(
+                    team,
+                    id,
+                    u64::from(g),
+                    u64::from(epoch),
+                    e.epoch_iterations,
+                    clock,
+                    self.records_frames(g),
+                )?;
+                done.used = used;
+                Done::Lifetime(done)
+            }
+            Task::Deployed {
+                generation,
+                team,
+                clock,
+            } => {
+                let id = EpochId {
+                    generation,
+                    epoch: e.epochs,
+                    test: false,
+                };
+                Done::Deployed(self.epoch(
+                    team,
+                    id,
+                    u64::from(generation),
+                    u64::from(e.epochs),
+                    e.epoch_iterations,
+                    clock,
+                    self.records_frames(generation),
+                )?)
+            }
+            Task::Test { team } => Done::Test(self.test_outcome(team)),
+            Task::Final { team, clock } => {
+                let id = EpochId {
+                    generation: e.generations,
+                    epoch: 0,
+                    test: true,
+                };
+                Done::Final(self.epoch(
+                    team,
+                    id,
+                    u64::from(e.generations),
+                    0,
+                    self.config.simulation.iterations,
+                    clock,
+                    true,
+                )?)
+            }
+        })
     }
 
     /// Controllers of the epoch's team and, for each agent, which genotypes it used.
@@ -313,6 +397,14 @@ impl NeRun {
     }
 
     /// Simulates and records to `out` (via `out.partial`), from scratch or from a checkpoint.
+    ///
+    /// Each generation's work is one batch of independent tasks, run on `threads` threads
+    /// and written in task order (so the bytes do not depend on the thread count): the
+    /// previous generation's deployed epoch and test, then this generation's lifetime
+    /// epochs (the random team's test comes first in generation 0, the final test last in
+    /// the batch after the last generation). The previous generation's summary and
+    /// checkpoint are written as soon as its deployed epoch and test are, before this
+    /// generation's epochs, as on one thread.
     pub fn execute(
         &self,
         out: &Path,
@@ -323,30 +415,17 @@ impl NeRun {
         let e = &cfg.evolution;
         let ops = Operators::new(e);
         let n = cfg.agents.explorers as usize;
-        let mut rec = EpochRecorder::new(self.record, self.frame_stride);
-        let (mut w, mut pop, start, mut deployed) = match resume {
+        let (mut w, mut pop, start, mut clock) = match resume {
             Some((w, point)) => {
                 let c = point.checkpoint;
                 let pop = Population::from_checkpoint(self.method, &c)
                     .expect("checkpoint validated by the caller");
-                rec.set_next_global_iteration(c.next_global_iteration);
-                let team = unflatten(&c.team_genes).unwrap_or_default();
-                let deployed: Vec<Network> = team
-                    .chunks(HIDDEN)
-                    .filter(|c| c.len() == HIDDEN)
-                    .map(Network::from_neurons)
-                    .collect();
-                (w, pop, c.generation, deployed)
+                (w, pop, c.generation, c.next_global_iteration)
             }
             None => {
                 let mut w = RunWriter::create(out)?;
                 w.write_run(&self.run_info())?;
-                (
-                    w,
-                    Population::random(self.method, cfg, self.seed),
-                    0,
-                    Vec::new(),
-                )
+                (w, Population::random(self.method, cfg, self.seed), 0, 0)
             }
         };
         let total = self.total_work();
@@ -355,15 +434,12 @@ impl NeRun {
         let mut done = self.work_through(start);
         // The random team: before any selection, drawn from the whole initial population and
         // tested on the run's test world (a resumed run recorded it in generation 0).
-        let mut random_team = (start == 0).then(|| {
-            let mut rng = rng_for(self.seed, 0, 0, stream::RANDOM_TEAM);
-            let outcome = self.test_outcome(pop.random_team(n, &mut rng));
-            done += test_work;
-            progress(done, total);
-            outcome
-        });
-        for g in start..e.generations {
-            rec.set_detail(self.records_frames(g));
+        let mut random_team = None;
+        let mut tail: Option<Tail> = None;
+        let mut final_rrvg = 0;
+        // g == generations is the last batch: the last generation's tail and the final test.
+        for g in start..=e.generations {
+            let lifetime = g < e.generations;
             let (gene_spread, slot_gene_spread) = pop.gene_spread();
             let mut credits = Credits::new(pop.slots());
             let mut rrvg_sum = 0u64;
@@ -371,33 +447,107 @@ impl NeRun {
             // population (CONE: a sub-population; otherwise the whole population).
             let units = pop.units();
             let mut fov_use = vec![[0u64; 4]; units];
-            for epoch in 0..e.epochs {
-                let (team, used) = self.lifetime_team(&pop, g, epoch);
-                let id = EpochId {
-                    generation: g,
-                    epoch,
-                    test: false,
-                };
-                let (stats, rrvg, _) = self.epoch(
-                    &mut w,
-                    &mut rec,
-                    team,
-                    id,
-                    u64::from(g),
-                    u64::from(epoch),
-                    e.epoch_iterations,
-                )?;
-                rrvg_sum += u64::from(rrvg);
-                for (a, st) in stats.iter().enumerate() {
-                    let unit = &mut fov_use[a.min(units - 1)];
-                    for (k, &it) in st.fov_iterations.iter().enumerate() {
-                        unit[k] += u64::from(it);
-                    }
+            let mut tasks = Vec::new();
+            if g == 0 {
+                tasks.push(Task::RandomTeam);
+            }
+            if let Some(t) = &mut tail {
+                tasks.push(Task::Deployed {
+                    generation: t.generation,
+                    team: t.team.clone(),
+                    clock,
+                });
+                clock += u64::from(e.epoch_iterations);
+                t.clock_after = clock;
+                if self.tests_generation(t.generation) {
+                    tasks.push(Task::Test {
+                        team: t.team.clone(),
+                    });
                 }
-                let agent_credits: Vec<f64> = stats.iter().map(|s| s.credit).collect();
-                credits.accumulate(&pop, e.population as usize, &used, &agent_credits);
-                done += epoch_work;
-                progress(done, total);
+            }
+            if lifetime {
+                for epoch in 0..e.epochs {
+                    tasks.push(Task::Lifetime { epoch, clock });
+                    clock += u64::from(e.epoch_iterations);
+                }
+            } else {
+                let team = tail.as_ref().map(|t| t.team.clone()).unwrap_or_default();
+                tasks.push(Task::Final { team, clock });
+                clock += u64::from(cfg.simulation.iterations);
+            }
+            let mut deployed: Option<EpochDone> = None;
+            let pop_ref = &pop;
+            parallel::ordered(
+                self.threads,
+                tasks,
+                |task| self.work(pop_ref, g, task),
+                |result| {
+                    match result? {
+                        Done::RandomTeam(x) => {
+                            random_team = Some(x);
+                            done += test_work;
+                        }
+                        Done::Deployed(d) => {
+                            d.log.write_to(&mut w)?;
+                            done += epoch_work;
+                            let t = tail.as_ref().expect("a deployed epoch has its tail");
+                            if self.tests_generation(t.generation) {
+                                deployed = Some(d);
+                            } else {
+                                let t = tail.take().expect("checked above");
+                                self.write_generation(
+                                    &mut w,
+                                    t,
+                                    &d,
+                                    None,
+                                    random_team.take(),
+                                    pop_ref,
+                                )?;
+                            }
+                        }
+                        Done::Test(x) => {
+                            done += test_work;
+                            let t = tail.take().expect("a test has its tail");
+                            let d = deployed.take().expect("the deployed epoch comes first");
+                            self.write_generation(
+                                &mut w,
+                                t,
+                                &d,
+                                Some(x),
+                                random_team.take(),
+                                pop_ref,
+                            )?;
+                        }
+                        Done::Lifetime(d) => {
+                            d.log.write_to(&mut w)?;
+                            rrvg_sum += u64::from(d.rrvg);
+                            for (a, st) in d.stats.iter().enumerate() {
+                                let unit = &mut fov_use[a.min(units - 1)];
+                                for (k, &it) in st.fov_iterations.iter().enumerate() {
+                                    unit[k] += u64::from(it);
+                                }
+                            }
+                            let agent_credits: Vec<f64> =
+                                d.stats.iter().map(|s| s.credit).collect();
+                            credits.accumulate(
+                                pop_ref,
+                                e.population as usize,
+                                &d.used,
+                                &agent_credits,
+                            );
+                            done += epoch_work;
+                        }
+                        Done::Final(d) => {
+                            d.log.write_to(&mut w)?;
+                            final_rrvg = d.rrvg;
+                        }
+                    }
+                    progress(done.min(total), total);
+                    Ok::<(), WriteError>(())
+                },
+            )?;
+            if !lifetime {
+                break;
             }
             let fitness = credits.fitness();
             // Selection and the deployed team.
@@ -424,102 +574,92 @@ impl NeRun {
                 (&mut evo_rng, &mut deploy_rng),
             );
             pop = next;
-            deployed = team;
-            rec.set_detail(self.records_frames(g));
-            let id = EpochId {
+            tail = Some(Tail {
                 generation: g,
-                epoch: e.epochs,
-                test: false,
-            };
-            let (stats, deployed_rrvg, fovs) = self.epoch(
-                &mut w,
-                &mut rec,
-                deployed.clone(),
-                id,
-                u64::from(g),
-                u64::from(e.epochs),
-                e.epoch_iterations,
-            )?;
-            done += epoch_work;
-            let test = self.tests_generation(g).then(|| {
-                done += test_work;
-                self.test_outcome(deployed.clone())
+                team,
+                fitness,
+                sub_mean,
+                sub_max,
+                lifetime_rrvg_mean: rrvg_sum as f64 / f64::from(e.epochs),
+                expressed,
+                gene_spread,
+                slot_gene_spread,
+                repeatability: credits.repeatability(),
+                clock_after: 0,
             });
-            progress(done, total);
-            let (mean, max, min, sd) = stats_of(&fitness);
-            let roles = role_counts(&stats);
-            let mut fov_counts = vec![0u32; 4];
-            for f in fovs {
-                if let Some(k) = fov_index(f) {
-                    fov_counts[k] += 1;
-                }
-            }
-            let random = random_team.take();
-            let clock = rec.next_global_iteration().saturating_sub(1);
-            w.write_generation(
-                clock,
-                &proto::GenerationSummary {
-                    generation: g,
-                    method: self.method.proto() as i32,
-                    fitness_mean: mean,
-                    fitness_max: max,
-                    fitness_min: min,
-                    fitness_sd: sd,
-                    subpopulation_fitness_mean: sub_mean,
-                    subpopulation_fitness_max: sub_max,
-                    lifetime_rrvg_mean: rrvg_sum as f64 / f64::from(e.epochs),
-                    deployed_rrvg,
-                    deployed_fov_counts: fov_counts,
-                    deployed_detectors: roles[0],
-                    deployed_evaluators: roles[1],
-                    deployed_communicators: roles[2],
-                    deployed_unspecialized: roles[3],
-                    deployed_inactive: roles[4],
-                    expressed_input_genes: expressed.iter().map(|&x| x as u32).collect(),
-                    test_rrvg: test.map(|t| t.valued_delivered),
-                    test_exhaustion: test.map(exhaustion_proto),
-                    random_team_rrvg: random.map(|t| t.valued_delivered),
-                    random_team_exhaustion: random.map(exhaustion_proto),
-                    gene_spread,
-                    slot_gene_spread,
-                    fitness_repeatability: credits.repeatability(),
-                    deployed_action_shares: action_shares(&stats),
-                },
-            )?;
-            let last = g + 1 == e.generations;
-            if last || (g + 1).is_multiple_of(e.checkpoint_every) {
-                self.checkpoint(&mut w, &rec, &pop, &deployed, g + 1, last)?;
-            }
         }
-        // The result: the final deployed team on a fresh world of the same structure.
-        rec.set_detail(true);
-        let id = EpochId {
-            generation: e.generations,
-            epoch: 0,
-            test: true,
-        };
-        let (_, rrvg, _) = self.epoch(
-            &mut w,
-            &mut rec,
-            deployed,
-            id,
-            u64::from(e.generations),
-            0,
-            cfg.simulation.iterations,
-        )?;
         progress(total, total);
         let path = w.finish()?;
         Ok(RunOutcome {
             path,
-            rrvg,
+            rrvg: final_rrvg,
             iterations: cfg.simulation.iterations,
         })
+    }
+
+    /// Writes generation `t.generation`'s `/generations` record, from its lifetime (`t`), its
+    /// deployed epoch `d`, its test and (generation 0) the random team's, then the
+    /// checkpoint of the next generation's population `pop` where one is due.
+    fn write_generation(
+        &self,
+        w: &mut RunWriter,
+        t: Tail,
+        d: &EpochDone,
+        test: Option<Exhaustion>,
+        random: Option<Exhaustion>,
+        pop: &Population,
+    ) -> Result<(), WriteError> {
+        let e = &self.config.evolution;
+        let g = t.generation;
+        let (mean, max, min, sd) = stats_of(&t.fitness);
+        let roles = role_counts(&d.stats);
+        let mut fov_counts = vec![0u32; 4];
+        for &f in &d.fovs {
+            if let Some(k) = fov_index(f) {
+                fov_counts[k] += 1;
+            }
+        }
+        w.write_generation(
+            t.clock_after.saturating_sub(1),
+            &proto::GenerationSummary {
+                generation: g,
+                method: self.method.proto() as i32,
+                fitness_mean: mean,
+                fitness_max: max,
+                fitness_min: min,
+                fitness_sd: sd,
+                subpopulation_fitness_mean: t.sub_mean,
+                subpopulation_fitness_max: t.sub_max,
+                lifetime_rrvg_mean: t.lifetime_rrvg_mean,
+                deployed_rrvg: d.rrvg,
+                deployed_fov_counts: fov_counts,
+                deployed_detectors: roles[0],
+                deployed_evaluators: roles[1],
+                deployed_communicators: roles[2],
+                deployed_unspecialized: roles[3],
+                deployed_inactive: roles[4],
+                expressed_input_genes: t.expressed.iter().map(|&x| x as u32).collect(),
+                test_rrvg: test.map(|x| x.valued_delivered),
+                test_exhaustion: test.map(exhaustion_proto),
+                random_team_rrvg: random.map(|x| x.valued_delivered),
+                random_team_exhaustion: random.map(exhaustion_proto),
+                gene_spread: t.gene_spread,
+                slot_gene_spread: t.slot_gene_spread,
+                fitness_repeatability: t.repeatability,
+                deployed_action_shares: action_shares(&d.stats),
+            },
+        )?;
+        let last = g + 1 == e.generations;
+        if last || (g + 1).is_multiple_of(e.checkpoint_every) {
+            self.checkpoint(w, t.clock_after, pop, &t.team, g + 1, last)?;
+        }
+        Ok(())
     }
 
     fn checkpoint(
         &self,
         w: &mut RunWriter,
-        rec: &EpochRecorder,
+        next_global_iteration: u64,
         pop: &Population,
         team: &[Network],
         generation: u32,
@@ -531,9 +671,8 @@ impl NeRun {
             .iter()
             .flat_map(|t| t.weights.iter().copied())
             .collect();
-        let clock = rec.next_global_iteration().saturating_sub(1);
         w.write_checkpoint(
-            clock,
+            next_global_iteration.saturating_sub(1),
             &proto::Checkpoint {
                 generation,
                 method: self.method.proto() as i32,
@@ -543,13 +682,66 @@ impl NeRun {
                 shape,
                 genes,
                 team_genes,
-                next_global_iteration: rec.next_global_iteration(),
+                next_global_iteration,
                 last,
                 archive_genes,
                 archive_fitness,
             },
         )
     }
+}
+
+/// One task of a generation's batch.
+enum Task {
+    /// The random team's test, before any selection (generation 0's batch).
+    RandomTeam,
+    /// A lifetime epoch of the batch's generation, its clock starting at `clock`.
+    Lifetime { epoch: u32, clock: u64 },
+    /// The deployed team's recorded epoch of the generation before.
+    Deployed {
+        generation: u32,
+        team: Vec<Network>,
+        clock: u64,
+    },
+    /// The deployed team's unrecorded test on the run's test world.
+    Test { team: Vec<Network> },
+    /// The final test simulation, recorded.
+    Final { team: Vec<Network>, clock: u64 },
+}
+
+/// What a task gives back.
+enum Done {
+    RandomTeam(Exhaustion),
+    Lifetime(EpochDone),
+    Deployed(EpochDone),
+    Test(Exhaustion),
+    Final(EpochDone),
+}
+
+/// A simulated epoch: its records and what the generation's summary takes from it.
+struct EpochDone {
+    log: EpochLog,
+    stats: Vec<AgentStats>,
+    rrvg: u32,
+    fovs: Vec<u32>,
+    /// For each agent, the genotypes its controller was built from (lifetime epochs).
+    used: Vec<Vec<usize>>,
+}
+
+/// A generation after its selection, until its deployed epoch and test are written.
+struct Tail {
+    generation: u32,
+    team: Vec<Network>,
+    fitness: Vec<f64>,
+    sub_mean: Vec<f64>,
+    sub_max: Vec<f64>,
+    lifetime_rrvg_mean: f64,
+    expressed: Vec<usize>,
+    gene_spread: Vec<f64>,
+    slot_gene_spread: Vec<f64>,
+    repeatability: Option<f64>,
+    /// The global iteration after the deployed epoch.
+    clock_after: u64,
 }
 
 mod credits;

@@ -42,7 +42,100 @@ pub struct EpochId {
     pub test: bool,
 }
 
-/// Writes the messages of simulated epochs into a [`RunWriter`].
+/// Where an [`EpochRecorder`] writes: the run file itself, or an [`EpochLog`] that an epoch
+/// simulated on another thread fills and the run's thread then writes in order.
+pub trait Sink {
+    /// A `/world` record (at the world's first global iteration).
+    fn world(&mut self, world: &proto::World) -> Result<(), WriteError>;
+    /// A `/frames` record.
+    fn frame(&mut self, global_iteration: u64, frame: &proto::Frame) -> Result<(), WriteError>;
+    /// An `/events` record.
+    fn event(&mut self, global_iteration: u64, event: &proto::Event) -> Result<(), WriteError>;
+    /// An `/epochs` record.
+    fn epoch(
+        &mut self,
+        global_iteration: u64,
+        epoch: &proto::EpochSummary,
+    ) -> Result<(), WriteError>;
+}
+
+impl Sink for RunWriter {
+    fn world(&mut self, world: &proto::World) -> Result<(), WriteError> {
+        self.write_world(world)
+    }
+    fn frame(&mut self, global_iteration: u64, frame: &proto::Frame) -> Result<(), WriteError> {
+        self.write_frame(global_iteration, frame)
+    }
+    fn event(&mut self, global_iteration: u64, event: &proto::Event) -> Result<(), WriteError> {
+        self.write_event(global_iteration, event)
+    }
+    fn epoch(
+        &mut self,
+        global_iteration: u64,
+        epoch: &proto::EpochSummary,
+    ) -> Result<(), WriteError> {
+        self.write_epoch(global_iteration, epoch)
+    }
+}
+
+/// One epoch's records, kept in the order they were made. Epochs that run in parallel each
+/// fill one; the run's thread writes them to the file in epoch order, so the file has the
+/// same bytes whatever the number of threads.
+#[derive(Debug, Default)]
+pub struct EpochLog {
+    records: Vec<Logged>,
+}
+
+#[derive(Debug)]
+enum Logged {
+    World(proto::World),
+    Frame(u64, proto::Frame),
+    Event(u64, proto::Event),
+    Epoch(u64, proto::EpochSummary),
+}
+
+impl EpochLog {
+    /// Writes the records to `w`, in the order they were made.
+    pub fn write_to(&self, w: &mut RunWriter) -> Result<(), WriteError> {
+        for r in &self.records {
+            match r {
+                Logged::World(m) => w.write_world(m)?,
+                Logged::Frame(t, m) => w.write_frame(*t, m)?,
+                Logged::Event(t, m) => w.write_event(*t, m)?,
+                Logged::Epoch(t, m) => w.write_epoch(*t, m)?,
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Sink for EpochLog {
+    fn world(&mut self, world: &proto::World) -> Result<(), WriteError> {
+        self.records.push(Logged::World(world.clone()));
+        Ok(())
+    }
+    fn frame(&mut self, global_iteration: u64, frame: &proto::Frame) -> Result<(), WriteError> {
+        self.records
+            .push(Logged::Frame(global_iteration, frame.clone()));
+        Ok(())
+    }
+    fn event(&mut self, global_iteration: u64, event: &proto::Event) -> Result<(), WriteError> {
+        self.records
+            .push(Logged::Event(global_iteration, event.clone()));
+        Ok(())
+    }
+    fn epoch(
+        &mut self,
+        global_iteration: u64,
+        epoch: &proto::EpochSummary,
+    ) -> Result<(), WriteError> {
+        self.records
+            .push(Logged::Epoch(global_iteration, epoch.clone()));
+        Ok(())
+    }
+}
+
+/// Writes the messages of simulated epochs into a [`Sink`].
 pub struct EpochRecorder {
     level: RecordLevel,
     detail_on: bool,
@@ -90,7 +183,7 @@ impl EpochRecorder {
     /// Writes `/world` for a new epoch; returns its first global iteration.
     pub fn begin_epoch(
         &mut self,
-        w: &mut RunWriter,
+        w: &mut impl Sink,
         sim: &Simulation,
         id: EpochId,
     ) -> Result<u64, WriteError> {
@@ -122,14 +215,14 @@ impl EpochRecorder {
             valued_rocks_omitted: !self.detail_on,
             valued_rock_count,
         };
-        w.write_world(&msg)?;
+        w.world(&msg)?;
         Ok(self.next_global_iteration)
     }
 
     /// Records what happened in the iteration just simulated (events, and the frame if due).
     pub fn after_step(
         &mut self,
-        w: &mut RunWriter,
+        w: &mut impl Sink,
         sim: &mut Simulation,
         id: EpochId,
     ) -> Result<(), WriteError> {
@@ -138,7 +231,7 @@ impl EpochRecorder {
         if self.wants_events() {
             let size = sim.world.size_voxels;
             for e in sim.drain_events() {
-                w.write_event(global, &event_proto(&e, id, size))?;
+                w.event(global, &event_proto(&e, id, size))?;
             }
         }
         if self.detail_on
@@ -146,7 +239,7 @@ impl EpochRecorder {
             && iteration.is_multiple_of(self.frame_stride)
         {
             self.fill_frame(sim, id, iteration);
-            w.write_frame(global, &self.frame)?;
+            w.frame(global, &self.frame)?;
         }
         Ok(())
     }
@@ -182,13 +275,13 @@ impl EpochRecorder {
     /// Writes `/epochs` for the finished epoch and advances the simulated clock.
     pub fn end_epoch(
         &mut self,
-        w: &mut RunWriter,
+        w: &mut impl Sink,
         sim: &Simulation,
         id: EpochId,
     ) -> Result<(), WriteError> {
         let iterations = sim.iteration();
         let last = self.next_global_iteration + u64::from(iterations.saturating_sub(1));
-        w.write_epoch(last, &summary_proto(sim, id))?;
+        w.epoch(last, &summary_proto(sim, id))?;
         self.next_global_iteration += u64::from(iterations);
         Ok(())
     }

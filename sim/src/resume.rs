@@ -163,6 +163,7 @@ fn rebuild(partial: &Path, found: &Found) -> Result<NeRun, UsageError> {
         record,
         frame_stride: run.frame_stride.max(1),
         frame_generations: (run.frame_generations > 0).then_some(run.frame_generations),
+        threads: 1,
     };
     if !ne.checkpoint_fits(c) {
         return Err(usage(
@@ -184,18 +185,21 @@ pub fn out_of(partial: &Path) -> Result<PathBuf, UsageError> {
         .ok_or_else(|| usage(partial, "expected a file ending in .partial (a killed run)"))
 }
 
-/// Resumes `partial`, reporting progress; returns the finished run.
+/// Resumes `partial` with its epochs on `threads` threads, reporting progress; returns the
+/// finished run.
 ///
 /// # Errors
 /// [`ResumeError::Usage`] when `partial` is not a resumable run (named, with why);
 /// otherwise what reading the file or writing the continued run met.
 pub fn resume(
     partial: &Path,
+    threads: usize,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RunOutcome, ResumeError> {
     let out = out_of(partial)?;
     let found = scan(partial)?;
-    let ne = rebuild(partial, &found)?;
+    let mut ne = rebuild(partial, &found)?;
+    ne.threads = threads.max(1);
     // The copy gets a new creation time: keep the time spent so far for `status`.
     let earlier_seconds = crate::status::earlier::before_resume(partial, &out);
     let mut resuming = partial.as_os_str().to_owned();

@@ -108,6 +108,7 @@ impl RunSpec {
                 record,
                 frame_stride,
                 frame_generations,
+                threads: 1,
             }))
         };
         match method {
@@ -131,6 +132,19 @@ impl RunSpec {
             Method::Conventional => ne(NeMethod::Conventional),
             Method::Cone => ne(NeMethod::Cone),
             Method::RandomSearch => ne(NeMethod::RandomSearch),
+        }
+    }
+
+    /// The same run with its epochs on `threads` threads (NE; a heuristic run is one
+    /// simulation and uses one). The output does not depend on it.
+    #[must_use]
+    pub fn with_threads(self, threads: usize) -> Self {
+        match self {
+            Self::Ne(mut n) => {
+                n.threads = threads.max(1);
+                Self::Ne(n)
+            }
+            h @ Self::Heuristic(_) => h,
         }
     }
 

@@ -41,9 +41,15 @@ pub struct ExperimentArgs {
     /// Experiment seed; every run's seed is derived from it.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Parallel runs (default: all cores). Results are byte-identical for any value.
+    /// Parallel runs (default: all cores / --threads). Results are byte-identical for any
+    /// value.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     jobs: Option<u32>,
+    /// Threads per NE run: the epochs of each generation run in parallel (heuristic runs use
+    /// one). Composes with --jobs: jobs x threads cores. Results are byte-identical for any
+    /// value.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    threads: u32,
     /// Run the I-th (1-based) of N disjoint slices of the grid, e.g. `--shard
     /// $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT` with `--array=1-N`.
     #[arg(long, value_name = "I/N")]
@@ -112,6 +118,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         runs: args.runs,
         seed: args.seed,
         jobs: args.jobs,
+        threads: args.threads,
         shard,
         resume: args.resume,
         verify: args.verify,

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 /// Resumes `partial`; prints the same line as `run`.
-pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
+pub fn run(partial: &Path, threads: usize) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     // The same claim an experiment takes: never two writers on one run.
     let out = crate::resume::out_of(partial)?;
@@ -24,7 +24,7 @@ pub fn run(partial: &Path) -> anyhow::Result<ExitCode> {
         }
     };
     let bar = super::progress_bar(0, format!("resuming {}", partial.display()));
-    let outcome = crate::resume::resume(partial, &mut |done, total| {
+    let outcome = crate::resume::resume(partial, threads, &mut |done, total| {
         bar.set_length(total);
         bar.set_position(done);
     })?;

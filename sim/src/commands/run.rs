@@ -59,6 +59,10 @@ pub struct RunArgs {
     /// and last); the test simulation always has them.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     frame_generations: Option<u32>,
+    /// NE: threads the epochs of each generation run on (the file has the same bytes for
+    /// every count; a heuristic run uses one).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    threads: u32,
     #[command(flatten)]
     source: ConfigSource,
 }
@@ -83,7 +87,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             ))
             .into());
         }
-        return super::resume::run(partial);
+        return super::resume::run(partial, args.threads as usize);
     }
     let mut config = args.source.load_with_preset(args.preset)?;
     set(
@@ -122,7 +126,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         args.frame_stride,
         args.frame_generations,
     )
-    .map_err(UsageError::from)?;
+    .map_err(UsageError::from)?
+    .with_threads(args.threads as usize);
     check_writable(&out)?;
     let label = match &spec {
         RunSpec::Heuristic(h) => format!("group {} structure {structure}", h.group.name),

@@ -31,8 +31,10 @@ pub struct Request {
     pub runs: Option<u32>,
     /// Experiment seed; every run's seed is derived from it.
     pub seed: u64,
-    /// Parallel runs (`None`: every core).
+    /// Parallel runs (`None`: every core over `threads`).
     pub jobs: Option<u32>,
+    /// Threads per NE run (its epochs in parallel).
+    pub threads: u32,
     /// This process's shard, 0-based, and the number of shards.
     pub shard: (usize, usize),
     /// Skip finished runs, resume or restart unfinished ones.
@@ -99,12 +101,16 @@ fn chain(e: &dyn std::error::Error) -> String {
     text
 }
 
-/// Parallel jobs: the requested number, or every core, and never more than there is work.
+/// Parallel jobs: the requested number, or every core over the `threads` each run uses (at
+/// least one), and never more than there is work.
 #[must_use]
-pub fn jobs(requested: Option<u32>, work_items: usize) -> usize {
+pub fn jobs(requested: Option<u32>, threads: u32, work_items: usize) -> usize {
     requested
         .map_or_else(
-            || std::thread::available_parallelism().map_or(1, std::num::NonZero::get),
+            || {
+                let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+                (cores / threads.max(1) as usize).max(1)
+            },
             |j| j as usize,
         )
         .min(work_items.max(1))
@@ -502,7 +508,9 @@ pub fn run(request: &Request, observer: &dyn Observer) -> Result<Report, UsageEr
             } else {
                 request.record
             };
-            let spec = r.spec(p.config.clone(), record)?;
+            let spec = r
+                .spec(p.config.clone(), record)?
+                .with_threads(request.threads as usize);
             let out = p.dir.join(&r.file);
             Ok((r, spec, out))
         })
@@ -539,7 +547,7 @@ pub fn run(request: &Request, observer: &dyn Observer) -> Result<Report, UsageEr
         }
         todo.push((r, spec, out));
     }
-    let jobs = jobs(request.jobs, todo.len());
+    let jobs = jobs(request.jobs, request.threads, todo.len());
     let total: u64 = todo.iter().map(|(_, s, _)| s.total_work()).sum();
     observer.start(todo.len() + skipped, skipped, jobs, total);
     let done = AtomicU64::new(0);
@@ -639,8 +647,14 @@ fn execute_one(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RunOutcome, String> {
     let partial = redrock_schemas::partial_path(out);
+    let threads = match spec {
+        RunSpec::Ne(n) => n.threads,
+        RunSpec::Heuristic(_) => 1,
+    };
+    // For `status`'s core time only: a run without the record counts one core.
+    let _ = crate::status::threads::record(out, u32::try_from(threads).unwrap_or(u32::MAX));
     if resume && partial.exists() && matches!(spec, RunSpec::Ne(_)) {
-        match crate::resume::resume(&partial, progress) {
+        match crate::resume::resume(&partial, threads, progress) {
             Ok(o) => return Ok(o),
             // No usable checkpoint: start the run again below.
             Err(e) => observer.note(&format!(

@@ -20,6 +20,7 @@ fn smoke(method: NeMethod) -> NeRun {
         record: RecordLevel::Summary,
         frame_stride: 1,
         frame_generations: None,
+        threads: 1,
     }
 }
 

@@ -35,8 +35,8 @@ pub struct Estimate {
     pub cores: Option<f64>,
     /// Length of that window, in seconds.
     pub cores_window_seconds: Option<f64>,
-    /// Wall seconds left at that many cores (at least the longest single run left, which
-    /// runs on one core).
+    /// Wall seconds left at that many cores (at least the longest single run left, on its
+    /// threads).
     pub wall_seconds_left: Option<f64>,
     /// Rates per method that has work left.
     pub rates: BTreeMap<String, Rate>,
@@ -60,7 +60,7 @@ fn rate_for(runs: &[RunObservation], method: Method) -> Option<Rate> {
             } else {
                 r.state == RunState::Done
             };
-            if let (true, Some(s)) = (wanted, r.seconds()) {
+            if let (true, Some(s)) = (wanted, r.core_seconds()) {
                 seconds += s;
                 work += r.work_done_agent_steps;
                 n += 1;
@@ -129,15 +129,22 @@ pub fn estimate(runs: &[RunObservation], started: Option<SystemTime>) -> Estimat
             timed_runs: 0,
         };
     }
-    let spent: f64 = timed.iter().filter_map(|r| r.seconds()).sum();
-    // Core seconds left, and the longest single run left (a run uses one core, so the
-    // wall time left is at least that).
+    let spent: f64 = timed.iter().filter_map(|r| r.core_seconds()).sum();
+    // Core seconds left, and the longest single run left (a run uses its threads' cores,
+    // so the wall time left is at least its core time over them; a run not started yet
+    // is taken to use as many as the most any run here used).
+    let most_threads = runs.iter().map(|r| r.threads.max(1)).max().unwrap_or(1);
     let (mut left, mut longest) = (Some(0.0), 0.0f64);
     for r in runs.iter().filter(|r| r.work_left() > 0) {
         left = match (left, rates.get(method_name(r.method))) {
             (Some(l), Some(rate)) => {
                 let run = r.work_left() as f64 * rate.core_seconds_per_million_agent_steps / 1e6;
-                longest = longest.max(run);
+                let threads = if r.state == RunState::Partial {
+                    r.threads.max(1)
+                } else {
+                    most_threads
+                };
+                longest = longest.max(run / f64::from(threads));
                 Some(l + run)
             }
             _ => None,
@@ -160,7 +167,7 @@ pub fn estimate(runs: &[RunObservation], started: Option<SystemTime>) -> Estimat
                     r.modified?
                         .duration_since(from)
                         .ok()
-                        .map(|d| d.as_secs_f64())
+                        .map(|d| d.as_secs_f64() * f64::from(r.threads.max(1)))
                 })
                 .sum();
             cores = Some(busy / w);
@@ -173,7 +180,7 @@ pub fn estimate(runs: &[RunObservation], started: Option<SystemTime>) -> Estimat
         _ => None,
     };
     Estimate {
-        basis: "run files: creation to last write is a run's wall time, on one core".to_owned(),
+        basis: "run files: creation to last write is a run's wall time, on as many cores as its threads (.NAME.mcap.threads; one without)".to_owned(),
         core_hours_spent: Some(spent / 3600.0),
         core_hours_left: left.map(|s| s / 3600.0),
         cores,

@@ -27,6 +27,7 @@ mod estimate;
 mod render;
 #[cfg(test)]
 mod tests;
+pub mod threads;
 
 use estimate::method_name;
 pub use estimate::{Estimate, Rate, estimate};
@@ -66,6 +67,8 @@ pub struct RunObservation {
     /// Wall seconds of the run's segments before this file, when it was resumed
     /// ([`earlier`]).
     pub earlier_seconds: f64,
+    /// Threads the run ran on ([`threads`]): its core time is its wall time times this.
+    pub threads: u32,
 }
 
 impl RunObservation {
@@ -78,6 +81,12 @@ impl RunObservation {
         m.duration_since(c)
             .ok()
             .map(|d| d.as_secs_f64() + self.earlier_seconds)
+    }
+
+    /// Core seconds: [`Self::seconds`] times the run's threads.
+    #[must_use]
+    pub fn core_seconds(&self) -> Option<f64> {
+        self.seconds().map(|s| s * f64::from(self.threads.max(1)))
     }
 
     fn work_left(&self) -> u64 {
@@ -253,6 +262,7 @@ fn observe(
         created: None,
         modified: None,
         earlier_seconds: earlier::seconds(&out),
+        threads: threads::threads(&out),
     };
     if out.is_file() {
         (obs.created, obs.modified) = times(&out);

@@ -20,6 +20,7 @@ fn obs(
         created: times.map(|(c, _)| t(c)),
         modified: times.map(|(_, m)| t(m)),
         earlier_seconds: 0.0,
+        threads: 1,
     }
 }
 
@@ -162,4 +163,44 @@ fn durations_for_people() {
     assert_eq!(figure(213.456), "213.46");
     assert_eq!(figure(0.012_34), "0.0123");
     assert_eq!(figure(0.000_007_1), "7.10e-6");
+}
+
+/// A run on 4 threads spends 4 core-seconds per wall second: its rate, the time spent and
+/// the cores in use count them, and the wall time left is the core time over the cores
+/// (at least the longest run left over its threads).
+#[test]
+fn a_run_on_several_threads_counts_their_cores() {
+    use RunState::{Done, Missing, Partial};
+    let mut done = obs(
+        Method::Conventional,
+        Done,
+        (4_000_000, 4_000_000),
+        Some((0, 100)),
+    );
+    done.threads = 4;
+    let mut partial = obs(
+        Method::Conventional,
+        Partial,
+        (4_000_000, 2_000_000),
+        Some((0, 50)),
+    );
+    partial.threads = 4;
+    let runs = [
+        done,
+        partial,
+        obs(Method::Conventional, Missing, (4_000_000, 0), None),
+    ];
+    let e = estimate(&runs, None);
+    // 400 core-s for 4e6 agent-steps: 100 core-s per million.
+    let rate = e.rates["conventional"].core_seconds_per_million_agent_steps;
+    assert!((rate - 100.0).abs() < 1e-9, "{rate}");
+    // Spent: 100 s x 4 + 50 s x 4.
+    assert!((e.core_hours_spent.unwrap() - 600.0 / 3600.0).abs() < 1e-12);
+    // Left: 2e6 + 4e6 at 100 core-s per million.
+    assert!((e.core_hours_left.unwrap() - 600.0 / 3600.0).abs() < 1e-12);
+    // Busy over the 100 s: (100 + 50) x 4 core-s, 6 cores.
+    assert!((e.cores.unwrap() - 6.0).abs() < 1e-12);
+    // 600 core-s over 6 cores is 100 s; the missing run alone is 400 core-s on 4 threads,
+    // 100 s too.
+    assert!((e.wall_seconds_left.unwrap() - 100.0).abs() < 1e-9);
 }

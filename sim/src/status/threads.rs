@@ -1,0 +1,73 @@
+//! The threads a run runs on, kept beside it for `experiment status`.
+//!
+//! A run's epochs may run on several threads (`--threads`), which the run file cannot say:
+//! its bytes are the same for every thread count. The experiment runner writes
+//! `.NAME.mcap.threads` when it starts or resumes a run on more than one thread (and
+//! removes it at one); `status` counts a run's core time as its wall time times that.
+
+use std::path::{Path, PathBuf};
+
+/// The record beside the run `out` (`NAME.mcap`).
+#[must_use]
+pub fn path(out: &Path) -> PathBuf {
+    let name = out.file_name().map_or_else(Default::default, |n| {
+        let mut s = std::ffi::OsString::from(".");
+        s.push(n);
+        s.push(".threads");
+        s
+    });
+    out.with_file_name(name)
+}
+
+/// The threads the run `out` ran on: 1 without a record (or with an unreadable one).
+#[must_use]
+pub fn threads(out: &Path) -> u32 {
+    std::fs::read_to_string(path(out))
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("threads = "))
+                .and_then(|v| v.trim().parse::<u32>().ok())
+        })
+        .filter(|&n| n >= 1)
+        .unwrap_or(1)
+}
+
+/// Records that the run `out` runs on `threads` threads. A status figure only: failing to
+/// write it loses no data, so the error is the caller's to ignore.
+///
+/// # Errors
+/// The file cannot be written or removed.
+pub fn record(out: &Path, threads: u32) -> std::io::Result<()> {
+    if threads > 1 {
+        std::fs::write(path(out), format!("threads = {threads}\n"))
+    } else {
+        match std::fs::remove_file(path(out)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+            _ => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recorded_threads_read_back_and_one_removes_the_record() {
+        assert_eq!(
+            path(Path::new("exp/cone-s5-r00.mcap")),
+            Path::new("exp/.cone-s5-r00.mcap.threads")
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("cone-s5-r00.mcap");
+        assert_eq!(threads(&out), 1);
+        record(&out, 4).unwrap();
+        assert_eq!(threads(&out), 4);
+        record(&out, 1).unwrap();
+        assert!(!path(&out).exists());
+        assert_eq!(threads(&out), 1);
+        std::fs::write(path(&out), "threads = 0\n").unwrap();
+        assert_eq!(threads(&out), 1, "0 threads is no record");
+    }
+}
