@@ -7,6 +7,8 @@
 #
 # Task I of an N-task array runs shard I/N of the grid with C runs in parallel; any
 # `redrock sim experiment` option may follow (--methods, --structures, --runs, --set ...).
+# REDROCK_THREADS=T runs each NE run's epochs on T threads and C/T runs in parallel (at
+# least one): REDROCK_THREADS=32 with --cpus-per-task=32 gives one run the whole node.
 # The defaults below (4 tasks, 1 CPU each) are overridden by the same options on the
 # sbatch command line. `redrock` must be on the PATH the tasks inherit (sbatch exports the
 # submitting shell's environment), or name it: REDROCK=/path/to/redrock sbatch ...
@@ -24,7 +26,10 @@ dir=${1:?usage: sbatch contrib/slurm/experiment.sbatch DIR --preset smoke|quick|
 shift
 task=${SLURM_ARRAY_TASK_ID:?not an array task: submit with sbatch --array=1-N}
 shards=${REDROCK_SHARDS:-${SLURM_ARRAY_TASK_COUNT:?}}
-jobs=${SLURM_CPUS_PER_TASK:-1}
-echo "redrock: shard $task/$shards of $dir on $(hostname), $jobs CPU(s)" >&2
-exec "${REDROCK:-redrock}" sim experiment --out "$dir" --jobs "$jobs" \
+cpus=${SLURM_CPUS_PER_TASK:-1}
+threads=${REDROCK_THREADS:-1}
+jobs=$((cpus / threads))
+[ "$jobs" -ge 1 ] || jobs=1
+echo "redrock: shard $task/$shards of $dir on $(hostname), $cpus CPU(s): $jobs run(s) of $threads thread(s)" >&2
+exec "${REDROCK:-redrock}" sim experiment --out "$dir" --jobs "$jobs" --threads "$threads" \
     --shard "$task/$shards" --resume "$@"

@@ -7,7 +7,8 @@
 #     its shared directory replaced by a temporary one): the smoke experiment as a 4-task
 #     array of contrib/slurm/experiment.sbatch with --resume and `sbatch --wait`, then
 #     `experiment status`; the directory must be byte-identical to a single-process run;
-#  1b. runs a --vary sweep (4 points) as a 3-task array and compares it with one process;
+#  1b. runs a --vary sweep (4 points) as a 3-task array and compares it with one process,
+#      and again with REDROCK_THREADS=2 (each NE run on 2 threads);
 #  1c. submits that sweep twice without waiting (a double sbatch, one-task arrays, so both
 #     run at once): every task exits 0 or 3, and the directory is byte-identical to one
 #     process's and passes `verify`;
@@ -309,6 +310,20 @@ diff -r "$work/exp/sweep-single" "$work/exp/sweep" >"$work/log/diff-sweep" ||
 n=$(find "$work/exp/sweep" -name '*.mcap' | wc -l)
 [ "$n" = 112 ] || die "the sweep has $n runs, expected 112 (4 points x 28)"
 say "a sweep as 3 Slurm tasks == single process: $n runs byte-identical, status complete"
+
+# --- 1b': the same sweep with each NE run on 2 threads (REDROCK_THREADS) --------------------
+say "the sweep's array again, REDROCK_THREADS=2 --cpus-per-task=2"
+bg "$work/log/sweep-threads.out" env REDROCK_THREADS=2 timeout 600 sbatch --wait --array=1-2 \
+    --cpus-per-task=2 contrib/slurm/experiment.sbatch "$work/exp/sweep-threads" "${sweep[@]}" ||
+    { cat "$work/log/sweep-threads.out"; die "the threaded sweep's array failed"; }
+diff -r -x '.*.mcap.threads' "$work/exp/sweep-single" "$work/exp/sweep-threads" \
+    >"$work/log/diff-sweep-threads" ||
+    { head -20 "$work/log/diff-sweep-threads"; die "the threaded sweep differs from the single-process run"; }
+n=$(find "$work/exp/sweep-threads" -name '.conventional-*.mcap.threads' | wc -l)
+[ "$n" = 4 ] || die "the threaded sweep has $n threads records, expected 4 (one per NE run)"
+"$redrock" sim experiment status "$work/exp/sweep-threads" >"$work/log/sweep-threads-status.out" ||
+    die "experiment status says the threaded sweep is not complete"
+say "the sweep on 2 threads per run == single process, each NE run's threads recorded"
 
 # --- 1c: the same sweep submitted twice at once (a double sbatch) ---------------------------
 # Both arrays write one directory; each run is written by one task, the other skips it
