@@ -1,6 +1,6 @@
 //! Simulator benchmarks: agent-steps per second of a heuristic run at each recording level,
 //! per-step cost at 100, 1 000 and 10 000 agents (world scaled to constant density), world
-//! generation, and the neural controller.
+//! generation, the neural controller, and one NE run with its epochs on 1 and 2 threads.
 //! Run with `cargo bench -p redrock-sim --bench sim`; results in BENCHMARKS.md.
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -8,6 +8,7 @@ use redrock_sim::config::Config;
 use redrock_sim::evolution::random_neuron;
 use redrock_sim::groups::group_type;
 use redrock_sim::heuristic::Heuristic;
+use redrock_sim::ne::{NeMethod, NeRun};
 use redrock_sim::neural::{HIDDEN, INPUTS, Network, NeuralTeam};
 use redrock_sim::record::{HeuristicRun, RecordLevel};
 use redrock_sim::rng::{rng_for, stream};
@@ -184,8 +185,40 @@ fn world_generation(c: &mut Criterion) {
     group.finish();
 }
 
+/// A conventional NE run of the quick preset's shape cut to 3 generations (10 epochs of 500
+/// iterations, the random team's and generation 0's tests of 2 500, the final test),
+/// recorded at `summary`, its epochs on 1 and 2 threads: the ratio of the two is what
+/// `--threads 2` buys (BENCHMARKS.md, "Epochs in parallel").
+fn ne_run_threads(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let mut group = c.benchmark_group("ne_run_threads");
+    group.sample_size(10);
+    let mut config = Config::default();
+    redrock_sim::presets::Preset::Quick.apply(&mut config);
+    config.evolution.generations = 3;
+    for threads in [1usize, 2] {
+        let run = NeRun {
+            config: config.clone(),
+            method: NeMethod::Conventional,
+            structure: 5,
+            seed: 3,
+            record: RecordLevel::Summary,
+            frame_stride: 1,
+            frame_generations: None,
+            threads,
+        };
+        group.throughput(Throughput::Elements(run.total_work()));
+        let out = dir.path().join(format!("t{threads}.mcap"));
+        group.bench_function(BenchmarkId::new("threads", threads), |b| {
+            b.iter(|| run.execute(&out, None, &mut |_, _| {}).expect("run records"));
+        });
+    }
+    group.finish();
+}
+
 criterion_group!(
     benches,
+    ne_run_threads,
     recorded_run,
     step_cost,
     neural_epoch,
