@@ -210,7 +210,10 @@ fn ne_run_threads(c: &mut Criterion) {
         group.throughput(Throughput::Elements(run.total_work()));
         let out = dir.path().join(format!("t{threads}.mcap"));
         group.bench_function(BenchmarkId::new("threads", threads), |b| {
-            b.iter(|| run.execute(&out, None, &mut |_, _| {}).expect("run records"));
+            b.iter(|| {
+                run.execute(&out, None, &mut |_, _| {})
+                    .expect("run records")
+            });
         });
     }
     group.finish();

@@ -91,7 +91,7 @@ enum Logged {
     World(proto::World),
     Frame(u64, proto::Frame),
     Event(u64, proto::Event),
-    Epoch(u64, proto::EpochSummary),
+    Epoch(u64, Box<proto::EpochSummary>),
 }
 
 impl EpochLog {
@@ -130,7 +130,7 @@ impl Sink for EpochLog {
         epoch: &proto::EpochSummary,
     ) -> Result<(), WriteError> {
         self.records
-            .push(Logged::Epoch(global_iteration, epoch.clone()));
+            .push(Logged::Epoch(global_iteration, Box::new(epoch.clone())));
         Ok(())
     }
 }
