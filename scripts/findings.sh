@@ -122,13 +122,32 @@ kept() {
         /^#/ && index($0, " ") <= level { exit }
         { for (i = 1; i <= n; i++) if (stop[i] != "" && index($0, stop[i]) == 1) exit; print }'
 }
+# A kept section without its verdicts: the body of each subsection titled "The paper's claims
+# on this data" or "Verdicts" becomes a note. Those verdicts were decided by the tests of the
+# commit that generated the section, and the tests have changed since (issue 31: a design too
+# small to decide a claim said "not shown" or "contradicted" where it now says it cannot
+# decide), so only figures are carried over. A second pass keeps the note as it is.
+without_verdicts() {
+    awk '
+        skip && /^#/ && index($0, " ") <= skip { skip = 0 }
+        skip { next }
+        /^#+ (The paper.s claims on this data|Verdicts)$/ {
+            print; print ""
+            print "Not carried over: these verdicts were decided by the tests of the commit that"
+            print "generated this section, which could not say when its design was too small to"
+            print "decide a claim (issue 31). Running the section again decides them with today" "\047" "s tests."
+            print ""
+            skip = index($0, " "); next
+        }
+        { print }'
+}
 # Says where a kept section comes from, unless its text already names the commit it was kept from.
 kept_note() { # $1: the kept text, $2: what was not run again, $3: the switch that keeps it
     if printf '%s\n' "$1" | grep -q '^Kept from the page of commit'; then return 0; fi
     cat <<EOF
 Kept from the page of commit $previous_generated: $2 not run again for this version
 (\`$3 scripts/findings.sh\`; its runs were not on the machine), so its tables are in that
-commit's report format and its claims were decided by that commit's tests.
+commit's report format, and its verdicts are not carried over.
 
 EOF
 }
@@ -202,10 +221,10 @@ EOF
         cat <<EOF
 Kept from the page of commit $generated: the medium slice was not run again for this
 version (\`MEDIUM=keep scripts/findings.sh\`), so its tables are in that commit's report
-format (without the supply columns) and its claims were decided by that commit's tests.
+format (without the supply columns), and its verdicts are not carried over.
 
 EOF
-        printf '%s\n' "$kept" | awk '/^### / { on = 1 } on'
+        printf '%s\n' "$kept" | awk '/^### / { on = 1 } on' | without_verdicts
     elif [ "${MEDIUM:-run}" = skip ]; then
         cat <<EOF
 Not in this version of the page: the medium slice was not run when it was generated
@@ -235,7 +254,7 @@ EOF
         text=$(kept "## Sensitivity: the valued supply")
         printf '\n%s\n\n' "$(printf '%s\n' "$previous_page" | grep -m1 '^## Sensitivity: the valued supply')"
         kept_note "$text" "the sensitivity sweep was" SWEEP=keep
-        printf '%s\n' "$text" | sed '1{/^$/d}'
+        printf '%s\n' "$text" | sed '1{/^$/d}' | without_verdicts
     elif [ "${SWEEP:-run}" != skip ]; then
         cat <<EOF
 
@@ -348,7 +367,7 @@ EOF
             "### Predictions at the chosen point: the paper's 500")
         printf '\n## Calibration: the heuristic tables fitted, the neuro-evolution results predicted\n\n'
         kept_note "$text" "the calibration (and the medium slice at its chosen point) were" CALIBRATION=keep
-        printf '%s\n' "$text" | sed '1{/^$/d}'
+        printf '%s\n' "$text" | sed '1{/^$/d}' | without_verdicts
     fi
         if [ -f "$work/compare-calibrated/compare.md" ]; then
             cat <<EOF
@@ -399,7 +418,7 @@ EOF
             text=$(kept "$heading")
             printf '\n%s\n\n' "$heading"
             kept_note "$text" "the 500-generation slice was" P500=keep
-            printf '%s\n' "$text" | sed '1{/^$/d}'
+            printf '%s\n' "$text" | sed '1{/^$/d}' | without_verdicts
         fi
     fi
 } >"$out"
