@@ -116,7 +116,7 @@ fn a_run_killed_on_threads_resumes_to_the_same_bytes() {
         .collect()
     };
     let whole = dir.path().join("whole.mcap");
-    let o = common::redrock().args(&args(&whole, "1")).output().unwrap();
+    let o = common::redrock().args(args(&whole, "1")).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let whole_bytes = std::fs::read(&whole).unwrap();
     let killed = dir.path().join("killed.mcap");
