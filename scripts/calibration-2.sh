@@ -127,6 +127,13 @@ elif what in ("D", "E"):
     ranked = [r for r in rows("BC-points" if what == "D" else "D-points")
               if r["cells"] == "20" and r["objective"] not in ("", "inf")]
     ranked.sort(key=lambda r: (float(r["objective"]), int(r["rank"])))
+    # One row per point: C's grid holds B's first point b itself, so the same task mechanics
+    # come from both sweeps (the same runs, the same objective); the first row stands for it.
+    distinct = []
+    for r in ranked:
+        if all(sets(r) != sets(q) for q in distinct):
+            distinct.append(r)
+    ranked = distinct
     if what == "D":
         pick = ranked[:5]
     else:
