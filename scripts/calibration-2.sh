@@ -4,7 +4,7 @@
 # steps before it committed in docs/calibration-2/, so a step may run in a later session
 # (on another machine) than the one before.
 #
-#   scripts/calibration-2.sh STEP [WORK_DIR]     (STEP: A B C D E F; default WORK_DIR:
+#   scripts/calibration-2.sh STEP [WORK_DIR]     (STEP: A B C D E F defaults; default WORK_DIR:
 #                                                 target/calibration-2)
 #
 #   A  headroom screen: generation-0 NE runs over valued rocks x discovery x sensor reach x
@@ -18,7 +18,10 @@
 #      sweep and headroom at each one's reading); the choice, written to
 #      docs/calibration-2/chosen.toml;
 #   F  the predictions at the chosen point: the medium slice (conventional NE, CONE and
-#      random search, structures 1, 5, 9, 3 runs), reported.
+#      random search, structures 1, 5, 9, 3 runs), reported;
+#   defaults  today's defaults (configs/calibrated-1.toml) scored by the same heuristic
+#      commands, with the heuristic FOV tied, on experiment seeds 1 and 2, for comparison
+#      (never used to choose); their headroom is step A's row at the same mechanics.
 #
 # Every mechanics key is given to every sweep, held ones as a one-value --vary, so that each
 # point's row in the tables names all of them. Each step prints `experiment status` of its
@@ -27,7 +30,7 @@
 # step resumes. CALIBRATION_PRESET / HEADROOM_PRESET (e.g. smoke) try the script in minutes;
 # their output is not the calibration.
 default_work=target/calibration-2
-step=${1:?"usage: scripts/calibration-2.sh STEP [WORK_DIR] (STEP: A B C D E F)"}
+step=${1:?"usage: scripts/calibration-2.sh STEP [WORK_DIR] (STEP: A B C D E F defaults)"}
 shift
 # shellcheck source=scripts/setup.sh
 . "$(dirname "$0")/setup.sh"
@@ -227,8 +230,17 @@ F)
     run "redrock analyze report $work/F --out $work/F-report"
     cp "$work/F-report/report.md" "$tables/F-report.md"
     ;;
+defaults)
+    # calibrated-1's mechanics, each named as a one-value --vary as in the other steps.
+    held="--config configs/calibrated-1.toml --vary world.valued_rocks=14142 --vary model.discovery=algorithm --vary detection.max_altitude_voxels=4096 --vary world.structure_sigma_scale=0.5 --vary world.lander_voxels=[0,0,0] --vary detection.false_positives=true"
+    for seed in 1 2; do
+        sweep "$heuristic --seed $seed $held --out $work/defaults/seed-$seed"
+        run "redrock analyze calibrate $work/defaults/seed-$seed --out $work/calibrate-defaults-$seed"
+        keep "$work/calibrate-defaults-$seed" "defaults-seed-$seed"
+    done
+    ;;
 *)
-    echo "unknown step $step (A B C D E F)" >&2
+    echo "unknown step $step (A B C D E F defaults)" >&2
     exit 2
     ;;
 esac

@@ -163,3 +163,98 @@ fn the_readings_are_settings_with_todays_defaults() {
     );
     assert!(c.set("evolution.motor_outputs=softmax").is_err());
 }
+
+/// Splits one line of a CSV file written by polars (fields with commas are quoted, no
+/// quotes inside quotes): enough for the calibration tables read below.
+fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = vec![String::new()];
+    let mut quoted = false;
+    for c in line.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            ',' if !quoted => fields.push(String::new()),
+            _ => fields.last_mut().unwrap().push(c),
+        }
+    }
+    fields
+}
+
+/// The rows of a calibration table, each as (column, value) pairs.
+fn csv_rows(text: &str) -> Vec<Vec<(String, String)>> {
+    let mut lines = text.lines();
+    let header = csv_fields(lines.next().unwrap());
+    lines
+        .map(|l| header.iter().cloned().zip(csv_fields(l)).collect())
+        .collect()
+}
+
+fn field<'a>(row: &'a [(String, String)], name: &str) -> &'a str {
+    &row.iter().find(|(k, _)| k == name).unwrap().1
+}
+
+/// `configs/calibrated-2.toml` names the second calibration's chosen point: the row of
+/// step E's table marked chosen, with its reading from E's headroom table and the heuristic
+/// FOV tied as docs/calibration-2.md fixes. It becomes the default only when the rule of
+/// that page holds (headroom met on both seeds and a seed-2 objective within the fair band);
+/// otherwise the defaults stay.
+#[test]
+fn calibrated_2_is_steps_e_chosen_point_and_the_default_only_by_the_rule() {
+    let file = include_str!("../../../configs/calibrated-2.toml");
+    let shipped = Config::from_toml_str(file).unwrap();
+    shipped.validate().unwrap();
+    // The script's own output, which the configs file copies below its header.
+    let chosen = include_str!("../../../docs/calibration-2/chosen.toml");
+    assert_eq!(Config::from_toml_str(chosen).unwrap(), shipped);
+
+    let points = csv_rows(include_str!("../../../docs/calibration-2/E-points.csv"));
+    let chosen_rows: Vec<_> = points
+        .iter()
+        .filter(|r| field(r, "chosen") == "true")
+        .collect();
+    assert_eq!(chosen_rows.len(), 1, "E-points.csv marks one point chosen");
+    let row = chosen_rows[0];
+    let mechanics = [
+        "world.valued_rocks",
+        "model.discovery",
+        "detection.max_altitude_voxels",
+        "world.structure_sigma_scale",
+        "world.lander_voxels",
+        "detection.false_positives",
+    ];
+    let mut expected = Config::default();
+    for key in mechanics {
+        expected.set(&format!("{key}={}", field(row, key))).unwrap();
+    }
+    expected.set("heuristic.fov_voxels=neural_initial").unwrap();
+    let (outputs, limit) = field(row, "headroom_reading")
+        .split_once(", ")
+        .expect("a reading like motor_outputs=raw, initial_weight_limit=10");
+    expected.set(&format!("evolution.{outputs}")).unwrap();
+    expected.set(&format!("evolution.{limit}")).unwrap();
+    assert_eq!(shipped, expected);
+
+    // The same point and reading in D's headroom table (seed 1) and E's (seed 2).
+    let same_point = |r: &[(String, String)]| {
+        mechanics.iter().all(|k| field(r, k) == field(row, k))
+            && format!(
+                "motor_outputs={}, initial_weight_limit={}",
+                field(r, "evolution.motor_outputs"),
+                field(r, "evolution.initial_weight_limit")
+            ) == field(row, "headroom_reading")
+    };
+    let headroom = |text: &str| -> bool {
+        let rows = csv_rows(text);
+        let found: Vec<_> = rows.iter().filter(|r| same_point(r)).collect();
+        assert_eq!(found.len(), 1);
+        field(found[0], "headroom") == "meets"
+    };
+    let seed_1 = headroom(include_str!(
+        "../../../docs/calibration-2/D-headroom_points.csv"
+    ));
+    let seed_2 = headroom(include_str!(
+        "../../../docs/calibration-2/E-headroom_points.csv"
+    ));
+    let objective: f64 = field(row, "objective").parse().unwrap();
+    let is_default = seed_1 && seed_2 && objective <= 0.25;
+    assert_eq!(Config::default() == shipped, is_default);
+}
