@@ -1,6 +1,55 @@
 //! Bounded target memory of all explorers, flat struct-of-arrays so the two scans of the
 //! hot path (is this rock known? which known rock is farthest?) vectorize.
 
+/// A 256-bit membership filter of cells per agent: every cell an agent holds has its bit
+/// set (stale bits are allowed), so a clear bit proves the cell is not held and spares the
+/// scan of the agent's memory. Relays ask "does this receiver hold this rock?" for every
+/// neighbour and item, and the answer is almost always no for targets; the filter changes
+/// no answer, only how fast a "no" is found.
+#[derive(Debug, Clone)]
+pub struct CellFilter {
+    bits: Vec<[u64; 4]>,
+}
+
+impl CellFilter {
+    /// Empty filters for `agents` agents.
+    #[must_use]
+    pub fn new(agents: usize) -> Self {
+        Self {
+            bits: vec![[0; 4]; agents],
+        }
+    }
+
+    /// The bit of `cell`: the top 8 bits of a Fibonacci hash (neighbouring cells spread).
+    fn bit(cell: u32) -> (usize, u64) {
+        let h = cell.wrapping_mul(0x9E37_79B1) >> 24;
+        ((h >> 6) as usize, 1 << (h & 63))
+    }
+
+    /// Marks `cell` as held by `agent`.
+    pub fn insert(&mut self, agent: u32, cell: u32) {
+        let (w, b) = Self::bit(cell);
+        self.bits[agent as usize][w] |= b;
+    }
+
+    /// False only if `agent` holds no `cell`.
+    #[must_use]
+    pub fn may_contain(&self, agent: u32, cell: u32) -> bool {
+        let (w, b) = Self::bit(cell);
+        self.bits[agent as usize][w] & b != 0
+    }
+
+    /// Sets `agent`'s filter to exactly `cells` (after a removal, to drop stale bits).
+    pub fn rebuild(&mut self, agent: u32, cells: &[u32]) {
+        let mut bits = [0u64; 4];
+        for &c in cells {
+            let (w, b) = Self::bit(c);
+            bits[w] |= b;
+        }
+        self.bits[agent as usize] = bits;
+    }
+}
+
 /// Known targets of every agent: up to `capacity` per agent.
 #[derive(Debug, Clone)]
 pub struct TargetMemory {
@@ -19,6 +68,8 @@ pub struct TargetMemory {
     far_valid: Vec<bool>,
     /// Scratch for [`Self::learn_each`]: squared plane distances of one agent's targets.
     dist2: Vec<i32>,
+    /// Which cells each agent may hold (a clear bit: not held).
+    filter: CellFilter,
 }
 
 /// One known target.
@@ -53,6 +104,7 @@ impl TargetMemory {
             far_at: vec![[0, 0]; agents],
             far_valid: vec![false; agents],
             dist2: Vec::with_capacity(capacity),
+            filter: CellFilter::new(agents),
         }
     }
 
@@ -87,6 +139,11 @@ impl TargetMemory {
     }
 
     fn put(&mut self, i: usize, t: Target) {
+        #[allow(
+            clippy::cast_possible_truncation,
+            reason = "agent indices are u32 throughout the simulator"
+        )]
+        self.filter.insert((i / self.capacity) as u32, t.cell);
         self.cell[i] = t.cell;
         self.x[i] = t.x;
         self.y[i] = t.y;
@@ -101,9 +158,16 @@ impl TargetMemory {
         reason = "branch-free so the scan vectorizes"
     )]
     pub fn contains(&self, agent: u32, cell: u32) -> bool {
-        self.cell[self.range(agent)]
-            .iter()
-            .fold(false, |acc, &c| acc | (c == cell))
+        self.filter.may_contain(agent, cell)
+            && self.cell[self.range(agent)]
+                .iter()
+                .fold(false, |acc, &c| acc | (c == cell))
+    }
+
+    /// Drops the bits of cells `agent` no longer holds.
+    fn refilter(&mut self, agent: u32) {
+        let r = self.range(agent);
+        self.filter.rebuild(agent, &self.cell[r]);
     }
 
     /// Position of `cell` in `agent`'s memory.
@@ -169,6 +233,7 @@ impl TargetMemory {
             .position(|(&x, &y)| d2(x, y) == far)
             .expect("the maximum is in the slice");
         self.put(r.start + k, t);
+        self.refilter(agent);
         self.far_valid[a] = false;
         true
     }
@@ -193,6 +258,7 @@ impl TargetMemory {
         // The farthest squared distance, once the memory is full and `dist2` holds it.
         let mut far: Option<i32> = None;
         let mut added = 0;
+        let mut evicted = false;
         for t in targets {
             let len = self.len[a] as usize;
             if len < self.capacity {
@@ -224,6 +290,7 @@ impl TargetMemory {
                 .position(|&d| d == f)
                 .expect("the maximum is in the slice");
             self.put(start + k, t);
+            evicted = true;
             dist2[k] = dt;
             far = Some(dist2.iter().copied().fold(i32::MIN, i32::max));
             added += 1;
@@ -235,6 +302,9 @@ impl TargetMemory {
             self.far_valid[a] = true;
         }
         self.dist2 = dist2;
+        if evicted {
+            self.refilter(agent);
+        }
         added
     }
 
@@ -310,6 +380,7 @@ impl TargetMemory {
         let last = self.get(agent, r.len() - 1);
         self.put(r.start + k, last);
         self.len[agent as usize] -= 1;
+        self.refilter(agent);
         self.far_valid[agent as usize] = false;
     }
 
@@ -362,6 +433,52 @@ mod tests {
     /// between passes; after every pass a few single offers made to both memories, so that
     /// the cached farthest distance each path leaves behind is used, and must not change
     /// what `learn` decides.
+    #[test]
+    fn contains_agrees_with_a_scan_of_the_slots_through_learning_and_forgetting() {
+        use rand::RngExt;
+        let mut rng = crate::rng::rng_for(12, 0, 0, 0);
+        let (mut held, mut not_held) = (0, 0);
+        for case in 0..500 {
+            let capacity = rng.random_range(1..=32usize);
+            // Small worlds repeat cells (and collide in the filter's 256 bits); large ones do not.
+            let side = if case % 2 == 0 { 8 } else { 4096 };
+            let mut m = TargetMemory::new(3, capacity);
+            for step in 0..200 {
+                let agent = rng.random_range(0..3u32);
+                let (x, y) = (rng.random_range(0..side), rng.random_range(0..side));
+                let (px, py) = (rng.random_range(0..side), rng.random_range(0..side));
+                let target = t((x + side * y) as u32, x, y);
+                match step % 4 {
+                    0 | 1 => {
+                        m.learn(agent, target, px, py);
+                    }
+                    2 => {
+                        m.learn_each(agent, [target, t(target.cell ^ 1, x ^ 1, y)], px, py);
+                    }
+                    _ => {
+                        if !m.is_empty(agent) {
+                            let k = rng.random_range(0..m.len(agent));
+                            m.remove(agent, k);
+                        }
+                    }
+                }
+                for a in 0..3 {
+                    let cells: Vec<u32> = slots(&m, a).iter().map(|s| s.cell).collect();
+                    for &c in &cells {
+                        assert!(m.contains(a, c), "case {case}: {c} held by {a}");
+                        held += 1;
+                    }
+                    for _ in 0..4 {
+                        let q = rng.random_range(0..(side * side) as u32);
+                        assert_eq!(m.contains(a, q), cells.contains(&q), "case {case}: {q}");
+                        not_held += usize::from(!cells.contains(&q));
+                    }
+                }
+            }
+        }
+        assert!(held > 100_000 && not_held > 100_000, "{held} {not_held}");
+    }
+
     #[test]
     fn batch_learning_keeps_what_one_at_a_time_keeps() {
         use rand::RngExt;

@@ -20,6 +20,7 @@ impl Simulation {
         let spare = std::mem::take(&mut self.spare_pending);
         let mut items = std::mem::replace(&mut self.pending[i as usize], spare);
         self.pending_unsent[i as usize] = 0;
+        self.pending_filter.rebuild(i, &[]);
         for item in items.drain(..) {
             if self.world.flags(item.cell) & DELIVERED != 0 {
                 continue;
@@ -201,8 +202,13 @@ impl Simulation {
             let oldest = mem.remove(0);
             self.pending_unsent[j as usize] -= u32::from(!oldest.forwarded);
             self.pending_cells.copy_within(base + 1..base + cap, base);
+            self.pending_cells[base + mem.len()] = item.cell;
+            self.pending_filter
+                .rebuild(j, &self.pending_cells[base..=base + mem.len()]);
+        } else {
+            self.pending_cells[base + mem.len()] = item.cell;
+            self.pending_filter.insert(j, item.cell);
         }
-        self.pending_cells[base + mem.len()] = item.cell;
         self.pending_unsent[j as usize] += u32::from(!item.forwarded);
         mem.push(item);
         #[cfg(test)]
@@ -220,6 +226,10 @@ impl Simulation {
             cells[..],
             "pending_cells of {j}"
         );
+        assert!(
+            cells.iter().all(|&c| self.pending_filter.may_contain(j, c)),
+            "pending_filter of {j} misses a held cell"
+        );
         let unsent = items.iter().filter(|d| !d.forwarded).count();
         assert_eq!(
             self.pending_unsent[j as usize] as usize, unsent,
@@ -235,7 +245,8 @@ impl Simulation {
     pub(super) fn holds_pending(&self, j: u32, cell: u32) -> bool {
         let len = self.pending[j as usize].len();
         let cells = &self.pending_cells[j as usize * self.p.mem_evals..][..len];
-        let held = cells.iter().fold(false, |acc, &c| acc | (c == cell));
+        let held = self.pending_filter.may_contain(j, cell)
+            && cells.iter().fold(false, |acc, &c| acc | (c == cell));
         #[cfg(test)]
         assert_eq!(
             held,

@@ -14,7 +14,7 @@ mod sensing;
 mod tests;
 
 use crate::config::{Config, CreditMode, Discovery, FOV_SIZES, fov_index};
-use crate::memory::{Target, TargetMemory};
+use crate::memory::{CellFilter, Target, TargetMemory};
 use crate::rng::{SimRng, rng_for, stream};
 use crate::spatial::{Grid, Occupancy};
 use crate::world::World;
@@ -296,6 +296,9 @@ pub struct Simulation {
     /// duplicate check of a reception scans 4 bytes per item here instead of a 56-byte
     /// `Pending` each (at 10 000 explorers that scan was half of all time, in cache misses).
     pending_cells: Vec<u32>,
+    /// Which cells `pending[j]` may hold: most receptions of a relay are rejected by one bit
+    /// instead of the scan of `pending_cells`.
+    pending_filter: CellFilter,
     /// How many items of `pending[j]` are not forwarded yet: the top-of-iteration check
     /// reads this count instead of scanning the items.
     pending_unsent: Vec<u32>,
@@ -435,6 +438,7 @@ impl Simulation {
             sent_targets: Vec::new(),
             pending: vec![Vec::new(); n],
             pending_cells: vec![0; n * p.mem_evals],
+            pending_filter: CellFilter::new(n),
             pending_unsent: vec![0; n],
             commit_cell: vec![NO_COMMIT; n],
             commit_detector: vec![0; n],
