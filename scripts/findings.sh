@@ -17,7 +17,9 @@
 #      generations for structure 5 (P500=run|keep|skip; keep, the default, reports the runs
 #      already there, finished or not; QUICK_CALIBRATED=skip leaves the quick one out);
 #   6. scripts/findings-learning.sh: the readings of issue 29 swept, "Does evolution learn?"
-#      (LEARNING=skip leaves it out);
+#      (LEARNING=keep copies it from the page as it is, LEARNING=skip leaves it out);
+#   7. scripts/findings-calibration-2.sh: the second calibration's section, from the tables
+#      committed in docs/calibration-2/ (CALIBRATION2=skip leaves it out);
 # then writes docs/findings.md. Finished runs are kept, so an interrupted call resumes.
 # Time on this 2-core machine: see BENCHMARKS.md ("scripts/findings.sh", about two hours). QUICK_PRESET and MEDIUM_PRESET
 # (e.g. smoke) try the script itself in seconds; their output is not findings. MEDIUM=skip
@@ -118,7 +120,7 @@ kept() {
         BEGIN { n = split(stops, stop, "\n"); level = index(start, " ") }
         !on && index($0, start) == 1 { on = 1; next }
         !on { next }
-        /^<!-- learning:begin/ { exit }
+        /^<!-- (learning|calibration-2):begin/ { exit }
         /^#/ && index($0, " ") <= level { exit }
         { for (i = 1; i <= n; i++) if (stop[i] != "" && index($0, stop[i]) == 1) exit; print }'
 }
@@ -423,8 +425,21 @@ EOF
     fi
 } >"$out"
 # The section "Does evolution learn?" has a script of its own (it can be regenerated alone);
-# LEARNING=skip leaves it out of a full regeneration.
-if [ "${LEARNING:-run}" != skip ]; then
-    REDROCK=$redrock scripts/findings-learning.sh "$work"
+# LEARNING=keep copies it from the previous page as it is (it names the commit it was
+# generated at), LEARNING=skip leaves it out of a full regeneration.
+case ${LEARNING:-run} in
+    run) REDROCK=$redrock scripts/findings-learning.sh "$work" ;;
+    keep)
+        printf '%s\n' "$previous_page" |
+            awk '/^<!-- learning:begin -->/ { on = 1 } on { print } /^<!-- learning:end -->/ { exit }' >"$out.learning"
+        if [ -s "$out.learning" ]; then
+            { echo; cat "$out.learning"; } >>"$out"
+        fi
+        rm -f "$out.learning"
+        ;;
+esac
+# The second calibration's section, from its committed tables (no runs): its own script too.
+if [ "${CALIBRATION2:-run}" != skip ]; then
+    REDROCK=$redrock scripts/findings-calibration-2.sh
 fi
 echo "$out" >&2

@@ -269,9 +269,10 @@ pub fn markdown(experiments: &[Experiment], options: Options) -> String {
     }
     let _ = writeln!(
         md,
-        "\n## Claims\n\nVerdict, Hedges' g of the per-structure means with its 95% interval, \
-         and the deciding p (alpha {}; C3's equivalence margin +-{:.0}% of the specialized \
-         heuristic's mean).\n",
+        "\n## Claims\n\nVerdict, the paired effect (Cohen's d_z of the per-structure \
+         differences, claim direction first, with its 90% interval: the one the one-sided \
+         paired t and the TOST read) and the deciding p (alpha {}; C3's equivalence margin \
+         +-{:.0}% of the specialized heuristic's mean).\n",
         claims::ALPHA,
         100.0 * options.equivalence_margin
     );

@@ -501,7 +501,8 @@ pub fn markdown(vary: &[Varied], points: &[PointResult], sources: &[String]) -> 
     }
     let _ = writeln!(
         md,
-        "\n## Verdicts\n\nEach claim at each point, with Hedges' g and the deciding p (the \
+        "\n## Verdicts\n\nEach claim at each point, with the paired effect (Cohen's d_z of \
+         the per-structure differences, claim direction first) and the deciding p (the \
          report's tests; see a report's claims section).\n"
     );
     let _ = write!(md, "| claim |");
