@@ -229,6 +229,12 @@ F)
     sweep "$f"
     run "redrock analyze report $work/F --out $work/F-report"
     cp "$work/F-report/report.md" "$tables/F-report.md"
+    # The learning curves, the evaluated share, the gene spread and the repeatability: the
+    # plots the findings page shows (the report's others stay with the run files).
+    mkdir -p "$tables/F-plots"
+    for plot in evolution_test_rrvg evolution_test_evaluated evolution_gene_spread evolution_repeatability; do
+        cp "$work/F-report/plots/$plot.svg" "$tables/F-plots/"
+    done
     ;;
 defaults)
     # calibrated-1's mechanics, each named as a one-value --vary as in the other steps.

@@ -160,13 +160,19 @@ Never used to choose (\`scripts/calibration-2.sh F\`, its report copied to
 \`docs/calibration-2/F-report.md\`).
 
 EOF
-        section "$tables/F-report.md" "## Learning curves" 2 | grep -v '^!\['
-        echo
-        section "$tables/F-report.md" "## Tables 8 and 9" 2
-        echo
-        section "$tables/F-report.md" "## Table 10" 2
-        echo
-        section "$tables/F-report.md" "## The paper's claims on this data" 2
+        # Each of the report's sections under its own heading, two levels down; the plots
+        # the step copied beside the report (F-plots/) are shown, the others left out.
+        for h in "Tables 8 and 9: mean RRVG (sd) per structure" "Baselines: what no selection made" \
+            "Table 10: composition of each NE method's best run" "Learning curves" \
+            "What the populations are doing" "Does evolution learn? (our question, not the paper's)" \
+            "The paper's claims on this data"; do
+            printf '#### %s\n' "$h"
+            section "$tables/F-report.md" "## $h" 2 |
+                sed 's#^\(!\[[^]]*\]\)(plots/\([^)]*\))#\1(calibration-2/F-plots/\2)#' |
+                awk -v dir="$tables/F-plots" '/^!\[/ { f = $0; sub(/^.*\(calibration-2\/F-plots\//, "", f); sub(/\).*$/, "", f);
+                    if ((getline line < (dir "/" f)) <= 0) next } { print }'
+            echo
+        done
     else
         # Its cost as `experiment status` projects it, from an experiment laid out and not run.
         layout="--preset medium --structures 1,5,9 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --out $scratch/F"
