@@ -4,7 +4,7 @@
 # steps before it committed in docs/calibration-2/, so a step may run in a later session
 # (on another machine) than the one before.
 #
-#   scripts/calibration-2.sh STEP [WORK_DIR]     (STEP: A B C D E F defaults; default WORK_DIR:
+#   scripts/calibration-2.sh STEP [WORK_DIR]     (STEP: A B C D E F defaults P500; WORK_DIR:
 #                                                 target/calibration-2)
 #
 #   A  headroom screen: generation-0 NE runs over valued rocks x discovery x sensor reach x
@@ -19,6 +19,7 @@
 #      docs/calibration-2/chosen.toml;
 #   F  the predictions at the chosen point: the medium slice (conventional NE, CONE and
 #      random search, structures 1, 5, 9, 3 runs), reported;
+#   P500  the 500-generation slice at the chosen point (structure 5, 3 runs per method);
 #   defaults  today's defaults (configs/calibrated-1.toml) scored by the same heuristic
 #      commands, with the heuristic FOV tied, on experiment seeds 1 and 2, for comparison
 #      (never used to choose); their headroom is step A's row at the same mechanics.
@@ -30,7 +31,7 @@
 # step resumes. CALIBRATION_PRESET / HEADROOM_PRESET (e.g. smoke) try the script in minutes;
 # their output is not the calibration.
 default_work=target/calibration-2
-step=${1:?"usage: scripts/calibration-2.sh STEP [WORK_DIR] (STEP: A B C D E F defaults)"}
+step=${1:?"usage: scripts/calibration-2.sh STEP [WORK_DIR] (STEP: A B C D E F defaults P500)"}
 shift
 # shellcheck source=scripts/setup.sh
 . "$(dirname "$0")/setup.sh"
@@ -245,8 +246,16 @@ defaults)
         keep "$work/calibrate-defaults-$seed" "defaults-seed-$seed"
     done
     ;;
+P500)
+    # The 500-generation slice of docs/calibration-2.md ("F. The predictions"): structure 5,
+    # 3 runs of each method at the chosen point; `experiment status` above gives its cost.
+    grep -q '^\[' "$tables/chosen.toml" || { echo "no chosen point ($tables/chosen.toml)" >&2; exit 0; }
+    sweep "redrock sim experiment --preset paper --structures 5 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --jobs 2 --resume --out $work/P500"
+    run "redrock analyze report $work/P500 --out $work/P500-report"
+    cp "$work/P500-report/report.md" "$tables/P500-report.md"
+    ;;
 *)
-    echo "unknown step $step (A B C D E F defaults)" >&2
+    echo "unknown step $step (A B C D E F defaults P500)" >&2
     exit 2
     ;;
 esac

@@ -192,6 +192,21 @@ EOF
         { "$redrock" sim experiment status "$scratch/F" 2>&1 || true; } | sed "s#$scratch/##g"
         echo '```'
     fi
+    if [ -f "$tables/P500-report.md" ]; then
+        cat <<EOF
+
+### Predictions at the chosen point: the paper's 500 generations (structure 5, 3 runs per method)
+
+Never used to choose (\`scripts/calibration-2.sh P500\`, its report copied to
+\`docs/calibration-2/P500-report.md\`).
+
+EOF
+        for h in "Learning curves" "Does evolution learn? (our question, not the paper's)"; do
+            printf '#### %s\n' "$h"
+            section "$tables/P500-report.md" "## $h" 2 | grep -v '^!\['
+            echo
+        done
+    fi
     echo "<!-- calibration-2:end -->"
 } >"$new"
 if grep -q '^<!-- calibration-2:begin -->' "$out"; then
