@@ -1,11 +1,12 @@
 //! Bounded target memory of all explorers, flat struct-of-arrays so the two scans of the
-//! hot path (is this rock known? which known rock is farthest?) vectorize.
+//! hot path (is this rock known? which known rock is farthest?) vectorize, and the per-agent
+//! cell filter that lets "is this rock known?" answer "no" without a scan.
 
 /// A 256-bit membership filter of cells per agent: every cell an agent holds has its bit
 /// set (stale bits are allowed), so a clear bit proves the cell is not held and spares the
 /// scan of the agent's memory. Relays ask "does this receiver hold this rock?" for every
-/// neighbour and item, and the answer is almost always no for targets; the filter changes
-/// no answer, only how fast a "no" is found.
+/// neighbour and item, and for targets the answer is usually no; the filter changes no
+/// answer, only how fast a "no" is found.
 #[derive(Debug, Clone)]
 pub struct CellFilter {
     bits: Vec<[u64; 4]>,
@@ -426,13 +427,10 @@ mod tests {
         (0..m.len(agent)).map(|k| m.get(agent, k)).collect()
     }
 
-    /// `learn_each` and `learn_all` must keep what `learn`, one offer at a time, keeps, in
-    /// the same slots: random memories (empty to full, capacity 1 to 8) on a small grid so
-    /// that distances tie and offers repeat known cells, and on a 4096-voxel one (the
-    /// largest world, where the cached bound's f32 slack is thinnest); receivers that move
-    /// between passes; after every pass a few single offers made to both memories, so that
-    /// the cached farthest distance each path leaves behind is used, and must not change
-    /// what `learn` decides.
+    /// `contains` (the cell filter, then the scan) answers as a plain scan of the slots
+    /// does, for held cells and others, through random learning (one at a time and in
+    /// batches, with evictions) and forgetting: a filter that missed a held cell would say
+    /// "not held".
     #[test]
     fn contains_agrees_with_a_scan_of_the_slots_through_learning_and_forgetting() {
         use rand::RngExt;
@@ -479,6 +477,13 @@ mod tests {
         assert!(held > 100_000 && not_held > 100_000, "{held} {not_held}");
     }
 
+    /// `learn_each` and `learn_all` must keep what `learn`, one offer at a time, keeps, in
+    /// the same slots: random memories (empty to full, capacity 1 to 8) on a small grid so
+    /// that distances tie and offers repeat known cells, and on a 4096-voxel one (the
+    /// largest world, where the cached bound's f32 slack is thinnest); receivers that move
+    /// between passes; after every pass a few single offers made to both memories, so that
+    /// the cached farthest distance each path leaves behind is used, and must not change
+    /// what `learn` decides.
     #[test]
     fn batch_learning_keeps_what_one_at_a_time_keeps() {
         use rand::RngExt;
