@@ -14,6 +14,8 @@
 default_work=target/findings
 # shellcheck source=scripts/setup.sh
 . "$(dirname "$0")/setup.sh"
+# shellcheck source=scripts/markdown.sh
+. scripts/markdown.sh # setup.sh made the repository root the current directory
 
 tables=docs/calibration-2
 out=${FINDINGS_PAGE:-docs/findings.md}
@@ -21,15 +23,6 @@ new=$(mktemp)
 scratch=$(mktemp -d)
 trap 'rm -rf "$new" "$scratch"' EXIT
 
-# A markdown section of a table page: from the heading $2 to the next heading of its level,
-# headings moved $3 levels down (default 1), the heading itself left out.
-section() {
-    awk -v start="$2" -v down="${3:-1}" '
-        BEGIN { level = index(start, " "); pad = sprintf("%*s", down, ""); gsub(/ /, "#", pad) }
-        !on && index($0, start) == 1 { on = 1; next }
-        on && /^#/ { l = index($0, " "); if (l <= level) exit; print pad $0; next }
-        on { print }' "$1"
-}
 # The first $2 rows of the ranking table of a table page, with its header.
 top() {
     awk -v n="$2" '/^## Ranking/ { on = 1; next }
@@ -126,7 +119,7 @@ EOF
 ### D. Headroom at the five first-ranked distinct points, with the four readings
 
 EOF
-    section "$tables/D.md" "## Headroom: generation 0's evaluated share"
+    section "$tables/D.md" "## Headroom: generation 0's evaluated share" | tail -n +2
     cat <<EOF
 
 ### E. The three eligible candidates on fresh seeds (experiment seed 2)
@@ -134,8 +127,7 @@ EOF
 EOF
     for h in "Ranking" "Eligible points: the objective among those with headroom" \
         "Headroom: generation 0's evaluated share" "Table 8 at the first-ranked point"; do
-        printf '#### %s\n' "$h"
-        section "$tables/E.md" "## $h" 2
+        section "$tables/E.md" "## $h" | sed 's/^#/##/'
         echo
     done
     for seed in 1 2; do
@@ -166,8 +158,7 @@ EOF
             "Table 10: composition of each NE method's best run" "Learning curves" \
             "What the populations are doing" "Does evolution learn? (our question, not the paper's)" \
             "The paper's claims on this data"; do
-            printf '#### %s\n' "$h"
-            section "$tables/F-report.md" "## $h" 2 |
+            section "$tables/F-report.md" "## $h" | sed 's/^#/##/' |
                 sed 's#^\(!\[[^]]*\]\)(plots/\([^)]*\))#\1(calibration-2/F-plots/\2)#' |
                 awk -v dir="$tables/F-plots" '/^!\[/ { f = $0; sub(/^.*\(calibration-2\/F-plots\//, "", f); sub(/\).*$/, "", f);
                     if ((getline line < (dir "/" f)) <= 0) next } { print }'
@@ -202,8 +193,7 @@ Never used to choose (\`scripts/calibration-2.sh P500\`, its report copied to
 
 EOF
         for h in "Learning curves" "Does evolution learn? (our question, not the paper's)"; do
-            printf '#### %s\n' "$h"
-            section "$tables/P500-report.md" "## $h" 2 | grep -v '^!\['
+            section "$tables/P500-report.md" "## $h" | sed 's/^#/##/' | grep -v '^!\['
             echo
         done
     fi

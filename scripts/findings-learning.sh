@@ -19,6 +19,8 @@
 default_work=target/findings
 # shellcheck source=scripts/setup.sh
 . "$(dirname "$0")/setup.sh"
+# shellcheck source=scripts/markdown.sh
+. scripts/markdown.sh # setup.sh made the repository root the current directory
 
 common="--preset ${QUICK_PRESET:-quick} --methods conventional,cone,random-search --structures 1,5,9 --runs 3 --jobs 2 --resume"
 readings="redrock sim experiment $common --vary evolution.motor_outputs=raw,normalized --vary evolution.initial_weight_limit=10,1 --vary credit.mode=chain,evaluator --out $work/learning-readings"
@@ -47,13 +49,6 @@ span() { # an experiment's wall time from its run files: the first created to th
         awk 'NR == 1 { lo = ($1 > 0 ? $1 : $2); hi = $2 }
              { b = ($1 > 0 ? $1 : $2); if (b < lo) lo = b; if ($2 > hi) hi = $2 }
              END { printf "%d min %d s", (hi - lo) / 60, (hi - lo) % 60 }'
-}
-# One section of a markdown file, its headings one level down (as findings.sh does).
-section() {
-    awk -v start="$2" '
-        index($0, start) == 1 { on = 1; level = index($0, " "); print "#" $0; next }
-        on && /^#/ { l = index($0, " "); if (l <= level) exit; print "#" $0; next }
-        on { print }' "$1"
 }
 
 out=docs/findings.md

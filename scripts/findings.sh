@@ -33,6 +33,8 @@
 default_work=target/findings
 # shellcheck source=scripts/setup.sh
 . "$(dirname "$0")/setup.sh"
+# shellcheck source=scripts/markdown.sh
+. scripts/markdown.sh # setup.sh made the repository root the current directory
 
 # Each section's command, run exactly as printed in docs/findings.md. Every section but the
 # calibration's ran on the defaults before the calibration, pinned here as configs/uncalibrated.toml
@@ -152,15 +154,6 @@ Kept from the page of commit $previous_generated: $2 not run again for this vers
 commit's report format, and its verdicts are not carried over.
 
 EOF
-}
-
-# A section of a markdown file: from the line starting with $2 up to the next heading of the
-# same level (exclusive), its headings one level down (they sit under this page's sections).
-section() {
-    awk -v start="$2" '
-        index($0, start) == 1 { on = 1; level = index($0, " "); print "#" $0; next }
-        on && /^#/ { l = index($0, " "); if (l <= level) exit; print "#" $0; next }
-        on { print }' "$1"
 }
 
 out=docs/findings.md
