@@ -111,7 +111,14 @@ pub(super) fn c4(sets: &ResultSets) -> ClaimResult {
             c.reason
                 .push_str(" (the claim is about all ten structures)");
         }
-        if !can_contradict {
+        if n == 0 {
+            // No structure has heuristic runs: there is no floor to give (it would be NaN).
+            let _ = write!(
+                c.reason,
+                "; no structure has heuristic group runs to test (needs {})",
+                c.needs
+            );
+        } else if !can_contradict {
             let _ = write!(
                 c.reason,
                 "; with these runs no structure can show the paper's group significantly \

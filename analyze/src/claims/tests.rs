@@ -515,6 +515,20 @@ fn c4_at_five_runs_per_group_cannot_be_decided() {
     assert!(c.needs.contains("8 runs per group type"), "{}", c.needs);
 }
 
+/// An experiment without heuristic runs (an NE-only slice): C4 cannot be decided, and the
+/// reason says why without a floor computed over no structures (it was "at least NaN").
+#[test]
+fn c4_without_heuristic_runs_says_so() {
+    let c = claim(&ResultSets::default(), "C4");
+    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
+    assert!(!c.reason.contains("NaN"), "{}", c.reason);
+    assert!(
+        c.reason.contains("no structure has heuristic group runs"),
+        "{}",
+        c.reason
+    );
+}
+
 /// The 27 group types of Tables 4 and 5.
 const ALL_GROUPS: [&str; 27] = [
     "A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "M", "N", "O", "P", "Q", "R", "S",
