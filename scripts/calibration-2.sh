@@ -78,6 +78,16 @@ keep() { # calibrate-dir name
     done
     return 0
 }
+# Copies a prediction step's report to $tables/NAME-report.md with the plots the findings
+# page shows (the learning curves, the evaluated share, the gene spread and the
+# repeatability) in $tables/NAME-plots/; the report's other plots stay with the run files.
+keep_report() { # name (F, P500)
+    cp "$work/$1-report/report.md" "$tables/$1-report.md"
+    mkdir -p "$tables/$1-plots"
+    for plot in evolution_test_rrvg evolution_test_evaluated evolution_gene_spread evolution_repeatability; do
+        cp "$work/$1-report/plots/$plot.svg" "$tables/$1-plots/"
+    done
+}
 # Python over the committed tables: prints what the next step needs, by the page's rules.
 tables_py() {
     python3 - "$tables" "$@" <<'PYEOF'
@@ -229,13 +239,7 @@ F)
     f="redrock sim experiment --preset ${PREDICTION_PRESET:-medium} --structures 1,5,9 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --jobs 2 --resume --out $work/F"
     sweep "$f"
     run "redrock analyze report $work/F --out $work/F-report"
-    cp "$work/F-report/report.md" "$tables/F-report.md"
-    # The learning curves, the evaluated share, the gene spread and the repeatability: the
-    # plots the findings page shows (the report's others stay with the run files).
-    mkdir -p "$tables/F-plots"
-    for plot in evolution_test_rrvg evolution_test_evaluated evolution_gene_spread evolution_repeatability; do
-        cp "$work/F-report/plots/$plot.svg" "$tables/F-plots/"
-    done
+    keep_report F
     ;;
 defaults)
     # calibrated-1's mechanics, each named as a one-value --vary as in the other steps.
@@ -252,7 +256,7 @@ P500)
     grep -q '^\[' "$tables/chosen.toml" || { echo "no chosen point ($tables/chosen.toml)" >&2; exit 0; }
     sweep "redrock sim experiment --preset paper --structures 5 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --jobs 2 --resume --out $work/P500"
     run "redrock analyze report $work/P500 --out $work/P500-report"
-    cp "$work/P500-report/report.md" "$tables/P500-report.md"
+    keep_report P500
     ;;
 *)
     echo "unknown step $step (A B C D E F defaults P500)" >&2

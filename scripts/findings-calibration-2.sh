@@ -23,6 +23,24 @@ new=$(mktemp)
 scratch=$(mktemp -d)
 trap 'rm -rf "$new" "$scratch"' EXIT
 
+# A prediction step's report ($tables/NAME-report.md): each of its sections on the predictions
+# (and any further ones named) under its own heading, two levels down; the plots the step
+# copied beside the report (NAME-plots/) are shown, the others left out.
+prediction() { # name [further section]...
+    local name=$1 h
+    shift
+    for h in "Tables 8 and 9: mean RRVG (sd) per structure" "Baselines: what no selection made" \
+        "Table 10: composition of each NE method's best run" "Learning curves" \
+        "What the populations are doing" "Does evolution learn? (our question, not the paper's)" \
+        "$@"; do
+        section "$tables/$name-report.md" "## $h" | sed 's/^#/##/' |
+            sed "s#^\\(!\\[[^]]*\\]\\)(plots/\\([^)]*\\))#\\1(calibration-2/$name-plots/\\2)#" |
+            awk -v dir="$tables/$name-plots" -v name="$name" '/^!\[/ { f = $0; sub("^.*\\(calibration-2/" name "-plots/", "", f); sub(/\).*$/, "", f);
+                if ((getline line < (dir "/" f)) <= 0) next } { print }'
+        echo
+    done
+}
+
 # The first $2 rows of the ranking table of a table page, with its header.
 top() {
     awk -v n="$2" '/^## Ranking/ { on = 1; next }
@@ -152,18 +170,7 @@ Never used to choose (\`scripts/calibration-2.sh F\`, its report copied to
 \`docs/calibration-2/F-report.md\`).
 
 EOF
-        # Each of the report's sections under its own heading, two levels down; the plots
-        # the step copied beside the report (F-plots/) are shown, the others left out.
-        for h in "Tables 8 and 9: mean RRVG (sd) per structure" "Baselines: what no selection made" \
-            "Table 10: composition of each NE method's best run" "Learning curves" \
-            "What the populations are doing" "Does evolution learn? (our question, not the paper's)" \
-            "The paper's claims on this data"; do
-            section "$tables/F-report.md" "## $h" | sed 's/^#/##/' |
-                sed 's#^\(!\[[^]]*\]\)(plots/\([^)]*\))#\1(calibration-2/F-plots/\2)#' |
-                awk -v dir="$tables/F-plots" '/^!\[/ { f = $0; sub(/^.*\(calibration-2\/F-plots\//, "", f); sub(/\).*$/, "", f);
-                    if ((getline line < (dir "/" f)) <= 0) next } { print }'
-            echo
-        done
+        prediction F "The paper's claims on this data"
     else
         # Its cost as `experiment status` projects it, from an experiment laid out and not run.
         layout="--preset medium --structures 1,5,9 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --out $scratch/F"
@@ -192,10 +199,7 @@ Never used to choose (\`scripts/calibration-2.sh P500\`, its report copied to
 \`docs/calibration-2/P500-report.md\`).
 
 EOF
-        for h in "Learning curves" "Does evolution learn? (our question, not the paper's)"; do
-            section "$tables/P500-report.md" "## $h" | sed 's/^#/##/' | grep -v '^!\['
-            echo
-        done
+        prediction P500
     fi
     echo "<!-- calibration-2:end -->"
 } >"$new"
