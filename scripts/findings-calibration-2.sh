@@ -193,7 +193,7 @@ EOF
     if [ -f "$tables/P500-report.md" ]; then
         cat <<EOF
 
-### Predictions at the chosen point: the paper's 500 generations (structure 5, 3 runs per method)
+### F. Predictions at the chosen point: the paper's 500 generations (structure 5, 3 runs per method)
 
 Never used to choose (\`scripts/calibration-2.sh P500\`, its report copied to
 \`docs/calibration-2/P500-report.md\`).
