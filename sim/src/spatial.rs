@@ -170,6 +170,75 @@ impl Occupancy {
 mod tests {
     use super::*;
 
+    /// Random placements, moves inside and across cells and removals, against a brute-force
+    /// scan of the true positions after every change: the same set for ranges below, at and
+    /// past the cell size (fractional ones too, and one past the world's diagonal), in small
+    /// and large worlds (the largest allowed).
+    #[test]
+    fn grid_follows_moves_and_removals() {
+        use rand::RngExt;
+        let mut rng = crate::rng::rng_for(11, 0, 0, 0);
+        for (size, range) in [
+            (200u32, 100.0),
+            (200, 37.5),
+            (60, 7.9),
+            (200, 400.0),
+            (4096, 3000.0),
+            (4096, 8000.0),
+        ] {
+            let n = 150usize;
+            let mut grid = Grid::new(size, range, n);
+            // The grid reads positions from here; a removed agent's entry is stale on purpose.
+            let mut pos: Vec<Option<[u16; 3]>> = vec![None; n];
+            let mut positions = vec![[0u16; 3]; n];
+            let r2 = range * range;
+            for step in 0..3000 {
+                let a = rng.random_range(0..n as u32);
+                let edge = (size - 1) as u16;
+                if rng.random_bool(0.05) {
+                    grid.remove(a);
+                    pos[a as usize] = None;
+                } else {
+                    let p = match pos[a as usize] {
+                        // Mostly small moves (the same cell), sometimes a jump.
+                        Some(q) if rng.random_bool(0.8) => q.map(|c| {
+                            (i32::from(c) + rng.random_range(-3..=3)).clamp(0, i32::from(edge))
+                                as u16
+                        }),
+                        _ => [0; 3].map(|_: u16| {
+                            if rng.random_bool(0.1) {
+                                [0, edge][rng.random_range(0..2)]
+                            } else {
+                                rng.random_range(0..=edge)
+                            }
+                        }),
+                    };
+                    grid.place(a, p);
+                    pos[a as usize] = Some(p);
+                    positions[a as usize] = p;
+                }
+                if step % 7 != 0 {
+                    continue;
+                }
+                let probe = rng.random_range(0..n as u32);
+                let Some(p) = pos[probe as usize] else {
+                    continue;
+                };
+                let mut got = Vec::new();
+                grid.for_each_within(p, range, &positions, probe, |b| got.push(b));
+                got.sort_unstable();
+                let want: Vec<u32> = (0..n as u32)
+                    .filter(|&b| b != probe)
+                    .filter(|&b| {
+                        pos[b as usize]
+                            .is_some_and(|q| sq(p[0], q[0]) + sq(p[1], q[1]) + sq(p[2], q[2]) <= r2)
+                    })
+                    .collect();
+                assert_eq!(got, want, "size {size}, range {range}, step {step}");
+            }
+        }
+    }
+
     #[test]
     fn grid_query_matches_brute_force() {
         let positions: Vec<[u16; 3]> = (0..300u32)
