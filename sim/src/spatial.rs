@@ -171,21 +171,24 @@ mod tests {
     use super::*;
 
     /// Random placements, moves inside and across cells and removals, against a brute-force
-    /// scan of the true positions after every change: the same set for ranges below, at and
-    /// past the cell size (fractional ones too, and one past the world's diagonal), in small
-    /// and large worlds (the largest allowed).
+    /// scan of the true positions (in integers) after every seventh change: the same set for
+    /// ranges below, at and past the cell size (fractional ones too, and one past the world's
+    /// diagonal), in small and large worlds (the largest allowed), on three seeds.
     #[test]
     fn grid_follows_moves_and_removals() {
         use rand::RngExt;
-        let mut rng = crate::rng::rng_for(11, 0, 0, 0);
-        for (size, range) in [
-            (200u32, 100.0),
-            (200, 37.5),
-            (60, 7.9),
-            (200, 400.0),
-            (4096, 3000.0),
-            (4096, 8000.0),
-        ] {
+        for (seed, (size, range)) in (0..3u64).flat_map(|seed| {
+            [
+                (200u32, 100.0),
+                (200, 37.5),
+                (60, 7.9),
+                (200, 400.0),
+                (4096, 3000.0),
+                (4096, 8000.0),
+            ]
+            .map(|case| (seed, case))
+        }) {
+            let mut rng = crate::rng::rng_for(11 + seed, 0, 0, 0);
             let n = 150usize;
             let mut grid = Grid::new(size, range, n);
             // The grid reads positions from here; a removed agent's entry is stale on purpose.
@@ -230,11 +233,18 @@ mod tests {
                 let want: Vec<u32> = (0..n as u32)
                     .filter(|&b| b != probe)
                     .filter(|&b| {
-                        pos[b as usize]
-                            .is_some_and(|q| sq(p[0], q[0]) + sq(p[1], q[1]) + sq(p[2], q[2]) <= r2)
+                        pos[b as usize].is_some_and(|q| {
+                            let d2: i64 = (0..3)
+                                .map(|k| (i64::from(p[k]) - i64::from(q[k])).pow(2))
+                                .sum();
+                            d2 as f64 <= r2
+                        })
                     })
                     .collect();
-                assert_eq!(got, want, "size {size}, range {range}, step {step}");
+                assert_eq!(
+                    got, want,
+                    "seed {seed}, size {size}, range {range}, step {step}"
+                );
             }
         }
     }
