@@ -39,6 +39,29 @@ pub fn mean_sd_chart(
         y_desc,
         series,
         bars,
+        &[],
+    )
+}
+
+/// As [`mean_sd_chart`] (lines with bands), with event marks: for each `(k, xs)` of `marks`,
+/// a triangle in series k's colour on a row of its own along the bottom at every x of `xs`
+/// (the generations in which some run's population burst, on a learning curve).
+pub fn marked_chart(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[Series],
+    marks: &[(usize, Vec<f64>)],
+) -> anyhow::Result<()> {
+    chart_with(
+        path,
+        title,
+        (x_desc, &|x| format!("{x:.0}")),
+        y_desc,
+        series,
+        false,
+        marks,
     )
 }
 
@@ -60,7 +83,7 @@ pub fn category_chart(
             String::new()
         }
     };
-    chart_with(path, title, (x_desc, &label), y_desc, series, true)
+    chart_with(path, title, (x_desc, &label), y_desc, series, true, &[])
 }
 
 fn chart_with(
@@ -70,6 +93,7 @@ fn chart_with(
     y_desc: &str,
     series: &[Series],
     bars: bool,
+    marks: &[(usize, Vec<f64>)],
 ) -> anyhow::Result<()> {
     // A point that is not a number (a fitness of -inf in a log: no genotype was evaluated)
     // has no place on the chart; the rest are drawn.
@@ -179,6 +203,17 @@ fn chart_with(
                 )
                 .map_err(err)?;
         }
+    }
+    for (row, (k, xs)) in marks.iter().enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        let y = y_max * (0.02 + 0.035 * row as f64);
+        chart
+            .draw_series(
+                xs.iter()
+                    .filter(|x| x.is_finite())
+                    .map(|&x| TriangleMarker::new((x, y), 5, color.filled())),
+            )
+            .map_err(err)?;
     }
     chart
         .configure_series_labels()

@@ -107,6 +107,21 @@ pub struct Row {
     /// NE runs: the fitness repeatability per generation (NaN where undefined).
     #[serde(skip)]
     pub repeatability: Vec<f64>,
+    /// CONE runs: the fitness repeatability within slots per generation (NaN where
+    /// undefined or before schema 1.4).
+    #[serde(skip)]
+    pub repeatability_within_slots: Vec<f64>,
+    /// CONE runs: the fitness repeatability between agents per generation.
+    #[serde(skip)]
+    pub repeatability_between_agents: Vec<f64>,
+    /// NE runs: the share of the units (conventional NE: the population; CONE: the
+    /// sub-populations) that burst after each generation (NaN before schema 1.4 and for
+    /// random search, which has no units).
+    #[serde(skip)]
+    pub burst_share: Vec<f64>,
+    /// NE runs: burst events in the whole run (a unit bursting after a generation counts
+    /// once); `None` before schema 1.4 and for random search.
+    pub bursts: Option<u32>,
     /// NE runs: the deployed team's action shares per generation (detect, evaluate, move,
     /// communicate, recharge, idle; empty before 1.3).
     #[serde(skip)]
@@ -318,6 +333,19 @@ pub fn row(source: &RunSource) -> RowResult {
             gene_spread: per_generation(&|g| Some(mean_or_nan(&g.gene_spread))),
             slot_gene_spread: per_generation(&|g| Some(mean_or_nan(&g.slot_gene_spread))),
             repeatability: per_generation(&|g| g.fitness_repeatability),
+            repeatability_within_slots: per_generation(&|g| g.fitness_repeatability_within_slots),
+            repeatability_between_agents: per_generation(&|g| {
+                g.fitness_repeatability_between_agents
+            }),
+            burst_share: per_generation(&|g| {
+                (!g.burst.is_empty())
+                    .then(|| g.burst.iter().filter(|&&b| b).count() as f64 / g.burst.len() as f64)
+            }),
+            bursts: gens.iter().any(|g| !g.burst.is_empty()).then(|| {
+                gens.iter()
+                    .map(|g| g.burst.iter().filter(|&&b| b).count() as u32)
+                    .sum()
+            }),
             deployed_actions: gens.iter().filter_map(action_shares).collect(),
         },
         warnings,
@@ -391,6 +419,10 @@ pub fn frame(rows: &[Row]) -> polars::prelude::PolarsResult<DataFrame> {
             Column::new(
                 "complete".into(),
                 rows.iter().map(|r| r.complete).collect::<Vec<_>>(),
+            ),
+            Column::new(
+                "bursts".into(),
+                rows.iter().map(|r| r.bursts).collect::<Vec<_>>(),
             ),
         ],
     )

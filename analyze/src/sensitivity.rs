@@ -209,6 +209,11 @@ pub struct LearningPoint {
     /// Mean fitness repeatability and gene spread (CONE: within slots) of the last
     /// generation.
     pub repeatability: Option<f64>,
+    /// CONE: mean fitness repeatability within slots and between agents of the last
+    /// generation.
+    pub repeatability_cone: [Option<f64>; 2],
+    /// Mean burst events per run (`None` where no run records bursts).
+    pub bursts: Option<f64>,
     /// See `repeatability`.
     pub spread: Option<f64>,
 }
@@ -258,6 +263,11 @@ pub fn learning_points(rows: &[Row]) -> Vec<LearningPoint> {
                     runs.len(),
                 ),
                 repeatability: mean(&|r| last(&r.repeatability)),
+                repeatability_cone: [
+                    mean(&|r| last(&r.repeatability_within_slots)),
+                    mean(&|r| last(&r.repeatability_between_agents)),
+                ],
+                bursts: mean(&|r| r.bursts.map(f64::from)),
                 spread: if verdict.method == "cone" {
                     mean(&|r| last(&r.slot_gene_spread))
                 } else {
@@ -547,9 +557,11 @@ fn learning_markdown(names: &[String], points: &[PointResult]) -> String {
          the random teams' evaluated share; the mean iteration by which the final test had \
          evaluated 90% of the supply (runs that reached it); the learning verdict with the \
          one-sided paired-t p that the final teams beat the random team and random search \
-         (a report's section of the same name has the rule); and the last generation's \
-         fitness repeatability and gene spread (CONE: within slots).\n\n\
-         | {} | method | random team | generation 0 | final | random search | delivered / evaluated (random team evaluated) | 90% evaluated by | verdict (p vs random team, vs random search) | repeatability | spread |\n|{}---|---|---|---|---|---|---|---|---|---|\n",
+         (a report's section of the same name has the rule); the last generation's fitness \
+         repeatability (CONE: over neurons / within slots / between agents) and gene spread \
+         (CONE: within slots); and the mean burst events per run (a unit bursting after a \
+         generation counts once).\n\n\
+         | {} | method | random team | generation 0 | final | random search | delivered / evaluated (random team evaluated) | 90% evaluated by | verdict (p vs random team, vs random search) | repeatability | spread | bursts per run |\n|{}---|---|---|---|---|---|---|---|---|---|---|\n",
         names.join(" | "),
         "---|".repeat(names.len())
     );
@@ -562,7 +574,7 @@ fn learning_markdown(names: &[String], points: &[PointResult]) -> String {
             };
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} / {} ({}) | {} | **{}** ({}, {}) | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} / {} ({}) | {} | **{}** ({}, {}) | {} | {} | {} |",
                 p.values.join(" | "),
                 if l.method == "cone" {
                     "CONE"
@@ -584,8 +596,18 @@ fn learning_markdown(names: &[String], points: &[PointResult]) -> String {
                 l.verdict.verdict,
                 pv(l.verdict.random_team.as_ref()),
                 pv(l.verdict.random_search.as_ref()),
-                f2(l.repeatability),
-                f2(l.spread)
+                if l.method == "cone" {
+                    format!(
+                        "{} / {} / {}",
+                        f2(l.repeatability),
+                        f2(l.repeatability_cone[0]),
+                        f2(l.repeatability_cone[1])
+                    )
+                } else {
+                    f2(l.repeatability)
+                },
+                f2(l.spread),
+                l.bursts.map_or("-".to_owned(), |b| format!("{b:.1}"))
             );
         }
     }
@@ -690,6 +712,8 @@ mod tests {
             ninety: (Some(400.0), 2, 4),
             verdict,
             repeatability: None,
+            repeatability_cone: [Some(0.1), None],
+            bursts: Some(2.5),
             spread: Some(0.04),
         }];
         let md = learning_markdown(&["x".to_owned()], &[p]);
@@ -703,6 +727,11 @@ mod tests {
                 "| 1 | CONE | 50 | 80 | 120 | 110 | 0.50 / 0.70 (0.30) | 400 (2 of 4) |"
             ),
             "{}",
+            table[2]
+        );
+        assert!(
+            table[2].ends_with("| - / 0.10 / - | 0.04 | 2.5 |"),
+            "CONE's three repeatabilities, the spread and the bursts per run: {}",
             table[2]
         );
     }

@@ -53,7 +53,7 @@ pub const FILE_DESCRIPTOR_SET: &[u8] =
     include_bytes!(concat!(env!("OUT_DIR"), "/redrock_descriptor.bin"));
 
 /// Schema version written into `/run`. Readers refuse files of another major version.
-pub const SCHEMA_VERSION: proto::SchemaVersion = proto::SchemaVersion { major: 1, minor: 3 };
+pub const SCHEMA_VERSION: proto::SchemaVersion = proto::SchemaVersion { major: 1, minor: 4 };
 
 /// MCAP profile string in the file header.
 pub const MCAP_PROFILE: &str = "redrock";

@@ -12,12 +12,16 @@
 /// `activities`); `motor_outputs`, `cone_selection` and `mutation_distribution` came with
 /// the exhaustion-and-baselines issue (the raw sigmoids, selection inside each slot, the
 /// Cauchy burst); `detection.max_altitude_voxels` with the recalibration's mechanics (every
-/// altitude).
-pub const ADDED_SETTINGS: [(&str, &str, &str); 6] = [
+/// altitude); `evolution.burst` with ESP's burst mutation (off: no run before it re-seeded a
+/// population), and its two parameters with ESP's values (which an `off` run never reads).
+pub const ADDED_SETTINGS: [(&str, &str, &str); 9] = [
     ("world", "structure_sigma_scale", "1.0"),
     ("model", "discovery", "\"activities\""),
     ("evolution", "motor_outputs", "\"raw\""),
     ("evolution", "cone_selection", "\"slot\""),
     ("evolution", "mutation_distribution", "\"cauchy\""),
     ("detection", "max_altitude_voxels", "4096"),
+    ("evolution", "burst", "\"off\""),
+    ("evolution", "burst_stagnation_generations", "20"),
+    ("evolution", "burst_cauchy_scale", "0.3"),
 ];

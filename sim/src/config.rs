@@ -80,10 +80,12 @@ pub enum CreditMode {
 pub enum Discovery {
     /// The loop as written: evaluation data not yet communicated goes out at the top of every
     /// active iteration, and a detect that sees a valued-looking rock commits the detector to
-    /// fly to the closest one and evaluate it.
-    #[default]
+    /// fly to the closest one and evaluate it (the default of the first calibration,
+    /// `configs/calibrated-1.toml`).
     Algorithm,
-    /// Detection, evaluation and communication are independent one-iteration activities.
+    /// Detection, evaluation and communication are independent one-iteration activities
+    /// (calibrated (2): the default since the second calibration's point became it).
+    #[default]
     Activities,
 }
 
@@ -96,6 +98,27 @@ pub enum DeployFrom {
     Elite,
     /// The newly recombined genotypes (the next generation, not yet evaluated).
     Offspring,
+    /// Each unit's best evaluated controller so far (CONE: sub-population i's 10 neurons that
+    /// earned the most in one lifetime epoch of agent i, as they were evaluated together).
+    /// Conventional NE and random search deploy as with `elite`: their genotypes are whole
+    /// controllers, every one evaluated.
+    #[serde(rename = "best_controller")]
+    BestController,
+}
+
+/// Whether a stagnating population is re-seeded around its best evaluated controller (ESP's
+/// burst mutation, "delta coding"; docs/model.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Burst {
+    /// When a unit's best since its last burst has not improved for
+    /// `burst_stagnation_generations` generations, every neuron of its slot k becomes neuron
+    /// k of its best evaluated controller plus Cauchy noise of scale `burst_cauchy_scale` on
+    /// every weight, and recombination is skipped for that unit in that generation.
+    #[default]
+    Stagnation,
+    /// Never (every generation breeds; the behaviour before the setting existed).
+    Off,
 }
 
 /// How the motor outputs are read before the action choice and the FOV (section 7.2: "All
@@ -273,6 +296,14 @@ pub struct EvolutionConfig {
     pub cone_selection: ConeSelection,
     /// `cauchy` (default) or `uniform`: the mutation offset's distribution.
     pub mutation_distribution: MutationDistribution,
+    /// `stagnation` (default) or `off`: ESP's burst mutation of a stagnating unit.
+    pub burst: Burst,
+    /// Generations without improvement of a unit's best (since its last burst) that make it
+    /// burst (ESP: 20).
+    pub burst_stagnation_generations: u32,
+    /// Scale of the Cauchy noise a burst adds to every weight of the best controller (ESP:
+    /// 0.3); the weight is then clamped to `weight_limit`.
+    pub burst_cauchy_scale: f64,
 }
 
 impl Default for EvolutionConfig {
@@ -297,6 +328,9 @@ impl Default for EvolutionConfig {
             motor_outputs: MotorOutputs::Raw,
             cone_selection: ConeSelection::Slot,
             mutation_distribution: MutationDistribution::Cauchy,
+            burst: Burst::Stagnation,
+            burst_stagnation_generations: 20,
+            burst_cauchy_scale: 0.3,
         }
     }
 }
@@ -418,15 +452,16 @@ impl Default for WorldConfig {
         let ratio = libm::pow(6.0f64 / 100.0, 1.0 / 8.0);
         let mut sigmas = vec![0.0];
         sigmas.extend((0..9).map(|k| round3(100.0 * ratio.powi(k))));
-        // valued_rocks, structure_sigma_scale and lander_voxels are calibrated on the
-        // paper's Tables 7-8 (docs/calibration.md; configs/uncalibrated.toml has the values
-        // before: 10 000, 1.0, the centre of the base).
+        // valued_rocks, structure_sigma_scale and lander_voxels are calibrated: first on the
+        // paper's Tables 7-8 (docs/calibration.md: 14 142, 0.5, the corner; the values before
+        // are in configs/uncalibrated.toml), then with headroom for evolution
+        // (docs/calibration-2.md: 7 071, 2; configs/calibrated-1.toml keeps the first point).
         Self {
             size_voxels: 200,
-            valued_rocks: 14_142,
+            valued_rocks: 7071,
             centroids: 4,
             structure_sigmas_voxels: sigmas,
-            structure_sigma_scale: 0.5,
+            structure_sigma_scale: 2.0,
             lander_voxels: [0, 0, 0],
             max_agents_per_voxel: 4,
         }
@@ -461,8 +496,9 @@ impl Default for DetectionConfig {
     fn default() -> Self {
         Self {
             pods: [0.69, 0.79, 0.89, 0.99],
-            false_positives: true,
-            max_altitude_voxels: redrock_schemas::validate::MAX_WORLD_SIZE_VOXELS,
+            // Calibrated (2) (docs/calibration-2.md; true and every altitude before).
+            false_positives: false,
+            max_altitude_voxels: 25,
         }
     }
 }
@@ -470,8 +506,9 @@ impl Default for DetectionConfig {
 impl Default for HeuristicConfig {
     fn default() -> Self {
         Self {
-            // Calibrated on Tables 7-8 (docs/calibration.md; 9 before).
-            fov_voxels: HeuristicFov::Voxels(1),
+            // Calibrated (2): tied to the networks' initial FOV (docs/calibration-2.md; 1 by
+            // the first calibration, 9 before it).
+            fov_voxels: HeuristicFov::NeuralInitial,
             detector: [0.6, 0.1, 0.2, 0.1],
             evaluator: [0.1, 0.6, 0.2, 0.1],
             communicator: [0.1, 0.1, 0.2, 0.6],
@@ -763,18 +800,46 @@ impl Config {
             e.checkpoint_every,
             ">= 1",
         )?;
+        ensure_field!(self.evolution.burst_stagnation_generations in 1..=100_000);
+        check(
+            e.burst_cauchy_scale > 0.0 && e.burst_cauchy_scale.is_finite() && e.burst_cauchy_scale <= 1e6,
+            "evolution.burst_cauchy_scale",
+            e.burst_cauchy_scale,
+            "(0, 1e6]",
+        )?;
         Ok(())
     }
 }
 
 impl Config {
-    /// The defaults before the calibration of docs/calibration.md: 10 000 valued rocks, the
-    /// structure table as written (scale 1), the lander at the centre of the base and
-    /// heuristic explorers with FOV 9. `configs/uncalibrated.toml` holds the same (a test
-    /// checks); tests of mechanics that were written for these settings name them.
+    /// The defaults of the first calibration (docs/calibration.md), before the second
+    /// calibration's point became the defaults: 14 142 valued rocks, sigma scale 0.5, the
+    /// algorithm reading, false positives, every altitude, heuristic FOV 1, no burst
+    /// mutation. `configs/calibrated-1.toml` holds the same (a test checks it against the
+    /// `redrock-sim config` of that time); tests of mechanics that were written for these
+    /// settings name them.
+    #[must_use]
+    pub fn calibrated_1() -> Self {
+        let mut c = Self::default();
+        c.world.valued_rocks = 14_142;
+        c.world.structure_sigma_scale = 0.5;
+        c.world.lander_voxels = [0, 0, 0];
+        c.model.discovery = Discovery::Algorithm;
+        c.detection.false_positives = true;
+        c.detection.max_altitude_voxels = redrock_schemas::validate::MAX_WORLD_SIZE_VOXELS;
+        c.heuristic.fov_voxels = HeuristicFov::Voxels(1);
+        c.evolution.burst = Burst::Off;
+        c
+    }
+
+    /// The defaults before the calibration of docs/calibration.md: the first calibration's
+    /// defaults ([`Config::calibrated_1`]) with 10 000 valued rocks, the structure table as
+    /// written (scale 1), the lander at the centre of the base and heuristic explorers with
+    /// FOV 9. `configs/uncalibrated.toml` holds the same (a test checks); tests of mechanics
+    /// that were written for these settings name them.
     #[must_use]
     pub fn uncalibrated() -> Self {
-        let mut c = Self::default();
+        let mut c = Self::calibrated_1();
         c.world.valued_rocks = 10_000;
         c.world.structure_sigma_scale = 1.0;
         c.world.lander_voxels = [100, 100, 0];

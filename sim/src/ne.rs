@@ -8,7 +8,7 @@ use rand::seq::SliceRandom;
 use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
-use crate::config::{Config, fov_index};
+use crate::config::{Burst, Config, DeployFrom, fov_index};
 use crate::evolution::{Operators, expressed_inputs};
 use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
 use crate::parallel;
@@ -127,7 +127,9 @@ impl NeRun {
             NeMethod::Cone => [self.config.agents.explorers, m, GENES as u32],
         };
         c.shape == expect
-            && Population::from_checkpoint(self.method, c).is_some()
+            && Population::from_checkpoint(self.method, c).is_some_and(|p| {
+                BestControllers::from_checkpoint(c, p.best_units()).is_some()
+            })
             && c.generation < self.config.evolution.generations
             && (c.team_genes.is_empty()
                 || c.team_genes.len() == (self.config.agents.explorers as usize) * HIDDEN * GENES)
@@ -219,6 +221,7 @@ impl NeRun {
     fn epoch(
         &self,
         team: Vec<Network>,
+        genotypes: &[Vec<usize>],
         id: EpochId,
         world_generation: u64,
         world_epoch: u64,
@@ -238,6 +241,7 @@ impl NeRun {
         let mut rec = EpochRecorder::new(self.record, self.frame_stride);
         rec.set_detail(detail);
         rec.set_next_global_iteration(clock);
+        rec.set_genotypes(genotypes);
         sim.set_record_events(rec.wants_events());
         let mut controller = self.controllers(team);
         let mut log = EpochLog::default();
@@ -276,6 +280,7 @@ impl NeRun {
                 };
                 let mut done = self.epoch(
                     team,
+                    &used,
                     id,
                     u64::from(g),
                     u64::from(epoch),
@@ -298,6 +303,7 @@ impl NeRun {
                 };
                 Done::Deployed(self.epoch(
                     team,
+                    &[],
                     id,
                     u64::from(generation),
                     u64::from(e.epochs),
@@ -315,6 +321,7 @@ impl NeRun {
                 };
                 Done::Final(self.epoch(
                     team,
+                    &[],
                     id,
                     u64::from(e.generations),
                     0,
@@ -415,19 +422,25 @@ impl NeRun {
         let e = &cfg.evolution;
         let ops = Operators::new(e);
         let n = cfg.agents.explorers as usize;
-        let (mut w, mut pop, start, mut clock) = match resume {
+        let (mut w, mut pop, mut best, start, mut clock) = match resume {
             Some((w, point)) => {
                 let c = point.checkpoint;
                 let pop = Population::from_checkpoint(self.method, &c)
                     .expect("checkpoint validated by the caller");
-                (w, pop, c.generation, c.next_global_iteration)
+                let best = BestControllers::from_checkpoint(&c, pop.best_units())
+                    .expect("checkpoint validated by the caller");
+                (w, pop, best, c.generation, c.next_global_iteration)
             }
             None => {
                 let mut w = RunWriter::create(out)?;
                 w.write_run(&self.run_info())?;
-                (w, Population::random(self.method, cfg, self.seed), 0, 0)
+                let pop = Population::random(self.method, cfg, self.seed);
+                let best = BestControllers::new(pop.best_units());
+                (w, pop, best, 0, 0)
             }
         };
+        let stagnation =
+            (e.burst == Burst::Stagnation).then_some(e.burst_stagnation_generations);
         let total = self.total_work();
         let epoch_work = n as u64 * u64::from(e.epoch_iterations);
         let test_work = n as u64 * u64::from(cfg.simulation.iterations);
@@ -447,6 +460,8 @@ impl NeRun {
             // population (CONE: a sub-population; otherwise the whole population).
             let units = pop.units();
             let mut fov_use = vec![[0u64; 4]; units];
+            // CONE: each agent's best controller of this lifetime (its epoch of most credit).
+            let mut epoch_best: Vec<Option<Candidate>> = vec![None; pop.best_units()];
             let mut tasks = Vec::new();
             if g == 0 {
                 tasks.push(Task::RandomTeam);
@@ -477,6 +492,7 @@ impl NeRun {
             }
             let mut deployed: Option<EpochDone> = None;
             let pop_ref = &pop;
+            let best_ref = &best;
             parallel::ordered(
                 self.threads,
                 tasks,
@@ -501,7 +517,7 @@ impl NeRun {
                                     &d,
                                     None,
                                     random_team.take(),
-                                    pop_ref,
+                                    (pop_ref, best_ref),
                                 )?;
                             }
                         }
@@ -515,7 +531,7 @@ impl NeRun {
                                 &d,
                                 Some(x),
                                 random_team.take(),
-                                pop_ref,
+                                (pop_ref, best_ref),
                             )?;
                         }
                         Done::Lifetime(d) => {
@@ -529,6 +545,13 @@ impl NeRun {
                             }
                             let agent_credits: Vec<f64> =
                                 d.stats.iter().map(|s| s.credit).collect();
+                            if let Population::Cone(subpops) = pop_ref {
+                                for (a, held) in epoch_best.iter_mut().enumerate() {
+                                    Candidate::offer(held, agent_credits[a], || {
+                                        d.used[a].iter().map(|&k| subpops[a][k]).collect()
+                                    });
+                                }
+                            }
                             credits.accumulate(
                                 pop_ref,
                                 e.population as usize,
@@ -550,6 +573,20 @@ impl NeRun {
                 break;
             }
             let fitness = credits.fitness();
+            // The best evaluated controllers and the stagnation rule (ESP), before selection:
+            // a burst re-seeds the population selection is about to breed.
+            let candidates = match &pop {
+                Population::Conventional(genomes) => {
+                    let mut held = None;
+                    for (f, genome) in fitness.iter().zip(genomes) {
+                        Candidate::offer(&mut held, *f, || genome.clone());
+                    }
+                    vec![held]
+                }
+                Population::Cone(_) => epoch_best,
+                Population::RandomSearch(..) => Vec::new(),
+            };
+            let observed = best.observe(candidates, stagnation);
             // Selection and the deployed team.
             let mut evo_rng = rng_for(self.seed, u64::from(g), 0, stream::EVOLUTION);
             let mut deploy_rng = rng_for(self.seed, u64::from(g), 0, stream::DEPLOY);
@@ -559,8 +596,8 @@ impl NeRun {
                 .map(|u| expressed_inputs(u, initial_fov))
                 .collect();
             let Generation {
-                next,
-                team,
+                mut next,
+                mut team,
                 sub_mean,
                 sub_max,
             } = pop.next_generation(
@@ -573,6 +610,39 @@ impl NeRun {
                 },
                 (&mut evo_rng, &mut deploy_rng),
             );
+            if e.deploy_from == DeployFrom::BestController && matches!(pop, Population::Cone(_)) {
+                team = best
+                    .units
+                    .iter()
+                    .map(|u| Network::from_neurons(&u.best))
+                    .collect();
+            }
+            // A unit that stagnated is re-seeded around its best controller: what breeding
+            // made of it is discarded (ESP skips recombination after a burst).
+            for (unit, o) in observed.iter().enumerate() {
+                if o.burst {
+                    let mut rng = rng_for(
+                        self.seed,
+                        u64::from(g),
+                        0,
+                        stream::BURST + unit as u64,
+                    );
+                    next.burst(
+                        unit,
+                        &best.units[unit].best,
+                        e.burst_cauchy_scale,
+                        e.weight_limit,
+                        &mut rng,
+                    );
+                }
+            }
+            let (within_slots, between_agents) = match &pop {
+                Population::Cone(_) => (
+                    credits.repeatability_within_slots(self.slot_size()),
+                    credits.repeatability_between_agents(e.population as usize),
+                ),
+                _ => (None, None),
+            };
             pop = next;
             tail = Some(Tail {
                 generation: g,
@@ -585,6 +655,9 @@ impl NeRun {
                 gene_spread,
                 slot_gene_spread,
                 repeatability: credits.repeatability(),
+                repeatability_within_slots: within_slots,
+                repeatability_between_agents: between_agents,
+                observed,
                 clock_after: 0,
             });
         }
@@ -607,7 +680,7 @@ impl NeRun {
         d: &EpochDone,
         test: Option<Exhaustion>,
         random: Option<Exhaustion>,
-        pop: &Population,
+        (pop, best): (&Population, &BestControllers),
     ) -> Result<(), WriteError> {
         let e = &self.config.evolution;
         let g = t.generation;
@@ -647,11 +720,16 @@ impl NeRun {
                 slot_gene_spread: t.slot_gene_spread,
                 fitness_repeatability: t.repeatability,
                 deployed_action_shares: action_shares(&d.stats),
+                best_fitness_so_far: t.observed.iter().map(|o| o.best_fitness).collect(),
+                stagnant_generations: t.observed.iter().map(|o| o.stagnant).collect(),
+                burst: t.observed.iter().map(|o| o.burst).collect(),
+                fitness_repeatability_within_slots: t.repeatability_within_slots,
+                fitness_repeatability_between_agents: t.repeatability_between_agents,
             },
         )?;
         let last = g + 1 == e.generations;
         if last || (g + 1).is_multiple_of(e.checkpoint_every) {
-            self.checkpoint(w, t.clock_after, pop, &t.team, g + 1, last)?;
+            self.checkpoint(w, t.clock_after, (pop, best), &t.team, g + 1, last)?;
         }
         Ok(())
     }
@@ -660,12 +738,14 @@ impl NeRun {
         &self,
         w: &mut RunWriter,
         next_global_iteration: u64,
-        pop: &Population,
+        (pop, best): (&Population, &BestControllers),
         team: &[Network],
         generation: u32,
         last: bool,
     ) -> Result<(), WriteError> {
         let (shape, genes) = pop.shape_and_genes();
+        let (best_genes, best_fitness, phase_best_fitness, stagnant_generations) =
+            best.to_checkpoint();
         let (archive_genes, archive_fitness) = pop.archive_genes();
         let team_genes = team
             .iter()
@@ -686,6 +766,10 @@ impl NeRun {
                 last,
                 archive_genes,
                 archive_fitness,
+                best_genes,
+                best_fitness,
+                phase_best_fitness,
+                stagnant_generations,
             },
         )
     }
@@ -740,15 +824,21 @@ struct Tail {
     gene_spread: Vec<f64>,
     slot_gene_spread: Vec<f64>,
     repeatability: Option<f64>,
+    repeatability_within_slots: Option<f64>,
+    repeatability_between_agents: Option<f64>,
+    /// Each unit's best controller and stagnation after this generation.
+    observed: Vec<Observed>,
     /// The global iteration after the deployed epoch.
     clock_after: u64,
 }
 
+mod best;
 mod credits;
 mod population;
 #[cfg(test)]
 mod tests;
 
+use best::{BestControllers, Candidate, Observed};
 use credits::Credits;
 pub use population::{Archive, Population, pearson, spread};
 use population::{Generation, stats_of};

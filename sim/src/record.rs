@@ -142,6 +142,7 @@ pub struct EpochRecorder {
     frame_stride: u32,
     frame: proto::Frame,
     next_global_iteration: u64,
+    genotypes: Vec<proto::GenotypeIndices>,
 }
 
 impl EpochRecorder {
@@ -154,7 +155,19 @@ impl EpochRecorder {
             frame_stride: frame_stride.max(1),
             frame: proto::Frame::default(),
             next_global_iteration: 0,
+            genotypes: Vec::new(),
         }
+    }
+
+    /// The genotypes each agent's controller was built from, for the next epoch's summary
+    /// (`EpochSummary.genotypes`: lifetime epochs of neuro-evolution; none elsewhere).
+    pub fn set_genotypes(&mut self, genotypes: &[Vec<usize>]) {
+        self.genotypes = genotypes
+            .iter()
+            .map(|u| proto::GenotypeIndices {
+                indices: u.iter().map(|&i| i as u32).collect(),
+            })
+            .collect();
     }
 
     /// Turns detail (frames and events, within the record level) on or off for the next
@@ -281,7 +294,9 @@ impl EpochRecorder {
     ) -> Result<(), WriteError> {
         let iterations = sim.iteration();
         let last = self.next_global_iteration + u64::from(iterations.saturating_sub(1));
-        w.epoch(last, &summary_proto(sim, id))?;
+        let mut summary = summary_proto(sim, id);
+        summary.genotypes = std::mem::take(&mut self.genotypes);
+        w.epoch(last, &summary)?;
         self.next_global_iteration += u64::from(iterations);
         Ok(())
     }
@@ -318,6 +333,7 @@ pub fn summary_proto(sim: &Simulation, id: EpochId) -> proto::EpochSummary {
         auto_communications: col(&|s| s.auto_communications),
         iterations_evaluate_committed: col(&|s| s.iterations_evaluate_committed),
         exhaustion: Some(exhaustion_proto(sim.exhaustion())),
+        genotypes: Vec::new(),
     }
 }
 

@@ -165,6 +165,15 @@ fn rebuild(partial: &Path, found: &Found) -> Result<NeRun, UsageError> {
         frame_generations: (run.frame_generations > 0).then_some(run.frame_generations),
         threads: 1,
     };
+    let before_1_4 = c.best_fitness.is_empty() && run.method() != proto::Method::RandomSearch;
+    if before_1_4 && c.generation > 0 {
+        return Err(usage(
+            partial,
+            "checkpoint was written before schema 1.4: it lacks the best evaluated controllers \
+             and the stagnation counters this build continues a run with; finish it with the \
+             build that started it, or start the run again",
+        ));
+    }
     if !ne.checkpoint_fits(c) {
         return Err(usage(
             partial,

@@ -24,6 +24,9 @@ pub mod stream {
     pub const DEPLOY: u64 = (1 << 40) + 5;
     /// The random team drawn from the initial population before any selection.
     pub const RANDOM_TEAM: u64 = (1 << 40) + 6;
+    /// The Cauchy noise of a burst of unit `u` is stream `BURST + u` (epoch 0 of the
+    /// generation that stagnated).
+    pub const BURST: u64 = 1 << 42;
     /// CONE neuron schedule of sub-population `i` is stream `CONE_SCHEDULE + i`.
     pub const CONE_SCHEDULE: u64 = 1 << 41;
 }

@@ -26,6 +26,11 @@ pub struct SensitivityArgs {
     /// Directory for sensitivity.md, tables/ and plots/.
     #[arg(long)]
     out: PathBuf,
+    /// An experiment directory (not a sweep) whose runs join every point, repeatable: e.g.
+    /// random search run once beside a sweep of NE readings that do not touch it, so that
+    /// every point's learning verdict is paired with it by seed.
+    #[arg(long, value_name = "EXPERIMENT_DIR")]
+    baseline: Vec<PathBuf>,
     /// C3's equivalence margin (TOST), as a fraction of the specialized heuristic's mean.
     #[arg(long, default_value_t = 0.1, value_parser = super::report::margin)]
     equivalence_margin: f64,
@@ -253,8 +258,25 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let manifest = sensitivity::same_points(&args.dirs).map_err(|e| UsageError(e.to_string()))?;
-    let mut points = Vec::new();
     let mut problems = 0usize;
+    let mut baseline_rows = Vec::new();
+    let mut baseline_expected = Some(0usize);
+    for d in &args.baseline {
+        if !d.join("experiment.toml").is_file() {
+            return Err(UsageError(format!(
+                "--baseline {}: not an experiment directory (no experiment.toml)",
+                d.display()
+            ))
+            .into());
+        }
+        let (rows, bad) = read_rows(std::slice::from_ref(d), None)?;
+        problems += bad;
+        baseline_rows.extend(rows);
+        baseline_expected = baseline_expected
+            .zip(sensitivity::expected_runs(d))
+            .map(|(a, b)| a + b);
+    }
+    let mut points = Vec::new();
     for p in &manifest.points {
         let dirs: Vec<PathBuf> = args
             .dirs
@@ -266,18 +288,20 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
             .dirs
             .iter()
             .map(|d| sensitivity::expected_runs(&d.join(&p.dir)))
+            .chain(std::iter::once(baseline_expected))
             .sum();
         let has_runs = dirs.iter().any(|d| {
             std::fs::read_dir(d).is_ok_and(|mut it| {
                 it.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().contains(".mcap")))
             })
         });
-        let (rows, bad) = if has_runs {
+        let (mut rows, bad) = if has_runs {
             read_rows(&dirs, None)?
         } else {
             eprintln!("warning: point {}: no runs yet", p.settings.join(" "));
             (Vec::new(), 1)
         };
+        rows.extend(baseline_rows.iter().cloned());
         problems += bad;
         let result = sensitivity::point(
             &p.settings,
@@ -313,7 +337,16 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
         &mut verdicts_frame(&keys, &points)?,
     )?;
     let plot_names = plots(&out.join("plots"), &manifest.vary, &points)?;
-    let sources: Vec<String> = args.dirs.iter().map(|d| d.display().to_string()).collect();
+    let sources: Vec<String> = args
+        .dirs
+        .iter()
+        .map(|d| d.display().to_string())
+        .chain(
+            args.baseline
+                .iter()
+                .map(|d| format!("{} (baseline: joins every point)", d.display())),
+        )
+        .collect();
     let mut md = sensitivity::markdown(&manifest.vary, &points, &sources);
     md.push_str("\n## Plots\n\n");
     for name in &plot_names {

@@ -22,7 +22,7 @@ type RowFilter = dyn Fn(&Row) -> bool;
 
 /// Writes the report's SVG plots into `dir`.
 pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
-    use crate::plots::{Series, mean_sd_chart};
+    use crate::plots::{Series, marked_chart, mean_sd_chart};
     let done: Vec<&Row> = rows.iter().filter(|r| r.rrvg.is_some()).collect();
     let classes: [(&str, &RowFilter); 4] = [
         ("specialized heuristic", &|r| {
@@ -65,7 +65,7 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
     )?;
     // Per-generation curves of each NE method (mean, band +- sd over the runs that have a
     // value there). The test curves start from the random team, at generation -1.
-    let curves: [Curve; 6] = [
+    let curves: [Curve; 7] = [
         (
             "evolution_deployed_rrvg.svg",
             "Deployed team's RRVG per generation (mean, band +- sd over runs)",
@@ -108,6 +108,20 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
             |r| &r.repeatability,
             None,
         ),
+        (
+            "evolution_bursts.svg",
+            "Share of units that burst after each generation (conventional NE: the population; CONE: sub-populations)",
+            "share of units",
+            |r| &r.burst_share,
+            None,
+        ),
+    ];
+    // The learning curves mark, per method, the generations after which some run's unit
+    // burst (evolution.burst), on a row of triangles along the bottom.
+    let marked = [
+        "evolution_test_rrvg.svg",
+        "evolution_fitness.svg",
+        "evolution_deployed_rrvg.svg",
     ];
     for (file, title, y, pick, before) in curves {
         let mut series = Vec::new();
@@ -124,6 +138,15 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
                 &r.slot_gene_spread
             }));
         }
+        if file == "evolution_repeatability.svg" {
+            methods.push(("CONE, within slots".to_owned(), "cone", |r| {
+                &r.repeatability_within_slots
+            }));
+            methods.push(("CONE, between agents".to_owned(), "cone", |r| {
+                &r.repeatability_between_agents
+            }));
+        }
+        let mut marks = Vec::new();
         for (name, method, pick) in methods {
             let chosen: Vec<&Row> = rows
                 .iter()
@@ -152,10 +175,28 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
                 })
             }));
             if points.len() > usize::from(before.is_some()) {
+                if marked.contains(&file) {
+                    let bursts: Vec<f64> = (0..generations)
+                        .filter(|&g| {
+                            chosen
+                                .iter()
+                                .any(|r| r.burst_share.get(g).is_some_and(|&b| b > 0.0))
+                        })
+                        .map(|g| g as f64)
+                        .collect();
+                    if !bursts.is_empty() {
+                        marks.push((series.len(), bursts));
+                    }
+                }
                 series.push(Series { name, points });
             }
         }
-        mean_sd_chart(&dir.join(file), title, "generation", y, &series, false)?;
+        let title = if marks.is_empty() {
+            title.to_owned()
+        } else {
+            format!("{title} (triangles: bursts)")
+        };
+        marked_chart(&dir.join(file), &title, "generation", y, &series, &marks)?;
     }
     // The deployed team's actions per generation, per method.
     for (method, label) in [

@@ -122,6 +122,10 @@ const EPOCH_PER_AGENT: &[PerAgent<proto::EpochSummary>] = per_agent![
 const EPOCH_PER_AGENT_SINCE_1_2: &[PerAgent<proto::EpochSummary>] =
     per_agent![auto_communications, iterations_evaluate_committed];
 
+/// Per-agent fields of `/epochs` that only neuro-evolution's lifetime epochs fill (schema
+/// 1.4): empty elsewhere and in older files, else `agent_count` values.
+const EPOCH_PER_AGENT_LIFETIME: &[PerAgent<proto::EpochSummary>] = per_agent![genotypes];
+
 /// The per-agent fields of `/frames`: each holds `agent_count` values. A new per-agent field
 /// of `Frame` is one more name here (the same test keeps the list complete).
 const FRAME_PER_AGENT: &[PerAgent<proto::Frame>] = per_agent![

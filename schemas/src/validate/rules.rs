@@ -2,7 +2,7 @@
 //! and the per-topic checks it calls).
 
 use super::{
-    EPOCH_PER_AGENT, EPOCH_PER_AGENT_SINCE_1_2, EpochFacts, EpochState, FOV_VOXELS,
+    EPOCH_PER_AGENT, EPOCH_PER_AGENT_LIFETIME, EPOCH_PER_AGENT_SINCE_1_2, EpochFacts, EpochState, FOV_VOXELS,
     FRAME_PER_AGENT, Header, Integrity, MAX_FIRST_GLOBAL_ITERATION, MAX_ITERATIONS_PER_EPOCH,
     PerAgent, Validator, Verdict, Violation,
 };
@@ -104,6 +104,9 @@ impl Ctx {
         Ok(())
     }
 }
+
+/// Hidden slots of a CONE controller (one `slot_gene_spread` value, one genotype index each).
+pub(super) const HIDDEN_SLOTS: usize = 10;
 
 pub(super) fn finite_nonnegative(x: f64) -> bool {
     x.is_finite() && x >= 0.0
@@ -521,6 +524,41 @@ impl Validator {
                 "{len} values; one per agent (/run agent_count is {}), or none in a file before schema 1.2",
                 h.agents()
             );
+        }
+        for f in EPOCH_PER_AGENT_LIFETIME {
+            let len = (f.len)(e);
+            ensure!(
+                c,
+                len == 0 || (len == h.agents() && !e.test),
+                f.name,
+                "{len} values in a{} epoch; one per agent (/run agent_count is {}) in a \
+                 lifetime epoch, or none",
+                if e.test { " test" } else { "n" },
+                h.agents()
+            );
+        }
+        let genotypes = &e.genotypes;
+        let per_controller = match h.method {
+            proto::Method::Cone => Some(HIDDEN_SLOTS),
+            proto::Method::Conventional | proto::Method::RandomSearch => Some(1),
+            _ => None,
+        };
+        if let Some(agent) = genotypes
+            .iter()
+            .position(|g| Some(g.indices.len()) != per_controller)
+        {
+            return Err(c.bad(
+                "genotypes",
+                format!(
+                    "agent {agent} has {} indices; a {} controller is built from {}",
+                    genotypes[agent].indices.len(),
+                    h.method.as_str_name(),
+                    per_controller.map_or_else(
+                        || "no genotypes".to_owned(),
+                        |k| format!("{k} (one per {})", if k == 1 { "agent" } else { "hidden slot" })
+                    )
+                ),
+            ));
         }
         if !e.iterations_evaluate_committed.is_empty() {
             let committed = &e.iterations_evaluate_committed;

@@ -473,6 +473,7 @@ fn every_per_agent_field_of_the_schema_is_validated() {
             EPOCH_PER_AGENT
                 .iter()
                 .chain(EPOCH_PER_AGENT_SINCE_1_2)
+                .chain(EPOCH_PER_AGENT_LIFETIME)
                 .map(|f| f.name)
                 .collect::<Vec<_>>(),
         ),

@@ -75,18 +75,66 @@ impl Credits {
             .collect()
     }
 
+    /// The mean credit of unit `u`'s odd-numbered and even-numbered tests, if it was tested
+    /// at least twice.
+    fn halves(&self, u: usize) -> Option<(f64, f64)> {
+        let c = self.count[u];
+        (c >= 2).then(|| {
+            (
+                self.odd[u] / f64::from(c.div_ceil(2)),
+                self.even[u] / f64::from(c / 2),
+            )
+        })
+    }
+
+    /// The halves of units `range` that were tested at least twice.
+    fn halves_of(&self, range: std::ops::Range<usize>) -> Vec<(f64, f64)> {
+        range.filter_map(|u| self.halves(u)).collect()
+    }
+
     /// Pearson's r between the mean of each unit's odd-numbered and even-numbered tests,
     /// over the units tested at least twice.
     pub(super) fn repeatability(&self) -> Option<f64> {
+        pearson(&self.halves_of(0..self.count.len()))
+    }
+
+    /// CONE: the repeatability within slots. The units are `m`-neuron sub-populations of
+    /// `slot`-neuron slot portions, in order; in each portion with at least two neurons
+    /// tested twice, the portion's mean is taken off both halves, and Pearson's r runs over
+    /// every such neuron of every portion: does a slot's selection see which of its
+    /// neurons is better?
+    pub(super) fn repeatability_within_slots(&self, slot: usize) -> Option<f64> {
+        let mut pairs = Vec::new();
+        for start in (0..self.count.len()).step_by(slot.max(1)) {
+            let members = self.halves_of(start..(start + slot).min(self.count.len()));
+            if members.len() < 2 {
+                continue;
+            }
+            let (odd, even) = mean_pair(&members);
+            pairs.extend(members.iter().map(|&(o, e)| (o - odd, e - even)));
+        }
+        pearson(&pairs)
+    }
+
+    /// CONE: the repeatability between agents: one pair per `m`-neuron sub-population with a
+    /// neuron tested twice, the means of its neurons' odd and of their even halves.
+    pub(super) fn repeatability_between_agents(&self, m: usize) -> Option<f64> {
         let pairs: Vec<(f64, f64)> = (0..self.count.len())
-            .filter(|&u| self.count[u] >= 2)
-            .map(|u| {
-                let c = self.count[u];
-                let odd = f64::from(c.div_ceil(2));
-                let even = f64::from(c / 2);
-                (self.odd[u] / odd, self.even[u] / even)
+            .step_by(m.max(1))
+            .filter_map(|start| {
+                let members = self.halves_of(start..(start + m).min(self.count.len()));
+                (!members.is_empty()).then(|| mean_pair(&members))
             })
             .collect();
         pearson(&pairs)
     }
+}
+
+/// The mean of each side of `pairs` (not empty).
+fn mean_pair(pairs: &[(f64, f64)]) -> (f64, f64) {
+    let n = pairs.len() as f64;
+    let (a, b) = pairs
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x, b + y));
+    (a / n, b / n)
 }

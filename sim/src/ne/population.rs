@@ -6,6 +6,7 @@
 use rand::RngExt;
 
 use super::NeMethod;
+use super::best::perturbed;
 use crate::config::{ConeSelection, Config, DeployFrom, EvolutionConfig};
 use crate::evolution::{breed, crossover, elite, flatten, random_neuron, unflatten};
 use crate::neural::{GENES, HIDDEN, Network, Neuron};
@@ -159,6 +160,49 @@ impl Population {
                 let count = subpops.len() as f64;
                 (units, slots.into_iter().map(|s| s / count).collect())
             }
+        }
+    }
+}
+
+impl Population {
+    /// Units that keep a best evaluated controller: the population (conventional NE), each
+    /// sub-population (CONE); random search keeps an archive instead.
+    pub(super) fn best_units(&self) -> usize {
+        match self {
+            Self::Conventional(_) => 1,
+            Self::Cone(subpops) => subpops.len(),
+            Self::RandomSearch(..) => 0,
+        }
+    }
+
+    /// ESP's burst of `unit` around its best evaluated controller `center` (HIDDEN neurons in
+    /// slot order): every neuron of hidden slot k (conventional NE: neuron k of every
+    /// genotype; CONE: every neuron of the sub-population's slot portion k) becomes
+    /// `center[k]` plus Cauchy noise of `scale` on every weight, clamped to `limit`.
+    pub(super) fn burst(
+        &mut self,
+        unit: usize,
+        center: &[Neuron],
+        scale: f64,
+        limit: f64,
+        rng: &mut SimRng,
+    ) {
+        match self {
+            Self::Conventional(genomes) => {
+                for genome in genomes {
+                    for (neuron, c) in genome.iter_mut().zip(center) {
+                        *neuron = perturbed(c, scale, limit, rng);
+                    }
+                }
+            }
+            Self::Cone(subpops) => {
+                let sub = &mut subpops[unit];
+                let slot = sub.len() / HIDDEN;
+                for (j, neuron) in sub.iter_mut().enumerate() {
+                    *neuron = perturbed(&center[j / slot], scale, limit, rng);
+                }
+            }
+            Self::RandomSearch(..) => {}
         }
     }
 }

@@ -265,7 +265,7 @@ fn deployed_teams_come_from_the_elite_or_the_offspring() {
                 DeployFrom::Offspring => assert_eq!(found, team.len(), "{method:?}"),
                 // Parents reappear unchanged only as the rare child that crossover and
                 // mutation left equal to one of them.
-                DeployFrom::Elite => {
+                DeployFrom::Elite | DeployFrom::BestController => {
                     assert!(
                         found * 5 < team.len(),
                         "{method:?}: {found} of {}",

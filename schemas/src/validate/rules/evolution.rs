@@ -1,12 +1,9 @@
 //! The checks of neuro-evolution's records: `/generations` (against the header and the
 //! epoch before) and `/genomes` checkpoints.
 
-use super::{Ctx, check_exhaustion, each_value, finite_nonnegative};
+use super::{Ctx, HIDDEN_SLOTS, check_exhaustion, each_value, finite_nonnegative};
 use crate::proto;
 use crate::validate::{FOV_VOXELS, Header, MAX_ITERATIONS_PER_EPOCH, Validator, Violation};
-
-/// Hidden slots of a CONE controller (one `slot_gene_spread` value each).
-const HIDDEN_SLOTS: usize = 10;
 
 impl Validator {
     pub(super) fn generation(
@@ -199,13 +196,83 @@ impl Validator {
             finite_nonnegative,
             "finite, >= 0",
         )?;
-        if let Some(r) = g.fitness_repeatability {
+        for (field, r) in [
+            ("fitness_repeatability", g.fitness_repeatability),
+            (
+                "fitness_repeatability_within_slots",
+                g.fitness_repeatability_within_slots,
+            ),
+            (
+                "fitness_repeatability_between_agents",
+                g.fitness_repeatability_between_agents,
+            ),
+        ] {
+            if let Some(r) = r {
+                ensure!(
+                    c,
+                    (-1.0 - 1e-9..=1.0 + 1e-9).contains(&r),
+                    field,
+                    "{r}; a correlation, in -1..=1"
+                );
+            }
+        }
+        ensure!(
+            c,
+            h.method == proto::Method::Cone
+                || (g.fitness_repeatability_within_slots.is_none()
+                    && g.fitness_repeatability_between_agents.is_none()),
+            "fitness_repeatability_within_slots",
+            "set in a {} run; only CONE has slots and sub-populations",
+            h.method.as_str_name()
+        );
+        // Schema 1.4: the best controllers and bursts, one value per unit that keeps a best
+        // controller (random search keeps none), or none in an older file.
+        let best_units = match h.method {
+            proto::Method::Cone => n,
+            proto::Method::Conventional => 1,
+            _ => 0,
+        };
+        for (field, len) in [
+            ("best_fitness_so_far", g.best_fitness_so_far.len()),
+            ("stagnant_generations", g.stagnant_generations.len()),
+            ("burst", g.burst.len()),
+        ] {
             ensure!(
                 c,
-                (-1.0 - 1e-9..=1.0 + 1e-9).contains(&r),
-                "fitness_repeatability",
-                "{r}; a correlation, in -1..=1"
+                len == best_units || len == 0,
+                field,
+                "{len} values; {} keeps {best_units} best controllers (or none in a file \
+                 before schema 1.4)",
+                h.method.as_str_name()
             );
+        }
+        ensure!(
+            c,
+            g.best_fitness_so_far.len() == g.stagnant_generations.len()
+                && g.burst.len() == g.stagnant_generations.len(),
+            "best_fitness_so_far",
+            "{}, {} and {} values for best_fitness_so_far, stagnant_generations and burst; \
+             one per unit each",
+            g.best_fitness_so_far.len(),
+            g.stagnant_generations.len(),
+            g.burst.len()
+        );
+        each_value(
+            c,
+            "best_fitness_so_far",
+            &g.best_fitness_so_far,
+            f64::is_finite,
+            "finite",
+        )?;
+        if let Some(unit) = (0..g.burst.len()).find(|&u| g.burst[u] && g.stagnant_generations[u] == 0)
+        {
+            return Err(c.bad(
+                "burst",
+                format!(
+                    "unit {unit} burst with stagnant_generations 0; a unit bursts only after \
+                     generations without improvement"
+                ),
+            ));
         }
         let shares = &g.deployed_action_shares;
         ensure!(
@@ -324,10 +391,65 @@ impl Validator {
         if let Some(i) = k.archive_fitness.iter().position(|f| f.is_nan()) {
             return Err(c.bad("archive_fitness", format!("value {i} is NaN")));
         }
+        let units = k.best_fitness.len();
+        let best_units = match h.method {
+            proto::Method::Cone => h.agents(),
+            proto::Method::Conventional => 1,
+            _ => 0,
+        };
+        ensure!(
+            c,
+            units == 0 || units == best_units,
+            "best_fitness",
+            "{units} values; {} keeps {best_units} best controllers (or none in a file before \
+             schema 1.4)",
+            h.method.as_str_name()
+        );
+        ensure!(
+            c,
+            per_genotype
+                .and_then(|p| p.checked_mul(units))
+                .is_some_and(|want| want == k.best_genes.len()),
+            "best_genes",
+            "{} genes for {units} best controllers; hidden_neurons x genes_per_neuron each",
+            k.best_genes.len()
+        );
+        for (field, len) in [
+            ("phase_best_fitness", k.phase_best_fitness.len()),
+            ("stagnant_generations", k.stagnant_generations.len()),
+        ] {
+            ensure!(
+                c,
+                len == units,
+                field,
+                "{len} values; one per best controller ({units})"
+            );
+        }
+        if let Some(i) = k.best_fitness.iter().position(|f| !f.is_finite()) {
+            return Err(c.bad(
+                "best_fitness",
+                format!("value {i} is {}; finite", k.best_fitness[i]),
+            ));
+        }
+        // -inf: no controller evaluated since the last burst.
+        if let Some(i) = k
+            .phase_best_fitness
+            .iter()
+            .position(|f| f.is_nan() || *f == f64::INFINITY)
+        {
+            return Err(c.bad(
+                "phase_best_fitness",
+                format!(
+                    "value {i} is {}; finite, or -inf right after a burst",
+                    k.phase_best_fitness[i]
+                ),
+            ));
+        }
         for (field, genes) in [
             ("genes", &k.genes),
             ("team_genes", &k.team_genes),
             ("archive_genes", &k.archive_genes),
+            ("best_genes", &k.best_genes),
         ] {
             if let Some(i) = genes.iter().position(|g| !g.is_finite()) {
                 return Err(c.bad(field, format!("gene {i} is {}; genes are finite", genes[i])));
