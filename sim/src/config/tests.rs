@@ -6,43 +6,59 @@ use super::*;
 fn uncalibrated_is_the_shipped_file_and_differs_in_the_four_calibrated_keys() {
     let file = include_str!("../../../configs/uncalibrated.toml");
     assert_eq!(Config::from_toml_str(file).unwrap(), Config::uncalibrated());
-    let (old, new) = (Config::uncalibrated(), Config::default());
+    let (old, new) = (Config::uncalibrated(), Config::calibrated_1());
     assert_ne!(old.world, new.world);
     assert_ne!(old.heuristic, new.heuristic);
     assert_eq!(
-        (old.agents, old.evolution, old.detection),
-        (new.agents, new.evolution, new.detection)
+        (old.agents, old.evolution, old.detection, old.model),
+        (new.agents, new.evolution, new.detection, new.model)
     );
 }
 
-/// `configs/calibrated-1.toml` names the first calibration's point, which by its rule is the
-/// defaults: read with today's defaults for the rest, it is `Config::default()`, and each
-/// value it names is one the calibration fitted (it differs from the uncalibrated file, or
-/// is a reading the calibration chose between). `configs/calibrated.toml`, the defaults'
-/// calibrated point, is the same file.
+/// `configs/calibrated-1.toml` names the first calibration's point, the defaults until issue
+/// 40: read with today's defaults for the rest, it is the configuration `redrock-sim config`
+/// printed then (committed as `sim/tests/golden/defaults-calibrated-1.toml`, read as a
+/// recorded config: the settings added since take the value before them), and each value it
+/// names is one that calibration fitted, or one that changed since with the new defaults.
 #[test]
-fn calibrated_is_the_shipped_file_and_the_defaults() {
+fn calibrated_1_is_the_shipped_file_and_the_defaults_before_calibration_2() {
     let file = include_str!("../../../configs/calibrated-1.toml");
-    assert_eq!(include_str!("../../../configs/calibrated.toml"), file);
-    assert_eq!(Config::from_toml_str(file).unwrap(), Config::default());
+    let then = include_str!("../../tests/golden/defaults-calibrated-1.toml");
+    let shipped = Config::from_toml_str(file).unwrap();
+    assert_eq!(shipped, Config::from_recorded_toml(then).unwrap());
+    assert_eq!(shipped, Config::calibrated_1());
+    assert_ne!(shipped, Config::default());
     let named: toml::Table = toml::from_str(file).unwrap();
-    let fitted = [
+    let fitted_or_changed = [
         "world.valued_rocks",
         "world.structure_sigma_scale",
         "world.lander_voxels",
         "heuristic.fov_voxels",
         "model.discovery",
         "detection.false_positives",
+        "detection.max_altitude_voxels",
+        "evolution.burst",
     ];
     for (section, table) in &named {
         for key in table.as_table().unwrap().keys() {
             let k = format!("{section}.{key}");
             assert!(
-                fitted.contains(&k.as_str()),
-                "{k} is not a calibrated setting"
+                fitted_or_changed.contains(&k.as_str()),
+                "{k} is neither calibrated nor changed with the defaults"
             );
         }
     }
+}
+
+/// `configs/calibrated.toml` names the point the defaults are: the second calibration's
+/// (`configs/calibrated-2.toml`), with burst mutation at its default.
+#[test]
+fn calibrated_is_the_second_calibrations_point_and_the_defaults() {
+    let file = include_str!("../../../configs/calibrated.toml");
+    assert_eq!(include_str!("../../../configs/calibrated-2.toml"), file);
+    let c = Config::from_toml_str(file).unwrap();
+    assert_eq!(c, Config::default());
+    assert_eq!(c.evolution.burst, Burst::Stagnation);
 }
 
 #[test]
@@ -125,6 +141,8 @@ fn unknown_keys_in_files_are_errors() {
 #[test]
 fn the_heuristic_fov_can_be_tied_to_the_neural_initial_fov() {
     let mut c = Config::default();
+    assert_eq!(c.heuristic.fov_voxels, HeuristicFov::NeuralInitial, "calibrated (2)");
+    c.set("heuristic.fov_voxels=1").unwrap();
     assert_eq!(c.heuristic_fov_voxels(), 1);
     c.set("heuristic.fov_voxels=neural_initial").unwrap();
     assert_eq!(c.heuristic.fov_voxels, HeuristicFov::NeuralInitial);
@@ -164,6 +182,42 @@ fn the_readings_are_settings_with_todays_defaults() {
     assert!(c.set("evolution.motor_outputs=softmax").is_err());
 }
 
+/// Burst mutation is on by default with ESP's values; `off`, `best_controller` and the two
+/// parameters parse by their names; a window of 0 generations or a scale of 0 is refused
+/// naming the field; a recorded config from before the setting ran without bursts.
+#[test]
+fn burst_settings_parse_validate_and_default_to_esp() {
+    let mut c = Config::default();
+    let e = &c.evolution;
+    assert_eq!(
+        (e.burst, e.burst_stagnation_generations, e.burst_cauchy_scale),
+        (Burst::Stagnation, 20, 0.3)
+    );
+    c.set("evolution.burst=off").unwrap();
+    c.set("evolution.deploy_from=best_controller").unwrap();
+    assert_eq!(c.evolution.burst, Burst::Off);
+    assert_eq!(c.evolution.deploy_from, DeployFrom::BestController);
+    assert!(c.to_toml().contains("deploy_from = \"best_controller\""));
+    assert!(c.set("evolution.burst=sometimes").is_err());
+    for (key, field) in [
+        ("evolution.burst_stagnation_generations=0", "burst_stagnation_generations"),
+        ("evolution.burst_cauchy_scale=0", "burst_cauchy_scale"),
+    ] {
+        let mut c = Config::default();
+        c.set(key).unwrap();
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains(field), "{err}");
+    }
+    let old: String = Config::default()
+        .to_toml()
+        .lines()
+        .filter(|l| !l.starts_with("burst"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let c = Config::from_recorded_toml(&old).unwrap();
+    assert_eq!(c.evolution.burst, Burst::Off);
+}
+
 /// Splits one line of a CSV file written by polars (fields with commas are quoted, no
 /// quotes inside quotes): enough for the calibration tables read below.
 fn csv_fields(line: &str) -> Vec<String> {
@@ -196,7 +250,8 @@ fn field<'a>(row: &'a [(String, String)], name: &str) -> &'a str {
 /// step E's table marked chosen, with its reading from E's headroom table and the heuristic
 /// FOV tied as docs/calibration-2.md fixes. It becomes the default only when the rule of
 /// that page holds (headroom met on both seeds and a seed-2 objective within the fair band);
-/// otherwise the defaults stay.
+/// that rule kept the defaults (its seed-2 objective is 0.282), and issue 40 made the point
+/// the default after it, for the reason docs/calibration-2.md gives below its dated line.
 #[test]
 fn calibrated_2_is_steps_e_chosen_point_and_the_default_only_by_the_rule() {
     let file = include_str!("../../../configs/calibrated-2.toml");
@@ -255,6 +310,7 @@ fn calibrated_2_is_steps_e_chosen_point_and_the_default_only_by_the_rule() {
         "../../../docs/calibration-2/E-headroom_points.csv"
     ));
     let objective: f64 = field(row, "objective").parse().unwrap();
-    let is_default = seed_1 && seed_2 && objective <= 0.25;
-    assert_eq!(Config::default() == shipped, is_default);
+    assert!(seed_1 && seed_2, "headroom met on both seeds");
+    assert!(objective > 0.25, "the rule's fair band missed: {objective}");
+    assert_eq!(Config::default(), shipped, "the default since issue 40");
 }

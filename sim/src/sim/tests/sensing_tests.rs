@@ -422,8 +422,9 @@ fn above_the_sensing_altitude_the_view_is_empty() {
         sim.sample_view(0);
         assert_eq!(sim.view_valued().len(), seen, "altitude {z}");
     }
-    // Without the limit (the default), the view from 150 is the whole patch.
-    cfg.detection.max_altitude_voxels = Config::default().detection.max_altitude_voxels;
+    // Without the limit (every altitude, the first calibration's default), the view from
+    // 150 is the whole patch.
+    cfg.detection.max_altitude_voxels = Config::calibrated_1().detection.max_altitude_voxels;
     let mut sim = Simulation::new(&cfg, 0, 1, 0, 0, 49);
     for y in 97..=103u32 {
         for x in 97..=103u32 {
