@@ -40,8 +40,11 @@ mkdir -p "$tables"
 heuristic_preset=${CALIBRATION_PRESET:-quick}
 headroom_preset=${HEADROOM_PRESET:-medium}
 
-heuristic="redrock sim experiment --preset $heuristic_preset --methods heuristic --runs 5 --heuristic-record summary --set heuristic.fov_voxels=neural_initial --jobs 2 --resume"
-headroom="redrock sim experiment --preset $headroom_preset --methods conventional,cone --structures 1,5,9 --runs 2 --set evolution.generations=1 --record summary --jobs 2 --resume"
+# Every step ran at the first calibration's defaults (configs/calibrated-1.toml), the defaults
+# until issue 40 made this calibration's point the default: named, so that a step runs again
+# as it ran; F and P500 ran before burst mutation existed (evolution.burst=off).
+heuristic="redrock sim experiment --config configs/calibrated-1.toml --preset $heuristic_preset --methods heuristic --runs 5 --heuristic-record summary --set heuristic.fov_voxels=neural_initial --jobs 2 --resume"
+headroom="redrock sim experiment --config configs/calibrated-1.toml --preset $headroom_preset --methods conventional,cone --structures 1,5,9 --runs 2 --set evolution.generations=1 --record summary --jobs 2 --resume"
 readings="--vary evolution.motor_outputs=raw,normalized --vary evolution.initial_weight_limit=10,1"
 
 run() { # a command as printed: "redrock ..."; exit 3 (partial) is reported, not fatal
@@ -236,7 +239,7 @@ E)
     ;;
 F)
     grep -q '^\[' "$tables/chosen.toml" || { echo "no chosen point ($tables/chosen.toml)" >&2; exit 0; }
-    f="redrock sim experiment --preset ${PREDICTION_PRESET:-medium} --structures 1,5,9 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --jobs 2 --resume --out $work/F"
+    f="redrock sim experiment --preset ${PREDICTION_PRESET:-medium} --structures 1,5,9 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --set evolution.burst=off --jobs 2 --resume --out $work/F"
     sweep "$f"
     run "redrock analyze report $work/F --out $work/F-report"
     keep_report F
@@ -254,7 +257,7 @@ P500)
     # The 500-generation slice of docs/calibration-2.md ("F. The predictions"): structure 5,
     # 3 runs of each method at the chosen point; `experiment status` above gives its cost.
     grep -q '^\[' "$tables/chosen.toml" || { echo "no chosen point ($tables/chosen.toml)" >&2; exit 0; }
-    sweep "redrock sim experiment --preset paper --structures 5 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --jobs 2 --resume --out $work/P500"
+    sweep "redrock sim experiment --preset paper --structures 5 --runs 3 --methods conventional,cone,random-search --config $tables/chosen.toml --set evolution.burst=off --jobs 2 --resume --out $work/P500"
     run "redrock analyze report $work/P500 --out $work/P500-report"
     keep_report P500
     ;;

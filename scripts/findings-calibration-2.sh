@@ -93,7 +93,7 @@ print(f"**The chosen point**: {point}, with {c['headroom_reading']} and the heur
 print()
 if failed:
     print("**The default afterwards**: by the rule of docs/calibration-2.md the defaults stay "
-          "(`configs/calibrated.toml`, the first calibration's point). The chosen point does not "
+          "(`configs/calibrated-1.toml`, the first calibration's point). The chosen point does not "
           "have " + " and ".join(failed) + ".")
 else:
     print("**The default afterwards**: the chosen point meets both conditions of "

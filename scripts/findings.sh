@@ -61,7 +61,7 @@ cal=${CALIBRATION_DIR:-target/calibration}
 if [ "${CALIBRATION:-keep}" = run ]; then
     REDROCK=$redrock scripts/calibration.sh "$cal" 2>"$work/calibration.log"
 fi
-calibrated_medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,5,9 --config configs/calibrated.toml --out $work/medium-calibrated --jobs 2 --resume"
+calibrated_medium="redrock sim experiment --preset ${MEDIUM_PRESET:-medium} --structures 1,5,9 --config configs/calibrated-1.toml --out $work/medium-calibrated --jobs 2 --resume"
 calibrated_medium_report="redrock analyze report $work/medium-calibrated --out $work/medium-calibrated-report"
 # The quick experiment at today's (calibrated) defaults, beside the one on the old defaults.
 quick_calibrated="redrock sim experiment --preset ${QUICK_PRESET:-quick} --out $work/quick-calibrated --jobs 2 --resume"
@@ -70,17 +70,17 @@ compare_calibrated="redrock analyze compare $work/quick-algorithm $work/quick-ca
 # The paper's 500 generations for one structure, 3 runs per method: about 6 hours on 2
 # cores, so P500=run runs it (resumable); keep (the default) reports the runs already in
 # $work/paper500-calibrated, finished or not, with `experiment status`; skip leaves it out.
-paper500="redrock sim experiment --preset paper --methods conventional,cone --structures 5 --runs 3 --config configs/calibrated.toml --out $work/paper500-calibrated --jobs 2 --resume"
+paper500="redrock sim experiment --preset paper --methods conventional,cone --structures 5 --runs 3 --config configs/calibrated-1.toml --out $work/paper500-calibrated --jobs 2 --resume"
 paper500_report="redrock analyze report $work/paper500-calibrated --out $work/paper500-calibrated-report"
 paper500_status="redrock sim experiment status $work/paper500-calibrated"
 
 commands=("$quick_algorithm" "$quick_activities" "$compare" "$quick_report" "$cycle_run" "$cycle")
 case "${MEDIUM:-run}" in skip | keep) ;; *) commands+=("$medium" "$medium_report") ;; esac
 case "${SWEEP:-run}" in skip | keep) ;; *) commands+=("$sweep_heuristic" "$sweep_ne" "$sensitivity") ;; esac
-if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ] && [ "${CALIBRATED_MEDIUM:-run}" = run ]; then
+if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated-1.toml ] && [ "${CALIBRATED_MEDIUM:-run}" = run ]; then
     commands+=("$calibrated_medium" "$calibrated_medium_report")
 fi
-if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ]; then
+if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated-1.toml ]; then
     [ "${QUICK_CALIBRATED:-run}" = skip ] || commands+=("$quick_calibrated" "$quick_calibrated_report" "$compare_calibrated")
     case "${P500:-keep}" in
         run) commands+=("$paper500" "$paper500_report" "$paper500_status") ;;
@@ -167,10 +167,14 @@ from the report or comparison that the command above it writes. The model and ev
 of the paper behind these figures are in [model.md](model.md); the paper's own figures are in
 \`shared/spec/\`.
 
-Every section but the calibration's ran on the defaults before the calibration
-(\`configs/uncalibrated.toml\`: 10 000 valued rocks, the structure table as written, the lander
-at the centre of the base, heuristic FOV 9), and its command names that file. The calibration
-then made its chosen point the default (section "Calibration", with its predictions).
+Each section names the configuration it ran at. The first six ran on the defaults before the
+first calibration (\`configs/uncalibrated.toml\`: 10 000 valued rocks, the structure table as
+written, the lander at the centre of the base, heuristic FOV 9), and their commands name that
+file; the first calibration then made its chosen point the default (section "Calibration",
+with its predictions). "Does evolution learn?" and "Calibration 2" ran at that point
+(\`configs/calibrated-1.toml\`). Issue 40 made the second calibration's point the default
+(\`configs/calibrated-2.toml\`, with burst mutation on); "Does evolution keep learning?" runs
+at it.
 
 ## The paper's claims under the default reading (quick experiment)
 
@@ -264,7 +268,7 @@ EOF
         echo
         section "$work/sensitivity/sensitivity.md" "## What changes along each key"
     fi
-    if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated.toml ]; then
+    if [ "${CALIBRATION:-keep}" != skip ] && [ -f configs/calibrated-1.toml ]; then
     if [ -f "$cal/calibrate-replicates/calibration.md" ]; then
         prereg=$(git log --diff-filter=A --format=%h -- docs/calibration.md | tail -1)
         cat <<EOF

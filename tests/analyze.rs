@@ -330,7 +330,7 @@ fn report_tables_and_claims_from_an_experiment() {
     );
     assert!(md.contains("each neuron is tested 1.0 times"), "{md}");
     assert!(
-        md.contains("Discovery reading (`model.discovery`): `algorithm`"),
+        md.contains("Discovery reading (`model.discovery`): `activities`"),
         "{md}"
     );
     for row in [
@@ -603,6 +603,10 @@ fn summary_has_the_exhaustion_and_random_team_of_each_run() {
             "heuristic.fov_voxels=49",
             "--set",
             "world.lander_voxels=[100,100,0]",
+            // The first calibration's sensor (every altitude, false positives): a 250-rock
+            // world is used up.
+            "--config",
+            common::CALIBRATED_1,
         ],
     );
     let ne = common::record(

@@ -256,13 +256,35 @@ fn calibrate_headroom_is_what_generation_0s_test_events_show() {
             "world.valued_rocks=300,40000",
             "--vary",
             "evolution.initial_weight_limit=10,1",
+            // The first calibration's mechanics (every altitude, false positives, the
+            // algorithm reading), under which a 40 000-rock supply is used up by generation
+            // 0 and 300 rocks are not: a sweep with both verdicts. Its heuristic sweeps below
+            // share them, so that points match by their mechanics.
+            "--config",
+            common::CALIBRATED_1,
         ],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let heuristic = dir.path().join("heuristic");
-    sweep(&heuristic, &["--vary", "world.valued_rocks=300,40000"]);
+    sweep(
+        &heuristic,
+        &[
+            "--vary",
+            "world.valued_rocks=300,40000",
+            "--config",
+            common::CALIBRATED_1,
+        ],
+    );
     let unmatched = dir.path().join("unmatched");
-    sweep(&unmatched, &["--set", "world.valued_rocks=3000"]);
+    sweep(
+        &unmatched,
+        &[
+            "--set",
+            "world.valued_rocks=3000",
+            "--config",
+            common::CALIBRATED_1,
+        ],
+    );
     let out = dir.path().join("cal");
     let o = redrock()
         .args([

@@ -109,6 +109,9 @@ fn each_simulations_exhaustion_is_what_its_events_show() {
                     "heuristic.fov_voxels=49",
                     "--set",
                     "world.lander_voxels=[100,100,0]",
+                    // The first calibration's sensor, which sees from every altitude.
+                    "--config",
+                    common::CALIBRATED_1,
                 ][..],
             ),
             ("defaults", &[][..]),

@@ -5,9 +5,12 @@
 //! the paper's scale could not be told from a broken loop.
 //!
 //! The task: 10 explorers over a 60 x 60 base with half its rocks valued (1800, never used
-//! up in 300 iterations), the lander in the middle and in range of the whole world, and the
-//! `activities` reading of section 8.2, where detecting, evaluating and communicating are
-//! separate choices. A random, saturated network mostly repeats one action; a good one
+//! up in 300 iterations), the lander in the middle and in range of the whole world, a sensor
+//! that sees the base from every altitude and misreads some unvalued rocks (the first
+//! calibration's sensor: the default reach of 25 voxels leaves a 60-voxel world's explorers,
+//! who start at random altitudes, blind for most of a 300-iteration test, and the random team
+//! at 11), and the `activities` reading of section 8.2, where detecting, evaluating and
+//! communicating are separate choices. Evolution is the default's, burst mutation included. A random, saturated network mostly repeats one action; a good one
 //! detects, evaluates what it found and sends the data, which selection has to assemble.
 //! (Under the `algorithm` reading a detect commits its detector to evaluate, so a network
 //! that only detects is already good and random genotypes do nearly as well as evolved
@@ -23,8 +26,10 @@ mod common;
 
 use redrock_schemas::{Record, RunReader, TopicSet};
 
-const SETTINGS: [&str; 11] = [
+const SETTINGS: [&str; 13] = [
     "model.discovery=activities",
+    "detection.max_altitude_voxels=4096",
+    "detection.false_positives=true",
     "world.size_voxels=60",
     "agents.explorers=10",
     "world.valued_rocks=1800",
@@ -98,8 +103,9 @@ fn both_methods_learn_well_past_the_random_team() {
              above the random team in {above_random} of {SEEDS} seeds, above generation 0 in \
              {above_first}: {results:?}"
         );
-        // Measured: conventional 55 -> 105 -> 550, 10 and 10 of 10; CONE 25 -> 98 -> 163,
-        // 10 and 8 of 10.
+        // Measured (burst mutation on, the default): conventional 55 -> 105 -> 518, 10 and 10
+        // of 10; CONE 25 -> 98 -> 194, 10 and 9 of 10. With it off (issue 40's check):
+        // conventional 55 -> 105 -> 550, CONE 25 -> 98 -> 163.
         assert!(
             learned >= 2.0 * random && above_random >= 8,
             "not well past the random team: {summary}"

@@ -494,14 +494,23 @@ fn ne_bad_input_exits_2_and_overwrites_nothing() {
     let whole = dir.path().join("w.mcap");
     assert!(sim(&ne_args(s(&whole), "2")).status.success());
     let bytes = std::fs::read(&whole).unwrap();
+    // Cut after the first two chunks: the /run header's and the first /world's, each flushed
+    // in a chunk of its own, before any checkpoint.
+    let mut cut = 8;
+    let mut chunks = 0;
+    while chunks < 2 {
+        let len = u64::from_le_bytes(bytes[cut + 1..cut + 9].try_into().unwrap()) as usize;
+        chunks += usize::from(bytes[cut] == 0x06);
+        cut += 9 + len;
+    }
     let bad = dir.path().join("bad.mcap.partial");
-    std::fs::write(&bad, &bytes[..4096]).unwrap();
+    std::fs::write(&bad, &bytes[..cut]).unwrap();
     let (c, e) = code(&["run", "--resume", s(&bad)]);
     assert_eq!(c, Some(2), "{e}");
     assert!(e.contains("no complete /genomes checkpoint"), "{e}");
     assert_eq!(
         std::fs::read(&bad).unwrap(),
-        &bytes[..4096],
+        &bytes[..cut],
         "nothing overwritten"
     );
     let junk = dir.path().join("junk.mcap.partial");

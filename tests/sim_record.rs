@@ -81,9 +81,9 @@ fn frames_run_has_every_channel_consistent() {
             }
         })
         .unwrap();
-    // The calibrated defaults (docs/calibration.md): 14 142 valued rocks, the lander at the
+    // The calibrated defaults (docs/calibration-2.md): 7 071 valued rocks, the lander at the
     // corner of the base.
-    assert_eq!(world.valued_rock_cells.len(), 14_142);
+    assert_eq!(world.valued_rock_cells.len(), 7071);
     assert_eq!(world.rock_count, 40_000);
     assert_eq!(world.centroids.len(), 4);
     assert_eq!(
@@ -126,8 +126,9 @@ fn frames_run_has_every_channel_consistent() {
                 .all(|&c| c < 200)
         );
         assert!(f.activity.iter().all(|&a| (0..=5).contains(&a)));
-        // Heuristic explorers keep the configured FOV: 1 at the calibrated defaults.
-        assert!(f.fov_voxels.iter().all(|&v| v == 1));
+        // Heuristic explorers keep the configured FOV: at the calibrated (2) defaults the
+        // networks' initial FOV, 9.
+        assert!(f.fov_voxels.iter().all(|&v| v == 9));
     }
     let epoch = msgs
         .iter()
@@ -246,7 +247,7 @@ fn config_is_attached_and_in_metadata() {
     );
     let m = metadata.expect("run metadata");
     assert_eq!(m.name, "redrock.run");
-    assert_eq!(m.metadata["schema_version"], "1.3");
+    assert_eq!(m.metadata["schema_version"], "1.4");
     assert_eq!(m.metadata["group_type"], "Q");
     // Channels embed protobuf schemas.
     let summary = mcap::Summary::read(&bytes)

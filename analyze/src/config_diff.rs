@@ -134,7 +134,8 @@ mod tests {
         );
         assert_eq!(
             setting(DEFAULTS_TOML, "model", "discovery").as_deref(),
-            Some("algorithm")
+            Some("activities"),
+            "calibrated (2)"
         );
         assert_eq!(setting("[model]\n", "model", "discovery"), None);
     }
@@ -167,7 +168,8 @@ mod tests {
         // [evolution] at their values before; the defaults here have them at those values.
         let defaults = "[evolution]\ngenerations = 500\nepochs = 50\nmotor_outputs = \"raw\"\n\
                         cone_selection = \"slot\"\nmutation_distribution = \"cauchy\"\n\
-                        [credit]\nmode = \"chain\"\n";
+                        burst = \"off\"\nburst_stagnation_generations = 20\n\
+                        burst_cauchy_scale = 0.3\n[credit]\nmode = \"chain\"\n";
         let run = "[evolution]\ngenerations = 30\n[credit]\nmode = \"chain\"\n[new]\nx = [1, 2]\n";
         let d = differences_from(run, defaults).unwrap();
         assert_eq!(

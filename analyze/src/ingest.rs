@@ -195,6 +195,21 @@ pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
     let (run, header) = scan
         .run
         .ok_or_else(|| IngestError::NoRun { path: path.clone() })?;
+    // A finished file (one that passes the structural check) must also hold the bytes its
+    // run wrote: its two CRCs cover every byte, so a flip the messages survive (a message
+    // index, the summary's copy of a schema) is still found, and the answer is partial.
+    let mut lost = scan.lost;
+    if lost.is_none()
+        && let RunSource::File(file) = &source
+        && redrock_schemas::check_structure(file).is_ok()
+        && let Err(damage) = redrock_schemas::check_crcs(file)
+    {
+        lost = Some(format!(
+            "the file is not the one its run wrote ({damage}); its messages decoded and are \
+             used, but an index or a copy in it may mislead another reader: rerun it or \
+             restore it"
+        ));
+    }
     Ok(RunData {
         path,
         run,
@@ -203,7 +218,7 @@ pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
         epoch_log_time_nanos,
         worlds,
         generations: scan.generations,
-        lost: scan.lost,
+        lost,
         integrity: scan.integrity,
     })
 }

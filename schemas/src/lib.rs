@@ -36,7 +36,7 @@ mod writer;
 pub use reader::{
     Damage, LogMessage, MAX_EXPANSION, MIN_BYTES_ALLOWED, MIN_RECORD_LIMIT,
     RECORD_BYTES_PER_FILE_BYTE, RECORD_LENGTH_LIMIT, ReadError, RunReader, RunSource, Verified,
-    check_full, check_structure, last_message, read_run_info, record_limit,
+    check_crcs, check_full, check_structure, last_message, read_run_info, record_limit,
 };
 pub use topic::{Record, Topic, TopicSet, schema_names, topics};
 pub use validate::{Integrity, Scan, ValidatedReader, Validator};

@@ -26,6 +26,18 @@
 //! every altitude by default) adds a line to every recorded configuration: the same check
 //! holds with it removed.
 //!
+//! Schema 1.4 (issue 40: burst mutation, the best evaluated controllers, the genotype indices
+//! of every lifetime epoch) adds fields to the embedded schema, `/epochs`, `/generations` and
+//! `/genomes`, three settings to every recorded configuration, and changes the defaults to
+//! the second calibration's point. The five cases keep `configs/uncalibrated.toml` (which now
+//! names `detection.max_altitude_voxels` and `evolution.burst = "off"`, the values those runs
+//! had); decoded with Python's mcap reader, every message of each of them is the one the
+//! build before (`f7091f3`) wrote, once the new fields, the configuration text and the minor
+//! version are removed. The run at the calibrated defaults is now at the second calibration's
+//! point, a different run; a seventh case pins the first calibration's point through
+//! `configs/calibrated-1.toml`, whose messages decode to the old sixth case's the same way.
+//! The values below are the new files' FNV-1a, computed with Python from the files.
+//!
 //! A change that is meant to alter the outputs (the model, a random stream, or the version,
 //! which every file records) updates these values in the same commit, and says so.
 
@@ -41,11 +53,15 @@ fn fnv1a64(bytes: &[u8]) -> u64 {
 
 fn run(dir: &Path, name: &str, args: &str) -> Vec<u8> {
     let out = dir.join(format!("{name}.mcap"));
-    let uncalibrated = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/uncalibrated.toml");
+    let configs = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_redrock-sim"));
     cmd.arg("run");
-    if !name.starts_with("calibrated-") {
-        cmd.arg("--config").arg(uncalibrated);
+    // Each case's configuration: the first calibration's point, today's defaults, or the
+    // defaults before any calibration.
+    if name.starts_with("calibrated-1-") {
+        cmd.arg("--config").arg(configs.join("calibrated-1.toml"));
+    } else if !name.starts_with("calibrated-") {
+        cmd.arg("--config").arg(configs.join("uncalibrated.toml"));
     }
     let status = cmd
         .args(args.split_whitespace())
@@ -63,44 +79,50 @@ fn runs_keep_their_recorded_bytes() {
     let dir = tempfile::tempdir().expect("a temporary directory");
     // Name, arguments of `redrock-sim run` (as scripts/output-hashes.sh gives them), FNV-1a
     // and length of the file.
-    let cases: [(&str, &str, u64, usize); 6] = [
+    let cases: [(&str, &str, u64, usize); 7] = [
         (
             "heuristic-Q-s2-frames",
             "--method heuristic --group Q --structure 2 --seed 3 --record frames",
-            0x52d7_4afe_baff_e35a,
-            1_207_910,
+            0x3572_39a7_6afa_1057,
+            1_212_825,
         ),
         (
             "heuristic-F-s8-events-activities",
             "--method heuristic --group F --structure 8 --seed 3 --record events \
              --set model.discovery=activities",
-            0x0877_81e6_5160_ddc9,
-            387_185,
+            0x5f6f_298a_cc82_60d7,
+            392_099,
         ),
         (
             "conventional-s2-summary",
             "--method conventional --structure 2 --seed 3 --preset smoke --record summary",
-            0xe9fd_43bd_f399_428e,
-            800_176,
+            0xb19c_30fc_195b_3494,
+            811_567,
         ),
         (
             "cone-s8-frames",
             "--method cone --structure 8 --seed 3 --preset smoke --record frames",
-            0xc1da_2a4c_05b4_f9ec,
-            7_044_920,
+            0x56ba_633a_c529_81b8,
+            7_352_757,
         ),
         (
             "cone-s2-activities",
             "--method cone --structure 2 --seed 3 --preset smoke \
              --set model.discovery=activities",
-            0x9c70_82e5_4251_2f2e,
-            4_304_956,
+            0x42df_5d71_3988_00f9,
+            4_609_274,
         ),
         (
             "calibrated-heuristic-Q-s5-events",
             "--method heuristic --group Q --structure 5 --seed 3 --record events",
-            0x5058_a20f_71f4_ff90,
-            339_265,
+            0x4763_d0fe_cb55_8e8d,
+            449_929,
+        ),
+        (
+            "calibrated-1-heuristic-Q-s5-events",
+            "--method heuristic --group Q --structure 5 --seed 3 --record events",
+            0x9339_d364_9464_3d3e,
+            344_181,
         ),
     ];
     let mut changed = Vec::new();

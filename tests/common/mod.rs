@@ -127,6 +127,11 @@ pub fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
 /// centre of the base, FOV 9).
 pub const UNCALIBRATED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/uncalibrated.toml");
 
+/// `configs/calibrated-1.toml`: the first calibration's defaults, the defaults until issue 40
+/// (14 142 valued rocks, the algorithm reading, false positives, every altitude, heuristic FOV
+/// 1, no burst mutation), for tests of mechanics written for those settings.
+pub const CALIBRATED_1: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/calibrated-1.toml");
+
 /// Path as &str.
 pub fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 temp path")

@@ -199,10 +199,36 @@ pub(super) fn population_plots(rows: &[Row]) -> String {
          (the correlation, over genotypes tested at least twice in a lifetime, between the \
          mean credit of their odd-numbered and even-numbered tests: near 0, fitness is noise \
          to selection; undefined where each genotype is tested once, as a CONE neuron of the \
-         quick preset).\n\n\
+         quick preset; CONE also within slots, each slot's mean taken off, and between \
+         agents, one pair per sub-population).\n\n\
          ![Gene spread per generation](plots/evolution_gene_spread.svg)\n\n\
          ![Fitness repeatability per generation](plots/evolution_repeatability.svg)\n\n",
     );
+    if rows.iter().any(|r| r.bursts.is_some()) {
+        let per_run = |m: &str| -> String {
+            let b: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.method == m)
+                .filter_map(|r| r.bursts.map(f64::from))
+                .collect();
+            if b.is_empty() {
+                "-".to_owned()
+            } else {
+                format!("{:.1}", b.iter().sum::<f64>() / b.len() as f64)
+            }
+        };
+        let _ = write!(
+            md,
+            "Burst mutation (`evolution.burst`): the share of units (conventional NE: the \
+             population; CONE: the sub-populations) that stagnated after each generation and \
+             were re-seeded around their best evaluated controller. Burst events per run \
+             (a unit bursting after a generation counts once): conventional NE {}, CONE {}. \
+             The learning curves above mark the generations after which some run's unit \
+             burst.\n\n![Bursts per generation](plots/evolution_bursts.svg)\n\n",
+            per_run("conventional"),
+            per_run("cone")
+        );
+    }
     for (method, label) in [
         ("conventional", "Conventional NE"),
         ("cone", "CONE"),

@@ -201,6 +201,12 @@ pub(super) fn fields_fit(opcode: u8, data: &[u8]) -> bool {
 /// footer) is whole and its fields fit (see [`fields_fit`]); read before mcap's summary
 /// reader parses them.
 pub(super) fn summary_fits(file: &mut dyn ReadSeek, size: u64) -> Option<bool> {
+    summary_check(file, size).map(|r| r.is_ok())
+}
+
+/// As [`summary_fits`], naming the first summary record whose fields do not fit (its opcode
+/// and offset; the footer's when the footer itself is damaged).
+pub(super) fn summary_check(file: &mut dyn ReadSeek, size: u64) -> Option<Result<(), (u8, u64)>> {
     // Footer record (opcode, length, 20 bytes) and the closing magic.
     const FOOTER_BYTES: u64 = 1 + 8 + 20;
     let footer_at = size.checked_sub(FOOTER_BYTES + mcap::MAGIC.len() as u64)?;
@@ -208,15 +214,15 @@ pub(super) fn summary_fits(file: &mut dyn ReadSeek, size: u64) -> Option<bool> {
     file.seek(SeekFrom::Start(footer_at)).ok()?;
     file.read_exact(&mut footer).ok()?;
     if footer[0] != op::FOOTER {
-        return Some(false);
+        return Some(Err((footer[0], footer_at)));
     }
     let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?);
     if summary_start == 0 {
-        return Some(true);
+        return Some(Ok(()));
     }
     let len = footer_at.checked_sub(summary_start)?;
     if len > RECORD_LENGTH_LIMIT as u64 {
-        return Some(false);
+        return Some(Err((op::FOOTER, footer_at)));
     }
     let mut section = vec![0u8; usize::try_from(len).ok()?];
     file.seek(SeekFrom::Start(summary_start)).ok()?;
@@ -228,11 +234,12 @@ pub(super) fn summary_fits(file: &mut dyn ReadSeek, size: u64) -> Option<bool> {
         let n = rest.len64()?;
         let data = rest.0.get(..usize::try_from(n).ok()?)?;
         if !fields_fit(opcode, data) {
-            return Some(false);
+            let at = summary_start + (section.len() - rest.0.len()) as u64 - 9;
+            return Some(Err((opcode, at)));
         }
         rest.skip(n)?;
     }
-    Some(true)
+    Some(Ok(()))
 }
 
 /// The summary section of a complete file; `None` when there is none or it is damaged

@@ -27,10 +27,14 @@ use crate::topic::decode;
 use crate::{Record, SCHEMA_VERSION, Topic, TopicSet, proto};
 
 mod check;
+mod chunk;
+mod findings;
 mod guards;
 mod last;
+mod sections;
 
-pub use check::{Damage, Verified, check_full, check_structure};
+pub use check::{check_crcs, check_full, check_structure};
+pub use findings::{Damage, Verified};
 pub use guards::{MIN_RECORD_LIMIT, RECORD_BYTES_PER_FILE_BYTE, RECORD_LENGTH_LIMIT, record_limit};
 use guards::{
     check_schema_name, fields_fit, framing, linear_source, plausible, read_full, read_summary,

@@ -514,7 +514,8 @@ fn records_are_bounded_by_the_file_and_decompression_by_its_size() {
     assert_eq!(record_limit(0), MIN_RECORD_LIMIT);
     assert_eq!(record_limit(1 << 20), 16 << 20);
     assert_eq!(record_limit(u64::MAX), RECORD_LENGTH_LIMIT);
-    // 64 messages of 1 MiB of zeros: a file of a few kB that decompresses to 64 MiB.
+    // 128 messages of 1 MiB of zeros: a file of some 70 kB (most of it the embedded schemas)
+    // that decompresses to 128 MiB.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bomb.mcap");
     let mut w = RunWriter::create_with_chunk_size(&path, 1 << 20).unwrap();
@@ -527,12 +528,12 @@ fn records_are_bounded_by_the_file_and_decompression_by_its_size() {
         x_voxels: vec![0; 1 << 20],
         ..Default::default()
     };
-    for i in 0..64 {
+    for i in 0..128 {
         w.write_frame(i, &frame).unwrap();
     }
     w.finish().unwrap();
     let size = std::fs::metadata(&path).unwrap().len();
-    assert!(size * MAX_EXPANSION < 64 << 20, "{size} bytes");
+    assert!(size * MAX_EXPANSION < 128 << 20, "{size} bytes");
     let bytes = std::fs::read(&path).unwrap();
     let (ok, error) = read_all(bytes);
     let error = error.expect("the read stops");
@@ -540,5 +541,5 @@ fn records_are_bounded_by_the_file_and_decompression_by_its_size() {
         error.to_string().contains("times the file's size"),
         "{error}"
     );
-    assert!(ok < 64, "{ok} messages before the bound");
+    assert!(ok < 128, "{ok} messages before the bound");
 }
