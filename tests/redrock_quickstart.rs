@@ -19,7 +19,30 @@ fn quickstart_runs_reports_and_replays() {
     for line in ["runs:", "report:", "replay:", "view it: rerun"] {
         assert!(stdout.contains(line), "{line} in {stdout}");
     }
-    assert!(out.join("report/report.md").exists());
+    let report = std::fs::read_to_string(out.join("report/report.md")).unwrap();
+    // Random search ran at the NE runs' seeds: the learning section gives each method a
+    // verdict against it, not "not enough data" for the want of it.
+    let learning = report
+        .split("## Does evolution learn?")
+        .nth(1)
+        .expect("the learning section");
+    assert!(
+        !learning.contains("no random-search runs"),
+        "random search is missing: {learning}"
+    );
+    assert!(
+        learning
+            .lines()
+            .filter(|l| l.contains("| random search |"))
+            .count()
+            >= 2,
+        "both methods against random search: {learning}"
+    );
+    let searched = common::files(&out.join("runs"))
+        .iter()
+        .filter(|f| f.to_string_lossy().contains("random-search-s"))
+        .count();
+    assert_eq!(searched, 9, "random search on 3 structures x 3 runs");
     // The replayed run is the best CONE run: its test RRVG (from the summary line) is the
     // highest read from the raw messages of every CONE file, at the structure it names.
     let line = stdout.lines().find(|l| l.starts_with("replay:")).unwrap();

@@ -12,12 +12,36 @@ pub struct Series {
     pub points: Vec<(f64, f64, f64)>,
 }
 
-const COLORS: [RGBColor; 4] = [
+const COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
 ];
+
+/// The series a learning plot draws, each with a colour of its own in every plot (a method
+/// keeps its colour whether or not the others are there).
+const NAMED: [&str; 5] = [
+    "conventional NE",
+    "CONE",
+    "random search",
+    "CONE, within slots",
+    "CONE, between agents",
+];
+
+/// Series `k`'s colour: a named series' own, otherwise by its place.
+fn color_of(k: usize, name: &str) -> RGBColor {
+    let k = NAMED.iter().position(|&n| n == name).unwrap_or(k);
+    COLORS[k % COLORS.len()]
+}
+
+/// A caption size at which `title` fits the 900-pixel-wide chart.
+fn caption_size(title: &str) -> u32 {
+    let chars = title.chars().count().max(1) as f64;
+    (1700.0 / chars).clamp(13.0, 22.0) as u32
+}
 
 fn err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("plot: {e}")
@@ -126,14 +150,24 @@ fn chart_with(
         })
         .fold(1.0f64, f64::max)
         * 1.1;
+    // Values below 0 (a correlation) extend the axis down; counts and shares start at 0.
+    let y_min = series
+        .iter()
+        .flat_map(|s| {
+            s.points
+                .iter()
+                .map(|p| p.1 - if p.2.is_finite() { p.2 } else { 0.0 })
+        })
+        .fold(0.0f64, f64::min)
+        * 1.1;
     let root = SVGBackend::new(path, (900, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
+        .caption(title, ("sans-serif", caption_size(title)))
         .margin(14)
         .x_label_area_size(42)
         .y_label_area_size(64)
-        .build_cartesian_2d((x_min - 0.5)..(x_max + 0.5), 0f64..y_max)
+        .build_cartesian_2d((x_min - 0.5)..(x_max + 0.5), y_min..y_max)
         .map_err(err)?;
     chart
         .configure_mesh()
@@ -150,7 +184,7 @@ fn chart_with(
         .draw()
         .map_err(err)?;
     for (k, s) in series.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
+        let color = color_of(k, &s.name);
         // Bars side by side so they do not hide each other.
         let off = if bars {
             (k as f64 - (series.len() as f64 - 1.0) / 2.0) * 0.1
@@ -168,7 +202,7 @@ fn chart_with(
                 .iter()
                 .rev()
                 .filter(|p| p.2.is_finite())
-                .map(|p| (p.0, (p.1 - p.2).max(0.0)));
+                .map(|p| (p.0, (p.1 - p.2).max(y_min)));
             let band: Vec<(f64, f64)> = upper.chain(lower).collect();
             if band.len() > 2 {
                 chart
@@ -190,7 +224,7 @@ fn chart_with(
             chart
                 .draw_series(s.points.iter().filter(|p| p.2.is_finite()).map(|p| {
                     PathElement::new(
-                        vec![(p.0 + off, (p.1 - p.2).max(0.0)), (p.0 + off, p.1 + p.2)],
+                        vec![(p.0 + off, (p.1 - p.2).max(y_min)), (p.0 + off, p.1 + p.2)],
                         color,
                     )
                 }))
@@ -205,8 +239,8 @@ fn chart_with(
         }
     }
     for (row, (k, xs)) in marks.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
-        let y = y_max * (0.02 + 0.035 * row as f64);
+        let color = series.get(*k).map_or(COLORS[0], |s| color_of(*k, &s.name));
+        let y = y_min + (y_max - y_min) * (0.02 + 0.035 * row as f64);
         chart
             .draw_series(
                 xs.iter()
@@ -217,8 +251,11 @@ fn chart_with(
     }
     chart
         .configure_series_labels()
-        // Shares (y up to 1.1) leave the top free; counts like RRVG leave the bottom free.
-        .position(if y_max <= 1.5 {
+        // Shares (y up to 1.1) leave the top free; counts like RRVG leave the bottom free,
+        // unless marks sit there.
+        .position(if !marks.is_empty() {
+            SeriesLabelPosition::UpperLeft
+        } else if y_max <= 1.5 {
             SeriesLabelPosition::UpperRight
         } else {
             SeriesLabelPosition::LowerRight

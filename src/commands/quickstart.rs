@@ -1,6 +1,7 @@
 //! `redrock quickstart`: a small, meaningful slice of the `quick` experiment (every
-//! heuristic group type and both neuro-evolution methods on three structures), its analysis
-//! report, and a replay of the best CONE run's test simulation.
+//! heuristic group type, both neuro-evolution methods and random search, the baseline of what
+//! selection adds, at the same seeds on three structures), its analysis report, and a replay
+//! of the best CONE run's test simulation.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -60,7 +61,14 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
     let request = runner::Request {
         preset: args.preset,
         out: runs.clone(),
-        methods: vec![Method::Heuristic, Method::Conventional, Method::Cone],
+        // Random search beside the NE methods at the same seeds: the report's "Does evolution
+        // learn?" pairs each method's final teams with it.
+        methods: vec![
+            Method::Heuristic,
+            Method::Conventional,
+            Method::Cone,
+            Method::RandomSearch,
+        ],
         structures: STRUCTURES.to_vec(),
         runs: Some(RUNS),
         seed: 1,

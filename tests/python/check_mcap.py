@@ -9,6 +9,7 @@ Usage: check_mcap.py FILE.mcap [FILE.mcap ...]
 """
 
 import sys
+import tomllib
 from collections import Counter
 
 from mcap.reader import make_reader
@@ -103,6 +104,7 @@ def check(path: str) -> list[str]:
         if sum(1 for e in epochs if e.test) != 1:
             problems.append("NE run without exactly one test simulation")
     problems += check_exhaustion(run, epochs, worlds, rock_events, generations)
+    problems += check_bursts(path, run, epochs, generations)
     # The frame of an epoch's last iteration shows its final RRVG (strides may skip it).
     if last_frame is not None and epochs and last_frame.iteration == epochs[-1].iterations - 1 \
             and last_frame.rrvg != epochs[-1].rrvg:
@@ -178,6 +180,62 @@ def check_exhaustion(run, epochs, worlds, rock_events, generations):
     if run.method in (2, 3, 4) and generations and generations[0].generation == 0 \
             and not generations[0].HasField("random_team_rrvg"):
         problems.append("generation 0 without the random team's test")
+    return problems
+
+
+def check_bursts(path, run, epochs, generations):
+    """Schema 1.4, conventional NE and CONE: each unit's best fitness so far, its generations
+    without improving its best since the last burst, and its bursts, recomputed from the
+    lifetime epochs' credits and genotype indices by ESP's rule as docs/model.md states it
+    (conventional NE: one unit, a genotype's fitness its mean credit; CONE: a unit per agent,
+    a controller's fitness its agent's credit in one epoch). A file named *-bursts.mcap must
+    hold a burst."""
+    problems = []
+    if run.schema_version.minor < 4 or run.method not in (2, 3):
+        return problems
+    evolution = tomllib.loads(run.config_toml)["evolution"]
+    window = evolution["burst_stagnation_generations"] if evolution["burst"] == "stagnation" else None
+    lifetime = {}
+    for e in epochs:
+        if not e.test and e.epoch < evolution["epochs"]:
+            lifetime.setdefault(e.generation, []).append(e)
+    units = 1 if run.method == 2 else run.agent_count
+    best = [float("-inf")] * units
+    phase = [float("-inf")] * units
+    stagnant = [0] * units
+    bursts = 0
+    for g in generations:
+        lives = lifetime.get(g.generation, [])
+        if not lives or any(len(e.genotypes) != run.agent_count for e in lives):
+            problems.append(f"generation {g.generation}: lifetime epochs without genotype indices")
+            return problems
+        if run.method == 2:
+            sums = {}
+            for e in lives:
+                for a, used in enumerate(e.genotypes):
+                    s, n = sums.get(used.indices[0], (0.0, 0))
+                    sums[used.indices[0]] = (s + e.credit[a], n + 1)
+            gen_best = [max(s / n for s, n in sums.values())]
+        else:
+            gen_best = [max(e.credit[a] for e in lives) for a in range(units)]
+        for u in range(units):
+            f = gen_best[u]
+            best[u] = max(best[u], f)
+            if f > phase[u]:
+                phase[u], stagnant[u] = f, 0
+            else:
+                stagnant[u] += 1
+            burst = window is not None and stagnant[u] >= window
+            got = (g.best_fitness_so_far[u], g.stagnant_generations[u], g.burst[u])
+            if abs(got[0] - best[u]) > 1e-9 * max(1.0, abs(best[u])) or got[1:] != (stagnant[u], burst):
+                problems.append(f"generation {g.generation} unit {u}: recorded {got}, from the "
+                                f"epochs {(best[u], stagnant[u], burst)}")
+                return problems
+            if burst:
+                bursts += 1
+                phase[u], stagnant[u] = float("-inf"), 0
+    if path.endswith("-bursts.mcap") and bursts == 0:
+        problems.append("no unit burst in a run made to burst")
     return problems
 
 
