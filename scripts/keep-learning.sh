@@ -12,7 +12,7 @@
 #             elite/best_controller x cone_selection slot/subpopulation (8 points),
 #             conventional NE over burst off/stagnation, random search once; the sensitivity
 #             analysis of each sweep with random search joining every point, and the report
-#             of each point;
+#             of each point (its own runs);
 #   P500      the 500-generation slice at the default: structure 5, 3 runs each of
 #             conventional NE, CONE and random search (the paper preset);
 #   P500-cone CONE on the same slice at the medium sweep's best CONE reading, named in
@@ -82,30 +82,31 @@ medium)
         cp "$m/$sweep-sensitivity/sensitivity.md" "$tables/medium-$sweep-sensitivity.md"
         cp "$m/$sweep-sensitivity/tables/points.csv" "$tables/medium-$sweep-points.csv"
     done
-    # The report of each point, with random search beside it.
+    # The report of each point. Random search is beside every point in the sensitivity
+    # tables above; a report keeps runs of different configs apart (one report each, never
+    # pooled), and a point's config differs from random search's wherever it sets a reading
+    # other than the default, so the point's report is of its own runs.
     for p in "$m"/cone/*/ "$m"/conventional/*/; do
         [ -f "$p/experiment.toml" ] || continue
         name=$(basename "$(dirname "$p")")-$(basename "$p")
-        run "redrock analyze report $p $m/random-search --out $m/reports/$name"
+        rm -rf "$m/reports/$name"
+        run "redrock analyze report $p --out $m/reports/$name"
         cp "$m/reports/$name/report.md" "$tables/medium-$name-report.md"
         keep_plots "$m/reports/$name" "medium-$name"
     done
-    # The best CONE reading: the point with the highest mean final test RRVG.
-    "$redrock" analyze summary "$m"/cone --format csv >"$m/cone-summary.csv" 2>/dev/null || true
-    python3 - "$m" >"$m/best-cone.txt" <<'PYEOF'
-import csv, sys, tomllib, pathlib
-m = pathlib.Path(sys.argv[1])
-points = tomllib.loads((m / "cone" / "sweep.toml").read_text())["points"]
+    # The best CONE reading: the point with the highest mean final test RRVG (the sweep's
+    # points table; ties to the earlier point).
+    python3 - "$m/cone-sensitivity/tables/points.csv" >"$m/best-cone.txt" <<'PYEOF'
+import csv, sys
 best = None
-for p in points:
-    rrvg = []
-    for row in csv.DictReader(open(m / "cone-summary.csv")):
-        if pathlib.Path(row["file"]).parent.name == p["dir"] and row["rrvg"]:
-            rrvg.append(float(row["rrvg"]))
-    if rrvg:
-        mean = sum(rrvg) / len(rrvg)
-        if best is None or mean > best[0]:
-            best = (mean, p["settings"])
+with open(sys.argv[1]) as f:
+    rows = csv.DictReader(f)
+    keys = [k for k in rows.fieldnames if k.startswith("evolution.")]
+    for row in rows:
+        if row["set"] == "CONE" and row["mean_rrvg"]:
+            mean = float(row["mean_rrvg"])
+            if best is None or mean > best[0]:
+                best = (mean, [f"{k}={row[k]}" for k in keys])
 print(" ".join("--set " + s for s in best[1]))
 PYEOF
     echo "best CONE reading: $(cat "$m/best-cone.txt")" >&2

@@ -2,7 +2,10 @@
 //! CONE's repeatability within slots and between agents, checked from the records as an
 //! outside reader would: every lifetime epoch's `credit` and `genotypes`, every generation's
 //! population in the `/genomes` checkpoints (smoke: one per generation), and `/generations`.
-//! Nothing here reads the simulator's own counters to compute what it expects.
+//! The expected values come from those records. Generation 0's population is never recorded
+//! (the first checkpoint holds generation 1's), so a best controller set in generation 0 is
+//! known only by its fitness: where a check needs its neurons it uses the checkpoint's
+//! `best_genes`, which the other tests compare with the records wherever they name them.
 
 mod common;
 
@@ -31,6 +34,8 @@ struct Run {
     /// Checkpoints by `generation` (the population that generation evaluates).
     checkpoints: BTreeMap<u32, proto::Checkpoint>,
     epochs_per_lifetime: u32,
+    /// `evolution.population`: genotypes, or neurons per CONE sub-population.
+    population: usize,
 }
 
 fn read(path: &Path) -> Run {
@@ -39,8 +44,8 @@ fn read(path: &Path) -> Run {
         match m.unwrap().record {
             Record::Run(r) => {
                 let cfg: toml::Table = toml::from_str(&r.config_toml).unwrap();
-                run.epochs_per_lifetime =
-                    cfg["evolution"]["epochs"].as_integer().unwrap() as u32;
+                run.epochs_per_lifetime = cfg["evolution"]["epochs"].as_integer().unwrap() as u32;
+                run.population = cfg["evolution"]["population"].as_integer().unwrap() as usize;
             }
             Record::Epoch(e) if !e.test && e.epoch < run.epochs_per_lifetime => {
                 run.lifetimes.entry(e.generation).or_default().push(e);
@@ -125,8 +130,9 @@ fn cone_bests(run: &Run, agents: usize, m: usize) -> Vec<Vec<Best>> {
         .collect()
 }
 
-/// ESP's rule applied to the generation bests: (best so far, generations without improving
-/// the best since the last burst, burst) per generation and unit.
+/// The stagnation rule of docs/model.md (ESP's, one generation later) applied to the
+/// generation bests: (best so far, generations without improving the best since the last
+/// burst, burst) per generation and unit.
 fn expected_rule(bests: &[Vec<Best>], n: u32) -> Vec<Vec<(f64, u32, bool)>> {
     let units = bests[0].len();
     let mut best = vec![f64::NEG_INFINITY; units];
@@ -175,16 +181,23 @@ fn median_abs(mut v: Vec<f64>) -> f64 {
 #[test]
 fn stagnating_units_burst_around_their_best_controller() {
     let dir = tmp();
-    for (method, seed) in [("conventional", "5"), ("cone", "6")] {
+    // CONE with 50 neurons per sub-population: 5 per slot, so a slot's size and the slot
+    // count differ (with 100 both are 10).
+    for (method, seed, extra) in [
+        ("conventional", "5", ""),
+        ("conventional", "11", ""),
+        ("cone", "6", "--set evolution.population=50"),
+        ("cone", "12", ""),
+    ] {
         let path = record(
             dir.path(),
-            method,
-            &format!("--method {method} --structure 5 --seed {seed} {BURSTY}"),
+            &format!("{method}-{seed}"),
+            &format!("--method {method} --structure 5 --seed {seed} {BURSTY} {extra}"),
             &[],
         );
         let run = read(&path);
         let agents = 100;
-        let m = 100;
+        let m = run.population;
         let bests = if method == "cone" {
             cone_bests(&run, agents, m)
         } else {
@@ -233,13 +246,16 @@ fn stagnating_units_burst_around_their_best_controller() {
                 named += 1;
             }
         }
-        assert!(named > 0, "{method}: no best controller checked against the records");
+        assert!(
+            named > 0,
+            "{method}: no best controller checked against the records"
+        );
 
         let mut risen = 0;
+        let mut bred = 0;
         for (g, rec) in run.generations.iter().enumerate().take(11) {
             let g = g as u32;
-            let (Some(before), Some(after)) = (population(&run, g), population(&run, g + 1))
-            else {
+            let (Some(before), Some(after)) = (population(&run, g), population(&run, g + 1)) else {
                 continue;
             };
             let next = &run.generations[g as usize + 1];
@@ -269,9 +285,7 @@ fn stagnating_units_burst_around_their_best_controller() {
                         .iter()
                         .flat_map(|(k, n)| {
                             let c = center[*k];
-                            n.iter()
-                                .zip(c)
-                                .map(|(x, y)| f64::from(*x) - f64::from(y))
+                            n.iter().zip(c).map(|(x, y)| f64::from(*x) - f64::from(y))
                         })
                         .collect();
                     let med = median_abs(dev);
@@ -309,10 +323,111 @@ fn stagnating_units_burst_around_their_best_controller() {
                             );
                         }
                     }
+                    bred += 1;
                 }
             }
         }
-        assert!(risen > 0, "{method}: no burst between two recorded populations");
+        assert!(
+            risen > 0,
+            "{method}: no burst between two recorded populations"
+        );
+        assert!(
+            bred > 0,
+            "{method}: no unit bred between two recorded populations"
+        );
+    }
+}
+
+/// At a burst the unit's next population is centred on its best controller, the one the
+/// records name: a population spread over the whole weight range (initial weights in
+/// [-10, 10], no per-gene mutation) would put any other centre (another slot's neuron,
+/// another unit's, the population's mean) several units away, where the median absolute
+/// deviation from the named controller is the noise's scale, 0.3. Every weight stays within
+/// the weight limit, and the Cauchy tail reaches it (clamped weights occur). Checked at every
+/// burst whose best controller was set in a recorded generation (1 or later).
+#[test]
+fn burst_populations_are_centred_on_the_best_controller_the_records_name() {
+    let dir = tmp();
+    for (method, seed) in [("conventional", "3"), ("cone", "4")] {
+        let path = record(
+            dir.path(),
+            method,
+            &format!(
+                "--method {method} --structure 5 --seed {seed} --preset smoke \
+                 --set evolution.generations=16 --set evolution.burst_stagnation_generations=2 \
+                 --set evolution.mutation_probability=0 --record summary"
+            ),
+            &[],
+        );
+        let run = read(&path);
+        let m = run.population;
+        let bests = if method == "cone" {
+            cone_bests(&run, 100, m)
+        } else {
+            conventional_bests(&run)
+        };
+        // Per unit, the best so far and the neurons the records give it (None: set in
+        // generation 0).
+        let units = bests[0].len();
+        let mut best: Vec<(f64, Option<Vec<[f32; GENES]>>)> =
+            vec![(f64::NEG_INFINITY, None); units];
+        let (mut checked, mut clamped) = (0, 0);
+        for (g, rec) in run.generations.iter().enumerate() {
+            for u in 0..units {
+                if bests[g][u].0 > best[u].0 {
+                    best[u] = bests[g][u].clone();
+                }
+            }
+            let Some(after) = population(&run, g as u32 + 1) else {
+                continue;
+            };
+            for (u, &burst) in rec.burst.iter().enumerate() {
+                let (true, Some(center)) = (burst, &best[u].1) else {
+                    continue;
+                };
+                let genes: Vec<(usize, &[f32; GENES])> = if method == "cone" {
+                    (0..m)
+                        .map(|j| (j / (m / HIDDEN), &after[u * m + j]))
+                        .collect()
+                } else {
+                    after
+                        .iter()
+                        .enumerate()
+                        .map(|(i, n)| (i % HIDDEN, n))
+                        .collect()
+                };
+                let dev: Vec<f64> = genes
+                    .iter()
+                    .flat_map(|(k, n)| {
+                        n.iter()
+                            .zip(center[*k])
+                            .map(|(x, c)| f64::from(*x) - f64::from(c))
+                    })
+                    .collect();
+                let med = median_abs(dev);
+                assert!(
+                    (med - 0.3).abs() < 0.04,
+                    "{method} generation {g} unit {u}: median |gene - best| {med}, not the \
+                     noise's 0.3 around the best controller"
+                );
+                for (_, n) in &genes {
+                    assert!(
+                        n.iter().all(|w| (-10.0..=10.0).contains(w)),
+                        "{method}: clamped"
+                    );
+                    clamped += n.iter().filter(|w| w.abs() == 10.0).count();
+                }
+                checked += 1;
+            }
+        }
+        assert!(
+            checked > 0,
+            "{method}: no burst around a controller the records name"
+        );
+        assert!(
+            clamped > 0,
+            "{method}: no weight reached the limit in {checked} bursts"
+        );
     }
 }
 
@@ -378,7 +493,71 @@ fn runs_resume_and_thread_around_a_burst_to_the_same_bytes() {
             resumed.push(generation);
         }
         resumed.sort_unstable();
-        assert_eq!(resumed, wanted, "{method}: resumed before, at and after the burst");
+        assert_eq!(
+            resumed, wanted,
+            "{method}: resumed before, at and after the burst"
+        );
+    }
+}
+
+/// With `deploy_from = "offspring"` the team deployed after a generation comes from the
+/// next generation's population; for a unit that burst that is the burst population, not
+/// the children breeding made and the burst discarded. Checked from the checkpoints: the
+/// one of generation g + 1 holds the population g + 1 evaluates and the team deployed
+/// after g. Every deployed neuron (CONE: agent u's neuron k, from sub-population u's slot
+/// k; conventional NE: every genotype of the team) must be found in that population.
+#[test]
+fn offspring_deployment_after_a_burst_draws_from_the_burst_population() {
+    let dir = tmp();
+    for (method, seed) in [("conventional", "5"), ("cone", "12")] {
+        let path = record(
+            dir.path(),
+            &format!("{method}-offspring"),
+            &format!(
+                "--method {method} --structure 5 --seed {seed} {BURSTY} \
+                 --set evolution.deploy_from=offspring"
+            ),
+            &[],
+        );
+        let run = read(&path);
+        let key = |n: &[f32]| n.iter().map(|g| g.to_bits()).collect::<Vec<u32>>();
+        let (mut burst_checked, mut other_checked) = (0, 0);
+        for rec in &run.generations {
+            let Some(c) = run.checkpoints.get(&(rec.generation + 1)) else {
+                continue;
+            };
+            assert_eq!(c.team_genes.len(), 100 * HIDDEN * GENES, "{method}");
+            let team: Vec<&[f32]> = c.team_genes.chunks(GENES * HIDDEN).collect();
+            for (u, &burst) in rec.burst.iter().enumerate() {
+                let found = if method == "cone" {
+                    let m = run.population;
+                    let slot = m / HIDDEN;
+                    let sub = &c.genes[u * m * GENES..(u + 1) * m * GENES];
+                    (0..HIDDEN).all(|k| {
+                        let want = key(&team[u][k * GENES..(k + 1) * GENES]);
+                        sub[k * slot * GENES..(k + 1) * slot * GENES]
+                            .chunks(GENES)
+                            .any(|n| key(n) == want)
+                    })
+                } else {
+                    let genomes: std::collections::HashSet<Vec<u32>> =
+                        c.genes.chunks(GENES * HIDDEN).map(key).collect();
+                    team.iter().all(|t| genomes.contains(&key(t)))
+                };
+                assert!(
+                    found,
+                    "{method} generation {} unit {u} (burst {burst}): a deployed neuron is \
+                     not in the next population",
+                    rec.generation
+                );
+                if burst {
+                    burst_checked += 1;
+                } else {
+                    other_checked += 1;
+                }
+            }
+        }
+        assert!(burst_checked > 0 && other_checked > 0, "{method}: {burst_checked} bursts");
     }
 }
 
@@ -406,7 +585,7 @@ fn cone_repeatability_kinds_and_the_best_controller_team_from_the_records() {
         dir.path(),
         "cone",
         "--method cone --structure 3 --seed 8 --preset smoke --set evolution.epochs=20 \
-         --set evolution.generations=2 --set evolution.deploy_from=best_controller \
+         --set evolution.generations=4 --set evolution.deploy_from=best_controller \
          --record summary",
         &[],
     );
@@ -477,14 +656,22 @@ fn cone_repeatability_kinds_and_the_best_controller_team_from_the_records() {
     // The team deployed after the last generation is each agent's best controller.
     let c = run.checkpoints.values().last().unwrap();
     assert!(c.last);
-    assert_eq!(c.team_genes, c.best_genes, "the team is the best controllers");
+    assert_eq!(
+        c.team_genes, c.best_genes,
+        "the team is the best controllers"
+    );
     let bests = cone_bests(&run, agents, m);
     let recorded_best = &run.generations.last().unwrap().best_fitness_so_far;
+    let mut named = 0;
     for a in 0..agents {
-        let (f, neurons) = bests
-            .iter()
-            .map(|g| g[a].clone())
-            .fold((f64::NEG_INFINITY, None), |b, x| if x.0 > b.0 { x } else { b });
+        let (f, neurons) =
+            bests
+                .iter()
+                .map(|g| g[a].clone())
+                .fold(
+                    (f64::NEG_INFINITY, None),
+                    |b, x| if x.0 > b.0 { x } else { b },
+                );
         assert!((recorded_best[a] - f).abs() < 1e-12, "agent {a}");
         if let Some(n) = neurons {
             let flat: Vec<f32> = n.iter().flatten().copied().collect();
@@ -493,6 +680,8 @@ fn cone_repeatability_kinds_and_the_best_controller_team_from_the_records() {
                 flat.as_slice(),
                 "agent {a}: the deployed controller is the one its best epoch ran"
             );
+            named += 1;
         }
     }
+    assert!(named > 0, "no agent's best epoch in a recorded generation");
 }

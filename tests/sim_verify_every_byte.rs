@@ -27,7 +27,11 @@ fn records(bytes: &[u8]) -> Vec<(u8, usize, usize)> {
         out.push((bytes[pos], pos, pos + 9 + len));
         pos += 9 + len;
     }
-    assert_eq!(pos, bytes.len() - 8, "the records fill the file up to the end magic");
+    assert_eq!(
+        pos,
+        bytes.len() - 8,
+        "the records fill the file up to the end magic"
+    );
     out
 }
 
@@ -92,7 +96,11 @@ fn a_flipped_byte_in_any_record_or_at_any_offset_is_found() {
         let bytes = std::fs::read(run).unwrap();
         let name = run.file_name().unwrap().to_str().unwrap();
         let (full, crcs) = checks(dir.path(), "clean.mcap", &bytes);
-        assert_eq!((full, crcs), (Ok(()), Ok(())), "{name}: the clean file passes");
+        assert_eq!(
+            (full, crcs),
+            (Ok(()), Ok(())),
+            "{name}: the clean file passes"
+        );
         let recs = records(&bytes);
         // In each record: its opcode, a byte of its length, and its middle.
         let mut offsets: Vec<(usize, String)> = Vec::new();
@@ -112,6 +120,10 @@ fn a_flipped_byte_in_any_record_or_at_any_offset_is_found() {
         for k in 0..70 {
             let at = (draws.next() % bytes.len() as u64) as usize;
             offsets.push((at, format!("random offset {k}")));
+        }
+        // The magic at either end.
+        for at in [0, 7, bytes.len() - 8, bytes.len() - 1] {
+            offsets.push((at, "the magic".to_owned()));
         }
         for (at, what) in offsets {
             let mask = (draws.next() % 255 + 1) as u8;
@@ -150,9 +162,22 @@ fn a_flipped_byte_in_any_record_or_at_any_offset_is_found() {
     }
 }
 
-/// The kinds of record the full check names: a flip in a message index, in the summary's
-/// copy of a schema, in a chunk index, in the statistics and in the DataEnd CRC each gives a
-/// message naming that record and its offset.
+/// Whether `message` names byte offset `at` exactly ("at byte 123", not "at byte 1234").
+fn names_offset(message: &str, at: usize) -> bool {
+    let key = format!("at byte {at}");
+    message.match_indices(&key).any(|(i, _)| {
+        !message[i + key.len()..]
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_digit())
+    })
+}
+
+/// The kinds of record the full check names: a flip in the header, the configuration
+/// attachment, the run metadata, a chunk, a message index, the DataEnd CRC, the summary's
+/// copies of a schema and a channel, a chunk index, the attachment and metadata indexes, the
+/// statistics, a summary offset and the footer each gives a message naming that record and
+/// its offset.
 #[test]
 fn the_full_check_names_the_damaged_record() {
     let dir = tmp();
@@ -172,6 +197,11 @@ fn the_full_check_names_the_damaged_record() {
     };
     // (opcode, byte within the record's body, words the message must hold)
     for (opcode, into_body, words) in [
+        (op::HEADER, 6, "Header at byte"),
+        (op::ATTACHMENT, 40, "Attachment at byte"),
+        (op::METADATA, 30, "Metadata at byte"),
+        (op::CHANNEL, 4, "Channel at byte"),
+        (op::FOOTER, 3, "Footer at byte"),
         (op::MESSAGE_INDEX, 10, "MessageIndex at byte"),
         (op::SCHEMA, 4, "Schema at byte"),
         (op::CHUNK_INDEX, 0, "ChunkIndex at byte"),
@@ -187,7 +217,7 @@ fn the_full_check_names_the_damaged_record() {
         let (full, _) = checks(dir.path(), "damaged.mcap", &flipped(&bytes, at, 0x10));
         let message = full.expect_err("flagged");
         assert!(
-            message.contains(words) && message.contains(&start.to_string()),
+            message.contains(words) && names_offset(&message, start),
             "a flip at byte {at} of the record of opcode {opcode:#04x} at byte {start}: {message}"
         );
     }
@@ -241,7 +271,8 @@ fn verify_flags_index_and_summary_flips_and_resume_runs_them_again() {
     let said = format!("{stdout}{stderr}");
     for (file, words) in files.iter().zip(["MessageIndex at byte", "Schema at byte"]) {
         assert!(
-            said.lines().any(|l| l.contains(file.as_str()) && l.contains(words)),
+            said.lines()
+                .any(|l| l.contains(file.as_str()) && l.contains(words)),
             "{file}: {words} not named in:\n{said}"
         );
     }

@@ -802,7 +802,9 @@ impl Config {
         )?;
         ensure_field!(self.evolution.burst_stagnation_generations in 1..=100_000);
         check(
-            e.burst_cauchy_scale > 0.0 && e.burst_cauchy_scale.is_finite() && e.burst_cauchy_scale <= 1e6,
+            e.burst_cauchy_scale > 0.0
+                && e.burst_cauchy_scale.is_finite()
+                && e.burst_cauchy_scale <= 1e6,
             "evolution.burst_cauchy_scale",
             e.burst_cauchy_scale,
             "(0, 1e6]",

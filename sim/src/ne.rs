@@ -4,6 +4,7 @@
 
 use std::path::Path;
 
+use rand::RngExt;
 use rand::seq::SliceRandom;
 use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
@@ -127,9 +128,8 @@ impl NeRun {
             NeMethod::Cone => [self.config.agents.explorers, m, GENES as u32],
         };
         c.shape == expect
-            && Population::from_checkpoint(self.method, c).is_some_and(|p| {
-                BestControllers::from_checkpoint(c, p.best_units()).is_some()
-            })
+            && Population::from_checkpoint(self.method, c)
+                .is_some_and(|p| BestControllers::from_checkpoint(c, p.best_units()).is_some())
             && c.generation < self.config.evolution.generations
             && (c.team_genes.is_empty()
                 || c.team_genes.len() == (self.config.agents.explorers as usize) * HIDDEN * GENES)
@@ -439,8 +439,7 @@ impl NeRun {
                 (w, pop, best, 0, 0)
             }
         };
-        let stagnation =
-            (e.burst == Burst::Stagnation).then_some(e.burst_stagnation_generations);
+        let stagnation = (e.burst == Burst::Stagnation).then_some(e.burst_stagnation_generations);
         let total = self.total_work();
         let epoch_work = n as u64 * u64::from(e.epoch_iterations);
         let test_work = n as u64 * u64::from(cfg.simulation.iterations);
@@ -621,12 +620,7 @@ impl NeRun {
             // made of it is discarded (ESP skips recombination after a burst).
             for (unit, o) in observed.iter().enumerate() {
                 if o.burst {
-                    let mut rng = rng_for(
-                        self.seed,
-                        u64::from(g),
-                        0,
-                        stream::BURST + unit as u64,
-                    );
+                    let mut rng = rng_for(self.seed, u64::from(g), 0, stream::BURST + unit as u64);
                     next.burst(
                         unit,
                         &best.units[unit].best,
@@ -634,6 +628,35 @@ impl NeRun {
                         e.weight_limit,
                         &mut rng,
                     );
+                }
+            }
+            // Deployed from the offspring, a unit that burst deploys from its burst
+            // population, the next generation it really has (the children breeding made
+            // for it were discarded above): drawn as the offspring rule draws, from a
+            // stream of its own (epoch 1 of the unit's burst stream).
+            if e.deploy_from == DeployFrom::Offspring {
+                for (unit, o) in observed.iter().enumerate() {
+                    if !o.burst {
+                        continue;
+                    }
+                    let mut rng = rng_for(self.seed, u64::from(g), 1, stream::BURST + unit as u64);
+                    match &next {
+                        Population::Conventional(genomes) => {
+                            for member in &mut team {
+                                let pick = rng.random_range(0..genomes.len());
+                                *member = Network::from_neurons(&genomes[pick]);
+                            }
+                        }
+                        Population::Cone(subpops) => {
+                            let sub = &subpops[unit];
+                            let slot = sub.len() / HIDDEN;
+                            let neurons: Vec<Neuron> = (0..HIDDEN)
+                                .map(|k| sub[k * slot + rng.random_range(0..slot)])
+                                .collect();
+                            team[unit] = Network::from_neurons(&neurons);
+                        }
+                        Population::RandomSearch(..) => {}
+                    }
                 }
             }
             let (within_slots, between_agents) = match &pop {

@@ -218,6 +218,11 @@ def check_bursts(path, run, epochs, generations):
             gen_best = [max(s / n for s, n in sums.values())]
         else:
             gen_best = [max(e.credit[a] for e in lives) for a in range(units)]
+        if not (len(g.burst) == len(g.stagnant_generations) == len(g.best_fitness_so_far) == units):
+            problems.append(f"generation {g.generation}: {len(g.burst)} burst values, "
+                            f"{len(g.stagnant_generations)} stagnation counts and "
+                            f"{len(g.best_fitness_so_far)} best fitnesses for {units} units")
+            return problems
         for u in range(units):
             f = gen_best[u]
             best[u] = max(best[u], f)

@@ -7,6 +7,8 @@ use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
+use mcap::records::op;
+
 use super::findings::{Damage, Verified};
 use super::guards::{plausible, read_summary, summary_check};
 use super::sections::record_kind;
@@ -43,11 +45,27 @@ pub fn check_structure(path: &Path) -> Result<(), Damage> {
     }
     match summary_check(&mut file, size) {
         None => return Err(Damage("no footer record before the end magic".to_owned())),
-        Some(Err((opcode, at))) => {
+        Some(Err(f)) if f.opcode == op::FOOTER && f.at == f.footer_at => {
             return Err(Damage(format!(
-                "the footer or the summary section it points to is damaged: {} at byte {at} \
-                 does not hold its fields",
-                record_kind(opcode)
+                "the Footer at byte {} puts the summary at byte {}, outside the file's sections",
+                f.footer_at, f.summary_start
+            )));
+        }
+        Some(Err(f)) if f.at == f.footer_at => {
+            return Err(Damage(format!(
+                "no Footer at byte {}, before the end magic: found {}",
+                f.footer_at,
+                record_kind(f.opcode)
+            )));
+        }
+        Some(Err(f)) => {
+            return Err(Damage(format!(
+                "the summary section is damaged: the {} at byte {} does not hold its fields (the \
+                 Footer at byte {} puts the summary at byte {})",
+                record_kind(f.opcode),
+                f.at,
+                f.footer_at,
+                f.summary_start
             )));
         }
         Some(Ok(())) => {}

@@ -14,7 +14,9 @@ pub(super) fn decode_message(kind: Topic, data: &[u8]) -> Result<(), String> {
 
 /// One chunk record (opcode, length and body): its header, and its records decompressed
 /// within its recorded size, their CRC compared.
-pub(super) fn chunk_records(record: &[u8]) -> Result<(mcap::records::ChunkHeader, Vec<u8>), String> {
+pub(super) fn chunk_records(
+    record: &[u8],
+) -> Result<(mcap::records::ChunkHeader, Vec<u8>), String> {
     if record.len() > RECORD_LENGTH_LIMIT {
         return Err(format!("{} bytes, over the record limit", record.len()));
     }
@@ -30,7 +32,10 @@ pub(super) fn chunk_records(record: &[u8]) -> Result<(mcap::records::ChunkHeader
         Err(e) => return Err(format!("does not parse: {e}")),
     };
     let uncompressed = header.uncompressed_size;
-    if uncompressed > (record.len() as u64).saturating_mul(MAX_EXPANSION).max(MIN_BYTES_ALLOWED)
+    if uncompressed
+        > (record.len() as u64)
+            .saturating_mul(MAX_EXPANSION)
+            .max(MIN_BYTES_ALLOWED)
     {
         return Err(format!("{uncompressed} bytes uncompressed: implausible"));
     }

@@ -204,40 +204,66 @@ pub(super) fn summary_fits(file: &mut dyn ReadSeek, size: u64) -> Option<bool> {
     summary_check(file, size).map(|r| r.is_ok())
 }
 
-/// As [`summary_fits`], naming the first summary record whose fields do not fit (its opcode
-/// and offset; the footer's when the footer itself is damaged).
-pub(super) fn summary_check(file: &mut dyn ReadSeek, size: u64) -> Option<Result<(), (u8, u64)>> {
+/// What is wrong with a file's summary section: the first record whose fields do not fit
+/// (its opcode and offset; the footer's own when the footer is damaged or points outside the
+/// file), and where the footer is and puts the summary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct SummaryFault {
+    pub(super) opcode: u8,
+    pub(super) at: u64,
+    pub(super) footer_at: u64,
+    pub(super) summary_start: u64,
+}
+
+/// As [`summary_fits`], naming what is wrong (`None`: the file is too short for a footer, or
+/// cannot be read).
+pub(super) fn summary_check(
+    file: &mut dyn ReadSeek,
+    size: u64,
+) -> Option<Result<(), SummaryFault>> {
     // Footer record (opcode, length, 20 bytes) and the closing magic.
     const FOOTER_BYTES: u64 = 1 + 8 + 20;
     let footer_at = size.checked_sub(FOOTER_BYTES + mcap::MAGIC.len() as u64)?;
     let mut footer = [0u8; FOOTER_BYTES as usize];
     file.seek(SeekFrom::Start(footer_at)).ok()?;
     file.read_exact(&mut footer).ok()?;
-    if footer[0] != op::FOOTER {
-        return Some(Err((footer[0], footer_at)));
-    }
     let summary_start = u64::from_le_bytes(footer[9..17].try_into().ok()?);
+    let fault = |opcode: u8, at: u64| {
+        Some(Err(SummaryFault {
+            opcode,
+            at,
+            footer_at,
+            summary_start,
+        }))
+    };
+    if footer[0] != op::FOOTER || footer[1..9] != 20u64.to_le_bytes() {
+        return fault(footer[0], footer_at);
+    }
     if summary_start == 0 {
         return Some(Ok(()));
     }
-    let len = footer_at.checked_sub(summary_start)?;
-    if len > RECORD_LENGTH_LIMIT as u64 {
-        return Some(Err((op::FOOTER, footer_at)));
-    }
+    let Some(len) = footer_at.checked_sub(summary_start).filter(|&len| {
+        summary_start >= mcap::MAGIC.len() as u64 && len <= RECORD_LENGTH_LIMIT as u64
+    }) else {
+        return fault(op::FOOTER, footer_at);
+    };
     let mut section = vec![0u8; usize::try_from(len).ok()?];
     file.seek(SeekFrom::Start(summary_start)).ok()?;
     file.read_exact(&mut section).ok()?;
     let mut rest = Fields(&section);
-    while !rest.0.is_empty() {
-        let opcode = *rest.0.first()?;
-        rest.skip(1)?;
-        let n = rest.len64()?;
-        let data = rest.0.get(..usize::try_from(n).ok()?)?;
-        if !fields_fit(opcode, data) {
-            let at = summary_start + (section.len() - rest.0.len()) as u64 - 9;
-            return Some(Err((opcode, at)));
+    while let Some(&opcode) = rest.0.first() {
+        let at = summary_start + (section.len() - rest.0.len()) as u64;
+        let mut record = Fields(&rest.0[1..]);
+        let whole = record.len64().and_then(|n| {
+            let data = record.0.get(..usize::try_from(n).ok()?)?;
+            Some((n, data))
+        });
+        match whole {
+            Some((n, data)) if fields_fit(opcode, data) => {
+                rest.skip(9 + n)?;
+            }
+            _ => return fault(opcode, at),
         }
-        rest.skip(n)?;
     }
     Some(Ok(()))
 }

@@ -15,9 +15,9 @@ use std::io::{BufReader, Read, Seek, SeekFrom};
 use mcap::records::{self, Record, op};
 
 use super::RECORD_LENGTH_LIMIT;
-use super::guards::Fields;
 use super::chunk::{chunk_records, decode_message};
 use super::findings::{Damage, Verified};
+use super::guards::Fields;
 use crate::{Topic, TopicSet};
 
 /// Opcode and length of a record.
@@ -67,12 +67,25 @@ struct Chunk {
 /// A schema as a record holds it (id, name, encoding, data).
 type SchemaRecord = (String, String, Vec<u8>);
 
+/// The keys of the run metadata record redrock writes (`RunWriter::write_run`), in order.
+const RUN_METADATA_KEYS: [&str; 7] = [
+    "config_toml",
+    "group_type",
+    "method",
+    "redrock_version",
+    "schema_version",
+    "seed",
+    "structure",
+];
+
 /// An attachment as the data section holds it, for its index.
 struct Attachment {
     offset: u64,
     length: u64,
     header: records::AttachmentHeader,
     data_size: u64,
+    /// The data, when it is the run's configuration (`CONFIG_ATTACHMENT`).
+    config: Option<Vec<u8>>,
 }
 
 /// What the data section holds, for the summary's checks.
@@ -111,14 +124,42 @@ fn attachment_fits(body: &[u8]) -> bool {
     fits(Fields(body)).unwrap_or(false)
 }
 
-fn parse<'a>(opcode: u8, body: &'a [u8], at: u64) -> Result<Record<'a>, Damage> {
+/// Where a record lies: at a byte of the file, or at a byte of a chunk's decompressed records.
+#[derive(Clone, Copy)]
+enum Place {
+    File(u64),
+    InChunk { chunk: u64, offset: u64 },
+}
+
+impl std::fmt::Display for Place {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::File(at) => write!(f, "at byte {at}"),
+            Self::InChunk { chunk, offset } => {
+                write!(
+                    f,
+                    "at byte {offset} of the records of the Chunk at byte {chunk}"
+                )
+            }
+        }
+    }
+}
+
+impl From<u64> for Place {
+    fn from(at: u64) -> Self {
+        Self::File(at)
+    }
+}
+
+fn parse(opcode: u8, body: &[u8], at: impl Into<Place>) -> Result<Record<'_>, Damage> {
+    let at = at.into();
     if opcode == op::ATTACHMENT && !attachment_fits(body) {
         return Err(Damage(format!(
-            "Attachment at byte {at}: its fields do not fill its record"
+            "Attachment {at}: its fields do not fill its record"
         )));
     }
     mcap::parse_record(opcode, body)
-        .map_err(|e| Damage(format!("{} at byte {at} does not parse: {e}", kind(opcode))))
+        .map_err(|e| Damage(format!("{} {at} does not parse: {e}", kind(opcode))))
 }
 
 /// The full check of a finished file (`experiment verify`, `--resume --verify`): see the
@@ -247,10 +288,21 @@ fn walk_data(
         }
         match opcode {
             op::HEADER if pos == start => {
-                parse(opcode, &body, pos)?;
+                let Record::Header(h) = parse(opcode, &body, pos)? else {
+                    unreachable!("a header opcode parses as one");
+                };
+                if h.profile != crate::MCAP_PROFILE || !h.library.starts_with("redrock-schemas ") {
+                    return Err(Damage(format!(
+                        "the Header at byte {pos} names profile {:?} and library {:?}; a \
+                         redrock run file's are {:?} and \"redrock-schemas VERSION\"",
+                        h.profile,
+                        h.library,
+                        crate::MCAP_PROFILE
+                    )));
+                }
             }
             op::SCHEMA | op::CHANNEL => {
-                define(&mut data, &mut kinds, opcode, &body, pos)?;
+                define(&mut data, &mut kinds, opcode, &body, Place::File(pos))?;
             }
             op::CHUNK => {
                 let chunk = walk_chunk(&mut data, &mut kinds, &head, &body, pos)?;
@@ -258,20 +310,45 @@ fn walk_data(
             }
             op::ATTACHMENT => {
                 // The parser compares the attachment's own CRC.
-                let Record::Attachment { header, data: d, .. } = parse(opcode, &body, pos)? else {
+                let Record::Attachment {
+                    header, data: d, ..
+                } = parse(opcode, &body, pos)?
+                else {
                     unreachable!("an attachment opcode parses as one");
                 };
+                let config = (header.name == crate::CONFIG_ATTACHMENT).then(|| d.to_vec());
                 data.attachments.push(Attachment {
                     offset: pos,
                     length: HEAD + len,
                     header,
                     data_size: d.len() as u64,
+                    config,
                 });
             }
             op::METADATA => {
                 let Record::Metadata(m) = parse(opcode, &body, pos)? else {
                     unreachable!("a metadata opcode parses as one");
                 };
+                // The run metadata: redrock's keys, and the configuration the attachment
+                // holds.
+                let keys: Vec<&str> = m.metadata.keys().map(String::as_str).collect();
+                if m.name != crate::RUN_METADATA || keys != RUN_METADATA_KEYS {
+                    return Err(Damage(format!(
+                        "the Metadata at byte {pos} is {:?} with keys {keys:?}; a redrock run \
+                         file's is {:?} with {RUN_METADATA_KEYS:?}",
+                        m.name,
+                        crate::RUN_METADATA
+                    )));
+                }
+                if let Some(a) = data.attachments.last()
+                    && a.config.as_deref() != m.metadata.get("config_toml").map(String::as_bytes)
+                {
+                    return Err(Damage(format!(
+                        "the Metadata at byte {pos} and the Attachment at byte {} hold different \
+                         configurations (each records the run's)",
+                        a.offset
+                    )));
+                }
                 data.metadata.push((pos, HEAD + len, m.name));
             }
             op::MESSAGE_INDEX => {
@@ -317,7 +394,7 @@ fn define(
     kinds: &mut BTreeMap<u16, Option<Topic>>,
     opcode: u8,
     body: &[u8],
-    at: u64,
+    at: Place,
 ) -> Result<(), Damage> {
     match parse(opcode, body, at)? {
         Record::Schema { header, data: d } => {
@@ -326,7 +403,7 @@ fn define(
                 && old != value
             {
                 return Err(Damage(format!(
-                    "the Schema at byte {at} redefines schema {} differently",
+                    "the Schema {at} redefines schema {} differently",
                     header.id
                 )));
             }
@@ -337,7 +414,7 @@ fn define(
                 && old != c
             {
                 return Err(Damage(format!(
-                    "the Channel at byte {at} redefines channel {} differently",
+                    "the Channel {at} redefines channel {} differently",
                     c.id
                 )));
             }
@@ -376,7 +453,9 @@ fn walk_chunk(
             rest.get(1..9)
                 .map(|b| u64::from_le_bytes(b.try_into().unwrap_or([0xff; 8]))),
         ) else {
-            return Err(named(format!("a record cut at byte {offset} of its records")));
+            return Err(named(format!(
+                "a record cut at byte {offset} of its records"
+            )));
         };
         let body = usize::try_from(len)
             .ok()
@@ -388,9 +467,16 @@ fn walk_chunk(
                 ))
             })?;
         match opcode {
-            op::SCHEMA | op::CHANNEL => define(data, kinds, opcode, body, at)?,
+            op::SCHEMA | op::CHANNEL => define(
+                data,
+                kinds,
+                opcode,
+                body,
+                Place::InChunk { chunk: at, offset },
+            )?,
             op::MESSAGE => {
-                let Record::Message { header, data: msg } = parse(opcode, body, at)? else {
+                let place = Place::InChunk { chunk: at, offset };
+                let Record::Message { header, data: msg } = parse(opcode, body, place)? else {
                     unreachable!("a message opcode parses as one");
                 };
                 let Some(topic) = kinds.get(&header.channel_id) else {
@@ -427,7 +513,12 @@ fn walk_chunk(
         offset += 9 + len;
     }
     let (first, last) = times.unwrap_or((0, 0));
-    if (first, last) != (chunk.header.message_start_time, chunk.header.message_end_time) {
+    if (first, last)
+        != (
+            chunk.header.message_start_time,
+            chunk.header.message_end_time,
+        )
+    {
         return Err(named(format!(
             "it says its messages run from log time {} to {}, they run from {first} to {last}",
             chunk.header.message_start_time, chunk.header.message_end_time
@@ -636,14 +727,18 @@ fn check_summary(
         )));
     }
     if !statistics {
-        return Err(Damage("the summary section has no Statistics record".to_owned()));
+        return Err(Damage(
+            "the summary section has no Statistics record".to_owned(),
+        ));
     }
     // The summary offsets: one per group before them, each naming its group exactly; the
     // footer points at the first.
     let offset_start = offsets.first().map_or(0, |(at, _)| *at);
     if footer.summary_offset_start != offset_start {
         return Err(Damage(format!(
-            "the Footer puts the summary offsets at byte {}; they start at byte {offset_start}",
+            "the Footer at byte {} puts the summary offsets at byte {}; they start at byte \
+             {offset_start}",
+            start + summary.len() as u64,
             footer.summary_offset_start
         )));
     }
@@ -743,7 +838,11 @@ fn check_statistics(s: &records::Statistics, data: &DataSection, at: u64) -> Res
     let (first, last) = data.times.unwrap_or((0, 0));
     for (field, said, is) in [
         ("message_count", s.message_count, data.messages),
-        ("schema_count", u64::from(s.schema_count), data.schemas.len() as u64),
+        (
+            "schema_count",
+            u64::from(s.schema_count),
+            data.schemas.len() as u64,
+        ),
         (
             "channel_count",
             u64::from(s.channel_count),
@@ -759,7 +858,11 @@ fn check_statistics(s: &records::Statistics, data: &DataSection, at: u64) -> Res
             u64::from(s.metadata_count),
             data.metadata.len() as u64,
         ),
-        ("chunk_count", u64::from(s.chunk_count), data.chunks.len() as u64),
+        (
+            "chunk_count",
+            u64::from(s.chunk_count),
+            data.chunks.len() as u64,
+        ),
         ("message_start_time", s.message_start_time, first),
         ("message_end_time", s.message_end_time, last),
     ] {

@@ -2,9 +2,9 @@
 //! and the per-topic checks it calls).
 
 use super::{
-    EPOCH_PER_AGENT, EPOCH_PER_AGENT_LIFETIME, EPOCH_PER_AGENT_SINCE_1_2, EpochFacts, EpochState, FOV_VOXELS,
-    FRAME_PER_AGENT, Header, Integrity, MAX_FIRST_GLOBAL_ITERATION, MAX_ITERATIONS_PER_EPOCH,
-    PerAgent, Validator, Verdict, Violation,
+    EPOCH_PER_AGENT, EPOCH_PER_AGENT_LIFETIME, EPOCH_PER_AGENT_SINCE_1_2, EpochFacts, EpochState,
+    FOV_VOXELS, FRAME_PER_AGENT, Header, Integrity, MAX_FIRST_GLOBAL_ITERATION,
+    MAX_ITERATIONS_PER_EPOCH, PerAgent, Validator, Verdict, Violation,
 };
 use crate::{LogMessage, Record, proto};
 
@@ -555,7 +555,10 @@ impl Validator {
                     h.method.as_str_name(),
                     per_controller.map_or_else(
                         || "no genotypes".to_owned(),
-                        |k| format!("{k} (one per {})", if k == 1 { "agent" } else { "hidden slot" })
+                        |k| format!(
+                            "{k} (one per {})",
+                            if k == 1 { "agent" } else { "hidden slot" }
+                        )
                     )
                 ),
             ));

@@ -141,7 +141,11 @@ fn unknown_keys_in_files_are_errors() {
 #[test]
 fn the_heuristic_fov_can_be_tied_to_the_neural_initial_fov() {
     let mut c = Config::default();
-    assert_eq!(c.heuristic.fov_voxels, HeuristicFov::NeuralInitial, "calibrated (2)");
+    assert_eq!(
+        c.heuristic.fov_voxels,
+        HeuristicFov::NeuralInitial,
+        "calibrated (2)"
+    );
     c.set("heuristic.fov_voxels=1").unwrap();
     assert_eq!(c.heuristic_fov_voxels(), 1);
     c.set("heuristic.fov_voxels=neural_initial").unwrap();
@@ -190,7 +194,11 @@ fn burst_settings_parse_validate_and_default_to_esp() {
     let mut c = Config::default();
     let e = &c.evolution;
     assert_eq!(
-        (e.burst, e.burst_stagnation_generations, e.burst_cauchy_scale),
+        (
+            e.burst,
+            e.burst_stagnation_generations,
+            e.burst_cauchy_scale
+        ),
         (Burst::Stagnation, 20, 0.3)
     );
     c.set("evolution.burst=off").unwrap();
@@ -200,7 +208,10 @@ fn burst_settings_parse_validate_and_default_to_esp() {
     assert!(c.to_toml().contains("deploy_from = \"best_controller\""));
     assert!(c.set("evolution.burst=sometimes").is_err());
     for (key, field) in [
-        ("evolution.burst_stagnation_generations=0", "burst_stagnation_generations"),
+        (
+            "evolution.burst_stagnation_generations=0",
+            "burst_stagnation_generations",
+        ),
         ("evolution.burst_cauchy_scale=0", "burst_cauchy_scale"),
     ] {
         let mut c = Config::default();

@@ -51,7 +51,11 @@ pub(super) struct Candidate {
 
 impl Candidate {
     /// Keeps `fitness`/`neurons` if it beats what is held (the first of equals stays).
-    pub(super) fn offer(held: &mut Option<Self>, fitness: f64, neurons: impl FnOnce() -> Vec<Neuron>) {
+    pub(super) fn offer(
+        held: &mut Option<Self>,
+        fitness: f64,
+        neurons: impl FnOnce() -> Vec<Neuron>,
+    ) {
         if fitness.is_finite() && held.as_ref().is_none_or(|h| fitness > h.fitness) {
             *held = Some(Self {
                 fitness,
@@ -227,7 +231,10 @@ mod tests {
     fn the_state_round_trips_through_a_checkpoint() {
         let mut b = BestControllers::new(3);
         b.observe(vec![candidate(2.0), None, candidate(-1.0)], Some(1));
-        b.observe(vec![candidate(1.0), candidate(3.0), candidate(-1.0)], Some(1));
+        b.observe(
+            vec![candidate(1.0), candidate(3.0), candidate(-1.0)],
+            Some(1),
+        );
         let (best_genes, best_fitness, phase_best_fitness, stagnant_generations) =
             b.to_checkpoint();
         let c = proto::Checkpoint {

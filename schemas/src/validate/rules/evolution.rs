@@ -264,7 +264,8 @@ impl Validator {
             f64::is_finite,
             "finite",
         )?;
-        if let Some(unit) = (0..g.burst.len()).find(|&u| g.burst[u] && g.stagnant_generations[u] == 0)
+        if let Some(unit) =
+            (0..g.burst.len()).find(|&u| g.burst[u] && g.stagnant_generations[u] == 0)
         {
             return Err(c.bad(
                 "burst",
