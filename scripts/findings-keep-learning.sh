@@ -23,12 +23,14 @@ plots_at() { # name
         awk -v dir="$tables/$1-plots" -v name="$1" '/^!\[/ { f = $0; sub("^.*\\(keep-learning/" name "-plots/", "", f); sub(/\).*$/, "", f);
             if ((getline line < (dir "/" f)) <= 0) next } { print }'
 }
-# Sections of a report (its headings two levels down), with their plots.
-report() { # name heading...
-    local name=$1 h
-    shift
+# Sections of a report, with their plots, each heading `depth` levels below where `section`
+# (scripts/markdown.sh) puts it (a report's "## X" comes out of `section` as "### X").
+report() { # depth name heading...
+    local down name=$2 h
+    down=$(printf '#%.0s' $(seq "$1"))
+    shift 2
     for h in "$@"; do
-        section "$tables/$name-report.md" "## $h" | sed 's/^#/##/' | plots_at "$name"
+        section "$tables/$name-report.md" "## $h" | sed "s/^#/#$down/" | plots_at "$name"
         echo
     done
 }
@@ -89,7 +91,7 @@ EOF
             if [ -f "$tables/medium-$p-report.md" ]; then
                 echo "#### At the default point: $p"
                 echo
-                report "medium-$p" "$curves" "$population"
+                report 2 "medium-$p" "$curves" "$population"
             fi
         done
     else
@@ -108,7 +110,7 @@ EOF
         echo "|---|---|---|---|---|---|"
         c2 P500
         echo
-        report P500 "$learn" "$tables89" "$baselines" "$curves" "$population"
+        report 1 P500 "$learn" "$tables89" "$baselines" "$curves" "$population"
     else
         printf '### The 500-generation slice\n\nNot run yet (`scripts/keep-learning.sh P500`).\n\n'
     fi
@@ -124,7 +126,7 @@ EOF
         echo "|---|---|---|---|---|---|"
         c2 P500-cone
         echo
-        report P500-cone "$learn" "$tables89" "$curves" "$population"
+        report 1 P500-cone "$learn" "$tables89" "$curves" "$population"
     fi
     echo "<!-- keep-learning:end -->"
 } >"$new"
