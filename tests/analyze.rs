@@ -1,6 +1,6 @@
 //! End-to-end: `redrock analyze` on logs recorded by `redrock sim`, through the real binary.
 
-mod common;
+use crate::common;
 
 use common::{redrock, s, sim, tmp};
 

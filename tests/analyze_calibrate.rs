@@ -4,7 +4,7 @@
 //! cells named, the ranking's order, a plain experiment directory as a point, and exit codes
 //! 3 (a run missing) and 2 (bad arguments).
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

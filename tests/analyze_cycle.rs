@@ -1,7 +1,7 @@
 //! `redrock analyze cycle` on recorded runs, checked against what the raw `/events`,
 //! `/frames` and `/world` of the same files say, read with the schemas' reader.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

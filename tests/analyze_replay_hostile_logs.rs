@@ -7,7 +7,7 @@
 //! `REDROCK_TEST_BIN=target/release/redrock cargo test --test analyze_replay_hostile_logs` runs the same
 //! cases against a release build (docs/robustness.md).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -3,7 +3,7 @@
 //! point's directory alone, the changes along the varied key, and an incomplete sweep's
 //! exit code 3.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

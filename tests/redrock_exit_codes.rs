@@ -1,7 +1,7 @@
 //! The README's exit codes (0 success, 2 usage error, 3 input read only in part), at the
 //! process boundary, for every subcommand of the umbrella binary, the quickstart included.
 
-mod common;
+use crate::common;
 
 use std::os::unix::ffi::OsStrExt as _;
 

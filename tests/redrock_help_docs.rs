@@ -3,7 +3,7 @@
 //! nothing was lost). The subcommands are found from the help itself, so a new one is
 //! checked without being listed here.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 

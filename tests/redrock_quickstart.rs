@@ -1,7 +1,7 @@
 //! `redrock quickstart` end to end: the slice runs, the report is written, and the replayed
 //! run is the best CONE run, checked against the raw messages of every CONE file.
 
-mod common;
+use crate::common;
 
 use common::rrd::{count, rows};
 use common::{s, tmp};

@@ -1,7 +1,7 @@
 //! `redrock replay` end to end: real MCAP runs in, real `.rrd` out, decoded with rerun's own
 //! decoder and checked against the source MCAP (entities, timelines, row counts).
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::io::BufReader;

@@ -4,7 +4,7 @@
 //! Python reader, `tests/python/check_foxglove.py`, which CI runs; here: the schemas and
 //! topics, one message per frame and per event, the same bytes twice, and bad input.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -5,7 +5,7 @@
 //! read from the kernel's table (`/proc/net/tcp`, `/proc/net/tcp6`), not from anything
 //! redrock or rerun prints.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,6 +1,6 @@
 //! Bad input through the real binary: one clear line, exit code 2, no output left behind.
 
-mod common;
+use crate::common;
 
 use common::{files, run_args, s, sim, tmp};
 

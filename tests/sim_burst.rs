@@ -7,7 +7,7 @@
 //! known only by its fitness: where a check needs its neurons it uses the checkpoint's
 //! `best_genes`, which the other tests compare with the records wherever they name them.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -166,7 +166,9 @@ fn expected_rule(bests: &[Vec<Best>], n: u32) -> Vec<Vec<(f64, u32, bool)>> {
 
 /// The median of |x|.
 fn median_abs(mut v: Vec<f64>) -> f64 {
-    v.iter_mut().for_each(|x| *x = x.abs());
+    for x in &mut v {
+        *x = x.abs();
+    }
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
@@ -415,7 +417,11 @@ fn burst_populations_are_centred_on_the_best_controller_the_records_name() {
                         n.iter().all(|w| (-10.0..=10.0).contains(w)),
                         "{method}: clamped"
                     );
-                    clamped += n.iter().filter(|w| w.abs() == 10.0).count();
+                    // Clamping puts a weight exactly on the limit.
+                    clamped += n
+                        .iter()
+                        .filter(|w| w.abs().to_bits() == 10.0_f32.to_bits())
+                        .count();
                 }
                 checked += 1;
             }
@@ -467,15 +473,13 @@ fn runs_resume_and_thread_around_a_burst_to_the_same_bytes() {
             let cut = (chunk.chunk_start_offset + chunk.chunk_length) as usize;
             let partial = dir.path().join(format!("{method}-cut{k}.mcap.partial"));
             std::fs::write(&partial, &bytes[..cut]).unwrap();
-            let last = RunReader::open(&partial, TopicSet::ALL)
-                .map(|r| {
-                    r.filter_map(|m| match m.ok()?.record {
-                        Record::Checkpoint(c) => Some(c.generation),
-                        _ => None,
-                    })
-                    .last()
+            let last = RunReader::open(&partial, TopicSet::ALL).ok().and_then(|r| {
+                r.filter_map(|m| match m.ok()?.record {
+                    Record::Checkpoint(c) => Some(c.generation),
+                    _ => None,
                 })
-                .unwrap_or(None);
+                .last()
+            });
             let Some(generation) = last.filter(|g| wanted.contains(g)) else {
                 std::fs::remove_file(&partial).unwrap();
                 continue;
@@ -557,7 +561,10 @@ fn offspring_deployment_after_a_burst_draws_from_the_burst_population() {
                 }
             }
         }
-        assert!(burst_checked > 0 && other_checked > 0, "{method}: {burst_checked} bursts");
+        assert!(
+            burst_checked > 0 && other_checked > 0,
+            "{method}: {burst_checked} bursts"
+        );
     }
 }
 

@@ -4,7 +4,7 @@
 //! re-runs the cut one, `--resume --verify` the flipped one too; the sweep ends
 //! byte-identical to an undamaged one, with both damaged copies kept as `.corrupt`.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 //! run's last tested generation against its recorded test simulation, the random team and
 //! the new `/generations` fields against the epochs they summarise.
 
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;

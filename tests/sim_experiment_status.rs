@@ -3,7 +3,7 @@
 //! time estimates, the exit codes (0 complete, 3 not, 2 no experiment). Expected values
 //! come from the files each test made or changed, read with the mcap crate and std.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};

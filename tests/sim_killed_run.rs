@@ -1,6 +1,6 @@
 //! A killed run leaves `<out>.partial` whose completed chunks stay readable.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::time::Duration;

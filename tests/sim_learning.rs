@@ -22,7 +22,7 @@
 //! in `evolution::breed`), conventional NE's learned teams fell to 0.44 times the random
 //! team and CONE's to 1.6 times it and half its generation 0: both failed.
 
-mod common;
+use crate::common;
 
 use redrock_schemas::{Record, RunReader, TopicSet};
 

@@ -3,7 +3,7 @@
 //! energy, voxel capacity, contact evaluation, and what distinguishes the two readings of
 //! the section 8.2 discovery algorithm (`model.discovery`).
 
-mod common;
+use crate::common;
 
 use std::collections::HashMap;
 

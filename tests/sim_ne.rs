@@ -3,7 +3,7 @@
 //! byte-identical for any `--jobs`, killed runs resume to the uninterrupted result, and bad
 //! input is refused with exit code 2.
 
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! End-to-end: `redrock sim run` writes a complete, self-describing MCAP that the typed
 //! reader reads back channel by channel, deterministically.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 

@@ -3,7 +3,7 @@
 //! any job or shard count; bad sweeps are usage errors that write nothing. And the valued
 //! supply `analyze summary` reports is the one in each run's `/world`.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

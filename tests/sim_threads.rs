@@ -3,7 +3,7 @@
 //! resumes to the uninterrupted bytes; an experiment composes `--threads` with `--jobs` and
 //! leaves the record `status` counts core time by.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::time::Duration;

@@ -3,7 +3,7 @@
 //! one of them, the other skips it and says so, and the directory ends byte-identical to a
 //! single process's.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

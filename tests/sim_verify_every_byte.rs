@@ -1,16 +1,16 @@
 //! One byte flipped anywhere in a finished run file is found: `experiment verify` (the full
 //! check) and analyze's reading of a finished file (the CRCs) flag a flip in every kind of
-//! record of real runs (header, attachment, metadata, chunk, message index, DataEnd, schema,
+//! record of real runs (header, attachment, metadata, chunk, message index, `DataEnd`, schema,
 //! channel, chunk index, attachment index, metadata index, statistics, summary offset,
 //! footer) and at 210 random offsets over three runs;
 //! `verify` names the file, the record kind and its offset, and `--resume --verify` runs
 //! such a file again to the reference bytes, keeping the damaged copy.
 //!
-//! No byte is exempt: the two CRCs (the data section's in DataEnd, the summary section's in
+//! No byte is exempt: the two CRCs (the data section's in `DataEnd`, the summary section's in
 //! the footer) cover every byte but the magic at either end and the two CRC fields, which
 //! the structural check and the comparisons themselves read. MCAP has no padding.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -53,7 +53,7 @@ fn checks(dir: &Path, name: &str, bytes: &[u8]) -> (Result<(), String>, Result<(
     (full, crcs)
 }
 
-/// A small deterministic generator (SplitMix64) for the offsets and masks.
+/// A small deterministic generator (`SplitMix64`) for the offsets and masks.
 struct Draws(u64);
 
 impl Draws {
@@ -174,7 +174,7 @@ fn names_offset(message: &str, at: usize) -> bool {
 }
 
 /// The kinds of record the full check names: a flip in the header, the configuration
-/// attachment, the run metadata, a chunk, a message index, the DataEnd CRC, the summary's
+/// attachment, the run metadata, a chunk, a message index, the `DataEnd` CRC, the summary's
 /// copies of a schema and a channel, a chunk index, the attachment and metadata indexes, the
 /// statistics, a summary offset and the footer each gives a message naming that record and
 /// its offset.
@@ -257,12 +257,8 @@ fn verify_flags_index_and_summary_flips_and_resume_runs_them_again() {
     for (file, opcode) in files.iter().zip([op::MESSAGE_INDEX, op::SCHEMA]) {
         let path = work.join(file);
         let bytes = std::fs::read(&path).unwrap();
-        let (_, start, end) = *records(&bytes)
-            .iter()
-            .filter(|r| r.0 == opcode)
-            .last()
-            .unwrap();
-        std::fs::write(&path, flipped(&bytes, (start + end) / 2, 0x01)).unwrap();
+        let (_, start, end) = *records(&bytes).iter().rfind(|r| r.0 == opcode).unwrap();
+        std::fs::write(&path, flipped(&bytes, start.midpoint(end), 0x01)).unwrap();
     }
     let o = sim(&["experiment", "verify", s(&work)]);
     let stderr = String::from_utf8_lossy(&o.stderr).into_owned();

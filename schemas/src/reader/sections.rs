@@ -176,9 +176,12 @@ pub(super) fn check_sections(path: &std::path::Path) -> Result<Verified, Damage>
     file.seek(SeekFrom::Start(footer_at))
         .map_err(|e| Damage(format!("cannot seek: {e}")))?;
     let footer_bytes = read_exact(&mut file, FOOTER_BYTES, "the Footer", footer_at)?;
-    let footer = match parse(op::FOOTER, &footer_bytes[HEAD as usize..], footer_at)? {
-        Record::Footer(f) => f,
-        _ => unreachable!("a footer opcode parses as a footer"),
+    let Record::Footer(footer) = parse(op::FOOTER, &footer_bytes[HEAD as usize..], footer_at)?
+    else {
+        // parse() of the Footer opcode only ever yields a Footer; say so rather than panic.
+        return Err(Damage(format!(
+            "the Footer at byte {footer_at} did not parse as a Footer"
+        )));
     };
     let summary_start = footer.summary_start;
     if summary_start < magic + DATA_END_BYTES || summary_start > footer_at {

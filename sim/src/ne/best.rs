@@ -186,11 +186,12 @@ pub(super) fn perturbed(center: &Neuron, scale: f64, limit: f64, rng: &mut SimRn
 mod tests {
     use super::*;
 
-    fn candidate(f: f64) -> Option<Candidate> {
-        Some(Candidate {
+    /// A candidate whose every weight is its fitness, so where it went can be read off.
+    fn candidate(f: f64) -> Candidate {
+        Candidate {
             fitness: f,
             neurons: vec![[f as f32; GENES]; HIDDEN],
-        })
+        }
     }
 
     /// The rule, by hand: with N = 3 a unit whose generation bests are 5, 4, 5, 5 bursts
@@ -202,7 +203,7 @@ mod tests {
         let mut b = BestControllers::new(1);
         let mut seen = Vec::new();
         for f in [5.0, 4.0, 5.0, 5.0, 1.0, 0.5, 0.5, 0.5] {
-            let o = b.observe(vec![candidate(f)], Some(3))[0];
+            let o = b.observe(vec![Some(candidate(f))], Some(3))[0];
             seen.push((o.stagnant, o.burst, o.best_fitness));
         }
         assert_eq!(
@@ -218,11 +219,18 @@ mod tests {
                 (3, true, 5.0),
             ]
         );
-        assert!(b.units[0].best.iter().flatten().all(|&w| w == 5.0));
+        // The kept controller is the evaluated one, copied: its weights are exactly 5.
+        assert!(
+            b.units[0]
+                .best
+                .iter()
+                .flatten()
+                .all(|&w| w.to_bits() == 5.0_f32.to_bits())
+        );
         // Off: the counter runs on and nothing bursts.
         let mut b = BestControllers::new(1);
         for f in [5.0, 4.0, 4.0, 4.0, 4.0] {
-            assert!(!b.observe(vec![candidate(f)], None)[0].burst);
+            assert!(!b.observe(vec![Some(candidate(f))], None)[0].burst);
         }
         assert_eq!(b.units[0].stagnant, 4);
     }
@@ -230,9 +238,16 @@ mod tests {
     #[test]
     fn the_state_round_trips_through_a_checkpoint() {
         let mut b = BestControllers::new(3);
-        b.observe(vec![candidate(2.0), None, candidate(-1.0)], Some(1));
         b.observe(
-            vec![candidate(1.0), candidate(3.0), candidate(-1.0)],
+            vec![Some(candidate(2.0)), None, Some(candidate(-1.0))],
+            Some(1),
+        );
+        b.observe(
+            vec![
+                Some(candidate(1.0)),
+                Some(candidate(3.0)),
+                Some(candidate(-1.0)),
+            ],
             Some(1),
         );
         let (best_genes, best_fitness, phase_best_fitness, stagnant_generations) =
