@@ -127,6 +127,14 @@ EOF
         c2 P500-cone
         echo
         report 1 P500-cone "$learn" "$tables89" "$curves" "$population"
+    elif [ -f "$tables/medium-best-cone.txt" ] &&
+        [ "$(cat "$tables/medium-best-cone.txt")" = "--set evolution.burst=stagnation --set evolution.deploy_from=elite --set evolution.cone_selection=slot" ]; then
+        printf '### CONE at the medium sweep'"'"'s best reading, 500 generations
+
+Not run: the medium sweep'"'"'s best CONE reading (`%s`) is the default, so the slice above already holds it (`scripts/keep-learning.sh P500-cone` runs nothing).
+
+' \
+            "$(cat "$tables/medium-best-cone.txt")"
     fi
     echo "<!-- keep-learning:end -->"
 } >"$new"
