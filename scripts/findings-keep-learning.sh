@@ -127,14 +127,15 @@ EOF
         c2 P500-cone
         echo
         report 1 P500-cone "$learn" "$tables89" "$curves" "$population"
-    elif [ -f "$tables/medium-best-cone.txt" ] &&
-        [ "$(cat "$tables/medium-best-cone.txt")" = "--set evolution.burst=stagnation --set evolution.deploy_from=elite --set evolution.cone_selection=slot" ]; then
-        printf '### CONE at the medium sweep'"'"'s best reading, 500 generations
+    elif [ -f "$tables/P500-cone-skipped.txt" ]; then
+        cat <<EOF
+### CONE at the medium sweep's best reading, 500 generations
 
-Not run: the medium sweep'"'"'s best CONE reading (`%s`) is the default, so the slice above already holds it (`scripts/keep-learning.sh P500-cone` runs nothing).
+Not run: the medium sweep's best CONE reading (\`$(cat "$tables/P500-cone-skipped.txt")\`) is
+the default, so the slice above already holds it (\`scripts/keep-learning.sh P500-cone\`
+ran nothing).
 
-' \
-            "$(cat "$tables/medium-best-cone.txt")"
+EOF
     fi
     echo "<!-- keep-learning:end -->"
 } >"$new"

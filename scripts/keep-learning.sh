@@ -18,7 +18,8 @@
 #   P500-cone CONE on the same slice at the medium sweep's best CONE reading, named in
 #             $WORK/medium/best-cone.txt (written by the medium step: the point whose final
 #             teams' mean test RRVG is highest, ties to the earlier point). Skipped when that
-#             reading is the default.
+#             reading is the default (and then writes P500-cone-skipped.txt for the findings
+#             page).
 #
 # Each step prints `experiment status` before and after, and copies its tables and four
 # plots to docs/keep-learning/ (the runs are too large to keep); scripts/findings-keep-learning.sh
@@ -124,8 +125,11 @@ P500-cone)
     default_reading="--set evolution.burst=stagnation --set evolution.deploy_from=elite --set evolution.cone_selection=slot"
     if [ "$best" = "$default_reading" ]; then
         echo "the medium sweep's best CONE reading is the default: nothing to run" >&2
+        # The findings page says so from this file (it runs nothing itself).
+        echo "$best" >"$tables/P500-cone-skipped.txt"
         exit 0
     fi
+    rm -f "$tables/P500-cone-skipped.txt"
     p=$work/P500-cone
     # shellcheck disable=SC2086
     experiment "$p" --preset "$long_preset" $slice --methods cone $best
