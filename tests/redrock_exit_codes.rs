@@ -50,6 +50,12 @@ fn every_subcommand_follows_the_exit_codes() {
         .output()
         .unwrap();
     common::expect_code(&o, 2);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("not valid UTF-8"), "{err}");
+    assert!(
+        !dir.path().join(bad).join("runs").exists(),
+        "refused before the experiment"
+    );
     // Input read only in part: 3.
     for args in [
         vec!["analyze", "summary", s(&cut)],

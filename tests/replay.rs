@@ -392,12 +392,13 @@ fn bad_input_is_named_with_its_exit_code() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("pip install rerun-sdk=="));
 
-    // A viewer that exits at once (no display) is reported, not waited for forever. On a
-    // port nobody listens on: a viewer a user has open on the default port would be reused.
+    // A viewer that exits at once (no display) is reported at once, with its status, not
+    // waited for. On a port nobody listens on: a viewer a user has open on the default port
+    // would be reused.
     let bin = dir.path().join("bin");
     std::fs::create_dir(&bin).unwrap();
     let fake = bin.join("rerun");
-    std::fs::write(&fake, "#!/bin/sh\nexit 1\n").unwrap();
+    std::fs::write(&fake, "#!/bin/sh\nexit 7\n").unwrap();
     let mut perms = std::fs::metadata(&fake).unwrap().permissions();
     std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o755);
     std::fs::set_permissions(&fake, perms).unwrap();
@@ -418,7 +419,7 @@ fn bad_input_is_named_with_its_exit_code() {
         .find(|o| o.status.code() == Some(1))
         .expect("the fake viewer's failure is reported (exit 1) on a free port");
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("did not start listening"),
+        String::from_utf8_lossy(&o.stderr).contains("exited with status 7 before it listened"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );

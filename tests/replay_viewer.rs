@@ -163,16 +163,18 @@ fn spawn_and_look(
 }
 
 /// A stand-in `rerun` that writes the arguments it was started with to `args` and exits
-/// without listening: redrock then reports that the viewer did not start (exit 1, after
-/// its 15 s wait), and the arguments say what it asked of the viewer.
-fn stand_in(dir: &Path) -> PathBuf {
+/// with `status` without listening: redrock then reports that the viewer did not start
+/// (exit 1: at once for a failure, after its 15 s wait for a launcher that exited 0, which
+/// may have forked a viewer still starting), and the arguments say what it asked of the
+/// viewer.
+fn stand_in(dir: &Path, status: u8) -> PathBuf {
     let bin = dir.join("bin");
     std::fs::create_dir_all(&bin).unwrap();
     let script = format!(
         "#!/bin/sh
 case \"$1\" in --version) echo 'rerun-cli 0.36.3'; exit 0;; esac
 \
-         for a in \"$@\"; do echo \"$a\"; done > '{}'\n",
+         for a in \"$@\"; do echo \"$a\"; done > '{}'\nexit {status}\n",
         dir.join("args").display()
     );
     let path = bin.join("rerun");
@@ -184,7 +186,8 @@ case \"$1\" in --version) echo 'rerun-cli 0.36.3'; exit 0;; esac
 }
 
 /// Runs everywhere: the viewer is asked to bind 127.0.0.1 by default, and the given address
-/// with `--bind` (the two replays run side by side, each with its own stand-in).
+/// with `--bind` (the two replays run side by side, each with its own stand-in). The first
+/// stand-in fails (exit 5), the second exits 0 and never listens: both are reported.
 #[test]
 fn the_viewer_is_asked_to_bind_loopback_by_default() {
     let dir = tmp();
@@ -194,13 +197,16 @@ fn the_viewer_is_asked_to_bind_loopback_by_default() {
         &["--out", s(&mcap)],
     );
     assert!(o.status.success(), "{o:?}");
-    let cases = [("default", &[][..]), ("any", &["--bind", "0.0.0.0"][..])];
+    let cases = [
+        ("default", &[][..], 5),
+        ("any", &["--bind", "0.0.0.0"][..], 0),
+    ];
     let runs: Vec<_> = cases
         .iter()
-        .map(|(name, bind)| {
+        .map(|(name, bind, status)| {
             let case = dir.path().join(name);
             std::fs::create_dir_all(&case).unwrap();
-            let bin = stand_in(&case);
+            let bin = stand_in(&case, *status);
             let path = format!(
                 "{}:{}",
                 bin.display(),
@@ -223,14 +229,16 @@ fn the_viewer_is_asked_to_bind_loopback_by_default() {
             (case, child)
         })
         .collect();
-    for ((case, child), (name, _)) in runs.into_iter().zip(cases) {
+    for ((case, child), (name, _, status)) in runs.into_iter().zip(cases) {
         let out = child.wait_with_output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
-        assert!(
-            stderr.contains("did not start listening"),
-            "{name}: {stderr}"
-        );
+        let said = if status == 0 {
+            "did not start listening".to_owned()
+        } else {
+            format!("exited with status {status} before it listened")
+        };
+        assert!(stderr.contains(&said), "{name}: {stderr}");
         let args = std::fs::read_to_string(case.join("args")).expect("the stand-in ran");
         let args: Vec<&str> = args.lines().collect();
         let want = if name == "default" {

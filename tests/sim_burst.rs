@@ -309,15 +309,15 @@ fn stagnating_units_burst_around_their_best_controller() {
                 } else {
                     // Crossover alone (no mutation): every gene of slot k comes from a
                     // parent's slot k, so it lies within that slot's range before.
+                    let mut range = vec![[(f32::INFINITY, f32::NEG_INFINITY); GENES]; HIDDEN];
+                    for (k, o) in &b {
+                        for (r, &v) in range[*k].iter_mut().zip(o) {
+                            *r = (r.0.min(v), r.1.max(v));
+                        }
+                    }
                     for (k, n) in &a {
                         for (p, &x) in n.iter().enumerate() {
-                            let (lo, hi) = b
-                                .iter()
-                                .filter(|(j, _)| j == k)
-                                .map(|(_, o)| o[p])
-                                .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), v| {
-                                    (l.min(v), h.max(v))
-                                });
+                            let (lo, hi) = range[*k][p];
                             assert!(
                                 (lo..=hi).contains(&x),
                                 "{method} generation {g} unit {u}: gene {p} of slot {k} is {x}, \

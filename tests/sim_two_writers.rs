@@ -110,15 +110,18 @@ fn check(case: &str, args: &[&str], dir: &Path, reference: &Path) -> usize {
 #[test]
 fn two_experiments_at_once_write_each_run_once() {
     let dir = tmp();
-    // The smoke grid: 290 short runs; the two processes interleave over all of them.
+    // Three structures of the smoke grid: 87 short runs (every method and heuristic
+    // group); the two processes interleave over all of them.
     let single = dir.path().join("single");
-    let o = common::experiment("smoke --jobs 2", &single, &[]);
+    let o = common::experiment("smoke --structures 1,5,9 --jobs 2", &single, &[]);
     assert!(o.status.success());
     let both = dir.path().join("both");
     let args = [
         "experiment",
         "--preset",
         "smoke",
+        "--structures",
+        "1,5,9",
         "--out",
         s(&both),
         "--jobs",

@@ -333,11 +333,19 @@ pub fn replay(request: &Request) -> anyhow::Result<Outcome> {
             }
             // re_sdk's own `spawn_opts` would connect to 127.0.0.1 whatever the bind; connect
             // to the address the viewer listens on instead.
-            rerun::spawn(&opts)?;
+            let spawned = rerun::spawn(&opts)?;
             // The viewer may start and die at once (no display); rerun's client would then
-            // retry forever, so wait for it to listen.
+            // retry forever, so wait for it to listen, and stop at once if the process we
+            // started failed.
             let started = std::time::Instant::now();
             while std::net::TcpStream::connect_timeout(&addr, Duration::from_millis(500)).is_err() {
+                if let Some(status) = spawned.child_pid.and_then(failed_exit) {
+                    anyhow::bail!(
+                        "--spawn: the rerun viewer exited with status {status} before it listened \
+                         on {addr} (is there a display?); write a file with -o and open it where \
+                         there is one"
+                    );
+                }
                 if started.elapsed() > Duration::from_secs(15) {
                     anyhow::bail!(
                         "--spawn: the rerun viewer did not start listening on {addr} within 15 s \
@@ -434,6 +442,28 @@ fn replay_foxglove(
 /// `re_sdk` passes the viewer only `--port`, and rerun's `--bind` defaults to every interface
 /// (`0.0.0.0`), so the bind is always passed, as an extra argument. An unspecified address
 /// (`0.0.0.0`, `::`) listens on loopback too, which is where the stream then goes.
+/// The exit status of the viewer process `pid` that `rerun::spawn` started, if it has
+/// exited with a failure. rerun drops its handle on the child, so ask the kernel: a launcher
+/// that forks the viewer and exits 0 is no failure (the viewer it forked may still bind).
+#[cfg(unix)]
+fn failed_exit(pid: u32) -> Option<i32> {
+    let pid = rustix::process::Pid::from_raw(i32::try_from(pid).ok()?)?;
+    let (_, status) = rustix::process::waitpid(Some(pid), rustix::process::WaitOptions::NOHANG)
+        .ok()
+        .flatten()?;
+    match status.exit_status() {
+        Some(0) => None,
+        Some(code) => Some(code),
+        // Killed by a signal: report the signal's shell-style status.
+        None => status.terminating_signal().map(|s| 128 + s),
+    }
+}
+
+#[cfg(not(unix))]
+fn failed_exit(_pid: u32) -> Option<i32> {
+    None
+}
+
 fn spawn_options(port: u16, bind: std::net::IpAddr) -> (rerun::SpawnOptions, std::net::SocketAddr) {
     let opts = rerun::SpawnOptions {
         port,

@@ -10,7 +10,7 @@ use anyhow::Context as _;
 use redrock_analyze::claims::Options;
 use redrock_replay::catalog::Selection;
 use redrock_replay::export::{RERUN_VERSION, Request, Target, replay};
-use redrock_schemas::exit::{Exit, PartialError};
+use redrock_schemas::exit::{Exit, PartialError, UsageError};
 use redrock_sim::config::ConfigSource;
 use redrock_sim::experiment::runner;
 use redrock_sim::presets::Preset;
@@ -49,6 +49,16 @@ macro_rules! step {
 
 /// Runs the quickstart.
 pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
+    // The report and the replay name the runs by their paths as text: refuse a directory
+    // whose name is not UTF-8 before the experiment, not after it.
+    if args.out.to_str().is_none() {
+        return Err(UsageError(format!(
+            "quickstart: --out {} is not valid UTF-8 (the report and the replay name the runs \
+             by their paths as text); choose a UTF-8 directory name",
+            args.out.display()
+        ))
+        .into());
+    }
     let runs = args.out.join("runs");
     let report = args.out.join("report");
     let rrd = args.out.join("best-cone.rrd");
