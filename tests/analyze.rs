@@ -2,7 +2,7 @@
 
 use crate::common;
 
-use common::{redrock, s, sim, tmp};
+use common::{redrock, s, tmp};
 
 fn analyze(args: &[&str]) -> std::process::Output {
     redrock()
@@ -358,20 +358,6 @@ fn report_tables_and_claims_from_an_experiment() {
     assert_eq!(&parquet[..4], b"PAR1");
     let csv = std::fs::read_to_string(out.join("tables/runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + (27 + 2) * 2);
-}
-
-#[test]
-fn analyzer_defaults_match_the_simulator() {
-    // The analyzer carries the simulator's defaults as data (it never links the simulator);
-    // this is what keeps that copy true.
-    let o = sim(&["config"]);
-    assert!(o.status.success());
-    let from_sim: toml::Value = toml::from_str(&String::from_utf8(o.stdout).unwrap()).unwrap();
-    let carried: toml::Value = toml::from_str(redrock_analyze::config_diff::DEFAULTS_TOML).unwrap();
-    assert_eq!(
-        from_sim, carried,
-        "analyze/data/defaults.toml is stale: regenerate it with `redrock-sim config`"
-    );
 }
 
 #[test]

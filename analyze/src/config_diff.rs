@@ -1,17 +1,16 @@
 //! How a run's configuration differs from the defaults.
 //!
-//! The analyzer never links the simulator, so the defaults travel as data:
-//! `data/defaults.toml` is `redrock-sim config` with no options (the paper's values, the
-//! documented interpretations of `docs/model.md`, and the four values calibrated on the
-//! paper's Tables 7-8, docs/calibration.md). An integration test in `tests/` checks
-//! it against the simulator's own output, so the two cannot drift apart silently.
+//! The defaults are the configuration's own (`redrock_schemas::config`, the one definition
+//! the simulator runs with): `redrock-sim config` with no options prints the same text.
 
 use std::collections::BTreeMap;
+use std::sync::LazyLock;
 
-use redrock_schemas::settings::ADDED_SETTINGS;
+use redrock_schemas::config::Config;
+use redrock_schemas::config::settings::SETTINGS;
 
-/// The simulator's default configuration, as TOML.
-pub const DEFAULTS_TOML: &str = include_str!("../data/defaults.toml");
+/// The default configuration, as TOML (what `redrock-sim config` prints).
+pub static DEFAULTS_TOML: LazyLock<String> = LazyLock::new(|| Config::default().to_toml());
 
 /// One setting whose value differs from its default.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -64,7 +63,7 @@ fn parse(which: &'static str, text: &str) -> Result<BTreeMap<String, String>, Co
 }
 
 /// A recorded configuration's settings: those an older build did not record get the value
-/// it ran with ([`ADDED_SETTINGS`]). Only in sections the configuration has, as every
+/// it ran with (each setting's `before`). Only in sections the configuration has, as every
 /// recorded one has them all; a partial configuration stays as written.
 fn parse_recorded(text: &str) -> Result<BTreeMap<String, String>, ConfigDiffError> {
     let value: toml::Value = toml::from_str(text).map_err(|source| ConfigDiffError::Parse {
@@ -73,7 +72,8 @@ fn parse_recorded(text: &str) -> Result<BTreeMap<String, String>, ConfigDiffErro
     })?;
     let mut out = BTreeMap::new();
     flatten("", &value, &mut out);
-    for (section, key, before) in ADDED_SETTINGS {
+    for (setting, before) in SETTINGS.iter().filter_map(|s| Some((s, s.before?))) {
+        let (section, key) = setting.section_and_field();
         if value.get(section).is_some_and(toml::Value::is_table) {
             out.entry(format!("{section}.{key}"))
                 .or_insert_with(|| before.to_owned());
@@ -90,7 +90,7 @@ pub fn settings(config_toml: &str) -> Result<BTreeMap<String, String>, ConfigDif
 
 /// Every setting of `config_toml` that differs from [`DEFAULTS_TOML`], by key.
 pub fn differences(config_toml: &str) -> Result<Vec<Difference>, ConfigDiffError> {
-    differences_from(config_toml, DEFAULTS_TOML)
+    differences_from(config_toml, &DEFAULTS_TOML)
 }
 
 /// Every setting of `config_toml` that differs from `defaults_toml`, by key.
@@ -127,13 +127,13 @@ mod tests {
 
     #[test]
     fn defaults_do_not_differ_from_themselves() {
-        assert!(differences(DEFAULTS_TOML).unwrap().is_empty());
+        assert!(differences(&DEFAULTS_TOML).unwrap().is_empty());
         assert_eq!(
-            setting(DEFAULTS_TOML, "credit", "mode").as_deref(),
+            setting(&DEFAULTS_TOML, "credit", "mode").as_deref(),
             Some("chain")
         );
         assert_eq!(
-            setting(DEFAULTS_TOML, "model", "discovery").as_deref(),
+            setting(&DEFAULTS_TOML, "model", "discovery").as_deref(),
             Some("activities"),
             "calibrated (2)"
         );

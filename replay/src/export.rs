@@ -202,7 +202,7 @@ fn markdown(catalog: &Catalog, entry: &EpochEntry, range: (u32, u32)) -> String 
     if let Some(s) = &entry.summary {
         let mut counts = std::collections::BTreeMap::new();
         for a in 0..s.iterations_detect.len() {
-            *counts.entry(crate::scene::role_of(s, a)).or_insert(0u32) += 1;
+            *counts.entry(crate::display::role_of(s, a)).or_insert(0u32) += 1;
         }
         let roles: Vec<String> = counts.iter().map(|(r, n)| format!("{n} {r}")).collect();
         let _ = write!(
@@ -281,7 +281,7 @@ pub fn replay(request: &Request) -> anyhow::Result<Outcome> {
             Target::File(Some(out)) => out.clone(),
             _ => default_output(&args.file),
         };
-        let partial = PathBuf::from(format!("{}.partial", out.display()));
+        let partial = redrock_schemas::partial_path(&out);
         Sink::File { out, partial }
     };
     // Declared before the recording so that it drops after it (the file is closed first).
@@ -418,7 +418,7 @@ fn replay_foxglove(
         ))
         .into());
     }
-    let partial = PathBuf::from(format!("{}.partial", out.display()));
+    let partial = redrock_schemas::partial_path(out);
     let mut cleanup = RemoveOnDrop(Some(partial.clone()));
     let bar = progress(u64::from(end - first));
     let streamed = crate::foxglove::write_epoch(

@@ -7,7 +7,8 @@
 //! Entity paths and timelines are a contract, like the MCAP topics:
 //!
 //! ```
-//! use redrock_replay::scene::{paths, ACTIVITIES, TIMELINE_ITERATION};
+//! use redrock_replay::display::ACTIVITIES;
+//! use redrock_replay::scene::{paths, TIMELINE_ITERATION};
 //!
 //! assert_eq!(paths::AGENTS, "world/agents");
 //! assert_eq!(TIMELINE_ITERATION, "iteration");
@@ -19,6 +20,7 @@ pub mod blueprint;
 pub mod catalog;
 pub mod cli;
 pub mod commands;
+pub mod display;
 pub mod epoch;
 pub mod error;
 pub mod export;

@@ -23,11 +23,11 @@
 //! assert_eq!(first.topic(), topics::RUN);
 //! ```
 
+pub mod config;
 pub mod exit;
 mod fast;
 mod reader;
 pub mod roles;
-pub mod settings;
 pub mod synthetic;
 mod topic;
 pub mod validate;

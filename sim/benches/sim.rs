@@ -4,7 +4,7 @@
 //! Run with `cargo bench -p redrock-sim --bench sim`; results in BENCHMARKS.md.
 
 use criterion::{BatchSize, BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use redrock_sim::config::Config;
+use redrock_schemas::config::Config;
 use redrock_sim::evolution::random_neuron;
 use redrock_sim::groups::group_type;
 use redrock_sim::heuristic::Heuristic;

@@ -4,10 +4,10 @@
 
 use rand::RngExt;
 
-use crate::config::FOV_SIZES;
-use crate::config::{EvolutionConfig, MutationDistribution};
 use crate::neural::{GENES, INPUTS, NON_VISUAL, Neuron, OUTPUTS};
 use crate::rng::SimRng;
+use redrock_schemas::config::FOV_SIZES;
+use redrock_schemas::config::{EvolutionConfig, MutationDistribution};
 
 /// Mutation and crossover with the configured parameters.
 #[derive(Debug, Clone)]

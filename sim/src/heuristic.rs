@@ -3,10 +3,10 @@
 
 use rand::Rng;
 
-use crate::config::{Config, fov_index};
 use crate::groups::AgentType;
 use crate::rng::SimRng;
 use crate::sim::{CHOICES, Controller, Decision, Observation};
+use redrock_schemas::config::{Config, fov_index};
 
 /// Probabilistic controller for a group of typed agents.
 #[derive(Debug, Clone)]

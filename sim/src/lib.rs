@@ -4,7 +4,8 @@
 //! and a recorder that writes every run to MCAP through `redrock-schemas`.
 //!
 //! ```
-//! use redrock_sim::{config::Config, groups, heuristic::Heuristic, sim::Simulation};
+//! use redrock_schemas::config::Config;
+//! use redrock_sim::{groups, heuristic::Heuristic, sim::Simulation};
 //!
 //! let cfg = Config::default();
 //! let q = groups::group_type("Q").unwrap();
@@ -16,7 +17,6 @@
 
 pub mod cli;
 pub mod commands;
-pub mod config;
 pub mod error;
 pub mod evolution;
 pub mod experiment;
@@ -30,6 +30,7 @@ pub mod presets;
 pub mod record;
 pub mod resume;
 pub mod rng;
+pub mod sidecar;
 pub mod sim;
 pub mod spatial;
 pub mod spec;

@@ -9,7 +9,6 @@ use rand::seq::SliceRandom;
 use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
-use crate::config::{Burst, Config, DeployFrom, fov_index};
 use crate::evolution::{Operators, expressed_inputs};
 use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
 use crate::parallel;
@@ -18,6 +17,7 @@ use crate::record::{
 };
 use crate::rng::{rng_for, stream};
 use crate::sim::{AgentStats, Exhaustion, Simulation};
+use redrock_schemas::config::{Burst, Config, DeployFrom, fov_index};
 
 /// Which neuro-evolution method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

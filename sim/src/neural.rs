@@ -9,9 +9,9 @@
 
 use wide::{f32x4, i32x4};
 
-use crate::config::{FOV_SIZES, MotorOutputs};
 use crate::rng::SimRng;
 use crate::sim::{Activity, CHOICES, Controller, Decision, Observation};
+use redrock_schemas::config::{FOV_SIZES, MotorOutputs};
 
 /// Non-visual inputs (SI0..SI4).
 pub const NON_VISUAL: usize = 5;

@@ -1,7 +1,8 @@
 //! Experiment presets: how long evolution runs and how many runs per cell of the grid.
 //! Agent count and world are never scaled down by a preset.
 
-use crate::config::{Config, ConfigSource};
+use redrock_schemas::config::Config;
+use redrock_schemas::config::text::ConfigSource;
 
 /// A named preset.
 #[derive(
@@ -75,20 +76,18 @@ pub const QUICK_EPOCH_ITERATIONS: u32 = 500;
 /// BENCHMARKS.md, "The medium slice", has the time of the 130-generation slice).
 pub const MEDIUM_GENERATIONS: u32 = 130;
 
-impl ConfigSource {
-    /// The config with `preset` applied between the base (defaults or `--config`) and the
-    /// `--set` overrides: the most explicit setting wins.
-    ///
-    /// # Errors
-    /// The file, a `--set` or the result is not a valid configuration.
-    pub fn load_with_preset(
-        &self,
-        preset: Option<Preset>,
-    ) -> Result<Config, redrock_schemas::exit::UsageError> {
-        self.load_with(|cfg| {
-            if let Some(p) = preset {
-                p.apply(cfg);
-            }
-        })
-    }
+/// The config of `source` with `preset` applied between the base (defaults or `--config`)
+/// and the `--set` overrides: the most explicit setting wins.
+///
+/// # Errors
+/// The file, a `--set` or the result is not a valid configuration.
+pub fn load(
+    source: &ConfigSource,
+    preset: Option<Preset>,
+) -> Result<Config, redrock_schemas::exit::UsageError> {
+    source.load_with(|cfg| {
+        if let Some(p) = preset {
+            p.apply(cfg);
+        }
+    })
 }

@@ -5,10 +5,10 @@ use std::path::{Path, PathBuf};
 
 use redrock_schemas::{RunWriter, WriteError, proto};
 
-use crate::config::Config;
 use crate::groups::{AgentType, GroupType};
 use crate::heuristic::Heuristic;
 use crate::sim::{Activity, Event, EventKind, Simulation};
+use redrock_schemas::config::Config;
 
 /// How much of a run is recorded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]

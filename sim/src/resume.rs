@@ -10,9 +10,9 @@ use redrock_schemas::{
     Integrity, ReadError, Record, RunReader, RunWriter, TopicSet, Validator, WriteError, proto,
 };
 
-use crate::config::Config;
 use crate::ne::{NeMethod, NeRun, ResumePoint};
 use crate::record::{RecordLevel, RunOutcome};
+use redrock_schemas::config::Config;
 use redrock_schemas::exit::UsageError;
 
 /// Why a run did not resume.
@@ -210,7 +210,7 @@ pub fn resume(
     let mut ne = rebuild(partial, &found)?;
     ne.threads = threads.max(1);
     // The copy gets a new creation time: keep the time spent so far for `status`.
-    let earlier_seconds = crate::status::earlier::before_resume(partial, &out);
+    let earlier_seconds = crate::sidecar::earlier::before_resume(partial, &out);
     let mut resuming = partial.as_os_str().to_owned();
     resuming.push(".resuming");
     let resuming = PathBuf::from(resuming);
@@ -226,7 +226,7 @@ pub fn resume(
         .rename_partial(partial)
         .map_err(ResumeError::Replace)?;
     // A status figure only: without it `status` undercounts this run's time, as before.
-    let _ = crate::status::earlier::record(&out, earlier_seconds);
+    let _ = crate::sidecar::earlier::record(&out, earlier_seconds);
     let point = ResumePoint {
         checkpoint: found.checkpoint,
     };

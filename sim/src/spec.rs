@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use crate::config::Config;
 use crate::groups::{group_names, group_type};
 use crate::ne::{NeMethod, NeRun};
 use crate::record::{HeuristicRun, RecordLevel, RunOutcome};
+use redrock_schemas::config::Config;
 
 /// A run that cannot be built: the message names the argument or setting and its valid
 /// range (the command line reports it as a usage error, exit code 2).
@@ -166,7 +166,7 @@ impl RunSpec {
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<RunOutcome, redrock_schemas::WriteError> {
         // From scratch: no earlier segments (a resumed run's, at this path before).
-        crate::status::earlier::clear(out);
+        crate::sidecar::earlier::clear(out);
         match self {
             Self::Heuristic(h) => {
                 let n = u64::from(h.config.agents.explorers);

@@ -3,8 +3,8 @@
 
 use rand::RngExt;
 
-use crate::config::WorldConfig;
 use crate::rng::SimRng;
+use redrock_schemas::config::WorldConfig;
 
 /// Rock flag: value 1.
 pub const VALUED: u8 = 1;
@@ -302,7 +302,7 @@ mod tests {
 
     #[test]
     fn structure_zero_is_even_and_nine_is_clustered() {
-        let cfg = crate::config::Config::uncalibrated().world;
+        let cfg = redrock_schemas::config::Config::uncalibrated().world;
         let uniform = World::generate(&cfg, 0, &mut rng_for(7, 0, 0, 0));
         let clustered = World::generate(&cfg, 9, &mut rng_for(7, 0, 0, 0));
         assert_eq!(uniform.valued_cells().len(), 10_000);
@@ -383,7 +383,7 @@ mod tests {
         let cfg = WorldConfig {
             size_voxels: 131,
             valued_rocks: 4000,
-            ..crate::config::Config::uncalibrated().world
+            ..redrock_schemas::config::Config::uncalibrated().world
         };
         let g = World::generate(&cfg, 5, &mut rng_for(1, 0, 0, 0));
         let mut valued_seen = 0;
@@ -416,7 +416,7 @@ mod tests {
         // Few valued rocks: with 10 000 a cluster saturates to a disc, whatever its sigma.
         let base = WorldConfig {
             valued_rocks: 1000,
-            ..crate::config::Config::uncalibrated().world
+            ..redrock_schemas::config::Config::uncalibrated().world
         };
         let half = WorldConfig {
             structure_sigma_scale: 0.5,
@@ -462,7 +462,7 @@ mod tests {
 
     #[test]
     fn separable_weights_draw_the_direct_worlds() {
-        let cfg = crate::config::Config::uncalibrated().world;
+        let cfg = redrock_schemas::config::Config::uncalibrated().world;
         let n = cfg.size_voxels as usize;
         let mut worst_relative = 0.0f64;
         for structure in 1..=9u32 {
@@ -533,7 +533,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_world_other_seed_other_world() {
-        let cfg = crate::config::Config::uncalibrated().world;
+        let cfg = redrock_schemas::config::Config::uncalibrated().world;
         let a = World::generate(&cfg, 4, &mut rng_for(1, 0, 0, 0));
         let b = World::generate(&cfg, 4, &mut rng_for(1, 0, 0, 0));
         let c = World::generate(&cfg, 4, &mut rng_for(2, 0, 0, 0));

@@ -11,7 +11,7 @@
 
 use rand::RngExt;
 use rand_distr::Distribution;
-use redrock_sim::config::EvolutionConfig;
+use redrock_schemas::config::EvolutionConfig;
 use redrock_sim::evolution::{Operators, cauchy_quantile};
 use redrock_sim::neural::GENES;
 use redrock_sim::rng::rng_for;
@@ -175,7 +175,7 @@ fn evaluate(function: &str, input: &[u64]) -> serde_json::Value {
         "pow" => hex64(libm::pow(f64_arg(0), f64_arg(1))),
         "cauchy_quantile" => hex64(cauchy_quantile(f64_arg(0), f64_arg(1))),
         "default_sigmas" => {
-            let sigmas = redrock_sim::config::WorldConfig::default().structure_sigmas_voxels;
+            let sigmas = redrock_schemas::config::WorldConfig::default().structure_sigmas_voxels;
             return sigmas.into_iter().map(hex64).collect();
         }
         other => panic!("golden file names an unknown function {other}"),
@@ -298,7 +298,7 @@ fn world_exp_shortcut_is_exact() {
 
 /// FNV-1a over the centroids' bits and the valued cells of a world.
 fn world_fingerprint(structure: u32) -> u64 {
-    let cfg = redrock_sim::config::Config::uncalibrated().world;
+    let cfg = redrock_schemas::config::Config::uncalibrated().world;
     let mut rng = rng_for(1, 0, 0, redrock_sim::rng::stream::WORLD);
     let w = redrock_sim::world::World::generate(&cfg, structure, &mut rng);
     let mut h = 0xcbf2_9ce4_8422_2325u64;

@@ -8,7 +8,7 @@ use prost_types::{FileDescriptorSet, field_descriptor_proto::Type};
 use serde_json::Value;
 
 use super::{STATS_DESCRIPTOR, STATS_SCHEMA, topics};
-use crate::scene::ACTIVITIES;
+use crate::display::ACTIVITIES;
 
 fn layout() -> Value {
     let path = concat!(

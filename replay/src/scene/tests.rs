@@ -2,17 +2,6 @@
 
 use super::*;
 
-#[test]
-fn role_series_follow_the_role_order_and_the_activity_palette() {
-    for role in &Role::ALL[..4] {
-        assert!(ROLES[role.index()].0.starts_with(role.name()), "{role}");
-    }
-    assert_eq!(role_index(&[0, 0, 0, 0, 0, 9]), None);
-    assert_eq!(role_index(&[0, 6, 4, 0, 0, 0]), Some(1));
-    assert_eq!(role_index(&[0, 0, 4, 6, 0, 0]), Some(2));
-    assert_eq!(ROLES[2].1, [171, 71, 188]);
-}
-
 /// Values the validation step would leave out, fed to the scene directly: its own
 /// arithmetic must hold (a debug build panics on overflow).
 #[test]

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::OnceLock;
 
-use super::ConfigSource;
+use super::ConfigFlags;
 use super::progress_bar;
 use crate::error::Exit;
 use crate::experiment::runner::{
@@ -75,7 +75,7 @@ pub struct ExperimentArgs {
     #[arg(long, value_name = "KEY=V1,V2[,...]")]
     vary: Vec<String>,
     #[command(flatten)]
-    source: ConfigSource,
+    source: ConfigFlags,
 }
 
 /// Subcommands of `experiment`.
@@ -125,7 +125,7 @@ pub fn run(args: &ExperimentArgs) -> anyhow::Result<ExitCode> {
         record: args.record,
         heuristic_record: args.heuristic_record,
         vary,
-        source: args.source.clone(),
+        source: args.source.source(),
     })
 }
 

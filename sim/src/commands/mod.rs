@@ -8,10 +8,34 @@ pub mod run;
 pub mod status;
 pub mod verify;
 
-use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
 
-pub use crate::config::ConfigSource;
+use indicatif::{ProgressBar, ProgressStyle};
+use redrock_schemas::config::text::ConfigSource;
+
 pub use crate::experiment::runner::jobs;
+
+/// `--config` and `--set`, shared by `run`, `config` and `experiment` (the default: neither).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ConfigFlags {
+    /// TOML file with parameters (missing fields take the paper's defaults).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Override one field, e.g. `--set agents.comm_range_voxels=50` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl ConfigFlags {
+    /// The file and the overrides, for the library to load.
+    #[must_use]
+    pub fn source(&self) -> ConfigSource {
+        ConfigSource {
+            config: self.config.clone(),
+            set: self.set.clone(),
+        }
+    }
+}
 
 /// The one line `run` prints, for a run and a resumed one.
 pub fn print_outcome(

@@ -6,12 +6,12 @@ use std::time::Instant;
 
 use anyhow::Context;
 
-use super::{ConfigSource, print_outcome, progress_bar};
-use crate::config::Config;
+use super::{ConfigFlags, print_outcome, progress_bar};
 use crate::error::UsageError;
 use crate::presets::Preset;
 use crate::record::RecordLevel;
 use crate::spec::{Method, RunSpec};
+use redrock_schemas::config::Config;
 
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
@@ -64,7 +64,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     threads: u32,
     #[command(flatten)]
-    source: ConfigSource,
+    source: ConfigFlags,
 }
 
 fn set(config: &mut Config, flag: &str, key: &str, value: Option<u32>) -> Result<(), UsageError> {
@@ -89,7 +89,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
         }
         return super::resume::run(partial, args.threads as usize);
     }
-    let mut config = args.source.load_with_preset(args.preset)?;
+    let mut config = crate::presets::load(&args.source.source(), args.preset)?;
     set(
         &mut config,
         "--iterations",

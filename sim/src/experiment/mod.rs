@@ -5,12 +5,12 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::Config;
 use crate::groups::GROUP_TYPES;
 use crate::presets::Preset;
 use crate::record::RecordLevel;
 use crate::rng::derive_seed;
 use crate::spec::{Method, RunSpec, SpecError};
+use redrock_schemas::config::Config;
 
 pub mod lock;
 pub mod runner;
@@ -82,10 +82,10 @@ pub struct ExperimentFile {
 }
 
 /// Reads a recorded configuration as it ran: settings added since take the value from
-/// before them ([`crate::config::fill_added_settings`]), the rest today's defaults.
+/// before them ([`redrock_schemas::config::text::fill_added_settings`]), the rest today's defaults.
 fn recorded_config<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Config, D::Error> {
     let mut table = <toml::Table as serde::Deserialize>::deserialize(d)?;
-    crate::config::fill_added_settings(&mut table);
+    redrock_schemas::config::text::fill_added_settings(&mut table);
     table.try_into().map_err(serde::de::Error::custom)
 }
 

@@ -9,11 +9,12 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
-use crate::config::{Config, ConfigSource};
 use crate::experiment::{ExperimentFile, GridRun, SweepFile, SweepPoint, Varied, grid, lock};
 use crate::presets::Preset;
 use crate::record::{RecordLevel, RunOutcome};
 use crate::spec::{Method, RunSpec};
+use redrock_schemas::config::Config;
+use redrock_schemas::config::text::ConfigSource;
 use redrock_schemas::exit::UsageError;
 
 /// An experiment to run: the typed form of `sim experiment`'s arguments.
@@ -410,7 +411,7 @@ fn points(request: &Request) -> Result<(Vec<Point>, Option<SweepFile>), UsageErr
                 dir.display()
             )));
         }
-        let config = request.source.load_with_preset(Some(preset))?;
+        let config = crate::presets::load(&request.source, Some(preset))?;
         return Ok((
             vec![Point {
                 dir: dir.to_path_buf(),
@@ -441,8 +442,7 @@ fn points(request: &Request) -> Result<(Vec<Point>, Option<SweepFile>), UsageErr
     for p in &sweep_points {
         let mut source = request.source.clone();
         source.set.extend(p.settings.iter().cloned());
-        let config = source
-            .load_with_preset(Some(preset))
+        let config = crate::presets::load(&source, Some(preset))
             .map_err(|e| UsageError(format!("--vary point {}: {}", p.settings.join(" "), e.0)))?;
         out.push(Point {
             dir: dir.join(&p.dir),
@@ -652,7 +652,7 @@ fn execute_one(
         RunSpec::Heuristic(_) => 1,
     };
     // For `status`'s core time only: a run without the record counts one core.
-    let _ = crate::status::threads::record(out, u32::try_from(threads).unwrap_or(u32::MAX));
+    let _ = crate::sidecar::threads::record(out, u32::try_from(threads).unwrap_or(u32::MAX));
     if resume && partial.exists() && matches!(spec, RunSpec::Ne(_)) {
         match crate::resume::resume(&partial, threads, progress) {
             Ok(o) => return Ok(o),

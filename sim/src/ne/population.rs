@@ -7,10 +7,10 @@ use rand::RngExt;
 
 use super::NeMethod;
 use super::best::perturbed;
-use crate::config::{ConeSelection, Config, DeployFrom, EvolutionConfig};
 use crate::evolution::{breed, crossover, elite, flatten, random_neuron, unflatten};
 use crate::neural::{GENES, HIDDEN, Network, Neuron};
 use crate::rng::{SimRng, rng_for, stream};
+use redrock_schemas::config::{ConeSelection, Config, DeployFrom, EvolutionConfig};
 use redrock_schemas::proto;
 
 /// Random search's fittest genotypes seen so far, best first, with their fitness.

@@ -2,9 +2,9 @@
 //! populations and runs built here with known answers.
 
 use super::*;
-use crate::config::{ConeSelection, DeployFrom};
 use crate::evolution::{elite, flatten};
 use crate::rng::SimRng;
+use redrock_schemas::config::{ConeSelection, DeployFrom};
 
 fn smoke(method: NeMethod) -> NeRun {
     let mut config = Config::default();

@@ -2,9 +2,9 @@
 //! lander, relays through the explorers in range (section 8.2), and target broadcasts.
 
 use super::{EventKind, Pending, Simulation, Status, dist2};
-use crate::config::CreditMode;
 use crate::memory::TargetMemory;
 use crate::world::DELIVERED;
+use redrock_schemas::config::CreditMode;
 
 impl Simulation {
     /// Whether the lander is within communication range of `i`.

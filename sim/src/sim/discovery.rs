@@ -13,8 +13,8 @@
 //! contact evaluation itself are the same in both.
 
 use super::{EventKind, NO_COMMIT, Pending, Simulation};
-use crate::config::{CreditMode, Discovery};
 use crate::world::{EVALUATED, VALUED};
+use redrock_schemas::config::{CreditMode, Discovery};
 
 impl Simulation {
     /// What happens before the iteration's activity: under `algorithm`, the automatic send

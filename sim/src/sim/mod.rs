@@ -13,11 +13,11 @@ mod sensing;
 #[cfg(test)]
 mod tests;
 
-use crate::config::{Config, CreditMode, Discovery, FOV_SIZES, fov_index};
 use crate::memory::{CellFilter, Target, TargetMemory};
 use crate::rng::{SimRng, rng_for, stream};
 use crate::spatial::{Grid, Occupancy};
 use crate::world::World;
+use redrock_schemas::config::{Config, CreditMode, Discovery, FOV_SIZES, fov_index};
 
 /// One activity per explorer per iteration (numbering as the schema's `Activity`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

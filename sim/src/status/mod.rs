@@ -8,7 +8,8 @@
 //! time to its modification time is the run's wall time. A run holds one core (experiments
 //! run one run per thread), so that is its core time. `estimate.rs` turns those times into
 //! rates and time left; `render.rs` writes the table. A resumed run's file is made
-//! again when it resumes; `earlier.rs` keeps the time of its segments before.
+//! again when it resumes; `crate::sidecar::earlier` keeps the time of its segments before, and
+//! `crate::sidecar::threads` the threads it runs on.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -22,12 +23,10 @@ use crate::record::RecordLevel;
 use crate::spec::{Method, RunSpec};
 use redrock_schemas::exit::UsageError;
 
-pub mod earlier;
 mod estimate;
 mod render;
 #[cfg(test)]
 mod tests;
-pub mod threads;
 
 use estimate::method_name;
 pub use estimate::{Estimate, Rate, estimate};
@@ -65,9 +64,9 @@ pub struct RunObservation {
     /// When the file was last written.
     pub modified: Option<SystemTime>,
     /// Wall seconds of the run's segments before this file, when it was resumed
-    /// ([`earlier`]).
+    /// ([`crate::sidecar::earlier`]).
     pub earlier_seconds: f64,
-    /// Threads the run ran on ([`threads`]): its core time is its wall time times this.
+    /// Threads the run ran on ([`crate::sidecar::threads`]): its core time is its wall time times this.
     pub threads: u32,
 }
 
@@ -261,8 +260,8 @@ fn observe(
         work_done_agent_steps: 0,
         created: None,
         modified: None,
-        earlier_seconds: earlier::seconds(&out),
-        threads: threads::threads(&out),
+        earlier_seconds: crate::sidecar::earlier::seconds(&out),
+        threads: crate::sidecar::threads::threads(&out),
     };
     if out.is_file() {
         (obs.created, obs.modified) = times(&out);

@@ -7,28 +7,19 @@
 
 use std::path::{Path, PathBuf};
 
+const KIND: &str = "threads";
+const KEY: &str = "threads";
+
 /// The record beside the run `out` (`NAME.mcap`).
 #[must_use]
 pub fn path(out: &Path) -> PathBuf {
-    let name = out.file_name().map_or_else(Default::default, |n| {
-        let mut s = std::ffi::OsString::from(".");
-        s.push(n);
-        s.push(".threads");
-        s
-    });
-    out.with_file_name(name)
+    super::path(out, KIND)
 }
 
 /// The threads the run `out` ran on: 1 without a record (or with an unreadable one).
 #[must_use]
 pub fn threads(out: &Path) -> u32 {
-    std::fs::read_to_string(path(out))
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find_map(|l| l.strip_prefix("threads = "))
-                .and_then(|v| v.trim().parse::<u32>().ok())
-        })
+    super::read::<u32>(out, KIND, KEY)
         .filter(|&n| n >= 1)
         .unwrap_or(1)
 }
@@ -40,12 +31,9 @@ pub fn threads(out: &Path) -> u32 {
 /// The file cannot be written or removed.
 pub fn record(out: &Path, threads: u32) -> std::io::Result<()> {
     if threads > 1 {
-        std::fs::write(path(out), format!("threads = {threads}\n"))
+        super::write(out, KIND, KEY, threads)
     } else {
-        match std::fs::remove_file(path(out)) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
-            _ => Ok(()),
-        }
+        super::remove(out, KIND)
     }
 }
 

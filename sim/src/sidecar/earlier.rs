@@ -10,29 +10,20 @@
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
+const KIND: &str = "earlier";
+const KEY: &str = "seconds_before";
+
 /// The record of earlier segments beside the run `out` (`NAME.mcap`).
 #[must_use]
 pub fn path(out: &Path) -> PathBuf {
-    let name = out.file_name().map_or_else(Default::default, |n| {
-        let mut s = std::ffi::OsString::from(".");
-        s.push(n);
-        s.push(".earlier");
-        s
-    });
-    out.with_file_name(name)
+    super::path(out, KIND)
 }
 
 /// Seconds the run `out` spent in segments before its current file (0 when none are
 /// recorded, or the record is unreadable: the figure then undercounts, as before).
 #[must_use]
 pub fn seconds(out: &Path) -> f64 {
-    std::fs::read_to_string(path(out))
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find_map(|l| l.strip_prefix("seconds_before = "))
-                .and_then(|v| v.trim().parse::<f64>().ok())
-        })
+    super::read::<f64>(out, KIND, KEY)
         .filter(|s| s.is_finite() && *s >= 0.0)
         .unwrap_or(0.0)
 }
@@ -59,12 +50,12 @@ pub fn before_resume(partial: &Path, out: &Path) -> f64 {
 /// # Errors
 /// The file cannot be written.
 pub fn record(out: &Path, seconds: f64) -> std::io::Result<()> {
-    std::fs::write(path(out), format!("seconds_before = {seconds}\n"))
+    super::write(out, KIND, KEY, seconds)
 }
 
 /// A run started from scratch has no earlier segments.
 pub fn clear(out: &Path) {
-    let _ = std::fs::remove_file(path(out));
+    let _ = super::remove(out, KIND);
 }
 
 #[cfg(test)]

@@ -17,7 +17,7 @@ fn uncalibrated_is_the_shipped_file_and_differs_in_the_four_calibrated_keys() {
 
 /// `configs/calibrated-1.toml` names the first calibration's point, the defaults until issue
 /// 40: read with today's defaults for the rest, it is the configuration `redrock-sim config`
-/// printed then (committed as `sim/tests/golden/defaults-calibrated-1.toml`, read as a
+/// printed then (committed as `schemas/tests/golden/defaults-calibrated-1.toml`, read as a
 /// recorded config: the settings added since take the value before them), and each value it
 /// names is one that calibration fitted, or one that changed since with the new defaults.
 #[test]
@@ -324,4 +324,117 @@ fn calibrated_2_is_steps_e_chosen_point_and_the_default_only_by_the_rule() {
     assert!(seed_1 && seed_2, "headroom met on both seeds");
     assert!(objective > 0.25, "the rule's fair band missed: {objective}");
     assert_eq!(Config::default(), shipped, "the default since issue 40");
+}
+
+/// The settings' table and the sections' fields name the same settings, in the same order:
+/// a field added without its entry, or an entry without its field, fails here.
+#[test]
+fn every_field_has_one_entry_in_the_settings_table() {
+    // The fields in the order `to_toml` writes them (a `toml::Table` would sort them).
+    let mut section = String::new();
+    let mut fields = Vec::new();
+    for line in Config::default().to_toml().lines() {
+        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            name.clone_into(&mut section);
+        } else if let Some((key, _)) = line.split_once(" = ") {
+            fields.push(format!("{section}.{key}"));
+        }
+    }
+    let entries: Vec<&str> = settings::keys().collect();
+    assert_eq!(fields, entries);
+}
+
+/// Values just outside each setting's range, by its kind, taken from the table itself.
+fn outside(valid: settings::Valid) -> Vec<String> {
+    use settings::Valid;
+    match valid {
+        Valid::Int(lo, hi) => {
+            let mut v = vec![(hi + 1).to_string()];
+            if lo > 0 {
+                v.push((lo - 1).to_string());
+            }
+            v
+        }
+        Valid::AtLeast(lo) => vec![(lo - 1).to_string()],
+        Valid::Real(lo, hi) => vec![(lo - 0.5).to_string(), (hi + 0.5).to_string()],
+        Valid::Positive => vec!["0".into(), "-1".into()],
+        Valid::PositiveAtMost(hi) => vec!["0".into(), (hi * 2.0).to_string()],
+        Valid::NonNegative => vec!["-1".into()],
+        Valid::Bool => vec!["maybe".into()],
+        Valid::Options(_) => vec!["no_such_reading".into()],
+        Valid::Any | Valid::Rule(_) => Vec::new(),
+    }
+}
+
+/// Every setting's range is enforced as its entry says: each value just outside it is
+/// refused (by `--set` or by validation) naming the setting, and the values at its ends (and
+/// each option of a reading) are accepted.
+#[test]
+fn every_range_in_the_table_is_enforced() {
+    use settings::Valid;
+    let mut checked = 0;
+    for s in settings::SETTINGS {
+        for bad in outside(s.valid) {
+            let mut c = Config::default();
+            let err = match c.set(&format!("{}={bad}", s.key)) {
+                Err(e) => e,
+                Ok(()) => c
+                    .validate()
+                    .expect_err(&format!("{}={bad} is outside {:?}", s.key, s.valid)),
+            };
+            let (_, field) = s.section_and_field();
+            assert!(err.to_string().contains(field), "{}={bad}: {err}", s.key);
+            checked += 1;
+        }
+        let inside: Vec<String> = match s.valid {
+            Valid::Int(lo, hi) => vec![lo.to_string(), hi.to_string()],
+            Valid::Real(lo, hi) => vec![lo.to_string(), hi.to_string()],
+            Valid::PositiveAtMost(hi) => vec![hi.to_string()],
+            Valid::Options(words) => words.iter().map(|w| (*w).to_owned()).collect(),
+            _ => Vec::new(),
+        };
+        for good in inside {
+            let mut c = Config::default();
+            c.set(&format!("{}={good}", s.key))
+                .unwrap_or_else(|e| panic!("{}={good} is inside {:?}: {e}", s.key, s.valid));
+            // Its own range holds; a rule of another setting tied to it may not (8 voxels
+            // leave no room for the default valued rocks).
+            if let Err(e) = c.validate() {
+                assert!(!e.to_string().contains(s.key), "{}={good}: {e}", s.key);
+            }
+        }
+    }
+    assert!(checked >= 50, "{checked} values outside the ranges");
+}
+
+/// Each setting added after runs were first recorded names a value before it that its field
+/// reads, and a recording without the setting reads back with that value.
+#[test]
+fn a_recording_without_an_added_setting_reads_back_with_its_before_value() {
+    let added: Vec<_> = settings::SETTINGS
+        .iter()
+        .filter(|s| s.before.is_some())
+        .collect();
+    assert_eq!(added.len(), 9);
+    for s in added {
+        let (section, field) = s.section_and_field();
+        let mut doc: toml::Table = toml::from_str(&Config::default().to_toml()).unwrap();
+        doc[section].as_table_mut().unwrap().remove(field).unwrap();
+        let c = Config::from_recorded_toml(&toml::to_string(&doc).unwrap()).unwrap();
+        let back: toml::Table = toml::from_str(&c.to_toml()).unwrap();
+        let want: toml::Table = toml::from_str(&format!("v = {}", s.before.unwrap())).unwrap();
+        assert_eq!(back[section][field], want["v"], "{}", s.key);
+    }
+}
+
+/// `docs/settings.md` holds the table `redrock-sim config --table` prints (regenerate it
+/// with that command when a setting changes).
+#[test]
+fn the_docs_settings_table_is_the_tables_own() {
+    let docs = include_str!("../../../docs/settings.md");
+    let table = settings::markdown_table(&Config::default().to_toml());
+    assert!(
+        docs.contains(&table),
+        "docs/settings.md is stale: regenerate its table with `redrock-sim config --table`"
+    );
 }

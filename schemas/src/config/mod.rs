@@ -1,11 +1,26 @@
-//! Every simulation parameter in one serde struct, with the paper's values as defaults.
-//! Loaded from TOML (unknown keys are errors), overridden field by field with `--set`.
+//! The configuration: every simulation parameter in one serde struct, with the paper's
+//! values (and the calibrated ones) as defaults. It is part of the file format (every run
+//! records it in `/run`, its Metadata and its `config.toml` attachment), so it lives here,
+//! where the simulator, the analyzer and the replay all read it.
+//!
+//! - this module: the sections, their fields and defaults, and the readings' enums;
+//! - [`settings`]: one entry per setting (key, the one-line doc with the paper's section,
+//!   its valid range or options, the value recordings made before it existed imply), from
+//!   which validation, the migration of old files, the `--set` key list and the settings
+//!   table of `docs/settings.md` come; a test holds it to the sections' fields;
+//! - [`validate`]: the range of every setting, and the rules that tie settings together;
+//! - [`text`]: TOML in and out, `--set`, a recorded configuration read back, and
+//!   [`text::ConfigSource`] (a `--config` file and `--set` overrides, loaded).
 
-use std::path::{Path, PathBuf};
+pub mod settings;
+pub mod text;
+pub mod validate;
 
-use redrock_schemas::exit::UsageError;
-use redrock_schemas::settings::ADDED_SETTINGS;
+use std::path::PathBuf;
+
 use serde::{Deserialize, Serialize};
+
+use crate::validate::FOV_VOXELS;
 
 /// Errors of configuration loading, overriding and validation.
 #[derive(Debug, thiserror::Error)]
@@ -532,7 +547,7 @@ impl Default for SimulationConfig {
 
 /// Valid FOV sizes and their index into `detection.pods`: the schema's one table (a
 /// recorded FOV outside it is invalid input for every reader).
-pub const FOV_SIZES: [u32; 4] = redrock_schemas::validate::FOV_VOXELS;
+pub const FOV_SIZES: [u32; 4] = FOV_VOXELS;
 
 /// Index of a FOV size in [`FOV_SIZES`].
 #[must_use]
@@ -548,268 +563,6 @@ impl Config {
             HeuristicFov::Voxels(v) => v,
             HeuristicFov::NeuralInitial => self.evolution.initial_fov_voxels,
         }
-    }
-
-    /// Loads a TOML file; missing fields take defaults, unknown keys are errors.
-    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text).map_err(|message| ConfigError::Parse {
-            path: path.to_path_buf(),
-            message,
-        })
-    }
-
-    fn from_toml_str(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string().trim().replace('\n', " "))
-    }
-
-    /// The effective configuration as TOML (what `redrock-sim config` prints).
-    #[must_use]
-    pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("config serializes to TOML")
-    }
-
-    /// Applies one `key=value` override, e.g. `agents.comm_range_voxels=50`.
-    pub fn set(&mut self, arg: &str) -> Result<(), ConfigError> {
-        let (key, value) = arg.split_once('=').ok_or_else(|| ConfigError::SetSyntax {
-            arg: arg.to_owned(),
-        })?;
-        let key = key.trim();
-        let value = value.trim();
-        let mut doc: toml::Table = toml::from_str(&self.to_toml()).expect("own TOML parses");
-        let unknown = || ConfigError::UnknownKey {
-            key: key.to_owned(),
-            valid: all_keys().join(", "),
-        };
-        let (section, field) = key.split_once('.').ok_or_else(unknown)?;
-        let table = doc
-            .get_mut(section)
-            .and_then(toml::Value::as_table_mut)
-            .ok_or_else(unknown)?;
-        let slot = table.get_mut(field).ok_or_else(unknown)?;
-        // Parse the value as TOML; a bare word is taken as a string (e.g. mode=group).
-        let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
-            .ok()
-            .and_then(|mut t| t.remove("v"))
-            .unwrap_or_else(|| toml::Value::String(value.to_owned()));
-        // TOML integers are accepted where the field is a float.
-        let parsed = match (&*slot, parsed) {
-            (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
-            (_, p) => p,
-        };
-        *slot = parsed;
-        let text = toml::to_string(&doc).expect("table serializes");
-        *self = Self::from_toml_str(&text).map_err(|message| ConfigError::BadValue {
-            key: key.to_owned(),
-            value: value.to_owned(),
-            message,
-        })?;
-        Ok(())
-    }
-
-    /// Checks every field's range. Errors name the field and the valid range.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        use redrock_schemas::validate::{
-            MAX_AGENTS, MAX_ITERATIONS_PER_EPOCH, MAX_WORLD_SIZE_VOXELS,
-        };
-        fn check(
-            ok: bool,
-            field: &'static str,
-            value: impl std::fmt::Display,
-            valid: &str,
-        ) -> Result<(), ConfigError> {
-            if ok {
-                Ok(())
-            } else {
-                Err(ConfigError::OutOfRange {
-                    field,
-                    value: value.to_string(),
-                    valid: valid.to_owned(),
-                })
-            }
-        }
-        /// One field's check, the field named once: `in RANGE` (inclusive; the message
-        /// states the range's values), `> 0` or `>= 0` (finite).
-        macro_rules! ensure_field {
-            ($cfg:ident . $section:ident . $field:ident in $range:expr) => {{
-                let (range, value) = ($range, $cfg.$section.$field);
-                check(
-                    range.contains(&value),
-                    concat!(stringify!($section), ".", stringify!($field)),
-                    value,
-                    &format!("{}..={}", range.start(), range.end()),
-                )?;
-            }};
-            ($cfg:ident . $section:ident . $field:ident > 0) => {{
-                let value = $cfg.$section.$field;
-                check(
-                    value > 0.0 && value.is_finite(),
-                    concat!(stringify!($section), ".", stringify!($field)),
-                    value,
-                    "> 0",
-                )?;
-            }};
-            ($cfg:ident . $section:ident . $field:ident >= 0) => {{
-                let value = $cfg.$section.$field;
-                check(
-                    value >= 0.0 && value.is_finite(),
-                    concat!(stringify!($section), ".", stringify!($field)),
-                    value,
-                    ">= 0",
-                )?;
-            }};
-        }
-        let w = &self.world;
-        ensure_field!(self.world.size_voxels in 8..=MAX_WORLD_SIZE_VOXELS);
-        let base = u64::from(w.size_voxels).pow(2);
-        check(
-            u64::from(w.valued_rocks) <= base,
-            "world.valued_rocks",
-            w.valued_rocks,
-            &format!("0..={base} (the base's rock count)"),
-        )?;
-        ensure_field!(self.world.centroids in 1..=64);
-        check(
-            w.structure_sigmas_voxels.len() == 10,
-            "world.structure_sigmas_voxels",
-            format!("{} entries", w.structure_sigmas_voxels.len()),
-            "exactly 10 entries (structures 0..9)",
-        )?;
-        check(
-            w.structure_sigmas_voxels
-                .iter()
-                .all(|s| s.is_finite() && *s >= 0.0),
-            "world.structure_sigmas_voxels",
-            format!("{:?}", w.structure_sigmas_voxels),
-            "finite values >= 0 (0 = uniform)",
-        )?;
-        check(
-            w.structure_sigma_scale.is_finite()
-                && (0.01..=100.0).contains(&w.structure_sigma_scale),
-            "world.structure_sigma_scale",
-            w.structure_sigma_scale,
-            "0.01..=100",
-        )?;
-        check(
-            w.lander_voxels.iter().all(|&c| c < w.size_voxels),
-            "world.lander_voxels",
-            format!("{:?}", w.lander_voxels),
-            &format!("each coordinate in 0..{}", w.size_voxels),
-        )?;
-        check(
-            w.max_agents_per_voxel >= 1,
-            "world.max_agents_per_voxel",
-            w.max_agents_per_voxel,
-            ">= 1",
-        )?;
-        let a = &self.agents;
-        let capacity = u64::from(w.size_voxels).pow(3) * u64::from(w.max_agents_per_voxel);
-        check(
-            a.explorers >= 1 && u64::from(a.explorers) <= capacity.min(u64::from(MAX_AGENTS)),
-            "agents.explorers",
-            a.explorers,
-            &format!("1..={MAX_AGENTS} (and at most the world's voxel capacity)"),
-        )?;
-        ensure_field!(self.agents.battery_units > 0);
-        ensure_field!(self.agents.lander_battery_units >= 0);
-        ensure_field!(self.agents.action_cost_units >= 0);
-        ensure_field!(self.agents.max_move_voxels in 1.0..=1000.0);
-        ensure_field!(self.agents.comm_range_voxels > 0);
-        ensure_field!(self.agents.recharge_threshold_units >= 0);
-        ensure_field!(self.agents.energy_reward_per_value >= 0);
-        ensure_field!(self.agents.memory_targets in 1..=4096);
-        check(
-            u64::from(a.explorers) * u64::from(a.memory_targets) <= 1 << 27,
-            "agents.memory_targets",
-            a.memory_targets,
-            "at most 2^27 / agents.explorers (the target memory of all explorers)",
-        )?;
-        ensure_field!(self.agents.memory_evaluations in 1..=4096);
-        check(
-            u64::from(a.explorers) * u64::from(a.memory_evaluations) <= 1 << 27,
-            "agents.memory_evaluations",
-            a.memory_evaluations,
-            "at most 2^27 / agents.explorers (the evaluation cells of all explorers, kept flat)",
-        )?;
-        ensure_field!(self.agents.heading_change_probability in 0.0..=1.0);
-        check(
-            self.detection.pods.iter().all(|p| (0.0..=1.0).contains(p)),
-            "detection.pods",
-            format!("{:?}", self.detection.pods),
-            "each in 0..=1",
-        )?;
-        let h = &self.heuristic;
-        check(
-            fov_index(self.heuristic_fov_voxels()).is_some(),
-            "heuristic.fov_voxels",
-            h.fov_voxels,
-            &format!("one of 1, 9, 25, 49, or \"{NEURAL_INITIAL}\""),
-        )?;
-        for (field, p) in [
-            ("heuristic.detector", &h.detector),
-            ("heuristic.evaluator", &h.evaluator),
-            ("heuristic.communicator", &h.communicator),
-        ] {
-            let sum: f64 = p.iter().sum();
-            check(
-                p.iter().all(|x| (0.0..=1.0).contains(x)) && (sum - 1.0).abs() < 1e-9,
-                field,
-                format!("{p:?}"),
-                "four probabilities in 0..=1 summing to 1",
-            )?;
-        }
-        ensure_field!(self.simulation.iterations in 1..=MAX_ITERATIONS_PER_EPOCH);
-        let e = &self.evolution;
-        ensure_field!(self.evolution.generations in 1..=100_000);
-        ensure_field!(self.evolution.epochs in 1..=100_000);
-        ensure_field!(self.evolution.epoch_iterations in 1..=MAX_ITERATIONS_PER_EPOCH);
-        check(
-            (10..=100_000).contains(&e.population) && e.population.is_multiple_of(10),
-            "evolution.population",
-            e.population,
-            "a multiple of 10 (the hidden slots) in 10..=100000",
-        )?;
-        check(
-            e.elite_fraction > 0.0 && e.elite_fraction <= 1.0,
-            "evolution.elite_fraction",
-            e.elite_fraction,
-            "(0, 1]",
-        )?;
-        ensure_field!(self.evolution.children_per_pair in 1..=1000);
-        ensure_field!(self.evolution.mutation_probability in 0.0..=1.0);
-        for (field, v) in [
-            ("evolution.mutation_range", e.mutation_range),
-            ("evolution.cauchy_scale", e.cauchy_scale),
-            ("evolution.weight_limit", e.weight_limit),
-            ("evolution.initial_weight_limit", e.initial_weight_limit),
-        ] {
-            check(v > 0.0 && v.is_finite() && v <= 1e6, field, v, "(0, 1e6]")?;
-        }
-        check(
-            fov_index(e.initial_fov_voxels).is_some(),
-            "evolution.initial_fov_voxels",
-            e.initial_fov_voxels,
-            "one of 1, 9, 25, 49",
-        )?;
-        check(
-            e.checkpoint_every >= 1,
-            "evolution.checkpoint_every",
-            e.checkpoint_every,
-            ">= 1",
-        )?;
-        ensure_field!(self.evolution.burst_stagnation_generations in 1..=100_000);
-        check(
-            e.burst_cauchy_scale > 0.0
-                && e.burst_cauchy_scale.is_finite()
-                && e.burst_cauchy_scale <= 1e6,
-            "evolution.burst_cauchy_scale",
-            e.burst_cauchy_scale,
-            "(0, 1e6]",
-        )?;
-        Ok(())
     }
 }
 
@@ -828,7 +581,7 @@ impl Config {
         c.world.lander_voxels = [0, 0, 0];
         c.model.discovery = Discovery::Algorithm;
         c.detection.false_positives = true;
-        c.detection.max_altitude_voxels = redrock_schemas::validate::MAX_WORLD_SIZE_VOXELS;
+        c.detection.max_altitude_voxels = crate::validate::MAX_WORLD_SIZE_VOXELS;
         c.heuristic.fov_voxels = HeuristicFov::Voxels(1);
         c.evolution.burst = Burst::Off;
         c
@@ -847,86 +600,6 @@ impl Config {
         c.world.lander_voxels = [100, 100, 0];
         c.heuristic.fov_voxels = HeuristicFov::Voxels(9);
         c
-    }
-}
-
-/// Gives a recorded configuration (a TOML table of sections) the value from before each of
-/// [`ADDED_SETTINGS`] it lacks, so that reading it back with today's defaults for the rest
-/// gives the configuration it ran with.
-pub fn fill_added_settings(config: &mut toml::Table) {
-    for (section, key, before) in ADDED_SETTINGS {
-        let table = config
-            .entry(section)
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        if let Some(table) = table.as_table_mut()
-            && !table.contains_key(key)
-        {
-            let value: toml::Table =
-                toml::from_str(&format!("v = {before}")).expect("a TOML value");
-            table.insert(key.to_owned(), value["v"].clone());
-        }
-    }
-}
-
-impl Config {
-    /// A configuration as a run recorded it (TOML): see [`fill_added_settings`].
-    ///
-    /// # Errors
-    /// Text that is not TOML, or not a configuration.
-    pub fn from_recorded_toml(text: &str) -> Result<Self, toml::de::Error> {
-        let mut table: toml::Table = toml::from_str(text)?;
-        fill_added_settings(&mut table);
-        table.try_into()
-    }
-}
-
-/// Every `section.field` key, for error messages.
-#[must_use]
-pub fn all_keys() -> Vec<String> {
-    let doc: toml::Table = toml::from_str(&Config::default().to_toml()).expect("own TOML parses");
-    let mut keys = Vec::new();
-    for (section, value) in &doc {
-        if let Some(table) = value.as_table() {
-            keys.extend(table.keys().map(|k| format!("{section}.{k}")));
-        }
-    }
-    keys
-}
-
-/// `--config` and `--set`, shared by `run`, `config` and `experiment` (the default: neither).
-#[derive(Debug, Clone, Default, clap::Args)]
-pub struct ConfigSource {
-    /// TOML file with parameters (missing fields take the paper's defaults).
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
-    /// Override one field, e.g. `--set agents.comm_range_voxels=50` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-}
-
-impl ConfigSource {
-    /// Loads, overrides and validates; every failure is a usage error.
-    ///
-    /// # Errors
-    /// The file, a `--set` or the result is not a valid configuration.
-    pub fn load(&self) -> Result<Config, UsageError> {
-        self.load_with(|_| {})
-    }
-
-    /// The config with `between` applied between the base (defaults or `--config`) and the
-    /// `--set` overrides (a preset: `ConfigSource::load_with_preset` in `presets.rs`), so
-    /// that the most explicit setting wins.
-    pub fn load_with(&self, between: impl FnOnce(&mut Config)) -> Result<Config, UsageError> {
-        let mut cfg = match &self.config {
-            Some(path) => Config::from_file(path).map_err(|e| UsageError(e.to_string()))?,
-            None => Config::default(),
-        };
-        between(&mut cfg);
-        for arg in &self.set {
-            cfg.set(arg).map_err(|e| UsageError(e.to_string()))?;
-        }
-        cfg.validate().map_err(|e| UsageError(e.to_string()))?;
-        Ok(cfg)
     }
 }
 
