@@ -141,99 +141,125 @@ fn command_modules_do_not_import_the_command_line() {
     );
 }
 
-/// No import circles between the modules of a crate: every module's references to another
-/// (`crate::a::b` or `super::b`, outside comments, resolved to the longest path that names a
-/// module file) form a graph without a cycle. A module and its own ancestors or descendants
-/// are one unit here (a child uses its parent's items by design). Test modules are left
-/// out. Two circles in sim were broken by this issue: `commands/run.rs` and
-/// `commands/resume.rs` (`print_outcome` now lives in `commands/mod.rs`), and a 12-module
-/// one through `error.rs` (library modules take `UsageError` from `redrock_schemas::exit`).
-#[test]
-fn modules_import_one_way() {
-    use std::collections::{BTreeMap, BTreeSet};
-    fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                if p.file_name().is_some_and(|n| n != "tests") {
-                    rust_files(&p, out);
-                }
-            } else if p.extension().is_some_and(|x| x == "rs")
-                && p.file_name().is_some_and(|n| n != "tests.rs")
-            {
-                out.push(p);
+fn rust_files_but_tests(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            if p.file_name().is_some_and(|n| n != "tests") {
+                rust_files_but_tests(&p, out);
             }
+        } else if p.extension().is_some_and(|x| x == "rs")
+            && p.file_name().is_some_and(|n| n != "tests.rs")
+        {
+            out.push(p);
         }
     }
-    // The module path of a file under src/: a/b.rs and a/b/mod.rs are [a, b].
-    fn module_of(rel: &std::path::Path) -> Vec<String> {
-        let mut parts: Vec<String> = rel
-            .iter()
-            .map(|c| c.to_string_lossy().trim_end_matches(".rs").to_owned())
-            .collect();
-        if matches!(
-            parts.last().map(String::as_str),
-            Some("mod" | "lib" | "main")
-        ) {
-            parts.pop();
-        }
-        parts
+}
+
+/// The module path of a file under src/: a/b.rs and a/b/mod.rs are [a, b].
+fn module_of(rel: &std::path::Path) -> Vec<String> {
+    let mut parts: Vec<String> = rel
+        .iter()
+        .map(|c| c.to_string_lossy().trim_end_matches(".rs").to_owned())
+        .collect();
+    if matches!(
+        parts.last().map(String::as_str),
+        Some("mod" | "lib" | "main")
+    ) {
+        parts.pop();
     }
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut circles = Vec::new();
-    for krate in ["schemas/src", "sim/src", "analyze/src", "replay/src", "src"] {
-        let src = root.join(krate);
-        let mut files = Vec::new();
-        rust_files(&src, &mut files);
-        let modules: BTreeMap<Vec<String>, String> = files
-            .iter()
-            .map(|f| {
-                let rel = f.strip_prefix(&src).unwrap();
-                (module_of(rel), rel.display().to_string())
-            })
-            .collect();
-        let related = |a: &[String], b: &[String]| a.starts_with(b) || b.starts_with(a);
-        let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
-        for f in &files {
-            let from = module_of(f.strip_prefix(&src).unwrap());
-            let text = std::fs::read_to_string(f).unwrap();
-            for line in text.lines() {
-                let code = line.split("//").next().unwrap_or_default();
-                for (prefix, base) in [
-                    ("crate::", Vec::new()),
-                    ("super::", from[..from.len().saturating_sub(1)].to_vec()),
-                ] {
-                    for (at, _) in code.match_indices(prefix) {
-                        // `redrock_schemas::crate::` never occurs; skip `foo_super::`.
-                        if code[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
-                            continue;
+    parts
+}
+
+/// One module's reference to another.
+struct Import {
+    from: Vec<String>,
+    to: Vec<String>,
+    /// `file:line: code`, for messages.
+    at: String,
+}
+
+/// The modules of the crate whose sources are in `src` (path -> file), and every reference
+/// (`crate::a::b` or `super::b`, outside comments, resolved to the longest path that names a
+/// module file) from one module to another that is neither its ancestor nor its descendant
+/// (a child uses its parent's items by design). Test modules are left out.
+fn imports(src: &std::path::Path) -> (BTreeMap<Vec<String>, String>, Vec<Import>) {
+    let mut files = Vec::new();
+    rust_files_but_tests(src, &mut files);
+    let modules: BTreeMap<Vec<String>, String> = files
+        .iter()
+        .map(|f| {
+            let rel = f.strip_prefix(src).unwrap();
+            (module_of(rel), rel.display().to_string())
+        })
+        .collect();
+    let related = |a: &[String], b: &[String]| a.starts_with(b) || b.starts_with(a);
+    let mut found = Vec::new();
+    for f in &files {
+        let from = module_of(f.strip_prefix(src).unwrap());
+        let text = std::fs::read_to_string(f).unwrap();
+        for (k, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or_default();
+            for (prefix, base) in [
+                ("crate::", Vec::new()),
+                ("super::", from[..from.len().saturating_sub(1)].to_vec()),
+            ] {
+                for (at, _) in code.match_indices(prefix) {
+                    // `redrock_schemas::crate::` never occurs; skip `foo_super::`.
+                    if code[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_') {
+                        continue;
+                    }
+                    let rest = &code[at + prefix.len()..];
+                    let path: Vec<String> = rest
+                        .split("::")
+                        .map(|s| {
+                            s.chars()
+                                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                                .collect::<String>()
+                        })
+                        .take_while(|s| !s.is_empty())
+                        .collect();
+                    let mut target = base.clone();
+                    let mut best = None;
+                    for p in path {
+                        target.push(p);
+                        if modules.contains_key(&target) {
+                            best = Some(target.clone());
                         }
-                        let rest = &code[at + prefix.len()..];
-                        let path: Vec<String> = rest
-                            .split("::")
-                            .map(|s| {
-                                s.chars()
-                                    .take_while(|c| c.is_alphanumeric() || *c == '_')
-                                    .collect::<String>()
-                            })
-                            .take_while(|s| !s.is_empty())
-                            .collect();
-                        let mut target = base.clone();
-                        let mut best = None;
-                        for p in path {
-                            target.push(p);
-                            if modules.contains_key(&target) {
-                                best = Some(target.clone());
-                            }
-                        }
-                        if let Some(to) = best
-                            && !related(&from, &to)
-                        {
-                            edges.entry(from.clone()).or_default().insert(to);
-                        }
+                    }
+                    if let Some(to) = best
+                        && !related(&from, &to)
+                    {
+                        found.push(Import {
+                            from: from.clone(),
+                            to,
+                            at: format!("{}:{}: {}", f.display(), k + 1, line.trim()),
+                        });
                     }
                 }
             }
+        }
+    }
+    (modules, found)
+}
+
+const CRATES: [&str; 5] = ["schemas/src", "sim/src", "analyze/src", "replay/src", "src"];
+
+/// No import circles between the modules of a crate: the references [`imports`] finds form
+/// a graph without a cycle. Two circles in sim were broken by the circles issue:
+/// `commands/run.rs` and `commands/resume.rs` (`print_outcome` now lives in
+/// `commands/mod.rs`), and a 12-module one through `error.rs` (library modules take
+/// `UsageError` from `redrock_schemas::exit`). A circle hidden behind the crate root's
+/// re-exports is found too: see [`modules_reach_names_through_their_owners`].
+#[test]
+fn modules_import_one_way() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut circles = Vec::new();
+    for krate in CRATES {
+        let (modules, found) = imports(&root.join(krate));
+        let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
+        for i in found {
+            edges.entry(i.from).or_default().insert(i.to);
         }
         // Strongly connected components with more than one module are circles.
         let names: Vec<&Vec<String>> = modules.keys().collect();
@@ -271,5 +297,168 @@ fn modules_import_one_way() {
         circles.is_empty(),
         "import circles:\n{}",
         circles.join("\n")
+    );
+}
+
+/// The layers of each crate's top-level modules, lowest first (ARCHITECTURE.md, "Layers
+/// inside each crate"). A module may import from its own layer and the layers below.
+const LAYERS: [(&str, &[&[&str]]); 5] = [
+    (
+        "schemas/src",
+        &[
+            &["exit", "fast", "roles", "topic", "violation"],
+            &["reader", "writer"],
+            &["validate"],
+            &["config", "synthetic"],
+        ],
+    ),
+    (
+        "sim/src",
+        &[
+            &["rng", "spatial", "world", "memory", "groups"],
+            &["sim", "neural", "heuristic", "evolution", "parallel"],
+            &["record", "ne", "sidecar", "presets", "spec", "resume"],
+            &["experiment"],
+            &["status"],
+            &["error"],
+            &["commands"],
+            &["cli"],
+            &["main"],
+        ],
+    ),
+    (
+        "analyze/src",
+        &[
+            &["stats", "roles", "plots", "config_diff"],
+            &["ingest"],
+            &["error"],
+            &["runs"],
+            &["claims", "cycle", "headroom"],
+            &["baselines"],
+            &["report", "calibrate"],
+            &["compare", "sensitivity"],
+            &["commands"],
+            &["cli"],
+            &["main"],
+        ],
+    ),
+    (
+        "replay/src",
+        &[
+            &["catalog", "display"],
+            &["error", "scene"],
+            &["epoch", "blueprint"],
+            &["foxglove"],
+            &["export"],
+            &["commands"],
+            &["cli"],
+            &["main"],
+        ],
+    ),
+    ("src", &[&["commands"], &["main"]]),
+];
+
+/// Inside each crate, imports point down its layers ([`LAYERS`]): no module imports from a
+/// module of a higher layer, and every top-level module has a layer (a new one must be
+/// placed in ARCHITECTURE.md and here).
+#[test]
+fn imports_point_down_the_layers() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut upward = Vec::new();
+    let mut unplaced = BTreeSet::new();
+    for (krate, layers) in LAYERS {
+        let layer_of = |m: &[String]| {
+            let top = m.first()?;
+            layers.iter().position(|l| l.contains(&top.as_str()))
+        };
+        let (modules, found) = imports(&root.join(krate));
+        for m in modules.keys().filter(|m| !m.is_empty()) {
+            if layer_of(m).is_none() {
+                unplaced.insert(format!("{krate}/{}", m[0]));
+            }
+        }
+        for i in found {
+            if let (Some(from), Some(to)) = (layer_of(&i.from), layer_of(&i.to))
+                && to > from
+            {
+                upward.push(format!(
+                    "{} (layer {from}) imports {} (layer {to}): {}",
+                    i.from.join("::"),
+                    i.to.join("::"),
+                    i.at
+                ));
+            }
+        }
+    }
+    assert!(
+        unplaced.is_empty(),
+        "modules in no layer (add them to ARCHITECTURE.md and LAYERS): {unplaced:?}"
+    );
+    assert!(
+        upward.is_empty(),
+        "imports up the layers:\n{}",
+        upward.join("\n")
+    );
+}
+
+/// Modules take what they need from the module that owns it, not through the names the
+/// crate root re-exports (`pub use` in lib.rs) for other crates: a path through the root
+/// hides which module a module depends on, and with it a circle from the tests above.
+#[test]
+fn modules_reach_names_through_their_owners() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut offenders = Vec::new();
+    for krate in CRATES {
+        let src = root.join(krate);
+        let Ok(lib) = std::fs::read_to_string(src.join("lib.rs")) else {
+            continue;
+        };
+        // The names of `pub use a::{B, C};` and `pub use a::B;` in the root.
+        let mut exported = BTreeSet::new();
+        for item in lib.split("pub use ").skip(1) {
+            let item = &item[..item.find(';').unwrap_or(item.len())];
+            let names = item.rsplit_once("::{").map_or_else(
+                || item.rsplit("::").next().unwrap_or_default().to_owned(),
+                |(_, group)| group.trim_end_matches('}').to_owned(),
+            );
+            exported.extend(
+                names
+                    .split(',')
+                    .map(|n| n.trim().to_owned())
+                    .filter(|n| !n.is_empty()),
+            );
+        }
+        let mut files = Vec::new();
+        rust_files_but_tests(&src, &mut files);
+        for f in files.iter().filter(|f| !f.ends_with("lib.rs")) {
+            let text = std::fs::read_to_string(f).unwrap();
+            let code: String = text
+                .lines()
+                .map(|l| l.split("//").next().unwrap_or_default())
+                .collect::<Vec<_>>()
+                .join("\n");
+            let mut used = Vec::new();
+            for (at, _) in code.match_indices("crate::") {
+                let rest = &code[at + "crate::".len()..];
+                if let Some(group) = rest.strip_prefix('{') {
+                    let group = &group[..group.find('}').unwrap_or(group.len())];
+                    used.extend(group.split(',').map(|n| n.trim().to_owned()));
+                } else {
+                    used.push(
+                        rest.chars()
+                            .take_while(|c| c.is_alphanumeric() || *c == '_')
+                            .collect(),
+                    );
+                }
+            }
+            for name in used.into_iter().filter(|n| exported.contains(n)) {
+                offenders.push(format!("{}: crate::{name}", f.display()));
+            }
+        }
+    }
+    assert!(
+        offenders.is_empty(),
+        "names taken through the crate root's re-exports:\n{}",
+        offenders.join("\n")
     );
 }

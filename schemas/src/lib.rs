@@ -31,6 +31,7 @@ pub mod roles;
 pub mod synthetic;
 mod topic;
 pub mod validate;
+mod violation;
 mod writer;
 
 pub use reader::{

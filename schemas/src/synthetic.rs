@@ -5,7 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::{RunWriter, SCHEMA_VERSION, WriteError, proto};
+use crate::writer::{RunWriter, WriteError};
+use crate::{SCHEMA_VERSION, proto};
 
 /// What to write.
 #[derive(Debug, Clone, Copy)]
@@ -270,7 +271,8 @@ pub fn write(path: &Path, spec: &SyntheticRun) -> Result<PathBuf, WriteError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Record, RunReader, TopicSet};
+    use crate::reader::RunReader;
+    use crate::topic::{Record, TopicSet};
 
     #[test]
     fn summaries_agree_with_frames() {
@@ -286,7 +288,7 @@ mod tests {
         let mut epochs = 0;
         let mut reader = RunReader::open(&path, TopicSet::ALL)
             .unwrap()
-            .validated(crate::Validator::new());
+            .validated(crate::validate::Validator::new());
         for m in reader.by_ref() {
             match m.unwrap().record {
                 Record::Frame(f) if f.test => {

@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 use mcap::records::MessageHeader;
 use prost::Message;
 
-use crate::{LOG_TIME_NANOS_PER_ITERATION, Topic, proto};
+use crate::topic::Topic;
+use crate::{LOG_TIME_NANOS_PER_ITERATION, proto};
 
 /// Errors of [`RunWriter`].
 #[derive(Debug, thiserror::Error)]
@@ -323,17 +324,17 @@ impl RunWriter {
     }
 
     /// Copies a message read from another run file, with its log time.
-    pub fn copy(&mut self, msg: &crate::LogMessage) -> Result<(), WriteError> {
+    pub fn copy(&mut self, msg: &crate::reader::LogMessage) -> Result<(), WriteError> {
         let at = msg.log_time_nanos / LOG_TIME_NANOS_PER_ITERATION;
         match &msg.record {
-            crate::Record::Run(r) => self.write_run(r),
+            crate::topic::Record::Run(r) => self.write_run(r),
             // At the message's own time (a copy keeps it as it was).
-            crate::Record::World(m) => self.world_at(at, m),
-            crate::Record::Frame(m) => self.write_frame(at, m),
-            crate::Record::Epoch(m) => self.write_epoch(at, m),
-            crate::Record::Event(m) => self.write_event(at, m),
-            crate::Record::Generation(m) => self.write_generation(at, m),
-            crate::Record::Checkpoint(m) => self.write_checkpoint(at, m),
+            crate::topic::Record::World(m) => self.world_at(at, m),
+            crate::topic::Record::Frame(m) => self.write_frame(at, m),
+            crate::topic::Record::Epoch(m) => self.write_epoch(at, m),
+            crate::topic::Record::Event(m) => self.write_event(at, m),
+            crate::topic::Record::Generation(m) => self.write_generation(at, m),
+            crate::topic::Record::Checkpoint(m) => self.write_checkpoint(at, m),
         }
     }
 
@@ -347,7 +348,8 @@ impl RunWriter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Record, RunReader, TopicSet};
+    use crate::reader::RunReader;
+    use crate::topic::{Record, TopicSet};
 
     #[test]
     fn header_and_first_world_are_on_disk_before_the_run_ends() {

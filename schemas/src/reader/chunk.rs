@@ -4,7 +4,7 @@
 use mcap::records::op;
 
 use super::{MAX_EXPANSION, MIN_BYTES_ALLOWED, RECORD_LENGTH_LIMIT};
-use crate::Topic;
+use crate::topic::Topic;
 use crate::topic::decode;
 
 /// Decodes one message's bytes by its topic's schema.

@@ -24,7 +24,8 @@ use mcap::sans_io::indexed_reader::{
 use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader};
 
 use crate::topic::decode;
-use crate::{Record, SCHEMA_VERSION, Topic, TopicSet, proto};
+use crate::topic::{Record, Topic, TopicSet};
+use crate::{SCHEMA_VERSION, proto};
 
 mod check;
 mod chunk;
@@ -92,7 +93,7 @@ pub enum ReadError {
         /// File concerned.
         path: PathBuf,
         /// The rule it breaks.
-        violation: crate::validate::Violation,
+        violation: crate::violation::Violation,
     },
     /// A message did not decode as its schema.
     #[error("{path}: message {sequence} on {topic} does not decode: {source}")]
@@ -417,12 +418,6 @@ impl RunReader {
             },
             done: false,
         })
-    }
-
-    /// Validates the messages before they are yielded (see [`crate::validate`]).
-    #[must_use]
-    pub fn validated(self, validator: crate::validate::Validator) -> crate::ValidatedReader {
-        crate::ValidatedReader::new(self, validator)
     }
 
     /// Chunks read and decompressed so far, and the file's chunk count (indexed reads only;

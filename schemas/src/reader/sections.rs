@@ -18,7 +18,7 @@ use super::RECORD_LENGTH_LIMIT;
 use super::chunk::{chunk_records, decode_message};
 use super::findings::{Damage, Verified};
 use super::guards::Fields;
-use crate::{Topic, TopicSet};
+use crate::topic::{Topic, TopicSet};
 
 /// Opcode and length of a record.
 const HEAD: u64 = 9;

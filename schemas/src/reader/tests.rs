@@ -3,7 +3,7 @@
 use super::guards::records_within;
 use super::last::last_message_counting;
 use super::*;
-use crate::RunWriter;
+use crate::writer::RunWriter;
 
 fn sample(path: &Path, frames: u32) {
     let mut w = RunWriter::create_with_chunk_size(path, 4096).unwrap();

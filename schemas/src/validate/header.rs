@@ -2,8 +2,10 @@
 //! against them.
 
 use super::rules::Ctx;
-use super::{MAX_AGENTS, MAX_ITERATIONS_PER_EPOCH, MAX_WORLD_SIZE_VOXELS, Violation};
-use crate::{LOG_TIME_NANOS_PER_ITERATION, proto, topics};
+use super::{MAX_AGENTS, MAX_ITERATIONS_PER_EPOCH, MAX_WORLD_SIZE_VOXELS};
+use crate::topic::topics;
+use crate::violation::Violation;
+use crate::{LOG_TIME_NANOS_PER_ITERATION, proto};
 
 /// What a valid `/run` header says, as the rest of the file is checked against it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

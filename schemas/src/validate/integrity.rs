@@ -2,19 +2,7 @@
 
 use std::path::Path;
 
-/// One broken rule: which message, which field, and what is wrong with it.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{topic} message {sequence}, field {field}: {problem}")]
-pub struct Violation {
-    /// Topic of the message.
-    pub topic: &'static str,
-    /// Its MCAP sequence number.
-    pub sequence: u32,
-    /// The field (protobuf name; `log_time` for the MCAP envelope).
-    pub field: &'static str,
-    /// What is wrong, with the valid range.
-    pub problem: String,
-}
+use crate::violation::Violation;
 
 /// Violations of one kind (topic and field): the first one and how many messages had it.
 #[derive(Debug, Clone, PartialEq, Eq)]

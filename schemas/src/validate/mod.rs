@@ -43,9 +43,9 @@
 //! assert!(v.to_string().contains("1..=1000000"), "{v}");
 //! ```
 
-use crate::{
-    LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunReader, TopicSet, proto,
-};
+use crate::reader::{LogMessage, ReadError, RunReader, RunSource};
+use crate::topic::{Record, TopicSet};
+use crate::{LOG_TIME_NANOS_PER_ITERATION, proto};
 
 /// Returns, from the enclosing function, the violation of `$field` in the message `$ctx`
 /// names unless `$ok` holds; the problem (`format!` arguments) is built only when it fails.
@@ -63,8 +63,9 @@ mod rules;
 #[cfg(test)]
 mod tests;
 
+pub use crate::violation::Violation;
 pub use header::{EpochFacts, Header};
-pub use integrity::{Integrity, Violation, ViolationKind};
+pub use integrity::{Integrity, ViolationKind};
 
 /// Most explorers a run may have: the simulator's own limit (`agents.explorers`). A header
 /// above it is refused before anything is allocated for its agents.
@@ -177,6 +178,16 @@ pub struct ValidatedReader {
     done: bool,
 }
 
+impl RunReader {
+    /// Validates the messages before they are yielded (see [`crate::validate`]). Written
+    /// here, beside the validation it wraps the reader in, so that the reader names nothing
+    /// of the validation.
+    #[must_use]
+    pub fn validated(self, validator: Validator) -> ValidatedReader {
+        ValidatedReader::new(self, validator)
+    }
+}
+
 impl ValidatedReader {
     /// Validates the messages of `reader` with `validator`.
     #[must_use]
@@ -234,7 +245,7 @@ impl ValidatedReader {
     /// # Errors
     /// The file cannot be opened, or its `/run` breaks a rule.
     pub fn scan(
-        source: &crate::RunSource,
+        source: &RunSource,
         filter: TopicSet,
         mut each: impl FnMut(LogMessage),
     ) -> Result<Scan, ReadError> {

@@ -6,7 +6,9 @@ use super::{
     FOV_VOXELS, FRAME_PER_AGENT, Header, Integrity, MAX_FIRST_GLOBAL_ITERATION,
     MAX_ITERATIONS_PER_EPOCH, PerAgent, Validator, Verdict, Violation,
 };
-use crate::{LogMessage, Record, proto};
+use crate::proto;
+use crate::reader::LogMessage;
+use crate::topic::Record;
 
 /// The message being checked, for naming violations.
 pub(super) struct Ctx {

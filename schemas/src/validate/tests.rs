@@ -3,7 +3,8 @@
 use std::path::Path;
 
 use super::*;
-use crate::{Record, SCHEMA_VERSION, topics};
+use crate::SCHEMA_VERSION;
+use crate::topic::{Record, topics};
 
 const N: u32 = 3;
 

@@ -3,7 +3,8 @@
 
 use super::{Ctx, HIDDEN_SLOTS, check_exhaustion, each_value, finite_nonnegative};
 use crate::proto;
-use crate::validate::{FOV_VOXELS, Header, MAX_ITERATIONS_PER_EPOCH, Validator, Violation};
+use crate::validate::{FOV_VOXELS, Header, MAX_ITERATIONS_PER_EPOCH, Validator};
+use crate::violation::Violation;
 
 impl Validator {
     pub(super) fn generation(
