@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::sync::LazyLock;
 
 use redrock_schemas::config::Config;
-use redrock_schemas::config::settings::SETTINGS;
+use redrock_schemas::config::settings;
 
 /// The default configuration, as TOML (what `redrock-sim config` prints).
 pub static DEFAULTS_TOML: LazyLock<String> = LazyLock::new(|| Config::default().to_toml());
@@ -72,7 +72,7 @@ fn parse_recorded(text: &str) -> Result<BTreeMap<String, String>, ConfigDiffErro
     })?;
     let mut out = BTreeMap::new();
     flatten("", &value, &mut out);
-    for (setting, before) in SETTINGS.iter().filter_map(|s| Some((s, s.before?))) {
+    for (setting, before) in settings::all().filter_map(|s| Some((s, s.before?))) {
         let (section, key) = setting.section_and_field();
         if value.get(section).is_some_and(toml::Value::is_table) {
             out.entry(format!("{section}.{key}"))

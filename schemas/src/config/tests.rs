@@ -373,7 +373,7 @@ fn outside(valid: settings::Valid) -> Vec<String> {
 fn every_range_in_the_table_is_enforced() {
     use settings::Valid;
     let mut checked = 0;
-    for s in settings::SETTINGS {
+    for s in settings::all() {
         for bad in outside(s.valid) {
             let mut c = Config::default();
             let err = match c.set(&format!("{}={bad}", s.key)) {
@@ -411,10 +411,7 @@ fn every_range_in_the_table_is_enforced() {
 /// reads, and a recording without the setting reads back with that value.
 #[test]
 fn a_recording_without_an_added_setting_reads_back_with_its_before_value() {
-    let added: Vec<_> = settings::SETTINGS
-        .iter()
-        .filter(|s| s.before.is_some())
-        .collect();
+    let added: Vec<_> = settings::all().filter(|s| s.before.is_some()).collect();
     assert_eq!(added.len(), 9);
     for s in added {
         let (section, field) = s.section_and_field();

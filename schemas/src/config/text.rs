@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::settings::{SETTINGS, keys};
+use super::settings::{all, keys};
 use super::{Config, ConfigError};
 use crate::exit::UsageError;
 
@@ -75,7 +75,7 @@ impl Config {
 /// lacks, so that reading it back with today's defaults for the rest gives the configuration
 /// it ran with.
 pub fn fill_added_settings(config: &mut toml::Table) {
-    for setting in SETTINGS {
+    for setting in all() {
         let Some(before) = setting.before else {
             continue;
         };

@@ -1,9 +1,9 @@
 //! Validation of a configuration: every setting's range from its entry in
-//! [`super::settings::SETTINGS`], and the rules of the settings whose entry says
+//! [`super::settings::all`], and the rules of the settings whose entry says
 //! [`Valid::Rule`] (a list, or a tie to other settings). Errors name the setting and its valid
 //! values.
 
-use super::settings::{SETTINGS, Setting, Valid};
+use super::settings::{Setting, Valid, all};
 use super::{Config, ConfigError, NEURAL_INITIAL, fov_index};
 use crate::validate::MAX_AGENTS;
 
@@ -72,7 +72,7 @@ impl Config {
     /// of the defaults reaches every rule).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let doc: toml::Table = toml::from_str(&self.to_toml()).expect("own TOML parses");
-        for s in SETTINGS {
+        for s in all() {
             let (section, field) = s.section_and_field();
             let value = doc
                 .get(section)
