@@ -25,15 +25,12 @@ pub mod text;
 pub mod validate;
 mod world;
 
-pub use agents::{AgentConfig, DetectionConfig};
-pub use evolution::{
-    Burst, ConeSelection, DeployFrom, EvolutionConfig, MotorOutputs, MutationDistribution,
-};
-pub use heuristic::{
-    CreditConfig, CreditMode, HeuristicConfig, HeuristicFov, NEURAL_INITIAL, SimulationConfig,
-};
-pub use model::{Discovery, ModelConfig};
-pub use world::WorldConfig;
+// Each section's types under `config::` (a new enum needs no line here).
+pub use agents::*;
+pub use evolution::*;
+pub use heuristic::*;
+pub use model::*;
+pub use world::*;
 
 use std::path::PathBuf;
 
