@@ -5,18 +5,13 @@
 use std::path::Path;
 
 use rand::RngExt;
-use rand::seq::SliceRandom;
-use redrock_schemas::roles::Role;
 use redrock_schemas::{RunWriter, WriteError, proto};
 
 use crate::evolution::{Operators, expressed_inputs};
-use crate::neural::{GENES, HIDDEN, Network, NeuralTeam, Neuron};
+use crate::neural::{GENES, HIDDEN, Network, Neuron};
 use crate::parallel;
-use crate::record::{
-    EpochId, EpochLog, EpochRecorder, RecordLevel, RunOutcome, exhaustion_proto, summary_proto,
-};
+use crate::record::{RecordLevel, RunOutcome};
 use crate::rng::{rng_for, stream};
-use crate::sim::{AgentStats, Exhaustion, Simulation};
 use redrock_schemas::config::{Burst, Config, DeployFrom, fov_index};
 
 /// Which neuro-evolution method.
@@ -72,38 +67,6 @@ pub struct ResumePoint {
 
 /// Progress callback payload: (work done, total work) in agent-iterations.
 pub type Progress<'a> = &'a mut dyn FnMut(u64, u64);
-
-fn role_counts(stats: &[AgentStats]) -> [u32; 5] {
-    // detectors, evaluators, communicators, unspecialized, inactive: the rule of
-    // `redrock_schemas::roles`, the one the analyzer and the replay apply to the same counts.
-    let mut c = [0u32; 5];
-    for s in stats {
-        c[Role::of(&s.iterations).index()] += 1;
-    }
-    c
-}
-
-/// Shares of the team's agent-iterations per activity (detect, evaluate, move, communicate,
-/// recharge, idle).
-fn action_shares(stats: &[AgentStats]) -> Vec<f64> {
-    let mut counts = [0u64; 6];
-    for s in stats {
-        for (c, &it) in counts.iter_mut().zip(&s.iterations) {
-            *c += u64::from(it);
-        }
-    }
-    let total: u64 = counts.iter().sum();
-    counts
-        .iter()
-        .map(|&c| {
-            if total == 0 {
-                0.0
-            } else {
-                c as f64 / total as f64
-            }
-        })
-        .collect()
-}
 
 impl NeRun {
     fn slot_size(&self) -> usize {
@@ -190,217 +153,6 @@ impl NeRun {
         let e = &self.config.evolution;
         self.work_through(e.generations)
             + u64::from(self.config.agents.explorers) * u64::from(self.config.simulation.iterations)
-    }
-
-    /// `team` as the controllers of a simulation, reading the motor outputs as configured.
-    fn controllers(&self, team: Vec<Network>) -> NeuralTeam {
-        NeuralTeam::new(team).with_outputs(self.config.evolution.motor_outputs)
-    }
-
-    /// How `team` does in an unrecorded test simulation on the run's test world (the world
-    /// of the final test: generation index `generations`, epoch 0): its RRVG is
-    /// `valued_delivered`.
-    fn test_outcome(&self, team: Vec<Network>) -> Exhaustion {
-        let cfg = &self.config;
-        let mut sim = Simulation::new(
-            cfg,
-            self.structure,
-            self.seed,
-            u64::from(cfg.evolution.generations),
-            0,
-            cfg.evolution.initial_fov_voxels,
-        );
-        sim.run(&mut self.controllers(team), cfg.simulation.iterations);
-        sim.exhaustion()
-    }
-
-    /// Runs one epoch of `team`, its records kept in an [`EpochLog`] for the run's thread to
-    /// write: the world of (`world_generation`, `world_epoch`), `iterations` long, its clock
-    /// starting at global iteration `clock`, with frames and events if `detail`.
-    #[allow(clippy::too_many_arguments)]
-    fn epoch(
-        &self,
-        team: Vec<Network>,
-        genotypes: &[Vec<usize>],
-        id: EpochId,
-        world_generation: u64,
-        world_epoch: u64,
-        iterations: u32,
-        clock: u64,
-        detail: bool,
-    ) -> Result<EpochDone, WriteError> {
-        let fov = self.config.evolution.initial_fov_voxels;
-        let mut sim = Simulation::new(
-            &self.config,
-            self.structure,
-            self.seed,
-            world_generation,
-            world_epoch,
-            fov,
-        );
-        let mut rec = EpochRecorder::new(self.record, self.frame_stride);
-        rec.set_detail(detail);
-        rec.set_next_global_iteration(clock);
-        rec.set_genotypes(genotypes);
-        sim.set_record_events(rec.wants_events());
-        let mut controller = self.controllers(team);
-        let mut log = EpochLog::default();
-        rec.begin_epoch(&mut log, &sim, id)?;
-        while sim.iteration() < iterations {
-            sim.step(&mut controller);
-            rec.after_step(&mut log, &mut sim, id)?;
-        }
-        rec.end_epoch(&mut log, &sim, id)?;
-        let summary = summary_proto(&sim, id);
-        Ok(EpochDone {
-            log,
-            stats: sim.stats().to_vec(),
-            rrvg: sim.rrvg(),
-            fovs: summary.fov_final_voxels,
-            used: Vec::new(),
-        })
-    }
-
-    /// Does one task of a generation's batch (on any thread: it reads only `pop`, the
-    /// population of generation `g`, and its own inputs).
-    fn work(&self, pop: &Population, g: u32, task: Task) -> Result<Done, WriteError> {
-        let e = &self.config.evolution;
-        Ok(match task {
-            Task::RandomTeam => {
-                let mut rng = rng_for(self.seed, 0, 0, stream::RANDOM_TEAM);
-                let n = self.config.agents.explorers as usize;
-                Done::RandomTeam(self.test_outcome(pop.random_team(n, &mut rng)))
-            }
-            Task::Lifetime { epoch, clock } => {
-                let (team, used) = self.lifetime_team(pop, g, epoch);
-                let id = EpochId {
-                    generation: g,
-                    epoch,
-                    test: false,
-                };
-                let mut done = self.epoch(
-                    team,
-                    &used,
-                    id,
-                    u64::from(g),
-                    u64::from(epoch),
-                    e.epoch_iterations,
-                    clock,
-                    self.records_frames(g),
-                )?;
-                done.used = used;
-                Done::Lifetime(done)
-            }
-            Task::Deployed {
-                generation,
-                team,
-                clock,
-            } => {
-                let id = EpochId {
-                    generation,
-                    epoch: e.epochs,
-                    test: false,
-                };
-                Done::Deployed(self.epoch(
-                    team,
-                    &[],
-                    id,
-                    u64::from(generation),
-                    u64::from(e.epochs),
-                    e.epoch_iterations,
-                    clock,
-                    self.records_frames(generation),
-                )?)
-            }
-            Task::Test { team } => Done::Test(self.test_outcome(team)),
-            Task::Final { team, clock } => {
-                let id = EpochId {
-                    generation: e.generations,
-                    epoch: 0,
-                    test: true,
-                };
-                Done::Final(self.epoch(
-                    team,
-                    &[],
-                    id,
-                    u64::from(e.generations),
-                    0,
-                    self.config.simulation.iterations,
-                    clock,
-                    true,
-                )?)
-            }
-        })
-    }
-
-    /// Controllers of the epoch's team and, for each agent, which genotypes it used.
-    fn lifetime_team(
-        &self,
-        pop: &Population,
-        generation: u32,
-        epoch: u32,
-    ) -> (Vec<Network>, Vec<Vec<usize>>) {
-        let n = self.config.agents.explorers as usize;
-        match pop {
-            Population::Conventional(genomes) | Population::RandomSearch(genomes, _) => {
-                // Epoch e's team is genotypes e*n .. (e+1)*n of a sequence of shuffled
-                // permutations of the population (a fresh one per cycle): every genotype is
-                // tested as often as every other, up to one, whatever the population size
-                // (section 3 step 5); with population = explorers, one permutation per epoch.
-                let m = genomes.len();
-                let first = epoch as usize * n;
-                let mut cycle = usize::MAX;
-                let mut order: Vec<usize> = Vec::with_capacity(m);
-                let mut used: Vec<Vec<usize>> = Vec::with_capacity(n);
-                for k in first..first + n {
-                    if k / m != cycle {
-                        cycle = k / m;
-                        order.clear();
-                        order.extend(0..m);
-                        order.shuffle(&mut rng_for(
-                            self.seed,
-                            u64::from(generation),
-                            cycle as u64,
-                            stream::TEAM,
-                        ));
-                    }
-                    used.push(vec![order[k % m]]);
-                }
-                let team = used
-                    .iter()
-                    .map(|u| Network::from_neurons(&genomes[u[0]]))
-                    .collect();
-                (team, used)
-            }
-            Population::Cone(subpops) => {
-                let slot = self.slot_size();
-                let cycle = epoch as usize / slot;
-                let pos = epoch as usize % slot;
-                let mut team = Vec::with_capacity(n);
-                let mut used = Vec::with_capacity(n);
-                for (i, sub) in subpops.iter().enumerate() {
-                    // Each slot's neurons are used in a fresh random order every `slot`
-                    // epochs, so every neuron is tested at least once per lifetime.
-                    let mut rng = rng_for(
-                        self.seed,
-                        u64::from(generation),
-                        cycle as u64,
-                        stream::CONE_SCHEDULE + i as u64,
-                    );
-                    let picks: Vec<usize> = (0..HIDDEN)
-                        .map(|k| {
-                            let mut perm: Vec<usize> = (0..slot).collect();
-                            perm.shuffle(&mut rng);
-                            k * slot + perm[pos]
-                        })
-                        .collect();
-                    let neurons: Vec<Neuron> = picks.iter().map(|&p| sub[p]).collect();
-                    team.push(Network::from_neurons(&neurons));
-                    used.push(picks);
-                }
-                (team, used)
-            }
-        }
     }
 
     /// Simulates and records to `out` (via `out.partial`), from scratch or from a checkpoint.
@@ -692,176 +444,18 @@ impl NeRun {
             iterations: cfg.simulation.iterations,
         })
     }
-
-    /// Writes generation `t.generation`'s `/generations` record, from its lifetime (`t`), its
-    /// deployed epoch `d`, its test and (generation 0) the random team's, then the
-    /// checkpoint of the next generation's population `pop` where one is due.
-    fn write_generation(
-        &self,
-        w: &mut RunWriter,
-        t: Tail,
-        d: &EpochDone,
-        test: Option<Exhaustion>,
-        random: Option<Exhaustion>,
-        (pop, best): (&Population, &BestControllers),
-    ) -> Result<(), WriteError> {
-        let e = &self.config.evolution;
-        let g = t.generation;
-        let (mean, max, min, sd) = stats_of(&t.fitness);
-        let roles = role_counts(&d.stats);
-        let mut fov_counts = vec![0u32; 4];
-        for &f in &d.fovs {
-            if let Some(k) = fov_index(f) {
-                fov_counts[k] += 1;
-            }
-        }
-        w.write_generation(
-            t.clock_after.saturating_sub(1),
-            &proto::GenerationSummary {
-                generation: g,
-                method: self.method.proto() as i32,
-                fitness_mean: mean,
-                fitness_max: max,
-                fitness_min: min,
-                fitness_sd: sd,
-                subpopulation_fitness_mean: t.sub_mean,
-                subpopulation_fitness_max: t.sub_max,
-                lifetime_rrvg_mean: t.lifetime_rrvg_mean,
-                deployed_rrvg: d.rrvg,
-                deployed_fov_counts: fov_counts,
-                deployed_detectors: roles[0],
-                deployed_evaluators: roles[1],
-                deployed_communicators: roles[2],
-                deployed_unspecialized: roles[3],
-                deployed_inactive: roles[4],
-                expressed_input_genes: t.expressed.iter().map(|&x| x as u32).collect(),
-                test_rrvg: test.map(|x| x.valued_delivered),
-                test_exhaustion: test.map(exhaustion_proto),
-                random_team_rrvg: random.map(|x| x.valued_delivered),
-                random_team_exhaustion: random.map(exhaustion_proto),
-                gene_spread: t.gene_spread,
-                slot_gene_spread: t.slot_gene_spread,
-                fitness_repeatability: t.repeatability,
-                deployed_action_shares: action_shares(&d.stats),
-                best_fitness_so_far: t.observed.iter().map(|o| o.best_fitness).collect(),
-                stagnant_generations: t.observed.iter().map(|o| o.stagnant).collect(),
-                burst: t.observed.iter().map(|o| o.burst).collect(),
-                fitness_repeatability_within_slots: t.repeatability_within_slots,
-                fitness_repeatability_between_agents: t.repeatability_between_agents,
-            },
-        )?;
-        let last = g + 1 == e.generations;
-        if last || (g + 1).is_multiple_of(e.checkpoint_every) {
-            self.checkpoint(w, t.clock_after, (pop, best), &t.team, g + 1, last)?;
-        }
-        Ok(())
-    }
-
-    fn checkpoint(
-        &self,
-        w: &mut RunWriter,
-        next_global_iteration: u64,
-        (pop, best): (&Population, &BestControllers),
-        team: &[Network],
-        generation: u32,
-        last: bool,
-    ) -> Result<(), WriteError> {
-        let (shape, genes) = pop.shape_and_genes();
-        let (best_genes, best_fitness, phase_best_fitness, stagnant_generations) =
-            best.to_checkpoint();
-        let (archive_genes, archive_fitness) = pop.archive_genes();
-        let team_genes = team
-            .iter()
-            .flat_map(|t| t.weights.iter().copied())
-            .collect();
-        w.write_checkpoint(
-            next_global_iteration.saturating_sub(1),
-            &proto::Checkpoint {
-                generation,
-                method: self.method.proto() as i32,
-                seed: self.seed,
-                genes_per_neuron: GENES as u32,
-                hidden_neurons: HIDDEN as u32,
-                shape,
-                genes,
-                team_genes,
-                next_global_iteration,
-                last,
-                archive_genes,
-                archive_fitness,
-                best_genes,
-                best_fitness,
-                phase_best_fitness,
-                stagnant_generations,
-            },
-        )
-    }
-}
-
-/// One task of a generation's batch.
-enum Task {
-    /// The random team's test, before any selection (generation 0's batch).
-    RandomTeam,
-    /// A lifetime epoch of the batch's generation, its clock starting at `clock`.
-    Lifetime { epoch: u32, clock: u64 },
-    /// The deployed team's recorded epoch of the generation before.
-    Deployed {
-        generation: u32,
-        team: Vec<Network>,
-        clock: u64,
-    },
-    /// The deployed team's unrecorded test on the run's test world.
-    Test { team: Vec<Network> },
-    /// The final test simulation, recorded.
-    Final { team: Vec<Network>, clock: u64 },
-}
-
-/// What a task gives back.
-enum Done {
-    RandomTeam(Exhaustion),
-    Lifetime(EpochDone),
-    Deployed(EpochDone),
-    Test(Exhaustion),
-    Final(EpochDone),
-}
-
-/// A simulated epoch: its records and what the generation's summary takes from it.
-struct EpochDone {
-    log: EpochLog,
-    stats: Vec<AgentStats>,
-    rrvg: u32,
-    fovs: Vec<u32>,
-    /// For each agent, the genotypes its controller was built from (lifetime epochs).
-    used: Vec<Vec<usize>>,
-}
-
-/// A generation after its selection, until its deployed epoch and test are written.
-struct Tail {
-    generation: u32,
-    team: Vec<Network>,
-    fitness: Vec<f64>,
-    sub_mean: Vec<f64>,
-    sub_max: Vec<f64>,
-    lifetime_rrvg_mean: f64,
-    expressed: Vec<usize>,
-    gene_spread: Vec<f64>,
-    slot_gene_spread: Vec<f64>,
-    repeatability: Option<f64>,
-    repeatability_within_slots: Option<f64>,
-    repeatability_between_agents: Option<f64>,
-    /// Each unit's best controller and stagnation after this generation.
-    observed: Vec<Observed>,
-    /// The global iteration after the deployed epoch.
-    clock_after: u64,
 }
 
 mod best;
 mod credits;
 mod population;
+mod records;
+mod tasks;
 #[cfg(test)]
 mod tests;
 
-use best::{BestControllers, Candidate, Observed};
+use best::{BestControllers, Candidate};
 use credits::Credits;
+use population::Generation;
 pub use population::{Archive, Population, pearson, spread};
-use population::{Generation, stats_of};
+use tasks::{Done, EpochDone, Tail, Task};

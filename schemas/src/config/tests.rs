@@ -412,7 +412,10 @@ fn every_range_in_the_table_is_enforced() {
 #[test]
 fn a_recording_without_an_added_setting_reads_back_with_its_before_value() {
     let added: Vec<_> = settings::all().filter(|s| s.before.is_some()).collect();
-    assert!(added.len() >= 9, "the nine settings added by the earlier issues");
+    assert!(
+        added.len() >= 9,
+        "the nine settings added by the earlier issues"
+    );
     for s in added {
         let (section, field) = s.section_and_field();
         let mut doc: toml::Table = toml::from_str(&Config::default().to_toml()).unwrap();

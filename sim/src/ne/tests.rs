@@ -1,9 +1,11 @@
 //! Tests of neuro-evolution: selection, mutation, the deployed team and determinism, on
 //! populations and runs built here with known answers.
 
+use super::records::role_counts;
 use super::*;
 use crate::evolution::{elite, flatten};
 use crate::rng::SimRng;
+use crate::sim::AgentStats;
 use redrock_schemas::config::{ConeSelection, DeployFrom};
 
 fn smoke(method: NeMethod) -> NeRun {
