@@ -205,13 +205,13 @@ fn ne_run_threads(c: &mut Criterion) {
             record: RecordLevel::Summary,
             frame_stride: 1,
             frame_generations: None,
-            threads,
         };
+        let n = std::num::NonZeroUsize::new(threads).expect("1 or 2");
         group.throughput(Throughput::Elements(run.total_work()));
         let out = dir.path().join(format!("t{threads}.mcap"));
         group.bench_function(BenchmarkId::new("threads", threads), |b| {
             b.iter(|| {
-                run.execute(&out, None, &mut |_, _| {})
+                run.execute(&out, None, n, &mut |_, _| {})
                     .expect("run records")
             });
         });

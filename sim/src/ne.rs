@@ -2,6 +2,7 @@
 //! recorded: every epoch's summary, a `/generations` record per generation, `/genomes`
 //! checkpoints, frames of chosen generations, and the final test simulation.
 
+use std::num::NonZeroUsize;
 use std::path::Path;
 
 use rand::RngExt;
@@ -54,8 +55,6 @@ pub struct NeRun {
     /// Record frames and events of every N-th generation (and the last); `None`: first and
     /// last only. The test simulation always has them; epoch summaries are always written.
     pub frame_generations: Option<u32>,
-    /// Threads the epochs of a generation run on (the bytes are the same for every count).
-    pub threads: usize,
 }
 
 /// Where a resumed run continues.
@@ -168,6 +167,7 @@ impl NeRun {
         &self,
         out: &Path,
         resume: Option<(RunWriter, ResumePoint)>,
+        threads: NonZeroUsize,
         progress: Progress<'_>,
     ) -> Result<RunOutcome, WriteError> {
         let cfg = &self.config;
@@ -245,7 +245,7 @@ impl NeRun {
             let pop_ref = &pop;
             let best_ref = &best;
             parallel::ordered(
-                self.threads,
+                threads.get(),
                 tasks,
                 |task| self.work(pop_ref, g, task),
                 |result| {

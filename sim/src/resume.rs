@@ -4,6 +4,7 @@
 //! gives. The `.partial` is replaced only once the copy is complete; on any error it is
 //! left as it was. `sim run --resume` and `experiment --resume` both call [`resume`].
 
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
 use redrock_schemas::{
@@ -163,7 +164,6 @@ fn rebuild(partial: &Path, found: &Found) -> Result<NeRun, UsageError> {
         record,
         frame_stride: run.frame_stride.max(1),
         frame_generations: (run.frame_generations > 0).then_some(run.frame_generations),
-        threads: 1,
     };
     let before_1_4 = c.best_fitness.is_empty() && run.method() != proto::Method::RandomSearch;
     if before_1_4 && c.generation > 0 {
@@ -202,13 +202,12 @@ pub fn out_of(partial: &Path) -> Result<PathBuf, UsageError> {
 /// otherwise what reading the file or writing the continued run met.
 pub fn resume(
     partial: &Path,
-    threads: usize,
+    threads: NonZeroUsize,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RunOutcome, ResumeError> {
     let out = out_of(partial)?;
     let found = scan(partial)?;
-    let mut ne = rebuild(partial, &found)?;
-    ne.threads = threads.max(1);
+    let ne = rebuild(partial, &found)?;
     // The copy gets a new creation time: keep the time spent so far for `status`.
     let earlier_seconds = crate::sidecar::earlier::before_resume(partial, &out);
     let mut resuming = partial.as_os_str().to_owned();
@@ -230,7 +229,7 @@ pub fn resume(
     let point = ResumePoint {
         checkpoint: found.checkpoint,
     };
-    ne.execute(&out, Some((writer, point)), progress)
+    ne.execute(&out, Some((writer, point)), threads, progress)
         .map_err(|source| ResumeError::Record { path: out, source })
 }
 

@@ -2,6 +2,7 @@
 //! level, validated, ready to execute (what `run`, `experiment` and `experiment status`
 //! build from their arguments or from `experiment.toml`).
 
+use std::num::NonZeroUsize;
 use std::path::Path;
 
 use crate::groups::{group_names, group_type};
@@ -64,18 +65,41 @@ pub enum RunSpec {
     Ne(NeRun),
 }
 
+/// What a run is, by name: the arguments of [`RunSpec::new`].
+#[derive(Debug, Clone)]
+pub struct Request<'a> {
+    /// Control method.
+    pub method: Method,
+    /// Heuristic group type (required for a heuristic run).
+    pub group: Option<&'a str>,
+    /// Degree of structure 0..=9.
+    pub structure: u32,
+    /// Run seed.
+    pub seed: u64,
+    /// The configuration, validated.
+    pub config: Config,
+    /// What to record.
+    pub record: RecordLevel,
+    /// Record every N-th iteration's frame.
+    pub frame_stride: u32,
+    /// NE: record frames and events of every N-th generation (and the last); `None`: the
+    /// first and the last.
+    pub frame_generations: Option<u32>,
+}
+
 impl RunSpec {
     /// Builds and validates a run; a failure says which argument or setting is wrong.
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
-        method: Method,
-        group: Option<&str>,
-        structure: u32,
-        seed: u64,
-        config: Config,
-        record: RecordLevel,
-        frame_stride: u32,
-        frame_generations: Option<u32>,
+        Request {
+            method,
+            group,
+            structure,
+            seed,
+            config,
+            record,
+            frame_stride,
+            frame_generations,
+        }: Request<'_>,
     ) -> Result<Self, SpecError> {
         if structure > 9 {
             return Err(SpecError(format!(
@@ -108,7 +132,6 @@ impl RunSpec {
                 record,
                 frame_stride,
                 frame_generations,
-                threads: 1,
             }))
         };
         match method {
@@ -135,19 +158,6 @@ impl RunSpec {
         }
     }
 
-    /// The same run with its epochs on `threads` threads (NE; a heuristic run is one
-    /// simulation and uses one). The output does not depend on it.
-    #[must_use]
-    pub fn with_threads(self, threads: usize) -> Self {
-        match self {
-            Self::Ne(mut n) => {
-                n.threads = threads.max(1);
-                Self::Ne(n)
-            }
-            h @ Self::Heuristic(_) => h,
-        }
-    }
-
     /// Total agent-iterations (for progress).
     #[must_use]
     pub fn total_work(&self) -> u64 {
@@ -159,10 +169,13 @@ impl RunSpec {
         }
     }
 
-    /// Runs it, reporting progress in agent-iterations.
+    /// Runs it with its epochs on `threads` threads (NE; a heuristic run is one simulation
+    /// and uses one; the output does not depend on it), reporting progress in
+    /// agent-iterations.
     pub fn execute(
         &self,
         out: &Path,
+        threads: NonZeroUsize,
         progress: &mut dyn FnMut(u64, u64),
     ) -> Result<RunOutcome, redrock_schemas::WriteError> {
         // From scratch: no earlier segments (a resumed run's, at this path before).
@@ -173,7 +186,7 @@ impl RunSpec {
                 let total = self.total_work();
                 h.execute(out, |i| progress(n * u64::from(i), total))
             }
-            Self::Ne(n) => n.execute(out, None, progress),
+            Self::Ne(n) => n.execute(out, None, threads, progress),
         }
     }
 }

@@ -83,7 +83,7 @@ pub fn run(args: &QuickstartArgs) -> anyhow::Result<ExitCode> {
         runs: Some(RUNS),
         seed: 1,
         jobs: args.jobs,
-        threads: 1,
+        threads: std::num::NonZeroUsize::MIN,
         shard: (0, 1),
         resume: true,
         verify: false,

@@ -48,8 +48,8 @@ pub struct ExperimentArgs {
     /// Threads per NE run: the epochs of each generation run in parallel (heuristic runs use
     /// one). Composes with --jobs: jobs x threads cores. Results are byte-identical for any
     /// value.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
-    threads: u32,
+    #[arg(long, default_value = "1", value_parser = super::parse_threads)]
+    threads: std::num::NonZeroUsize,
     /// Run the I-th (1-based) of N disjoint slices of the grid, e.g. `--shard
     /// $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT` with `--array=1-N`.
     #[arg(long, value_name = "I/N")]

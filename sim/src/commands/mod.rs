@@ -37,6 +37,15 @@ impl ConfigFlags {
     }
 }
 
+/// `--threads`: a thread count of at least 1.
+///
+/// # Errors
+/// Not a whole number of at least 1.
+pub fn parse_threads(text: &str) -> Result<std::num::NonZeroUsize, String> {
+    text.parse()
+        .map_err(|_| format!("{text:?}: expected a thread count of at least 1"))
+}
+
 /// The one line `run` prints, for a run and a resumed one.
 pub fn print_outcome(
     outcome: &crate::record::RunOutcome,

@@ -1,12 +1,13 @@
 //! `redrock-sim run --resume RUN.mcap.partial`: continues a killed neuro-evolution run from
 //! its last checkpoint ([`crate::resume`]), under the same lock an experiment takes.
 
+use std::num::NonZeroUsize;
 use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
 /// Resumes `partial`; prints the same line as `run`.
-pub fn run(partial: &Path, threads: usize) -> anyhow::Result<ExitCode> {
+pub fn run(partial: &Path, threads: NonZeroUsize) -> anyhow::Result<ExitCode> {
     let started = Instant::now();
     // The same claim an experiment takes: never two writers on one run.
     let out = crate::resume::out_of(partial)?;

@@ -1,5 +1,6 @@
 //! `redrock-sim run`: one simulation or neuro-evolution run, recorded to MCAP.
 
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
@@ -10,7 +11,7 @@ use super::{ConfigFlags, print_outcome, progress_bar};
 use crate::error::UsageError;
 use crate::presets::Preset;
 use crate::record::RecordLevel;
-use crate::spec::{Method, RunSpec};
+use crate::spec::{Method, Request, RunSpec};
 use redrock_schemas::config::Config;
 
 /// Arguments of `run`.
@@ -61,20 +62,55 @@ pub struct RunArgs {
     frame_generations: Option<u32>,
     /// NE: threads the epochs of each generation run on (the file has the same bytes for
     /// every count; a heuristic run uses one).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
-    threads: u32,
+    #[arg(long, default_value = "1", value_parser = super::parse_threads)]
+    threads: NonZeroUsize,
     #[command(flatten)]
     source: ConfigFlags,
 }
 
-fn set(config: &mut Config, flag: &str, key: &str, value: Option<u32>) -> Result<(), UsageError> {
-    if let Some(v) = value {
-        config
-            .set(&format!("{key}={v}"))
-            .and_then(|()| config.validate())
-            .map_err(|e| UsageError(format!("{flag} {v}: {e}")))?;
+/// Applies the length flags to `config` and validates it; an error names the flag that set
+/// the setting out of its range.
+fn apply_lengths(config: &mut Config, args: &RunArgs) -> Result<(), UsageError> {
+    let flags = [
+        (
+            "--iterations",
+            "simulation.iterations",
+            args.iterations,
+            &mut config.simulation.iterations,
+        ),
+        (
+            "--generations",
+            "evolution.generations",
+            args.generations,
+            &mut config.evolution.generations,
+        ),
+        (
+            "--epochs",
+            "evolution.epochs",
+            args.epochs,
+            &mut config.evolution.epochs,
+        ),
+        (
+            "--epoch-iterations",
+            "evolution.epoch_iterations",
+            args.epoch_iterations,
+            &mut config.evolution.epoch_iterations,
+        ),
+    ];
+    let mut given = Vec::new();
+    for (flag, key, value, field) in flags {
+        if let Some(v) = value {
+            *field = v;
+            given.push((flag, key, v));
+        }
     }
-    Ok(())
+    config.validate().map_err(|e| {
+        let e = e.to_string();
+        match given.iter().find(|(_, key, _)| e.contains(key)) {
+            Some((flag, _, v)) => UsageError(format!("{flag} {v}: {e}")),
+            None => UsageError(e),
+        }
+    })
 }
 
 /// Runs and prints `file rrvg iterations wall time` on stdout.
@@ -87,47 +123,27 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
             ))
             .into());
         }
-        return super::resume::run(partial, args.threads as usize);
+        return super::resume::run(partial, args.threads);
     }
     let mut config = crate::presets::load(&args.source.source(), args.preset)?;
-    set(
-        &mut config,
-        "--iterations",
-        "simulation.iterations",
-        args.iterations,
-    )?;
-    set(
-        &mut config,
-        "--generations",
-        "evolution.generations",
-        args.generations,
-    )?;
-    set(&mut config, "--epochs", "evolution.epochs", args.epochs)?;
-    set(
-        &mut config,
-        "--epoch-iterations",
-        "evolution.epoch_iterations",
-        args.epoch_iterations,
-    )?;
-    let structure = args
-        .structure
-        .expect("clap requires --structure without --resume");
-    let out = args
-        .out
-        .clone()
-        .expect("clap requires --out without --resume");
-    let spec = RunSpec::new(
-        args.method,
-        args.group.as_deref(),
+    apply_lengths(&mut config, args)?;
+    // clap requires both unless --resume, which returned above.
+    let (Some(structure), Some(out)) = (args.structure, args.out.clone()) else {
+        return Err(
+            UsageError("--structure and --out are required without --resume".to_owned()).into(),
+        );
+    };
+    let spec = RunSpec::new(Request {
+        method: args.method,
+        group: args.group.as_deref(),
         structure,
-        args.seed,
+        seed: args.seed,
         config,
-        args.record,
-        args.frame_stride,
-        args.frame_generations,
-    )
-    .map_err(UsageError::from)?
-    .with_threads(args.threads as usize);
+        record: args.record,
+        frame_stride: args.frame_stride,
+        frame_generations: args.frame_generations,
+    })
+    .map_err(UsageError::from)?;
     check_writable(&out)?;
     let label = match &spec {
         RunSpec::Heuristic(h) => format!("group {} structure {structure}", h.group.name),
@@ -136,7 +152,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let bar = progress_bar(spec.total_work(), label);
     let started = Instant::now();
     let outcome = spec
-        .execute(&out, &mut |done, _| bar.set_position(done))
+        .execute(&out, args.threads, &mut |done, _| bar.set_position(done))
         .with_context(|| format!("recording {}", out.display()))?;
     bar.finish_and_clear();
     print_outcome(&outcome, started)?;

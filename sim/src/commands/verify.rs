@@ -56,7 +56,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|f| std::fs::metadata(f).map_or(0, |m| m.len()))
         .sum();
-    let jobs = super::jobs(args.jobs, 1, files.len());
+    let jobs = super::jobs(args.jobs, std::num::NonZeroUsize::MIN, files.len());
     let bar = super::progress_bar(bytes_total, format!("verifying {} files", files.len()));
     let next = AtomicUsize::new(0);
     let bytes_done = AtomicU64::new(0);

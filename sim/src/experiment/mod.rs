@@ -41,16 +41,16 @@ impl GridRun {
     /// The structure or group is out of range for the spec.
     pub fn spec(&self, config: Config, record: RecordLevel) -> Result<RunSpec, SpecError> {
         let group = (self.method == Method::Heuristic).then_some(self.group.as_str());
-        RunSpec::new(
-            self.method,
+        RunSpec::new(crate::spec::Request {
+            method: self.method,
             group,
-            self.structure,
-            self.seed,
+            structure: self.structure,
+            seed: self.seed,
             config,
             record,
-            1,
-            None,
-        )
+            frame_stride: 1,
+            frame_generations: None,
+        })
     }
 }
 

@@ -4,6 +4,7 @@
 //! the [`Observer`] hears; the quickstart makes the same call.
 
 use std::collections::BTreeMap;
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
@@ -34,8 +35,8 @@ pub struct Request {
     pub seed: u64,
     /// Parallel runs (`None`: every core over `threads`).
     pub jobs: Option<u32>,
-    /// Threads per NE run (its epochs in parallel).
-    pub threads: u32,
+    /// Threads per NE run (its epochs in parallel; a heuristic run uses one).
+    pub threads: NonZeroUsize,
     /// This process's shard, 0-based, and the number of shards.
     pub shard: (usize, usize),
     /// Skip finished runs, resume or restart unfinished ones.
@@ -105,12 +106,12 @@ fn chain(e: &dyn std::error::Error) -> String {
 /// Parallel jobs: the requested number, or every core over the `threads` each run uses (at
 /// least one), and never more than there is work.
 #[must_use]
-pub fn jobs(requested: Option<u32>, threads: u32, work_items: usize) -> usize {
+pub fn jobs(requested: Option<u32>, threads: NonZeroUsize, work_items: usize) -> usize {
     requested
         .map_or_else(
             || {
                 let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
-                (cores / threads.max(1) as usize).max(1)
+                (cores / threads.get()).max(1)
             },
             |j| j as usize,
         )
@@ -508,9 +509,7 @@ pub fn run(request: &Request, observer: &dyn Observer) -> Result<Report, UsageEr
             } else {
                 request.record
             };
-            let spec = r
-                .spec(p.config.clone(), record)?
-                .with_threads(request.threads as usize);
+            let spec = r.spec(p.config.clone(), record)?;
             let out = p.dir.join(&r.file);
             Ok((r, spec, out))
         })
@@ -606,11 +605,18 @@ pub fn run(request: &Request, observer: &dyn Observer) -> Result<Report, UsageEr
                     }
                     let run_started = Instant::now();
                     let mut last = 0u64;
-                    let result = execute_one(spec, out, request.resume, observer, &mut |d, _| {
-                        done.fetch_add(d.saturating_sub(last), Ordering::Relaxed);
-                        last = d;
-                        observer.advance(done.load(Ordering::Relaxed));
-                    });
+                    let result = execute_one(
+                        spec,
+                        request.threads,
+                        out,
+                        request.resume,
+                        observer,
+                        &mut |d, _| {
+                            done.fetch_add(d.saturating_sub(last), Ordering::Relaxed);
+                            last = d;
+                            observer.advance(done.load(Ordering::Relaxed));
+                        },
+                    );
                     done.fetch_add(spec.total_work().saturating_sub(last), Ordering::Relaxed);
                     observer.advance(done.load(Ordering::Relaxed));
                     match result {
@@ -641,18 +647,20 @@ pub fn run(request: &Request, observer: &dyn Observer) -> Result<Report, UsageEr
 /// can, else from scratch. The error is the failure line's text (its causes joined by `: `).
 fn execute_one(
     spec: &RunSpec,
+    threads: NonZeroUsize,
     out: &Path,
     resume: bool,
     observer: &dyn Observer,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RunOutcome, String> {
     let partial = redrock_schemas::partial_path(out);
+    // A heuristic run is one simulation on one thread.
     let threads = match spec {
-        RunSpec::Ne(n) => n.threads,
-        RunSpec::Heuristic(_) => 1,
+        RunSpec::Ne(_) => threads,
+        RunSpec::Heuristic(_) => NonZeroUsize::MIN,
     };
     // For `status`'s core time only: a run without the record counts one core.
-    let _ = crate::sidecar::threads::record(out, u32::try_from(threads).unwrap_or(u32::MAX));
+    let _ = crate::sidecar::threads::record(out, threads);
     if resume && partial.exists() && matches!(spec, RunSpec::Ne(_)) {
         match crate::resume::resume(&partial, threads, progress) {
             Ok(o) => return Ok(o),
@@ -676,7 +684,7 @@ fn execute_one(
         }
         _ => {}
     }
-    spec.execute(out, progress)
+    spec.execute(out, threads, progress)
         .map_err(|e| format!("recording {}: {}", out.display(), chain(&e)))
 }
 

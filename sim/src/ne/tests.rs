@@ -22,7 +22,6 @@ fn smoke(method: NeMethod) -> NeRun {
         record: RecordLevel::Summary,
         frame_stride: 1,
         frame_generations: None,
-        threads: 1,
     }
 }
 
@@ -77,7 +76,8 @@ fn conventional_teams_test_every_genotype_equally_for_any_population() {
 
 /// Runs `run` to `out` and returns its last checkpoint.
 fn last_checkpoint(run: &NeRun, out: &Path) -> proto::Checkpoint {
-    run.execute(out, None, &mut |_, _| {}).unwrap();
+    run.execute(out, None, std::num::NonZeroUsize::MIN, &mut |_, _| {})
+        .unwrap();
     let reader = redrock_schemas::RunReader::open(out, redrock_schemas::TopicSet::ALL).unwrap();
     reader
         .filter_map(|m| match m.unwrap().record {

@@ -5,6 +5,7 @@
 //! `.NAME.mcap.threads` when it starts or resumes a run on more than one thread (and
 //! removes it at one); `status` counts a run's core time as its wall time times that.
 
+use std::num::NonZeroUsize;
 use std::path::{Path, PathBuf};
 
 const KIND: &str = "threads";
@@ -29,8 +30,8 @@ pub fn threads(out: &Path) -> u32 {
 ///
 /// # Errors
 /// The file cannot be written or removed.
-pub fn record(out: &Path, threads: u32) -> std::io::Result<()> {
-    if threads > 1 {
+pub fn record(out: &Path, threads: NonZeroUsize) -> std::io::Result<()> {
+    if threads.get() > 1 {
         super::write(out, KIND, KEY, threads)
     } else {
         super::remove(out, KIND)
@@ -50,9 +51,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("cone-s5-r00.mcap");
         assert_eq!(threads(&out), 1);
-        record(&out, 4).unwrap();
+        record(&out, NonZeroUsize::new(4).unwrap()).unwrap();
         assert_eq!(threads(&out), 4);
-        record(&out, 1).unwrap();
+        record(&out, NonZeroUsize::MIN).unwrap();
         assert!(!path(&out).exists());
         assert_eq!(threads(&out), 1);
         std::fs::write(path(&out), "threads = 0\n").unwrap();
