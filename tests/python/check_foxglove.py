@@ -31,7 +31,7 @@ from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from mcap.reader import NonSeekingReader, make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-# Topic -> schema name: the output's contract (replay/src/foxglove.rs, docs/foxglove.md).
+# Topic -> schema name: the output's contract (replay/src/foxglove/mod.rs, docs/foxglove.md).
 TOPICS = {
     "/tf": "foxglove.FrameTransform",
     "/scene/world": "foxglove.SceneUpdate",
