@@ -13,8 +13,9 @@ use crate::rng::SimRng;
 use crate::sim::{Activity, CHOICES, Controller, Decision, Observation};
 use redrock_schemas::config::{FOV_SIZES, MotorOutputs};
 
-/// Non-visual inputs (SI0..SI4).
-pub const NON_VISUAL: usize = 5;
+/// Non-visual inputs (SI0..SI4): the schema's count, which the validation of
+/// `expressed_input_genes` reads too.
+pub const NON_VISUAL: usize = redrock_schemas::validate::NON_VISUAL_INPUTS as usize;
 /// Visual inputs at the largest FOV (SI5..SI53).
 pub const MAX_VISUAL: usize = 49;
 /// Input weights per neuron.

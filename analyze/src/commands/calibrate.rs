@@ -242,6 +242,38 @@ fn value_of<'a>(p: &'a Point, key: &str) -> Option<&'a str> {
     setting(&p.settings, key)
 }
 
+/// The columns every table of points starts with (after its own): the input directory it
+/// came from (`source`), its directory (`point_dir`) and its value of each varied key, from
+/// each point's (source, directory, `KEY=VALUE` settings).
+pub(super) fn point_columns(
+    keys: &[String],
+    points: &[(&str, &PathBuf, &[String])],
+) -> Vec<Column> {
+    let mut cols = vec![
+        Column::new(
+            "source".into(),
+            points.iter().map(|p| p.0.to_owned()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "point_dir".into(),
+            points
+                .iter()
+                .map(|p| p.1.display().to_string())
+                .collect::<Vec<_>>(),
+        ),
+    ];
+    for k in keys {
+        cols.push(Column::new(
+            k.as_str().into(),
+            points
+                .iter()
+                .map(|p| setting(p.2, k).map(str::to_owned))
+                .collect::<Vec<_>>(),
+        ));
+    }
+    cols
+}
+
 /// The value of `key` in `KEY=VALUE` settings, if they name it.
 fn setting<'a>(settings: &'a [String], key: &str) -> Option<&'a str> {
     settings.iter().find_map(|kv| {
@@ -272,29 +304,15 @@ fn keys_of<'a>(settings: impl Iterator<Item = &'a [String]>) -> Vec<String> {
 
 fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame> {
     let chosen = choice(ranked).1.map(|p| p.dir.clone());
-    let mut cols = vec![
-        Column::new("rank".into(), (1..=ranked.len() as u64).collect::<Vec<_>>()),
-        Column::new(
-            "source".into(),
-            ranked.iter().map(|p| p.source.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "point_dir".into(),
-            ranked
-                .iter()
-                .map(|p| p.dir.display().to_string())
-                .collect::<Vec<_>>(),
-        ),
-    ];
-    for k in keys {
-        cols.push(Column::new(
-            k.as_str().into(),
-            ranked
-                .iter()
-                .map(|p| value_of(p, k).map(str::to_owned))
-                .collect::<Vec<_>>(),
-        ));
-    }
+    let mut cols = vec![Column::new(
+        "rank".into(),
+        (1..=ranked.len() as u64).collect::<Vec<_>>(),
+    )];
+    let named: Vec<_> = ranked
+        .iter()
+        .map(|p| (p.source.as_str(), &p.dir, p.settings.as_slice()))
+        .collect();
+    cols.extend(point_columns(keys, &named));
     let f = |g: &dyn Fn(&Fit) -> Option<f64>| ranked.iter().map(|p| g(&p.fit)).collect::<Vec<_>>();
     cols.push(Column::new("objective".into(), f(&|x| x.objective)));
     cols.push(Column::new(

@@ -81,6 +81,11 @@ pub const MAX_ITERATIONS_PER_EPOCH: u32 = 10_000_000;
 /// The fields of view an explorer can have, in voxels (`Frame.fov_voxels`).
 pub const FOV_VOXELS: [u32; 4] = [1, 9, 25, 49];
 
+/// The non-visual inputs of a neural controller (SI0..SI4): a genotype at FOV f expresses
+/// this many plus f input weights (`/generations`' `expressed_input_genes`), and the
+/// simulator's networks have them first.
+pub const NON_VISUAL_INPUTS: u32 = 5;
+
 /// Largest global iteration a world may start at: log times (nanoseconds) of a whole epoch
 /// after it still fit in `u64`, so no reader's clock arithmetic can overflow.
 pub const MAX_FIRST_GLOBAL_ITERATION: u64 =

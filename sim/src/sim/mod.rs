@@ -18,24 +18,27 @@ use crate::rng::{SimRng, rng_for, stream};
 use crate::spatial::{Grid, Occupancy};
 use crate::world::World;
 use redrock_schemas::config::{Config, CreditMode, Discovery, FOV_SIZES, fov_index};
+use redrock_schemas::proto;
 
-/// One activity per explorer per iteration (numbering as the schema's `Activity`).
+/// One activity per explorer per iteration, numbered by the schema's `Activity` itself (the
+/// recorder writes the number as it is, so the two cannot drift apart). A byte, not the
+/// proto's `i32`, because the simulator keeps one per explorer in its hot loop.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[repr(u8)]
 pub enum Activity {
     /// MO0.
-    Detect = 0,
+    Detect = proto::Activity::Detect as u8,
     /// MO1 (also the forced flight of a committed detector under `model.discovery =
     /// "algorithm"`).
-    Evaluate = 1,
+    Evaluate = proto::Activity::Evaluate as u8,
     /// MO2.
-    Move = 2,
+    Move = proto::Activity::Move as u8,
     /// MO3.
-    Communicate = 3,
+    Communicate = proto::Activity::Communicate as u8,
     /// Forced flight to the lander.
-    Recharge = 4,
+    Recharge = proto::Activity::Recharge as u8,
     /// Docked or depleted.
-    Idle = 5,
+    Idle = proto::Activity::Idle as u8,
 }
 
 impl Activity {

@@ -10,7 +10,7 @@ use crate::headroom::{self, ByMechanics, HEADROOM_SHARE, Headroom, METHODS, STRU
 use crate::runs::read_rows;
 use crate::sensitivity;
 
-use super::{has_runs, points_of, setting};
+use super::{has_runs, point_columns, points_of};
 
 /// One point of a headroom sweep.
 pub(super) struct HeadroomPoint {
@@ -220,26 +220,11 @@ pub(super) fn frames(
     keys: &[String],
     points: &[HeadroomPoint],
 ) -> anyhow::Result<(DataFrame, DataFrame)> {
-    let value_of = |p: &HeadroomPoint, key: &str| setting(&p.settings, key).map(str::to_owned);
-    let mut cols = vec![
-        Column::new(
-            "source".into(),
-            points.iter().map(|p| p.source.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "point_dir".into(),
-            points
-                .iter()
-                .map(|p| p.dir.display().to_string())
-                .collect::<Vec<_>>(),
-        ),
-    ];
-    for k in keys {
-        cols.push(Column::new(
-            k.as_str().into(),
-            points.iter().map(|p| value_of(p, k)).collect::<Vec<_>>(),
-        ));
-    }
+    let named: Vec<_> = points
+        .iter()
+        .map(|p| (p.source.as_str(), &p.dir, p.settings.as_slice()))
+        .collect();
+    let mut cols = point_columns(keys, &named);
     cols.push(Column::new(
         "motor_outputs".into(),
         points

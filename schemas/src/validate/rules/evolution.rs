@@ -3,7 +3,7 @@
 
 use super::{Ctx, HIDDEN_SLOTS, check_exhaustion, each_value, finite_nonnegative};
 use crate::proto;
-use crate::validate::{FOV_VOXELS, Header, MAX_ITERATIONS_PER_EPOCH, Validator};
+use crate::validate::{FOV_VOXELS, Header, MAX_ITERATIONS_PER_EPOCH, NON_VISUAL_INPUTS, Validator};
 use crate::violation::Violation;
 
 impl Validator {
@@ -114,11 +114,14 @@ impl Validator {
             expressed.len(),
             h.method.as_str_name()
         );
-        let genes = FOV_VOXELS.map(|f| 5 + f);
+        let genes = FOV_VOXELS.map(|f| NON_VISUAL_INPUTS + f);
         if let Some(bad) = expressed.iter().find(|&&x| !genes.contains(&x)) {
             return Err(c.bad(
                 "expressed_input_genes",
-                format!("{bad}; valid {genes:?} (5 + a field of view)"),
+                format!(
+                    "{bad}; valid {genes:?} ({NON_VISUAL_INPUTS} non-visual inputs + a field of \
+                     view)"
+                ),
             ));
         }
         let rocks = u64::from(h.world_size_voxels).pow(2);
