@@ -4,10 +4,10 @@
 
 use std::path::PathBuf;
 
-use redrock_schemas::validate::{EpochFacts, Header, MAX_ITERATIONS_PER_EPOCH};
+use redrock_schemas::validate::{EpochFacts, Header, MAX_ITERATIONS_PER_EPOCH, SmallTopics};
 use redrock_schemas::{
     Integrity, LOG_TIME_NANOS_PER_ITERATION, LogMessage, ReadError, Record, RunSource, TopicSet,
-    ValidatedReader, Validator, proto,
+    Validator, proto,
 };
 
 use crate::roles::Iterations;
@@ -168,33 +168,23 @@ pub fn key_of(e: &proto::EpochSummary) -> EpochKey {
 /// file's frame-only chunks are never decompressed.
 pub fn read_run(source: impl Into<RunSource>) -> Result<RunData, IngestError> {
     let source = source.into();
-    let path = source.path();
-    let filter = TopicSet {
-        run: true,
-        world: true,
-        epochs: true,
-        generations: true,
-        ..TopicSet::NONE
-    };
-    let mut epochs = Vec::new();
-    let mut epoch_log_time_nanos = Vec::new();
-    let mut worlds: Vec<EpochFacts> = Vec::new();
-    let scan = ValidatedReader::scan(&source, filter, |m| match m.record {
-        Record::World(w) => worlds.push(EpochFacts::of(&w)),
-        Record::Epoch(e) => {
-            // The validator checked that it belongs to the last world read.
-            if let Some(w) = worlds.last_mut() {
-                w.iterations = Some(e.iterations);
-            }
-            epochs.push(e);
-            epoch_log_time_nanos.push(m.log_time_nanos);
-        }
-        _ => {}
-    })?;
-    let path = path.to_path_buf();
+    let scan = SmallTopics::read(&source)?;
+    let path = source.path().to_path_buf();
     let (run, header) = scan
         .run
         .ok_or_else(|| IngestError::NoRun { path: path.clone() })?;
+    let mut epochs = Vec::new();
+    let mut epoch_log_time_nanos = Vec::new();
+    let mut worlds: Vec<EpochFacts> = Vec::new();
+    for e in scan.epochs {
+        let mut facts = EpochFacts::of(&e.world);
+        facts.iterations = e.summaries.last().map(|(s, _)| s.iterations);
+        worlds.push(facts);
+        for (summary, log_time) in e.summaries {
+            epochs.push(summary);
+            epoch_log_time_nanos.push(log_time);
+        }
+    }
     // A finished file (one that passes the structural check) must also hold the bytes its
     // run wrote: its two CRCs cover every byte, so a flip the messages survive (a message
     // index, the summary's copy of a schema) is still found, and the answer is partial.

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use redrock_schemas::validate::{EpochFacts, Header};
-use redrock_schemas::{Integrity, ReadError, Record, RunSource, TopicSet, ValidatedReader, proto};
+use redrock_schemas::validate::{EpochFacts, Header, SmallTopics};
+use redrock_schemas::{Integrity, ReadError, RunSource, proto};
 
 /// Errors of reading the catalog and selecting an epoch.
 #[derive(Debug, thiserror::Error)]
@@ -140,34 +140,20 @@ impl Catalog {
     /// `redrock-schemas` first.
     pub fn read(source: impl Into<RunSource>) -> Result<Self, CatalogError> {
         let source = source.into();
-        let path = source.path();
-        let filter = TopicSet {
-            run: true,
-            world: true,
-            frames: false,
-            epochs: true,
-            events: false,
-            generations: true,
-            genomes: false,
-        };
-        let mut epochs: Vec<EpochEntry> = Vec::new();
-        let scan = ValidatedReader::scan(&source, filter, |m| match m.record {
-            Record::World(world) => epochs.push(EpochEntry {
-                world,
-                summary: None,
-            }),
-            Record::Epoch(e) => {
-                // The validator checked that it belongs to the last world read.
-                if let Some(entry) = epochs.last_mut() {
-                    entry.summary = Some(e);
-                }
-            }
-            _ => {}
-        })?;
-        let path = path.to_path_buf();
+        let scan = SmallTopics::read(&source)?;
+        let path = source.path().to_path_buf();
         let (run, header) = scan
             .run
             .ok_or_else(|| CatalogError::NoRun { path: path.clone() })?;
+        let epochs = scan
+            .epochs
+            .into_iter()
+            .map(|e| EpochEntry {
+                world: e.world,
+                // The last summary written for the world (the validator allows one).
+                summary: e.summaries.into_iter().last().map(|(s, _)| s),
+            })
+            .collect();
         Ok(Self {
             path,
             run,

@@ -60,12 +60,14 @@ macro_rules! ensure {
 mod header;
 mod integrity;
 mod rules;
+mod small;
 #[cfg(test)]
 mod tests;
 
 pub use crate::violation::Violation;
 pub use header::{EpochFacts, Header};
 pub use integrity::{Integrity, ViolationKind};
+pub use small::{ScannedEpoch, SmallTopics};
 
 /// Most explorers a run may have: the simulator's own limit (`agents.explorers`). A header
 /// above it is refused before anything is allocated for its agents.
