@@ -87,12 +87,6 @@ impl Setting {
     }
 }
 
-/// The setting `key`, if there is one.
-#[must_use]
-pub fn setting(key: &str) -> Option<&'static Setting> {
-    all().find(|s| s.key == key)
-}
-
 /// Every key, in the order of the sections and their fields.
 pub fn keys() -> impl Iterator<Item = &'static str> {
     all().map(|s| s.key)

@@ -438,3 +438,94 @@ fn the_docs_settings_table_is_the_tables_own() {
         "docs/settings.md is stale: regenerate its table with `redrock-sim config --table`"
     );
 }
+
+/// The ranges are the ones validation had before they were read from the table: each
+/// message below is what the hand-written checks of `sim/src/config.rs` (at `7bd891f`) said
+/// for the value, so a wrong range in an entry fails here, not only a check that ignores
+/// its entry.
+#[test]
+fn the_table_keeps_the_ranges_validation_had() {
+    for (set, said) in [
+        (
+            "world.size_voxels=7",
+            "world.size_voxels = 7 is out of range: 8..=4096",
+        ),
+        (
+            "world.centroids=65",
+            "world.centroids = 65 is out of range: 1..=64",
+        ),
+        (
+            "world.structure_sigma_scale=0.001",
+            "world.structure_sigma_scale = 0.001 is out of range: 0.01..=100",
+        ),
+        (
+            "world.max_agents_per_voxel=0",
+            "world.max_agents_per_voxel = 0 is out of range: >= 1",
+        ),
+        (
+            "agents.battery_units=0",
+            "agents.battery_units = 0 is out of range: > 0",
+        ),
+        (
+            "agents.lander_battery_units=-1",
+            "agents.lander_battery_units = -1 is out of range: >= 0",
+        ),
+        (
+            "agents.max_move_voxels=0.5",
+            "agents.max_move_voxels = 0.5 is out of range: 1..=1000",
+        ),
+        (
+            "agents.comm_range_voxels=0",
+            "agents.comm_range_voxels = 0 is out of range: > 0",
+        ),
+        (
+            "agents.heading_change_probability=1.5",
+            "agents.heading_change_probability = 1.5 is out of range: 0..=1",
+        ),
+        (
+            "simulation.iterations=0",
+            "simulation.iterations = 0 is out of range: 1..=10000000",
+        ),
+        (
+            "evolution.generations=0",
+            "evolution.generations = 0 is out of range: 1..=100000",
+        ),
+        (
+            "evolution.epochs=100001",
+            "evolution.epochs = 100001 is out of range: 1..=100000",
+        ),
+        (
+            "evolution.children_per_pair=1001",
+            "evolution.children_per_pair = 1001 is out of range: 1..=1000",
+        ),
+        (
+            "evolution.mutation_probability=2",
+            "evolution.mutation_probability = 2 is out of range: 0..=1",
+        ),
+        (
+            "evolution.cauchy_scale=0",
+            "evolution.cauchy_scale = 0 is out of range: (0, 1e6]",
+        ),
+        (
+            "evolution.weight_limit=2000000",
+            "evolution.weight_limit = 2000000 is out of range: (0, 1e6]",
+        ),
+        (
+            "evolution.checkpoint_every=0",
+            "evolution.checkpoint_every = 0 is out of range: >= 1",
+        ),
+        (
+            "evolution.burst_stagnation_generations=0",
+            "evolution.burst_stagnation_generations = 0 is out of range: 1..=100000",
+        ),
+        (
+            "evolution.burst_cauchy_scale=2000000",
+            "evolution.burst_cauchy_scale = 2000000 is out of range: (0, 1e6]",
+        ),
+    ] {
+        let mut c = Config::default();
+        c.set(set).unwrap();
+        let err = c.validate().unwrap_err().to_string();
+        assert_eq!(err, format!("config field {said}"), "{set}");
+    }
+}
