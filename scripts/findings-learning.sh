@@ -46,13 +46,6 @@ for c in "${runs[@]}" "${analyses[@]}"; do
     [ "$status" = 0 ] || [ "$status" = 3 ] || exit "$status"
 done
 
-span() { # an experiment's wall time from its run files: the first created to the last written
-    find "$1" -name '*.mcap' -exec stat -c '%W %Y' {} + |
-        awk 'NR == 1 { lo = ($1 > 0 ? $1 : $2); hi = $2 }
-             { b = ($1 > 0 ? $1 : $2); if (b < lo) lo = b; if ($2 > hi) hi = $2 }
-             END { printf "%d min %d s", (hi - lo) / 60, (hi - lo) % 60 }'
-}
-
 out=docs/findings.md
 new=$(mktemp)
 trap 'rm -f "$new"' EXIT

@@ -101,13 +101,6 @@ for c in "${commands[@]}"; do
         *) cat "$work/last.out" >&2 ;;
     esac
 done
-span() { # an experiment's wall time from its run files: the first created to the last written
-    find "$1" -name '*.mcap' -exec stat -c '%W %Y' {} + |
-        awk 'NR == 1 { lo = ($1 > 0 ? $1 : $2); hi = $2 }
-             { b = ($1 > 0 ? $1 : $2); if (b < lo) lo = b; if ($2 > hi) hi = $2 }
-             END { printf "%d min %d s, from its run files", (hi - lo) / 60, (hi - lo) % 60 }'
-}
-bare_span() { span "$1" | sed 's/, from its run files//'; }
 previous_commit=$(git log -1 --format=%h -- docs/findings.md)
 previous_page=$(git show "$previous_commit:docs/findings.md")
 # The commit the previous page was generated at (its header names it).
@@ -259,7 +252,7 @@ EOF
 
 ## Sensitivity: the valued supply and the reading of section 8.2
 
-\`$sweep_heuristic\` (wall time $(span "$work/sweep-heuristic")), \`$sweep_ne\` (wall time $(span "$work/sweep-ne")), then \`$sensitivity\`:
+\`$sweep_heuristic\` (wall time $(span "$work/sweep-heuristic"), from its run files), \`$sweep_ne\` (wall time $(span "$work/sweep-ne"), from its run files), then \`$sensitivity\`:
 
 EOF
         section "$work/sensitivity/sensitivity.md" "## Results per point"
@@ -283,10 +276,10 @@ EOF
         sed -n 's/^+ \(.*\)$/- `\1`/p' "$cal/script.log" 2>/dev/null || true
         cat <<EOF
 
-Wall times, each from its run files: coarse $(bare_span "$cal/coarse"), coarse at 40 000
-valued rocks $(bare_span "$cal/coarse-40000"), fine $(bare_span "$cal/fine"), fine FOV
-$(bare_span "$cal/fine-fov"), replicates $(bare_span "$cal/replicate-1"),
-$(bare_span "$cal/replicate-2") and $(bare_span "$cal/replicate-3").
+Wall times, each from its run files: coarse $(span "$cal/coarse"), coarse at 40 000
+valued rocks $(span "$cal/coarse-40000"), fine $(span "$cal/fine"), fine FOV
+$(span "$cal/fine-fov"), replicates $(span "$cal/replicate-1"),
+$(span "$cal/replicate-2") and $(span "$cal/replicate-3").
 
 ### The coarse sweep's ten first-ranked points, and today's defaults
 
@@ -373,7 +366,7 @@ EOF
 
 ### Predictions at the chosen point: the quick experiment (all ten structures), beside the old defaults
 
-Never used to choose: \`$quick_calibrated\` (wall time $(span "$work/quick-calibrated")),
+Never used to choose: \`$quick_calibrated\` (wall time $(span "$work/quick-calibrated"), from its run files),
 then \`$quick_calibrated_report\` and \`$compare_calibrated\`. The quick experiment on the old
 defaults is the one of the first sections.
 

@@ -9,3 +9,13 @@ section() {
         on && /^#/ { l = index($0, " "); if (l <= level) exit; print "#" $0; next }
         on { print }' "$1"
 }
+
+# An experiment's wall time from its run files in directory $1: the first created to the
+# last written ("12 min 5 s"); a file whose creation time the file system does not keep
+# counts from its last write.
+span() {
+    find "$1" -name '*.mcap' -exec stat -c '%W %Y' {} + |
+        awk 'NR == 1 { lo = ($1 > 0 ? $1 : $2); hi = $2 }
+             { b = ($1 > 0 ? $1 : $2); if (b < lo) lo = b; if ($2 > hi) hi = $2 }
+             END { printf "%d min %d s", (hi - lo) / 60, (hi - lo) % 60 }'
+}

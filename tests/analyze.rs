@@ -2,15 +2,7 @@
 
 use crate::common;
 
-use common::{redrock, s, tmp};
-
-fn analyze(args: &[&str]) -> std::process::Output {
-    redrock()
-        .arg("analyze")
-        .args(args)
-        .output()
-        .expect("redrock runs")
-}
+use common::{analyze, s, tmp};
 
 fn record(dir: &std::path::Path, group: &str, extra: &[&str]) -> std::path::PathBuf {
     let words = format!("--group {group} --structure 4 --seed 2 --iterations 600");
@@ -582,18 +574,7 @@ fn summary_has_the_exhaustion_and_random_team_of_each_run() {
         dir.path(),
         "small",
         "--method heuristic --group U --structure 5 --seed 3 --record events",
-        &[
-            "--set",
-            "world.valued_rocks=250",
-            "--set",
-            "heuristic.fov_voxels=49",
-            "--set",
-            "world.lander_voxels=[100,100,0]",
-            // The first calibration's sensor (every altitude, false positives): a 250-rock
-            // world is used up.
-            "--config",
-            common::CALIBRATED_1,
-        ],
+        &common::USED_UP_WORLD,
     );
     let ne = common::record(
         dir.path(),

@@ -355,6 +355,28 @@ fn cycle_agrees_with_the_raw_log() {
 /// and only the first delivered. `cycle` must count three evaluated and never delivered,
 /// one of them within the 100-voxel range, two in the 100-150 bin and one in 250-300, in
 /// the table and the JSON.
+/// The summary of a 100-iteration test epoch of `agents` agents, each idle throughout with
+/// a FOV of 9 voxels, that delivered `rrvg` rocks.
+fn test_epoch(agents: usize, rrvg: u32) -> proto::EpochSummary {
+    let mut summary = redrock_schemas::synthetic::per_agent_summary(agents);
+    summary.test = true;
+    summary.iterations = 100;
+    summary.rrvg = rrvg;
+    summary.iterations_idle = vec![100; agents];
+    summary.fov_final_voxels = vec![9; agents];
+    summary
+}
+
+/// `redrock analyze cycle --format json FILE`, which must succeed.
+fn cycle_json(path: &Path) -> serde_json::Value {
+    let o = redrock()
+        .args(["analyze", "cycle", "--format", "json", s(path)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
 #[test]
 fn evaluated_rocks_never_delivered_are_counted_by_distance() {
     use redrock_schemas::RunWriter;
@@ -398,21 +420,10 @@ fn evaluated_rocks_never_delivered_are_counted_by_distance() {
     }
     w.write_event(10, &event(10, proto::EventKind::Delivery, rocks[0]))
         .unwrap();
-    let mut summary = redrock_schemas::synthetic::per_agent_summary(2);
-    summary.test = true;
-    summary.iterations = 100;
-    summary.rrvg = 1;
-    summary.iterations_idle = vec![100, 100];
-    summary.fov_final_voxels = vec![9, 9];
-    w.write_epoch(99, &summary).unwrap();
+    w.write_epoch(99, &test_epoch(2, 1)).unwrap();
     w.finish().unwrap();
 
-    let o = redrock()
-        .args(["analyze", "cycle", "--format", "json", s(&path)])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = cycle_json(&path);
     let st = &v[0]["stranded"];
     assert_eq!(st["evaluated"], 4);
     assert_eq!(st["never_delivered"], 3);
@@ -507,20 +518,9 @@ fn known_latencies_and_relays_from_hand_built_events() {
     ] {
         w.write_event(u64::from(e.iteration), &e).unwrap();
     }
-    let mut summary = redrock_schemas::synthetic::per_agent_summary(4);
-    summary.test = true;
-    summary.iterations = 100;
-    summary.rrvg = 2;
-    summary.iterations_idle = vec![100; 4];
-    summary.fov_final_voxels = vec![9; 4];
-    w.write_epoch(99, &summary).unwrap();
+    w.write_epoch(99, &test_epoch(4, 2)).unwrap();
     w.finish().unwrap();
-    let o = redrock()
-        .args(["analyze", "cycle", "--format", "json", s(&path)])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = cycle_json(&path);
     let c = &v[0];
     assert_eq!(c["detection_source"], "detection events");
     let spread = |k: &str| {

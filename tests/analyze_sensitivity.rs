@@ -8,13 +8,9 @@ use crate::common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use common::{redrock, s, sim_with, tmp};
+use common::{analyze, s, sim_with, tmp};
 
 const POINTS: [&str; 2] = ["valued_rocks=300", "valued_rocks=30000"];
-
-fn analyze(args: &[&str]) -> std::process::Output {
-    redrock().arg("analyze").args(args).output().unwrap()
-}
 
 /// Per result set of a point directory: (RRVG, supply fraction) of every run.
 fn by_set(dir: &Path) -> BTreeMap<String, Vec<(f64, f64)>> {

@@ -8,18 +8,10 @@ use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use common::rrd::{count, rows};
-use common::{s, sim, sim_with, tmp};
+use common::{replay, s, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
-
-fn replay(args: &[&str]) -> std::process::Output {
-    common::redrock()
-        .arg("replay")
-        .args(args)
-        .output()
-        .expect("redrock runs")
-}
 
 fn record(dir: &Path, extra: &[&str]) -> PathBuf {
     let words = "--method heuristic --group Q --structure 7 --seed 1 --iterations 300";
@@ -111,12 +103,12 @@ fn iteration_range_and_stride_select_frames() {
 #[test]
 fn evolution_run_has_generation_timelines_and_composition() {
     let dir = tmp();
-    let mcap = dir.path().join("cone.mcap");
-    let o = sim_with(
-        "run --method cone --structure 3 --seed 2 --preset smoke --iterations 200",
-        &["--out", s(&mcap)],
+    let mcap = common::record(
+        dir.path(),
+        "cone",
+        "--method cone --structure 3 --seed 2 --preset smoke --iterations 200",
+        &[],
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Default: the test simulation.
     let o = replay(&[s(&mcap)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -288,12 +280,7 @@ fn replayed_agents_match_the_recorded_frames() {
 fn bad_input_is_named_with_its_exit_code() {
     let dir = tmp();
     // Summaries only: say which --record level replay needs.
-    let summary = dir.path().join("s.mcap");
-    let o = sim(&common::run_args(
-        s(&summary),
-        &["--iterations", "50", "--record", "summary"],
-    ));
-    assert!(o.status.success());
+    let summary = common::summary_only_run(dir.path());
     let o = replay(&[s(&summary)]);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
@@ -314,16 +301,7 @@ fn bad_input_is_named_with_its_exit_code() {
     let mcap = record(dir.path(), &[]);
     let bytes = std::fs::read(&mcap).unwrap();
     let cut = dir.path().join("cut.mcap.partial");
-    // Three quarters into the frames' chunk (the /run header and the world are chunks of
-    // their own): the reader streams the chunk's first zstd blocks.
-    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
-    let frames_chunk = summary
-        .chunk_indexes
-        .iter()
-        .max_by_key(|c| c.uncompressed_size)
-        .unwrap();
-    let at = frames_chunk.chunk_start_offset + frames_chunk.chunk_length * 3 / 4;
-    std::fs::write(&cut, &bytes[..usize::try_from(at).unwrap()]).unwrap();
+    common::cut_in_frames(&bytes, &cut);
     let o = replay(&[s(&cut)]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");
@@ -367,16 +345,9 @@ fn bad_input_is_named_with_its_exit_code() {
     // --connect to an address where no viewer listens fails at once instead of retrying.
     // (A free port is found by binding and releasing it; another process may take it
     // meanwhile, so a different answer is tried again on a new port, a few times.)
-    let free_port = || {
-        std::net::TcpListener::bind("127.0.0.1:0")
-            .unwrap()
-            .local_addr()
-            .unwrap()
-            .port()
-    };
     let o = (0..3)
         .map(|_| {
-            let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
+            let url = format!("rerun+http://127.0.0.1:{}/proxy", common::free_port());
             replay(&[s(&mcap), "--connect", &url])
         })
         .find(|o| String::from_utf8_lossy(&o.stderr).contains("no viewer is listening"))
@@ -404,14 +375,7 @@ fn bad_input_is_named_with_its_exit_code() {
     std::fs::set_permissions(&fake, perms).unwrap();
     let o = (0..3)
         .map(|_| {
-            common::redrock()
-                .args([
-                    "replay",
-                    s(&mcap),
-                    "--spawn",
-                    "--port",
-                    &free_port().to_string(),
-                ])
+            common::replay_spawning(&mcap)
                 .env("PATH", &bin)
                 .output()
                 .unwrap()

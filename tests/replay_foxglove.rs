@@ -9,15 +9,7 @@ use crate::common;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use common::{s, sim, tmp};
-
-fn replay(args: &[&str]) -> std::process::Output {
-    common::redrock()
-        .arg("replay")
-        .args(args)
-        .output()
-        .expect("redrock runs")
-}
+use common::{replay, s, tmp};
 
 /// Topic -> (schema name, messages), and the metadata records, of an output file.
 fn contents(
@@ -130,12 +122,7 @@ fn a_heuristic_run_becomes_foxglove_schemas_one_message_per_frame_and_event() {
 fn bad_input_and_outputs_are_refused_and_partial_runs_replay_as_far_as_they_go() {
     let dir = tmp();
     // Summaries only: exit 2, with the --record level replay needs, and no file.
-    let summary = dir.path().join("s.mcap");
-    let o = sim(&common::run_args(
-        s(&summary),
-        &["--iterations", "50", "--record", "summary"],
-    ));
-    assert!(o.status.success());
+    let summary = common::summary_only_run(dir.path());
     let out = dir.path().join("s-foxglove.mcap");
     let o = replay(&[s(&summary), "--foxglove", s(&out)]);
     assert_eq!(o.status.code(), Some(2));
@@ -163,15 +150,8 @@ fn bad_input_and_outputs_are_refused_and_partial_runs_replay_as_far_as_they_go()
     assert_eq!(o.status.code(), Some(2));
 
     // A killed run (cut inside its frames): what is readable, a warning, exit 3.
-    let summary = mcap::Summary::read(&before).unwrap().unwrap();
-    let frames_chunk = summary
-        .chunk_indexes
-        .iter()
-        .max_by_key(|c| c.uncompressed_size)
-        .unwrap();
-    let at = frames_chunk.chunk_start_offset + frames_chunk.chunk_length * 3 / 4;
     let cut = dir.path().join("cut.mcap.partial");
-    std::fs::write(&cut, &before[..usize::try_from(at).unwrap()]).unwrap();
+    common::cut_in_frames(&before, &cut);
     let out = dir.path().join("cut-foxglove.mcap");
     let o = replay(&[s(&cut), "--foxglove", s(&out)]);
     let err = String::from_utf8_lossy(&o.stderr);

@@ -10,9 +10,12 @@ use crate::common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{s, sim_with, tmp};
+use common::{s, tmp};
 
 /// The real `rerun` on PATH (CI installs rerun-sdk before the tests).
+/// A short run with frames, for replays whose viewer is the point.
+const QUICK_RUN: &str = "--group Q --structure 7 --seed 1 --iterations 40 --record frames";
+
 fn real_rerun() -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
     std::env::split_paths(&path)
@@ -107,14 +110,6 @@ fn listening_on(port: u16) -> Vec<String> {
     out
 }
 
-fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
 /// Replays `mcap` into a viewer spawned with `bind_args`; returns the replay's stderr and
 /// the listening addresses seen while the viewer runs. The viewer is ended before return.
 fn spawn_and_look(
@@ -136,7 +131,7 @@ fn spawn_and_look(
     let (port, out) = loop {
         attempt += 1;
         let _ = std::fs::remove_file(&viewer.pid_file);
-        let port = free_port();
+        let port = common::free_port();
         let out = common::redrock()
             .args(["replay", s(mcap), "--spawn", "--port", &port.to_string()])
             .args(bind_args)
@@ -191,12 +186,7 @@ case \"$1\" in --version) echo 'rerun-cli 0.36.3'; exit 0;; esac
 #[test]
 fn the_viewer_is_asked_to_bind_loopback_by_default() {
     let dir = tmp();
-    let mcap = dir.path().join("q.mcap");
-    let o = sim_with(
-        "run --group Q --structure 7 --seed 1 --iterations 40 --record frames",
-        &["--out", s(&mcap)],
-    );
-    assert!(o.status.success(), "{o:?}");
+    let mcap = common::record(dir.path(), "q", QUICK_RUN, &[]);
     let cases = [
         ("default", &[][..], 5),
         ("any", &["--bind", "0.0.0.0"][..], 0),
@@ -212,14 +202,7 @@ fn the_viewer_is_asked_to_bind_loopback_by_default() {
                 bin.display(),
                 std::env::var("PATH").unwrap_or_default()
             );
-            let child = common::redrock()
-                .args([
-                    "replay",
-                    s(&mcap),
-                    "--spawn",
-                    "--port",
-                    &free_port().to_string(),
-                ])
+            let child = common::replay_spawning(&mcap)
                 .args(*bind)
                 .env("PATH", &path)
                 .stdout(std::process::Stdio::null())
@@ -256,12 +239,7 @@ fn the_viewer_is_asked_to_bind_loopback_by_default() {
 fn spawned_viewer_listens_on_loopback_unless_bound_elsewhere() {
     let real = real_rerun().expect("`rerun` on PATH: pip install rerun-sdk==0.36.3");
     let dir = tmp();
-    let mcap = dir.path().join("q.mcap");
-    let o = sim_with(
-        "run --group Q --structure 7 --seed 1 --iterations 40 --record frames",
-        &["--out", s(&mcap)],
-    );
-    assert!(o.status.success(), "{o:?}");
+    let mcap = common::record(dir.path(), "q", QUICK_RUN, &[]);
 
     // The default: loopback only, and nothing said about the network.
     let (stderr, addrs) = spawn_and_look(dir.path(), &real, &mcap, &[]);

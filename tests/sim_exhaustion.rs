@@ -99,23 +99,7 @@ fn each_simulations_exhaustion_is_what_its_events_show() {
     let dir = tmp();
     let mut reached = 0;
     for seed in 1..=3 {
-        for (name, sets) in [
-            (
-                "small",
-                &[
-                    "--set",
-                    "world.valued_rocks=300",
-                    "--set",
-                    "heuristic.fov_voxels=49",
-                    "--set",
-                    "world.lander_voxels=[100,100,0]",
-                    // The first calibration's sensor, which sees from every altitude.
-                    "--config",
-                    common::CALIBRATED_1,
-                ][..],
-            ),
-            ("defaults", &[][..]),
-        ] {
+        for (name, sets) in [("small", &common::USED_UP_WORLD[..]), ("defaults", &[][..])] {
             let words =
                 format!("--method heuristic --group U --structure 5 --seed {seed} --record events");
             let path = record(dir.path(), &format!("{name}-{seed}"), &words, sets);

@@ -7,9 +7,8 @@ use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::time::Duration;
 
-use common::{kill_when, redrock, s, sim, sim_with, tmp};
+use common::{conventional_run_args, redrock, s, sim, sim_with, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet, proto};
 
 /// Every record of `path` that `pick` keeps, in order.
@@ -333,65 +332,24 @@ fn shards_split_the_grid() {
     }
 }
 
-fn ne_args<'a>(out: &'a str, generations: &'a str) -> Vec<&'a str> {
-    vec![
-        "run",
-        "--method",
-        "conventional",
-        "--structure",
-        "6",
-        "--seed",
-        "4",
-        "--preset",
-        "smoke",
-        "--generations",
-        generations,
-        "--record",
-        "summary",
-        "--out",
-        out,
-    ]
-}
-
 #[test]
 fn killed_and_resumed_run_matches_the_uninterrupted_one() {
     let dir = tmp();
     let whole = dir.path().join("whole.mcap");
-    assert!(sim(&ne_args(s(&whole), "12")).status.success());
+    assert!(
+        sim(&conventional_run_args(s(&whole), "12"))
+            .status
+            .success()
+    );
 
     let killed = dir.path().join("killed.mcap");
     let partial = redrock_schemas::partial_path(&killed);
     let whole_bytes = std::fs::read(&whole).unwrap();
-    let checkpoints = || {
-        RunReader::open(&partial, TopicSet::ALL).map_or(0, |r| {
-            r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
-                .count()
-        })
-    };
-    // Killed once at least two checkpoints are on disk (the reader reads a file being
-    // written). A kill that arrives after the run has written its last byte resumes nothing:
-    // the file, under either name, must then be the whole run, and the run starts again.
-    let attempts = 5;
-    let killed_mid_run = (0..attempts).any(|_| {
-        let args = std::iter::once("sim").chain(ne_args(s(&killed), "12"));
-        let status = kill_when(args, Duration::from_millis(10), || checkpoints() >= 2);
-        let left = if killed.exists() {
-            assert!(!partial.exists(), "both names exist");
-            &killed
-        } else {
-            assert!(status.is_some(), "the run exited 0 without its output");
-            &partial
-        };
-        if std::fs::read(left).unwrap() == whole_bytes {
-            std::fs::remove_file(left).unwrap();
-            return false;
-        }
-        assert!(!killed.exists(), "a killed run never looks complete");
-        true
-    });
-    assert!(
-        killed_mid_run,
-        "the run finished before each of {attempts} kills"
+    // Killed once at least two checkpoints are on disk.
+    common::kill_after_two_checkpoints(
+        || std::iter::once("sim").chain(conventional_run_args(s(&killed), "12")),
+        &killed,
+        &whole_bytes,
     );
     let o = sim(&["run", "--resume", s(&partial)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -409,8 +367,14 @@ fn killed_and_resumed_run_matches_the_uninterrupted_one() {
             .unwrap()
             .to_owned()
     };
-    let whole_line =
-        String::from_utf8(sim(&ne_args(s(&dir.path().join("again.mcap")), "12")).stdout).unwrap();
+    let whole_line = String::from_utf8(
+        sim(&conventional_run_args(
+            s(&dir.path().join("again.mcap")),
+            "12",
+        ))
+        .stdout,
+    )
+    .unwrap();
     assert_eq!(rrvg(&stdout), rrvg(&whole_line), "same result");
     assert_eq!(
         std::fs::read(&whole).unwrap(),
@@ -427,7 +391,7 @@ fn truncated_partial_resumes_too() {
     let dir = tmp();
     for method in ["conventional", "random-search"] {
         let whole = dir.path().join(format!("{method}-whole.mcap"));
-        let mut args = ne_args(s(&whole), "6");
+        let mut args = conventional_run_args(s(&whole), "6");
         args[2] = method;
         assert!(sim(&args).status.success());
         let bytes = std::fs::read(&whole).unwrap();
@@ -455,7 +419,7 @@ fn ne_bad_input_exits_2_and_overwrites_nothing() {
         )
     };
     let out = dir.path().join("x.mcap");
-    let (c, e) = code(&ne_args(s(&out), "0"));
+    let (c, e) = code(&conventional_run_args(s(&out), "0"));
     assert_eq!(c, Some(2), "{e}");
     assert!(e.contains("evolution.generations"), "{e}");
     let o = common::experiment("smoke --shard 3/2", &dir.path().join("e"), &[]);
@@ -492,7 +456,7 @@ fn ne_bad_input_exits_2_and_overwrites_nothing() {
     assert!(e.contains("METHOD_HEURISTIC run"), "{e}");
     // A partial with no complete checkpoint: refused, left as it was.
     let whole = dir.path().join("w.mcap");
-    assert!(sim(&ne_args(s(&whole), "2")).status.success());
+    assert!(sim(&conventional_run_args(s(&whole), "2")).status.success());
     let bytes = std::fs::read(&whole).unwrap();
     // Cut after the first two chunks: the /run header's and the first /world's, each flushed
     // in a chunk of its own, before any checkpoint.

@@ -6,9 +6,8 @@
 use crate::common;
 
 use std::path::Path;
-use std::time::Duration;
 
-use common::{kill_when, s, sim, tmp};
+use common::{conventional_run_args, s, sim, tmp};
 use redrock_schemas::{Record, RunReader, TopicSet};
 
 /// `sim run` of a smoke NE run recording frames and events of every generation (so that
@@ -78,42 +77,16 @@ fn every_thread_count_writes_the_same_bytes() {
     }
 }
 
-fn checkpoints(path: &Path) -> usize {
-    RunReader::open(path, TopicSet::ALL).map_or(0, |r| {
-        r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
-            .count()
-    })
-}
-
 /// A conventional run on 3 threads, killed once two checkpoints are on disk, resumes on 2
 /// threads to the bytes of the uninterrupted one-thread run.
 #[test]
 fn a_run_killed_on_threads_resumes_to_the_same_bytes() {
     let dir = tmp();
-    let args = |out: &Path, threads: &'static str| -> Vec<String> {
-        [
-            "sim",
-            "run",
-            "--method",
-            "conventional",
-            "--structure",
-            "6",
-            "--seed",
-            "4",
-            "--preset",
-            "smoke",
-            "--generations",
-            "12",
-            "--record",
-            "summary",
-            "--threads",
-            threads,
-            "--out",
-        ]
-        .iter()
-        .map(|&a| a.to_owned())
-        .chain(std::iter::once(s(out).to_owned()))
-        .collect()
+    let args = |out: &Path, threads: &'static str| {
+        let mut v = vec!["sim"];
+        v.extend(conventional_run_args(s(out), "12"));
+        v.extend(["--threads", threads]);
+        v.into_iter().map(str::to_owned).collect::<Vec<_>>()
     };
     let whole = dir.path().join("whole.mcap");
     let o = common::redrock().args(args(&whole, "1")).output().unwrap();
@@ -121,29 +94,7 @@ fn a_run_killed_on_threads_resumes_to_the_same_bytes() {
     let whole_bytes = std::fs::read(&whole).unwrap();
     let killed = dir.path().join("killed.mcap");
     let partial = redrock_schemas::partial_path(&killed);
-    let attempts = 5;
-    let killed_mid_run = (0..attempts).any(|_| {
-        let status = kill_when(args(&killed, "3"), Duration::from_millis(10), || {
-            checkpoints(&partial) >= 2
-        });
-        let left = if killed.exists() {
-            assert!(!partial.exists(), "both names exist");
-            &killed
-        } else {
-            assert!(status.is_some(), "the run exited 0 without its output");
-            &partial
-        };
-        if std::fs::read(left).unwrap() == whole_bytes {
-            std::fs::remove_file(left).unwrap();
-            return false;
-        }
-        assert!(!killed.exists(), "a killed run never looks complete");
-        true
-    });
-    assert!(
-        killed_mid_run,
-        "the run finished before each of {attempts} kills"
-    );
+    common::kill_after_two_checkpoints(|| args(&killed, "3"), &killed, &whole_bytes);
     let o = sim(&["run", "--resume", s(&partial), "--threads", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(killed.exists() && !partial.exists());

@@ -17,6 +17,8 @@ use std::path::Path;
 
 use common::{record, s, sim, tmp};
 use mcap::records::op;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Every top-level record of an MCAP file: (opcode, start, end), the magic excluded.
 fn records(bytes: &[u8]) -> Vec<(u8, usize, usize)> {
@@ -53,19 +55,6 @@ fn checks(dir: &Path, name: &str, bytes: &[u8]) -> (Result<(), String>, Result<(
     (full, crcs)
 }
 
-/// A small deterministic generator (`SplitMix64`) for the offsets and masks.
-struct Draws(u64);
-
-impl Draws {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-}
-
 #[test]
 fn a_flipped_byte_in_any_record_or_at_any_offset_is_found() {
     let dir = tmp();
@@ -90,7 +79,8 @@ fn a_flipped_byte_in_any_record_or_at_any_offset_is_found() {
             &[],
         ),
     ];
-    let mut draws = Draws(40);
+    // The offsets and masks: a fixed stream, so a failure can be run again.
+    let mut draws = Xoshiro256PlusPlus::seed_from_u64(40);
     let mut kinds_flipped: BTreeMap<u8, usize> = BTreeMap::new();
     for run in &runs {
         let bytes = std::fs::read(run).unwrap();
@@ -118,7 +108,7 @@ fn a_flipped_byte_in_any_record_or_at_any_offset_is_found() {
             }
         }
         for k in 0..70 {
-            let at = (draws.next() % bytes.len() as u64) as usize;
+            let at = draws.random_range(0..bytes.len());
             offsets.push((at, format!("random offset {k}")));
         }
         // The magic at either end.
@@ -126,7 +116,7 @@ fn a_flipped_byte_in_any_record_or_at_any_offset_is_found() {
             offsets.push((at, "the magic".to_owned()));
         }
         for (at, what) in offsets {
-            let mask = (draws.next() % 255 + 1) as u8;
+            let mask: u8 = draws.random_range(1..=255);
             let damaged = flipped(&bytes, at, mask);
             let (full, crcs) = checks(dir.path(), "damaged.mcap", &damaged);
             assert!(

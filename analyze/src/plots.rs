@@ -47,49 +47,33 @@ fn err(e: impl std::fmt::Display) -> anyhow::Error {
     anyhow::anyhow!("plot: {e}")
 }
 
-/// Mean with +-1 sd error bars (`bars`) or a shaded band (`!bars`) per series.
+/// How a chart shows each series' spread over runs.
+pub enum Spread<'a> {
+    /// +-1 sd error bars.
+    Bars,
+    /// A shaded +-1 sd band, with event marks: for each `(k, xs)`, a triangle in series k's
+    /// colour on a row of its own along the bottom at every x of `xs` (the generations in
+    /// which some run's population burst, on a learning curve).
+    Band(&'a [(usize, Vec<f64>)]),
+}
+
+/// Mean per series, with its spread shown as `spread` says.
 pub fn mean_sd_chart(
     path: &Path,
     title: &str,
-    x_desc: &str,
-    y_desc: &str,
+    (x_desc, y_desc): (&str, &str),
     series: &[Series],
-    bars: bool,
+    spread: &Spread,
 ) -> anyhow::Result<()> {
-    chart_with(
-        path,
-        title,
-        (x_desc, &|x| format!("{x:.0}")),
-        y_desc,
-        series,
-        bars,
-        &[],
-    )
+    let (bars, marks) = match spread {
+        Spread::Bars => (true, &[][..]),
+        Spread::Band(marks) => (false, *marks),
+    };
+    let whole = |x: f64| format!("{x:.0}");
+    chart_with(path, title, (x_desc, &whole), y_desc, series, bars, marks)
 }
 
-/// As [`mean_sd_chart`] (lines with bands), with event marks: for each `(k, xs)` of `marks`,
-/// a triangle in series k's colour on a row of its own along the bottom at every x of `xs`
-/// (the generations in which some run's population burst, on a learning curve).
-pub fn marked_chart(
-    path: &Path,
-    title: &str,
-    x_desc: &str,
-    y_desc: &str,
-    series: &[Series],
-    marks: &[(usize, Vec<f64>)],
-) -> anyhow::Result<()> {
-    chart_with(
-        path,
-        title,
-        (x_desc, &|x| format!("{x:.0}")),
-        y_desc,
-        series,
-        false,
-        marks,
-    )
-}
-
-/// As [`mean_sd_chart`] with error bars, on categories: the series' x is an index into
+/// As [`mean_sd_chart`] with [`Spread::Bars`], on categories: the series' x is an index into
 /// `labels` (a swept parameter's values, in sweep order).
 pub fn category_chart(
     path: &Path,
@@ -249,17 +233,28 @@ fn chart_with(
             )
             .map_err(err)?;
     }
+    // Shares (y up to 1.1) leave the top free; counts like RRVG leave the bottom free,
+    // unless marks sit there.
+    let legend = if !marks.is_empty() {
+        SeriesLabelPosition::UpperLeft
+    } else if y_max <= 1.5 {
+        SeriesLabelPosition::UpperRight
+    } else {
+        SeriesLabelPosition::LowerRight
+    };
+    legend_and_present(&mut chart, &root, legend)
+}
+
+/// Draws the chart's legend of its labelled series at `position`, on a light box, and
+/// writes the file.
+fn legend_and_present<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    position: SeriesLabelPosition,
+) -> anyhow::Result<()> {
     chart
         .configure_series_labels()
-        // Shares (y up to 1.1) leave the top free; counts like RRVG leave the bottom free,
-        // unless marks sit there.
-        .position(if !marks.is_empty() {
-            SeriesLabelPosition::UpperLeft
-        } else if y_max <= 1.5 {
-            SeriesLabelPosition::UpperRight
-        } else {
-            SeriesLabelPosition::LowerRight
-        })
+        .position(position)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
@@ -351,15 +346,7 @@ pub fn effect_chart(
             .label(name.clone())
             .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
-    root.present().map_err(err)?;
-    Ok(())
+    legend_and_present(&mut chart, &root, SeriesLabelPosition::UpperRight)
 }
 
 /// A claims x points map of verdicts: one coloured cell per (claim, point), the verdict's

@@ -25,6 +25,40 @@ fn close(what: &str, got: f64, want: f64, rel: f64) {
     );
 }
 
+/// Claim `claim` evaluated on `sets`, its verdict and deciding p checked against the fixture
+/// `f` (within `rel`), `what` naming it in a failure.
+fn decided_as_fixture(
+    sets: &ResultSets,
+    claim: &str,
+    what: &str,
+    f: &Value,
+    rel: f64,
+) -> ClaimResult {
+    let c = evaluate(sets, Options::default())
+        .into_iter()
+        .find(|c| c.id == claim)
+        .unwrap();
+    assert_verdict(&c, f, what);
+    close(
+        &format!("{what}: deciding p"),
+        c.p_value.unwrap(),
+        f["deciding_p"].as_f64().unwrap(),
+        rel,
+    );
+    c
+}
+
+/// `c`'s verdict is the fixture `f`'s.
+#[track_caller]
+fn assert_verdict(c: &ClaimResult, f: &Value, what: &str) {
+    assert_eq!(
+        c.verdict.word(),
+        f["verdict"].as_str().unwrap(),
+        "{what}: {}",
+        c.reason
+    );
+}
+
 /// A fixture's set: structure -> runs.
 fn set(v: &Value) -> BTreeMap<u32, Vec<f64>> {
     v.as_array()
@@ -70,23 +104,8 @@ fn every_outcome_of_c1_to_c3_is_decided_as_scipy_says() {
             },
             other => panic!("no fixture kind {other}"),
         };
-        let c = evaluate(&sets, Options::default())
-            .into_iter()
-            .find(|c| c.id == claim)
-            .unwrap();
         let what = format!("{claim} {name}");
-        assert_eq!(
-            c.verdict.word(),
-            f["verdict"].as_str().unwrap(),
-            "{what}: {}",
-            c.reason
-        );
-        close(
-            &format!("{what}: deciding p"),
-            c.p_value.unwrap(),
-            f["deciding_p"].as_f64().unwrap(),
-            1e-6,
-        );
+        let c = decided_as_fixture(&sets, claim, &what, f, 1e-6);
         let test = f["deciding_test"].as_str().unwrap();
         assert_eq!(c.decided_by.as_deref(), Some(test), "{what}");
         assert!(
@@ -204,12 +223,7 @@ fn the_fallback_and_a_design_too_small_are_named() {
     let g = golden();
     let f = &g["fallback"];
     let c = c1(&f["a"], &f["b"]);
-    assert_eq!(
-        c.verdict.word(),
-        f["verdict"].as_str().unwrap(),
-        "{}",
-        c.reason
-    );
+    assert_verdict(&c, f, "C1");
     let test = c.decided_by.clone().unwrap();
     assert!(
         test.starts_with(f["deciding_test"].as_str().unwrap()),
@@ -224,12 +238,7 @@ fn the_fallback_and_a_design_too_small_are_named() {
     );
     let f = &g["two_structures"];
     let c = c1(&f["a"], &f["b"]);
-    assert_eq!(
-        c.verdict.word(),
-        f["verdict"].as_str().unwrap(),
-        "{}",
-        c.reason
-    );
+    assert_verdict(&c, f, "C1");
 }
 
 /// C5 and C6 on counts of castes among the runs at their structure: verdict, deciding p and
@@ -271,23 +280,8 @@ fn caste_claims_and_c4s_design_agree_with_scipy() {
                 ..ResultSets::default()
             }
         };
-        let c = evaluate(&sets, Options::default())
-            .into_iter()
-            .find(|c| c.id == claim)
-            .unwrap();
         let what = format!("{claim} {k} of {n}");
-        assert_eq!(
-            c.verdict.word(),
-            f["verdict"].as_str().unwrap(),
-            "{what}: {}",
-            c.reason
-        );
-        close(
-            &what,
-            c.p_value.unwrap(),
-            f["deciding_p"].as_f64().unwrap(),
-            1e-9,
-        );
+        let c = decided_as_fixture(&sets, claim, &what, f, 1e-9);
         let ci = stats::clopper_pearson(k, n, 0.90).unwrap();
         close(&what, ci.ci_low, f["ci90"][0].as_f64().unwrap(), 1e-9);
         close(&what, ci.ci_high, f["ci90"][1].as_f64().unwrap(), 1e-9);

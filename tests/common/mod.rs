@@ -51,6 +51,93 @@ where
     Some(child.wait().expect("the run's status"))
 }
 
+/// How many checkpoints the MCAP file at `path` holds as far as it can be read (0 when it
+/// cannot be opened yet): the reader reads a file that is still being written.
+pub fn checkpoints_in(path: &Path) -> usize {
+    use redrock_schemas::{Record, RunReader, TopicSet};
+    RunReader::open(path, TopicSet::ALL).map_or(0, |r| {
+        r.filter(|m| matches!(m, Ok(m) if matches!(m.record, Record::Checkpoint(_))))
+            .count()
+    })
+}
+
+/// Starts `redrock <args()>`, which writes `killed`, and kills it once two checkpoints are in
+/// its `.partial` file, up to five times. A kill that arrives after the run has written its
+/// last byte interrupts nothing: the file, under either name, must then be the uninterrupted
+/// run's `whole_bytes`, and it is deleted and the run starts again. Returns with the killed
+/// run's `.partial` file on disk, to resume; fails if every run finished before its kill.
+pub fn kill_after_two_checkpoints<I, S>(args: impl Fn() -> I, killed: &Path, whole_bytes: &[u8])
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<std::ffi::OsStr>,
+{
+    let partial = redrock_schemas::partial_path(killed);
+    let attempts = 5;
+    let killed_mid_run = (0..attempts).any(|_| {
+        let status = kill_when(args(), std::time::Duration::from_millis(10), || {
+            checkpoints_in(&partial) >= 2
+        });
+        let left = if killed.exists() {
+            assert!(!partial.exists(), "both names exist");
+            killed
+        } else {
+            assert!(status.is_some(), "the run exited 0 without its output");
+            &partial
+        };
+        if std::fs::read(left).unwrap() == whole_bytes {
+            std::fs::remove_file(left).unwrap();
+            return false;
+        }
+        assert!(!killed.exists(), "a killed run never looks complete");
+        true
+    });
+    assert!(
+        killed_mid_run,
+        "the run finished before each of {attempts} kills"
+    );
+}
+
+/// Runs `redrock replay <args>` and returns its output.
+pub fn replay(args: &[&str]) -> Output {
+    redrock()
+        .arg("replay")
+        .args(args)
+        .output()
+        .expect("redrock runs")
+}
+
+/// Runs `redrock analyze <args>` and returns its output.
+pub fn analyze(args: &[&str]) -> Output {
+    redrock()
+        .arg("analyze")
+        .args(args)
+        .output()
+        .expect("redrock runs")
+}
+
+/// A TCP port on 127.0.0.1 that was free a moment ago (bound and released: another process
+/// may take it meanwhile, so callers try again on a new one).
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// `redrock replay RUN --spawn --port P` on a free port `P`, to be given its `PATH` and run.
+pub fn replay_spawning(run: &Path) -> Command {
+    let mut c = redrock();
+    c.args([
+        "replay",
+        s(run),
+        "--spawn",
+        "--port",
+        &free_port().to_string(),
+    ]);
+    c
+}
+
 /// Runs `redrock sim <args>` and returns its output.
 pub fn sim(args: &[&str]) -> Output {
     redrock()
@@ -122,6 +209,28 @@ pub fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     v
 }
 
+/// `run` arguments for a short conventional NE run of `generations` generations (summaries
+/// only) writing `out`.
+pub fn conventional_run_args<'a>(out: &'a str, generations: &'a str) -> Vec<&'a str> {
+    vec![
+        "run",
+        "--method",
+        "conventional",
+        "--structure",
+        "6",
+        "--seed",
+        "4",
+        "--preset",
+        "smoke",
+        "--generations",
+        generations,
+        "--record",
+        "summary",
+        "--out",
+        out,
+    ]
+}
+
 /// `configs/uncalibrated.toml`: the defaults before the calibration (docs/calibration.md),
 /// for tests of mechanics written for those settings (a saturated task, the lander at the
 /// centre of the base, FOV 9).
@@ -131,6 +240,21 @@ pub const UNCALIBRATED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/unc
 /// (14 142 valued rocks, the algorithm reading, false positives, every altitude, heuristic FOV
 /// 1, no burst mutation), for tests of mechanics written for those settings.
 pub const CALIBRATED_1: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/calibrated-1.toml");
+
+/// The arguments of a small world that a heuristic run of group U at structure 5 uses up
+/// (90% of its valued rocks evaluated, seeds 1 to 3): 300 valued rocks, a heuristic FOV of 49
+/// voxels, the lander at the centre of the base, and the first calibration's sensor, which
+/// sees from every altitude.
+pub const USED_UP_WORLD: [&str; 8] = [
+    "--set",
+    "world.valued_rocks=300",
+    "--set",
+    "heuristic.fov_voxels=49",
+    "--set",
+    "world.lander_voxels=[100,100,0]",
+    "--config",
+    CALIBRATED_1,
+];
 
 /// Path as &str.
 pub fn s(p: &Path) -> &str {
@@ -150,6 +274,31 @@ pub fn files(dir: &Path) -> Vec<PathBuf> {
         .collect();
     v.sort();
     v
+}
+
+/// A short heuristic run recorded with `--record summary` (no frames) as `dir/s.mcap`.
+pub fn summary_only_run(dir: &Path) -> PathBuf {
+    let summary = dir.join("s.mcap");
+    let o = sim(&run_args(
+        s(&summary),
+        &["--iterations", "50", "--record", "summary"],
+    ));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    summary
+}
+
+/// Writes to `dst` the MCAP file `bytes` cut three quarters into its largest chunk, the
+/// frames' (the /run header and the world are chunks of their own), as a killed run leaves
+/// it: the reader streams the chunk's first zstd blocks.
+pub fn cut_in_frames(bytes: &[u8], dst: &Path) {
+    let summary = mcap::Summary::read(bytes).unwrap().unwrap();
+    let frames_chunk = summary
+        .chunk_indexes
+        .iter()
+        .max_by_key(|c| c.uncompressed_size)
+        .unwrap();
+    let at = frames_chunk.chunk_start_offset + frames_chunk.chunk_length * 3 / 4;
+    std::fs::write(dst, &bytes[..usize::try_from(at).unwrap()]).unwrap();
 }
 
 /// Copies the MCAP file `src` to `dst` message by message with `mcap::Writer` (zstd chunks,

@@ -32,6 +32,13 @@ fn claim(sets: &ResultSets, id: &str) -> ClaimResult {
         .unwrap()
 }
 
+/// `c` has `verdict` and its reason says `words`.
+#[track_caller]
+fn assert_says(c: &ClaimResult, verdict: Verdict, words: &str) {
+    assert_eq!(c.verdict, verdict, "{}", c.reason);
+    assert!(c.reason.contains(words), "{}", c.reason);
+}
+
 #[test]
 fn directional_claims_hold_contradict_or_are_not_shown() {
     let all = 0..10;
@@ -103,8 +110,7 @@ fn c2_needs_every_structure() {
     // Still far ahead overall, but behind in structure 3.
     sets.conventional.insert(3, runs(6000.0, 50.0));
     let c = claim(&sets, "C2");
-    assert_eq!(c.verdict, Verdict::NotShown, "{}", c.reason);
-    assert!(c.reason.contains("ahead in 9 of 10"), "{}", c.reason);
+    assert_says(&c, Verdict::NotShown, "ahead in 9 of 10");
     // Ahead everywhere, but only nine structures were run: nine can contradict the claim
     // but never show it.
     sets.conventional.insert(3, runs(3500.0, 50.0));
@@ -133,8 +139,7 @@ fn c3_no_better_than_is_tested_as_such() {
     // Within a few RRVG of the specialized heuristic everywhere: equivalent, holds.
     sets.conventional = set(0..10, |s| 3300.0 + 10.0 * wobble(s) + wobble(s) / 10.0);
     let c = claim(&sets, "C3");
-    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
-    assert!(c.reason.contains("equivalent"), "{}", c.reason);
+    assert_says(&c, Verdict::Holds, "equivalent");
     // Differences of +-800 that cancel: neither better nor worse nor equivalent.
     sets.conventional = set(0..10, |s| {
         3300.0 + 10.0 * wobble(s) + if s % 2 == 0 { 800.0 } else { -800.0 }
@@ -168,22 +173,10 @@ fn c3_equivalence_margin_is_used() {
         .unwrap()
     };
     let wide = at(0.1);
-    assert_eq!(wide.verdict, Verdict::Holds, "{}", wide.reason);
-    assert!(wide.reason.contains("+-330"), "{}", wide.reason);
+    assert_says(&wide, Verdict::Holds, "+-330");
     let narrow = at(0.005);
-    assert_eq!(narrow.verdict, Verdict::NotShown, "{}", narrow.reason);
-    assert!(
-        narrow.reason.contains("nor equivalent within +-17"),
-        "{}",
-        narrow.reason
-    );
+    assert_says(&narrow, Verdict::NotShown, "nor equivalent within +-17");
 }
-
-/// The 24 group types other than A, B and O.
-const OTHER_GROUPS: [&str; 24] = [
-    "C", "D", "E", "F", "G", "H", "I", "J", "K", "L", "M", "N", "P", "Q", "R", "S", "T", "U", "V",
-    "W", "X", "Y", "Z", "ZA",
-];
 
 #[test]
 fn c4_holds_only_over_all_ten_structures() {
@@ -231,8 +224,9 @@ fn c4_holds_only_over_all_ten_structures() {
         "only the mismatched structure is listed"
     );
     let g4 = sets.groups.get_mut(&4).unwrap();
-    for name in OTHER_GROUPS {
-        g4.insert(name.to_owned(), runs(3000.0, 50.0));
+    for name in ALL_GROUPS {
+        g4.entry(name.to_owned())
+            .or_insert_with(|| runs(3000.0, 50.0));
     }
     assert_eq!(g4.len(), 27);
     // Six runs against 26 alternatives at structure 4: its smallest possible p, 26 x 10 /
@@ -281,12 +275,7 @@ fn caste_claims_are_decided_on_the_runs_at_their_structure() {
     sets.cone_teams
         .extend(teams(2, Some("evaluator"), 3, 6000.0));
     let c = claim(&sets, "C5");
-    assert_eq!(c.verdict, Verdict::Holds, "{}", c.reason);
-    assert!(
-        c.reason.contains("9 of 10 CONE runs at structure 7"),
-        "{}",
-        c.reason
-    );
+    assert_says(&c, Verdict::Holds, "9 of 10 CONE runs at structure 7");
     assert!(c.reason.contains("[0.61, 0.99]"), "{}", c.reason);
     assert!(
         c.reason
@@ -304,12 +293,7 @@ fn caste_claims_are_decided_on_the_runs_at_their_structure() {
     // 4 of 4: p = 1/16, and no count of 4 can be significant: the design cannot decide.
     sets.cone_teams = teams(7, Some("detector"), 4, 4000.0);
     let c = claim(&sets, "C5");
-    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
-    assert!(
-        c.reason.contains("needs 5 runs at structure 7"),
-        "{}",
-        c.reason
-    );
+    assert_says(&c, Verdict::CannotDecide, "needs 5 runs at structure 7");
     // 1 of 10: [0.003, 0.445], below one half.
     sets.cone_teams = teams(7, Some("detector"), 1, 4000.0);
     sets.cone_teams
@@ -434,12 +418,7 @@ fn saturated_sets_are_at_the_ceiling_with_the_test_still_shown() {
     sets.supply.conventional = fractions(&sets.conventional, 5000.0);
     sets.supply.specialized = fractions(&sets.specialized, 5000.0);
     let c2 = claim(&sets, "C2");
-    assert_eq!(c2.verdict, Verdict::AtCeiling, "{}", c2.reason);
-    assert!(
-        c2.reason.contains("The test alone: contradicted"),
-        "{}",
-        c2.reason
-    );
+    assert_says(&c2, Verdict::AtCeiling, "The test alone: contradicted");
     // Conventional NE at 98%, the heuristic at 40%: C3 is decided by its test.
     let c3 = claim(&sets, "C3");
     assert_eq!(c3.verdict, Verdict::Contradicted, "{}", c3.reason);
@@ -509,8 +488,7 @@ fn c4_at_five_runs_per_group_cannot_be_decided() {
     }
     assert!(sets.groups.values().all(|g| g.len() == 27));
     let c = claim(&sets, "C4");
-    assert_eq!(c.verdict, Verdict::CannotDecide, "{}", c.reason);
-    assert!(c.reason.contains("is at least 1.032"), "{}", c.reason);
+    assert_says(&c, Verdict::CannotDecide, "is at least 1.032");
     assert_eq!(c4_runs_needed(26, 10), Some(8));
     assert!(c.needs.contains("8 runs per group type"), "{}", c.needs);
 }

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use polars::prelude::{Column, DataFrame};
+use polars::prelude::{Column, DataFrame, NamedFrom, Series as PlSeries};
 
 use super::write_table;
 
@@ -19,7 +19,7 @@ use crate::claims::Options;
 use crate::error::{Exit, UsageError};
 use crate::plots::{Series, category_chart};
 use crate::report::result_sets;
-use crate::runs::read_rows;
+use crate::runs::{Row, read_rows};
 use crate::sensitivity;
 
 /// Arguments of `calibrate`.
@@ -64,11 +64,7 @@ struct Point {
 
 impl Point {
     fn label(&self) -> String {
-        if self.settings.is_empty() {
-            self.source.clone()
-        } else {
-            format!("{}: {}", self.source, self.settings.join(", "))
-        }
+        point_label(&self.source, &self.settings)
     }
 
     fn whole(&self) -> bool {
@@ -96,24 +92,28 @@ fn points_of(dir: &Path) -> anyhow::Result<Vec<(PathBuf, Vec<String>)>> {
     }
 }
 
-fn has_runs(dir: &Path) -> bool {
-    std::fs::read_dir(dir).is_ok_and(|mut it| {
+/// The runs of `dir` of the given `methods`, and how many files could not be read whole (1
+/// when it holds no run file yet).
+pub(super) fn rows_of(dir: &Path, methods: &[&str]) -> anyhow::Result<(Vec<Row>, usize)> {
+    let has_runs = std::fs::read_dir(dir).is_ok_and(|mut it| {
         it.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".mcap")))
-    })
+    });
+    let (rows, bad) = if has_runs {
+        read_rows(&[dir.to_path_buf()], None)?
+    } else {
+        (Vec::new(), 1)
+    };
+    let rows = rows
+        .into_iter()
+        .filter(|r| methods.contains(&r.method.as_str()))
+        .collect();
+    Ok((rows, bad))
 }
 
 fn read_point(source: &str, dir: PathBuf, settings: Vec<String>) -> anyhow::Result<Point> {
     // Only heuristic runs count: the neuro-evolution results are held out.
     let expected = sensitivity::expected_runs_of_method(&dir, "heuristic");
-    let (rows, bad) = if has_runs(&dir) {
-        read_rows(std::slice::from_ref(&dir), None)?
-    } else {
-        (Vec::new(), 1)
-    };
-    let rows: Vec<_> = rows
-        .into_iter()
-        .filter(|r| r.method == "heuristic")
-        .collect();
+    let (rows, bad) = rows_of(&dir, &["heuristic"])?;
     let runs = rows.iter().filter(|r| r.rrvg.is_some()).count();
     let mechanics = rows
         .first()
@@ -250,28 +250,49 @@ pub(super) fn point_columns(
     points: &[(&str, &PathBuf, &[String])],
 ) -> Vec<Column> {
     let mut cols = vec![
-        Column::new(
-            "source".into(),
-            points.iter().map(|p| p.0.to_owned()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "point_dir".into(),
-            points
-                .iter()
-                .map(|p| p.1.display().to_string())
-                .collect::<Vec<_>>(),
-        ),
+        column("source", points, |p| p.0.to_owned()),
+        column("point_dir", points, |p| p.1.display().to_string()),
     ];
     for k in keys {
-        cols.push(Column::new(
-            k.as_str().into(),
-            points
-                .iter()
-                .map(|p| setting(p.2, k).map(str::to_owned))
-                .collect::<Vec<_>>(),
-        ));
+        cols.push(column(k, points, |p| setting(p.2, k).map(str::to_owned)));
     }
     cols
+}
+
+/// Warns on stderr when a point (`label`) has no runs of `kind` yet (`none_note` follows
+/// that), or is not `whole`: `runs` read of the `expected`, so that its `what` are partial.
+pub(super) fn warn_if_partial(
+    label: &str,
+    (whole, runs, expected): (bool, usize, Option<usize>),
+    kind: &str,
+    none_note: &str,
+    what: &str,
+) {
+    if runs == 0 {
+        eprintln!("warning: {label}: no {kind} runs yet{none_note}");
+    } else if !whole {
+        eprintln!(
+            "warning: {label}: {runs} of {} {kind} runs read (its {what} are partial)",
+            expected.map_or("?".to_owned(), |n| n.to_string())
+        );
+    }
+}
+
+/// A point as warnings name it: its input directory, and its settings if it has any.
+pub(super) fn point_label(source: &str, settings: &[String]) -> String {
+    if settings.is_empty() {
+        source.to_owned()
+    } else {
+        format!("{source}: {}", settings.join(", "))
+    }
+}
+
+/// A table column named `name` with `value` of each row.
+pub(super) fn column<R, T>(name: &str, rows: &[R], value: impl Fn(&R) -> T) -> Column
+where
+    PlSeries: NamedFrom<Vec<T>, [T]>,
+{
+    Column::new(name.into(), rows.iter().map(value).collect::<Vec<_>>())
 }
 
 /// The value of `key` in `KEY=VALUE` settings, if they name it.
@@ -313,82 +334,31 @@ fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame>
         .map(|p| (p.source.as_str(), &p.dir, p.settings.as_slice()))
         .collect();
     cols.extend(point_columns(keys, &named));
-    let f = |g: &dyn Fn(&Fit) -> Option<f64>| ranked.iter().map(|p| g(&p.fit)).collect::<Vec<_>>();
-    cols.push(Column::new("objective".into(), f(&|x| x.objective)));
-    cols.push(Column::new(
-        "fit".into(),
-        ranked
-            .iter()
-            .map(|p| p.fit.objective.map(fit_word))
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "cells".into(),
-        ranked
-            .iter()
-            .map(|p| p.fit.cells.len() as u64)
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "table7_matches".into(),
-        ranked
-            .iter()
-            .map(|p| p.fit.table7_matches as u64)
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "c1_verdict".into(),
-        ranked.iter().map(|p| p.fit.c1.0).collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new("c1_p".into(), f(&|x| x.c1.1)));
-    cols.push(Column::new("sd_ratio".into(), f(&|x| x.sd_ratio)));
-    cols.push(Column::new(
-        "supply_specialized".into(),
-        f(&|x| x.supply[0]),
-    ));
-    cols.push(Column::new(
-        "supply_non_specialized".into(),
-        f(&|x| x.supply[1]),
-    ));
-    cols.push(Column::new(
-        "evaluated_specialized".into(),
-        f(&|x| x.evaluated[0]),
-    ));
-    cols.push(Column::new(
-        "evaluated_non_specialized".into(),
-        f(&|x| x.evaluated[1]),
-    ));
-    cols.push(Column::new(
-        "heuristic_runs".into(),
-        ranked.iter().map(|p| p.runs as u64).collect::<Vec<_>>(),
-    ));
+    cols.extend([
+        column("objective", ranked, |p| p.fit.objective),
+        column("fit", ranked, |p| p.fit.objective.map(fit_word)),
+        column("cells", ranked, |p| p.fit.cells.len() as u64),
+        column("table7_matches", ranked, |p| p.fit.table7_matches as u64),
+        column("c1_verdict", ranked, |p| p.fit.c1.0),
+        column("c1_p", ranked, |p| p.fit.c1.1),
+        column("sd_ratio", ranked, |p| p.fit.sd_ratio),
+        column("supply_specialized", ranked, |p| p.fit.supply[0]),
+        column("supply_non_specialized", ranked, |p| p.fit.supply[1]),
+        column("evaluated_specialized", ranked, |p| p.fit.evaluated[0]),
+        column("evaluated_non_specialized", ranked, |p| p.fit.evaluated[1]),
+        column("heuristic_runs", ranked, |p| p.runs as u64),
+    ]);
     if ranked.iter().any(|p| p.headroom.is_some()) {
-        cols.push(Column::new(
-            "headroom".into(),
-            ranked
-                .iter()
-                .map(|p| p.headroom.as_ref().map(|h| h.0))
-                .collect::<Vec<_>>(),
-        ));
-        cols.push(Column::new(
-            "headroom_reading".into(),
-            ranked
-                .iter()
-                .map(|p| {
-                    p.headroom
-                        .as_ref()
-                        .and_then(|h| h.1.as_ref())
-                        .map(headroom::reading_label)
-                })
-                .collect::<Vec<_>>(),
-        ));
-        cols.push(Column::new(
-            "chosen".into(),
-            ranked
-                .iter()
-                .map(|p| chosen.as_ref() == Some(&p.dir))
-                .collect::<Vec<_>>(),
-        ));
+        cols.extend([
+            column("headroom", ranked, |p| p.headroom.as_ref().map(|h| h.0)),
+            column("headroom_reading", ranked, |p| {
+                p.headroom
+                    .as_ref()
+                    .and_then(|h| h.1.as_ref())
+                    .map(headroom::reading_label)
+            }),
+            column("chosen", ranked, |p| chosen.as_ref() == Some(&p.dir)),
+        ]);
     }
     Ok(DataFrame::new(ranked.len(), cols)?)
 }
@@ -399,41 +369,22 @@ fn cells_frame(ranked: &[&Point]) -> anyhow::Result<DataFrame> {
         .enumerate()
         .flat_map(|(k, p)| p.fit.cells.iter().map(move |c| (k, c)))
         .collect();
-    let g = |f: &dyn Fn(&calibrate::Cell) -> f64| {
-        rows.iter()
-            .map(|(_, c)| Some(f(c)).filter(|v| v.is_finite()))
-            .collect::<Vec<_>>()
+    let finite = |name: &str, f: fn(&calibrate::Cell) -> f64| {
+        column(name, &rows, |(_, c)| Some(f(c)).filter(|v| v.is_finite()))
     };
     let cols = vec![
-        Column::new(
-            "rank".into(),
-            rows.iter().map(|(k, _)| *k as u64 + 1).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "point_dir".into(),
-            rows.iter()
-                .map(|(k, _)| ranked[*k].dir.display().to_string())
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "set".into(),
-            rows.iter()
-                .map(|(_, c)| TABLE8_SETS[c.set])
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "structure".into(),
-            rows.iter().map(|(_, c)| c.structure).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "runs".into(),
-            rows.iter().map(|(_, c)| c.runs as u64).collect::<Vec<_>>(),
-        ),
-        Column::new("mean_rrvg".into(), g(&|c| c.mean)),
-        Column::new("sd_rrvg".into(), g(&|c| c.sd)),
-        Column::new("paper_mean_rrvg".into(), g(&|c| c.paper_mean)),
-        Column::new("paper_sd_rrvg".into(), g(&|c| c.paper_sd)),
-        Column::new("log_ratio".into(), g(&calibrate::Cell::log_ratio)),
+        column("rank", &rows, |(k, _)| *k as u64 + 1),
+        column("point_dir", &rows, |(k, _)| {
+            ranked[*k].dir.display().to_string()
+        }),
+        column("set", &rows, |(_, c)| TABLE8_SETS[c.set]),
+        column("structure", &rows, |(_, c)| c.structure),
+        column("runs", &rows, |(_, c)| c.runs as u64),
+        finite("mean_rrvg", |c| c.mean),
+        finite("sd_rrvg", |c| c.sd),
+        finite("paper_mean_rrvg", |c| c.paper_mean),
+        finite("paper_sd_rrvg", |c| c.paper_sd),
+        finite("log_ratio", calibrate::Cell::log_ratio),
     ];
     Ok(DataFrame::new(rows.len(), cols)?)
 }
@@ -614,16 +565,8 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
         let source = d.display().to_string();
         for (dir, settings) in points_of(d)? {
             let p = read_point(&source, dir, settings)?;
-            if p.runs == 0 {
-                eprintln!("warning: {}: no heuristic runs yet", p.label());
-            } else if !p.whole() {
-                eprintln!(
-                    "warning: {}: {} of {} heuristic runs read (its figures are partial)",
-                    p.label(),
-                    p.runs,
-                    p.expected.map_or("?".to_owned(), |n| n.to_string())
-                );
-            }
+            let tally = (p.whole(), p.runs, p.expected);
+            warn_if_partial(&p.label(), tally, "heuristic", "", "figures");
             points.push(p);
         }
     }

@@ -359,21 +359,14 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
         generation: args.generation,
         test: args.test,
     };
-    let Roles {
-        key,
-        agents,
-        group,
-        counts,
-        warnings,
-        notes,
-    } = analyze(&RunSource::from(&args.file), selection)?;
-    for w in &warnings {
+    let r = analyze(&RunSource::from(&args.file), selection)?;
+    for w in &r.warnings {
         eprintln!("warning: {w}");
     }
-    for n in &notes {
+    for n in &r.notes {
         eprintln!("note: {n}");
     }
-    let code = if warnings.is_empty() {
+    let code = if r.warnings.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(Exit::Partial)
@@ -382,8 +375,8 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
         Format::Json => {
             let out = serde_json::json!({
                 "file": args.file,
-                "epoch": {"generation": key.generation, "epoch": key.epoch, "test": key.test},
-                "counts": match counts {
+                "epoch": {"generation": r.key.generation, "epoch": r.key.epoch, "test": r.key.test},
+                "counts": match r.counts {
                     CountSource::Summary => serde_json::json!({"source": "summary"}),
                     CountSource::Frames { first, end, frames, stride } => serde_json::json!({
                         "source": "frames",
@@ -392,25 +385,28 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                         "frame_stride": stride,
                     }),
                 },
-                "agents": agents,
+                "agents": r.agents,
                 "group": {
-                    "detectors": group.detectors,
-                    "evaluators": group.evaluators,
-                    "communicators": group.communicators,
-                    "unspecialized": group.unspecialized,
-                    "inactive": group.inactive,
-                    "caste": group.caste.map(Role::name),
+                    "detectors": r.group.detectors,
+                    "evaluators": r.group.evaluators,
+                    "communicators": r.group.communicators,
+                    "unspecialized": r.group.unspecialized,
+                    "inactive": r.group.inactive,
+                    "caste": r.group.caste.map(Role::name),
                 },
             });
             redrock_schemas::outln!("{}", serde_json::to_string_pretty(&out)?)?;
         }
-        Format::Csv => super::print_csv(&mut table(&agents)?)?,
+        Format::Csv => super::print_csv(&mut table(&r.agents)?)?,
         Format::Table => {
-            match counts {
-                CountSource::Summary => redrock_schemas::outln!("{}: {key}", args.file.display()),
+            match r.counts {
+                CountSource::Summary => {
+                    redrock_schemas::outln!("{}: {}", args.file.display(), r.key)
+                }
                 CountSource::Frames { first, end, .. } => redrock_schemas::outln!(
-                    "{}: {key}, from its frames of iterations {first}..{end} (no summary)",
-                    args.file.display()
+                    "{}: {}, from its frames of iterations {first}..{end} (no summary)",
+                    args.file.display(),
+                    r.key
                 ),
             }?;
             redrock_schemas::outln!(
@@ -422,7 +418,7 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
                 "communicate",
                 "idle"
             )?;
-            for a in &agents {
+            for a in &r.agents {
                 redrock_schemas::outln!(
                     "{:>5} {:>7.3} {:>8.3} {:>7.3} {:>11.3} {:>7.3}  {}",
                     a.agent,
@@ -436,12 +432,12 @@ pub fn run(args: &RolesArgs) -> anyhow::Result<ExitCode> {
             }
             redrock_schemas::outln!(
                 "group: detectors {:.2}, evaluators {:.2}, communicators {:.2}, unspecialized {:.2}, inactive {}; caste: {}",
-                group.detectors,
-                group.evaluators,
-                group.communicators,
-                group.unspecialized,
-                group.inactive,
-                group.caste.map_or("none", Role::name)
+                r.group.detectors,
+                r.group.evaluators,
+                r.group.communicators,
+                r.group.unspecialized,
+                r.group.inactive,
+                r.group.caste.map_or("none", Role::name)
             )?;
         }
     }

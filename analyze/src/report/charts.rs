@@ -22,7 +22,7 @@ type RowFilter = dyn Fn(&Row) -> bool;
 
 /// Writes the report's SVG plots into `dir`.
 pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
-    use crate::plots::{Series, marked_chart, mean_sd_chart};
+    use crate::plots::{Series, Spread, mean_sd_chart};
     let done: Vec<&Row> = rows.iter().filter(|r| r.rrvg.is_some()).collect();
     let classes: [(&str, &RowFilter); 4] = [
         ("specialized heuristic", &|r| {
@@ -58,10 +58,9 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
     mean_sd_chart(
         &dir.join("rrvg_by_structure.svg"),
         "Test-simulation RRVG by degree of structure (mean +- sd over runs)",
-        "degree of structure",
-        "RRVG",
+        ("degree of structure", "RRVG"),
         &by_structure,
-        true,
+        &Spread::Bars,
     )?;
     // Per-generation curves of each NE method (mean, band +- sd over the runs that have a
     // value there). The test curves start from the random team, at generation -1.
@@ -196,7 +195,13 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
         } else {
             format!("{title} (triangles: bursts)")
         };
-        marked_chart(&dir.join(file), &title, "generation", y, &series, &marks)?;
+        mean_sd_chart(
+            &dir.join(file),
+            &title,
+            ("generation", y),
+            &series,
+            &Spread::Band(&marks),
+        )?;
     }
     // The deployed team's actions per generation, per method.
     for (method, label) in [
@@ -238,10 +243,9 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
         mean_sd_chart(
             &dir.join(format!("actions_{method}.svg")),
             &format!("{label}: deployed team's share of iterations per action (mean over runs)"),
-            "generation",
-            "share",
+            ("generation", "share"),
             &series,
-            false,
+            &Spread::Band(&[]),
         )?;
     }
     // Composition over generations, per method: roles and FOV of the deployed team.
@@ -297,10 +301,9 @@ pub fn plots(dir: &std::path::Path, rows: &[Row]) -> anyhow::Result<()> {
                 mean_sd_chart(
                     &dir.join(file),
                     &title,
-                    "generation",
-                    "share",
+                    ("generation", "share"),
                     &series,
-                    false,
+                    &Spread::Band(&[]),
                 )?;
             }
         }

@@ -209,15 +209,9 @@ fn the_learning_verdict_section_names_both_baselines() {
         .filter(|l| l.starts_with("| conventional NE |"))
         .collect();
     assert_eq!(rows.len(), 2, "{md}");
-    assert!(
-        rows[0].contains("| **holds** | the random team | 6 |"),
-        "{}",
-        rows[0]
-    );
-    assert!(
-        rows[1].contains("| **holds** | random search | 6 |"),
-        "{}",
-        rows[1]
-    );
+    for (row, against) in rows.iter().zip(["the random team", "random search"]) {
+        let want = format!("| **holds** | {against} | 6 |");
+        assert!(row.contains(&want), "{row}");
+    }
     assert!(md.contains("**conventional NE: holds.** the final teams beat both baselines"));
 }

@@ -165,15 +165,20 @@ fn parse(opcode: u8, body: &[u8], at: impl Into<Place>) -> Result<Record<'_>, Da
         .map_err(|e| Damage(format!("{} {at} does not parse: {e}", kind(opcode))))
 }
 
-/// The full check of a finished file (`experiment verify`, `--resume --verify`): see the
-/// module. `check_structure` has passed.
-pub(super) fn check_sections(path: &std::path::Path) -> Result<Verified, Damage> {
+/// The file at `path`, buffered for a streaming pass, and its size in bytes.
+fn open_buffered(path: &std::path::Path) -> Result<(BufReader<File>, u64), Damage> {
     let file = File::open(path).map_err(|e| Damage(format!("cannot open: {e}")))?;
     let size = file
         .metadata()
         .map_err(|e| Damage(format!("cannot stat: {e}")))?
         .len();
-    let mut file = BufReader::with_capacity(1 << 16, file);
+    Ok((BufReader::with_capacity(1 << 16, file), size))
+}
+
+/// The full check of a finished file (`experiment verify`, `--resume --verify`): see the
+/// module. `check_structure` has passed.
+pub(super) fn check_sections(path: &std::path::Path) -> Result<Verified, Damage> {
+    let (mut file, size) = open_buffered(path)?;
     let magic = mcap::MAGIC.len() as u64;
     let footer_at = size - magic - FOOTER_BYTES;
     file.seek(SeekFrom::Start(footer_at))
@@ -258,12 +263,7 @@ pub(super) fn check_sections(path: &std::path::Path) -> Result<Verified, Damage>
 /// `DataEnd`, the summary section's against the footer, each in one streaming pass. A
 /// finished redrock file always records both.
 pub(super) fn check_crcs(path: &std::path::Path) -> Result<(), Damage> {
-    let file = File::open(path).map_err(|e| Damage(format!("cannot open: {e}")))?;
-    let size = file
-        .metadata()
-        .map_err(|e| Damage(format!("cannot stat: {e}")))?
-        .len();
-    let mut file = BufReader::with_capacity(1 << 16, file);
+    let (mut file, size) = open_buffered(path)?;
     let magic = mcap::MAGIC.len() as u64;
     let Some(footer_at) = size.checked_sub(magic + FOOTER_BYTES) else {
         return Err(Damage(format!("{size} bytes: too short for an MCAP file")));

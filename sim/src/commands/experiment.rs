@@ -9,9 +9,8 @@ use std::sync::OnceLock;
 use super::ConfigFlags;
 use super::progress_bar;
 use crate::error::Exit;
-use crate::experiment::runner::{
-    self, Observer, Request, parse_shard, parse_structures, parse_vary,
-};
+use crate::experiment::plan::{parse_shard, parse_structures, parse_vary};
+use crate::experiment::runner::{self, Observer, Request};
 use crate::presets::Preset;
 use crate::record::{RecordLevel, RunOutcome};
 use crate::spec::Method;

@@ -71,34 +71,22 @@ pub struct RunArgs {
 /// Applies the length flags to `config` and validates it; an error names the flag that set
 /// the setting out of its range.
 fn apply_lengths(config: &mut Config, args: &RunArgs) -> Result<(), UsageError> {
+    // Each flag and the setting it sets; the value given and the field, in the same order.
+    let (sim, evo) = (&mut config.simulation, &mut config.evolution);
     let flags = [
-        (
-            "--iterations",
-            "simulation.iterations",
-            args.iterations,
-            &mut config.simulation.iterations,
-        ),
-        (
-            "--generations",
-            "evolution.generations",
-            args.generations,
-            &mut config.evolution.generations,
-        ),
-        (
-            "--epochs",
-            "evolution.epochs",
-            args.epochs,
-            &mut config.evolution.epochs,
-        ),
-        (
-            "--epoch-iterations",
-            "evolution.epoch_iterations",
-            args.epoch_iterations,
-            &mut config.evolution.epoch_iterations,
-        ),
+        ("--iterations", "simulation.iterations"),
+        ("--generations", "evolution.generations"),
+        ("--epochs", "evolution.epochs"),
+        ("--epoch-iterations", "evolution.epoch_iterations"),
+    ];
+    let values = [
+        (args.iterations, &mut sim.iterations),
+        (args.generations, &mut evo.generations),
+        (args.epochs, &mut evo.epochs),
+        (args.epoch_iterations, &mut evo.epoch_iterations),
     ];
     let mut given = Vec::new();
-    for (flag, key, value, field) in flags {
+    for ((flag, key), (value, field)) in flags.into_iter().zip(values) {
         if let Some(v) = value {
             *field = v;
             given.push((flag, key, v));

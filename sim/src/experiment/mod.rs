@@ -13,6 +13,7 @@ use crate::spec::{Method, RunSpec, SpecError};
 use redrock_schemas::config::Config;
 
 pub mod lock;
+pub mod plan;
 pub mod runner;
 
 /// One run of the grid, as listed in `experiment.toml`.

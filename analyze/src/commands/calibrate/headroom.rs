@@ -4,13 +4,12 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use polars::prelude::{Column, DataFrame};
+use polars::prelude::DataFrame;
 
 use crate::headroom::{self, ByMechanics, HEADROOM_SHARE, Headroom, METHODS, STRUCTURES, Verdict};
-use crate::runs::read_rows;
 use crate::sensitivity;
 
-use super::{has_runs, point_columns, points_of};
+use super::{column, point_columns, point_label, points_of, rows_of, warn_if_partial};
 
 /// One point of a headroom sweep.
 pub(super) struct HeadroomPoint {
@@ -32,11 +31,7 @@ pub(super) struct HeadroomPoint {
 
 impl HeadroomPoint {
     pub(super) fn label(&self) -> String {
-        if self.settings.is_empty() {
-            self.source.clone()
-        } else {
-            format!("{}: {}", self.source, self.settings.join(", "))
-        }
+        point_label(&self.source, &self.settings)
     }
 
     /// `KEY=VALUE` per varied key.
@@ -64,15 +59,7 @@ pub(super) fn read_points(dirs: &[PathBuf]) -> anyhow::Result<Vec<HeadroomPoint>
                 .iter()
                 .map(|m| sensitivity::expected_runs_of_method(&dir, m))
                 .sum::<Option<usize>>();
-            let (rows, bad) = if has_runs(&dir) {
-                read_rows(std::slice::from_ref(&dir), None)?
-            } else {
-                (Vec::new(), 1)
-            };
-            let rows: Vec<_> = rows
-                .into_iter()
-                .filter(|r| METHODS.contains(&r.method.as_str()))
-                .collect();
+            let (rows, bad) = rows_of(&dir, &METHODS)?;
             let config = rows.first().map(|r| r.config_toml.as_str());
             let p = HeadroomPoint {
                 source: source.clone(),
@@ -85,16 +72,8 @@ pub(super) fn read_points(dirs: &[PathBuf]) -> anyhow::Result<Vec<HeadroomPoint>
                 expected,
                 bad,
             };
-            if p.runs == 0 {
-                eprintln!("warning: {}: no NE runs yet (headroom)", p.label());
-            } else if !p.whole() {
-                eprintln!(
-                    "warning: {}: {} of {} NE runs read (its headroom is partial)",
-                    p.label(),
-                    p.runs,
-                    p.expected.map_or("?".to_owned(), |n| n.to_string())
-                );
-            }
+            let tally = (p.whole(), p.runs, p.expected);
+            warn_if_partial(&p.label(), tally, "NE", " (headroom)", "headroom");
             out.push(p);
         }
     }
@@ -225,38 +204,17 @@ pub(super) fn frames(
         .map(|p| (p.source.as_str(), &p.dir, p.settings.as_slice()))
         .collect();
     let mut cols = point_columns(keys, &named);
-    cols.push(Column::new(
-        "motor_outputs".into(),
-        points
-            .iter()
-            .map(|p| p.reading.as_ref().map(|r| r.0.clone()))
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "initial_weight_limit".into(),
-        points
-            .iter()
-            .map(|p| p.reading.as_ref().map(|r| r.1))
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "headroom".into(),
-        points
-            .iter()
-            .map(|p| p.headroom.verdict.word())
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "max_share".into(),
-        points
-            .iter()
-            .map(|p| p.headroom.max_share())
-            .collect::<Vec<_>>(),
-    ));
-    cols.push(Column::new(
-        "ne_runs".into(),
-        points.iter().map(|p| p.runs as u64).collect::<Vec<_>>(),
-    ));
+    cols.extend([
+        column("motor_outputs", points, |p| {
+            p.reading.as_ref().map(|r| r.0.clone())
+        }),
+        column("initial_weight_limit", points, |p| {
+            p.reading.as_ref().map(|r| r.1)
+        }),
+        column("headroom", points, |p| p.headroom.verdict.word()),
+        column("max_share", points, |p| p.headroom.max_share()),
+        column("ne_runs", points, |p| p.runs as u64),
+    ]);
     let points_df = DataFrame::new(points.len(), cols)?;
 
     let cells: Vec<(&HeadroomPoint, &headroom::Cell)> = points
@@ -266,33 +224,14 @@ pub(super) fn frames(
     let cells_df = DataFrame::new(
         cells.len(),
         vec![
-            Column::new(
-                "point_dir".into(),
-                cells
-                    .iter()
-                    .map(|(p, _)| p.dir.display().to_string())
-                    .collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "method".into(),
-                cells.iter().map(|(_, c)| c.method).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "structure".into(),
-                cells.iter().map(|(_, c)| c.structure).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "runs".into(),
-                cells.iter().map(|(_, c)| c.runs as u64).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "generation0_evaluated_fraction".into(),
-                cells.iter().map(|(_, c)| c.share).collect::<Vec<_>>(),
-            ),
-            Column::new(
-                "random_team_evaluated_fraction".into(),
-                cells.iter().map(|(_, c)| c.random_team).collect::<Vec<_>>(),
-            ),
+            column("point_dir", &cells, |(p, _)| p.dir.display().to_string()),
+            column("method", &cells, |(_, c)| c.method),
+            column("structure", &cells, |(_, c)| c.structure),
+            column("runs", &cells, |(_, c)| c.runs as u64),
+            column("generation0_evaluated_fraction", &cells, |(_, c)| c.share),
+            column("random_team_evaluated_fraction", &cells, |(_, c)| {
+                c.random_team
+            }),
         ],
     )?;
     Ok((points_df, cells_df))

@@ -52,23 +52,15 @@ pub(super) fn check_summary(
         match parse(opcode, body, at)? {
             Record::Schema { header, data: d } => {
                 let value = (header.name, header.encoding, d.into_owned());
-                if data.schemas.get(&header.id) != Some(&value) {
-                    return Err(Damage(format!(
-                        "the summary's Schema at byte {at} (schema {}) is not the data \
-                         section's schema of that id",
-                        header.id
-                    )));
-                }
+                as_in_data(
+                    data.schemas.get(&header.id),
+                    &value,
+                    "Schema",
+                    header.id,
+                    at,
+                )?;
             }
-            Record::Channel(c) => {
-                if data.channels.get(&c.id) != Some(&c) {
-                    return Err(Damage(format!(
-                        "the summary's Channel at byte {at} (channel {}) is not the data \
-                         section's channel of that id",
-                        c.id
-                    )));
-                }
-            }
+            Record::Channel(c) => as_in_data(data.channels.get(&c.id), &c, "Channel", c.id, at)?,
             Record::ChunkIndex(index) => {
                 let chunk = data.chunks.get(chunk_indexes).ok_or_else(|| {
                     Damage(format!(
@@ -267,38 +259,47 @@ fn check_chunk_index(index: &records::ChunkIndex, chunk: &Chunk, at: u64) -> Res
     Ok(())
 }
 
+/// A summary's `record` (Schema or Channel, with `id`, at byte `at`) against the data
+/// section's record of that id, `in_data`.
+fn as_in_data<T: PartialEq>(
+    in_data: Option<&T>,
+    summary: &T,
+    record: &str,
+    id: u16,
+    at: u64,
+) -> Result<(), Damage> {
+    if in_data == Some(summary) {
+        return Ok(());
+    }
+    let kind = record.to_lowercase();
+    Err(Damage(format!(
+        "the summary's {record} at byte {at} ({kind} {id}) is not the data section's {kind} of \
+         that id"
+    )))
+}
+
 /// The statistics against what the data section holds.
 fn check_statistics(s: &records::Statistics, data: &DataSection, at: u64) -> Result<(), Damage> {
+    // A count of the Statistics record (u16 or u32) and a length here.
+    fn count(said: impl Into<u64>, is: usize) -> (u64, u64) {
+        (said.into(), is as u64)
+    }
     let (first, last) = data.times.unwrap_or((0, 0));
-    for (field, said, is) in [
-        ("message_count", s.message_count, data.messages),
-        (
-            "schema_count",
-            u64::from(s.schema_count),
-            data.schemas.len() as u64,
-        ),
-        (
-            "channel_count",
-            u64::from(s.channel_count),
-            data.channels.len() as u64,
-        ),
+    for (field, (said, is)) in [
+        ("message_count", (s.message_count, data.messages)),
+        ("schema_count", count(s.schema_count, data.schemas.len())),
+        ("channel_count", count(s.channel_count, data.channels.len())),
         (
             "attachment_count",
-            u64::from(s.attachment_count),
-            data.attachments.len() as u64,
+            count(s.attachment_count, data.attachments.len()),
         ),
         (
             "metadata_count",
-            u64::from(s.metadata_count),
-            data.metadata.len() as u64,
+            count(s.metadata_count, data.metadata.len()),
         ),
-        (
-            "chunk_count",
-            u64::from(s.chunk_count),
-            data.chunks.len() as u64,
-        ),
-        ("message_start_time", s.message_start_time, first),
-        ("message_end_time", s.message_end_time, last),
+        ("chunk_count", count(s.chunk_count, data.chunks.len())),
+        ("message_start_time", (s.message_start_time, first)),
+        ("message_end_time", (s.message_end_time, last)),
     ] {
         if said != is {
             return Err(Damage(format!(
