@@ -329,7 +329,7 @@ const LAYERS: [(&str, &[&[&str]]); 5] = [
     (
         "analyze/src",
         &[
-            &["stats", "roles", "plots", "config_diff"],
+            &["stats", "roles", "plots", "config_diff", "sweep"],
             &["ingest"],
             &["error"],
             &["runs"],
@@ -461,4 +461,24 @@ fn modules_reach_names_through_their_owners() {
         "names taken through the crate root's re-exports:\n{}",
         offenders.join("\n")
     );
+}
+
+/// No source file outside the tests holds more than 800 lines: a file that grows past that
+/// usually holds two jobs, and is split by job (ARCHITECTURE.md, "Files by job").
+#[test]
+fn no_source_file_is_over_800_lines() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for krate in CRATES {
+        rust_files_but_tests(&root.join(krate), &mut files);
+    }
+    assert!(files.len() > 100, "the crates' sources are found");
+    let long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let lines = std::fs::read_to_string(f).unwrap().lines().count();
+            (lines > 800).then(|| format!("{} ({lines} lines)", f.display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "split by job:\n{}", long.join("\n"));
 }

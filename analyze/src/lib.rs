@@ -35,3 +35,4 @@ pub mod roles;
 pub mod runs;
 pub mod sensitivity;
 pub mod stats;
+pub mod sweep;

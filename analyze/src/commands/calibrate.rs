@@ -20,7 +20,7 @@ use crate::error::{Exit, UsageError};
 use crate::plots::{Series, category_chart};
 use crate::report::result_sets;
 use crate::runs::{Row, read_rows};
-use crate::sensitivity;
+use crate::sweep;
 
 /// Arguments of `calibrate`.
 #[derive(Debug, clap::Args)]
@@ -76,7 +76,7 @@ impl Point {
 /// experiment.
 fn points_of(dir: &Path) -> anyhow::Result<Vec<(PathBuf, Vec<String>)>> {
     if dir.join("sweep.toml").exists() {
-        let m = sensitivity::read_manifest(dir).map_err(|e| UsageError(e.to_string()))?;
+        let m = sweep::read_manifest(dir).map_err(|e| UsageError(e.to_string()))?;
         Ok(m.points
             .into_iter()
             .map(|p| (dir.join(p.dir), p.settings))
@@ -112,7 +112,7 @@ pub(super) fn rows_of(dir: &Path, methods: &[&str]) -> anyhow::Result<(Vec<Row>,
 
 fn read_point(source: &str, dir: PathBuf, settings: Vec<String>) -> anyhow::Result<Point> {
     // Only heuristic runs count: the neuro-evolution results are held out.
-    let expected = sensitivity::expected_runs_of_method(&dir, "heuristic");
+    let expected = sweep::expected_runs_of_method(&dir, "heuristic");
     let (rows, bad) = rows_of(&dir, &["heuristic"])?;
     let runs = rows.iter().filter(|r| r.rrvg.is_some()).count();
     let mechanics = rows

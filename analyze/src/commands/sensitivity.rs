@@ -15,6 +15,7 @@ use crate::error::{Exit, UsageError};
 use crate::plots::{Series, category_chart, verdict_map};
 use crate::runs::read_rows;
 use crate::sensitivity::{self, PointResult, SETS};
+use crate::sweep;
 
 /// Arguments of `sensitivity`.
 #[derive(Debug, clap::Args)]
@@ -146,7 +147,7 @@ fn file_part(settings: &[String]) -> String {
 /// plots' file names.
 fn plots(
     dir: &std::path::Path,
-    vary: &[sensitivity::Varied],
+    vary: &[sweep::Varied],
     points: &[PointResult],
 ) -> anyhow::Result<Vec<String>> {
     let mut names = Vec::new();
@@ -257,7 +258,7 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
             .into());
         }
     }
-    let manifest = sensitivity::same_points(&args.dirs).map_err(|e| UsageError(e.to_string()))?;
+    let manifest = sweep::same_points(&args.dirs).map_err(|e| UsageError(e.to_string()))?;
     let mut problems = 0usize;
     let mut baseline_rows = Vec::new();
     let mut baseline_expected = Some(0usize);
@@ -273,7 +274,7 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
         problems += bad;
         baseline_rows.extend(rows);
         baseline_expected = baseline_expected
-            .zip(sensitivity::expected_runs(d))
+            .zip(sweep::expected_runs(d))
             .map(|(a, b)| a + b);
     }
     let mut points = Vec::new();
@@ -287,7 +288,7 @@ pub fn run(args: &SensitivityArgs) -> anyhow::Result<ExitCode> {
         let expected: Option<usize> = args
             .dirs
             .iter()
-            .map(|d| sensitivity::expected_runs(&d.join(&p.dir)))
+            .map(|d| sweep::expected_runs(&d.join(&p.dir)))
             .chain(std::iter::once(baseline_expected))
             .sum();
         let has_runs = dirs.iter().any(|d| {

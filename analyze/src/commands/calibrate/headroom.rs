@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use polars::prelude::DataFrame;
 
 use crate::headroom::{self, ByMechanics, HEADROOM_SHARE, Headroom, METHODS, STRUCTURES, Verdict};
-use crate::sensitivity;
+use crate::sweep;
 
 use super::{column, point_columns, point_label, points_of, rows_of, warn_if_partial};
 
@@ -57,7 +57,7 @@ pub(super) fn read_points(dirs: &[PathBuf]) -> anyhow::Result<Vec<HeadroomPoint>
         for (dir, settings) in points_of(d)? {
             let expected = METHODS
                 .iter()
-                .map(|m| sensitivity::expected_runs_of_method(&dir, m))
+                .map(|m| sweep::expected_runs_of_method(&dir, m))
                 .sum::<Option<usize>>();
             let (rows, bad) = rows_of(&dir, &METHODS)?;
             let config = rows.first().map(|r| r.config_toml.as_str());
