@@ -397,4 +397,40 @@ fn calibrate_headroom_is_what_generation_0s_test_events_show() {
         "{md}"
     );
     assert!(md.contains("## Eligible points"), "{md}");
+
+    // A point with a run missing and a point with none: both named, the headroom partial,
+    // exit 3. Each point's grid holds 2 methods x 3 structures x 2 runs = 12 NE runs.
+    let short = ne.join("valued_rocks=300,initial_weight_limit=10");
+    std::fs::remove_file(short.join("cone-s5-r01.mcap")).unwrap();
+    let empty = ne.join("valued_rocks=40000,initial_weight_limit=1");
+    for f in common::files(&empty) {
+        if f.extension().is_some_and(|x| x == "mcap") {
+            std::fs::remove_file(f).unwrap();
+        }
+    }
+    let o = redrock()
+        .args([
+            "analyze",
+            "calibrate",
+            "--headroom",
+            s(&ne),
+            "--out",
+            s(&out),
+        ])
+        .output()
+        .unwrap();
+    common::expect_code(&o, 3);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains(
+            "world.valued_rocks=300, evolution.initial_weight_limit=10: 11 of 12 NE runs read \
+             (its headroom is partial)"
+        ),
+        "{stderr}"
+    );
+    assert!(
+        stderr
+            .contains("world.valued_rocks=40000, evolution.initial_weight_limit=1: no NE runs yet"),
+        "{stderr}"
+    );
 }

@@ -50,12 +50,8 @@ struct Point {
     /// `KEY=VALUE` per varied key (empty for a plain experiment).
     settings: Vec<String>,
     fit: Fit,
-    /// Heuristic runs read with a test simulation.
-    runs: usize,
-    /// Runs its grid holds, if its `experiment.toml` could be read.
-    expected: Option<usize>,
-    /// Files that could not be read whole.
-    bad: usize,
+    /// Its heuristic runs read.
+    tally: Tally,
     /// Its task mechanics, from its runs' configuration.
     mechanics: Option<toml::Table>,
     /// With `--headroom`: the condition at its mechanics, and the reading that meets it.
@@ -66,9 +62,36 @@ impl Point {
     fn label(&self) -> String {
         point_label(&self.source, &self.settings)
     }
+}
 
-    fn whole(&self) -> bool {
+/// How many of a point's runs (of the methods it is read for) were read.
+pub(super) struct Tally {
+    /// Runs read with a test simulation.
+    pub(super) runs: usize,
+    /// Runs its grid holds, if its `experiment.toml` could be read.
+    pub(super) expected: Option<usize>,
+    /// Files that could not be read whole.
+    pub(super) bad: usize,
+}
+
+impl Tally {
+    /// Every run of the grid read, and nothing damaged.
+    pub(super) fn whole(&self) -> bool {
         self.bad == 0 && self.expected.is_some_and(|n| n == self.runs)
+    }
+
+    /// Warns on stderr when the point (`label`) has no `kind` runs yet, or is not whole
+    /// (`partial` says what that makes partial).
+    pub(super) fn warn(&self, label: &str, kind: &str, partial: &str) {
+        if self.runs == 0 {
+            eprintln!("warning: {label}: no {kind} runs yet");
+        } else if !self.whole() {
+            eprintln!(
+                "warning: {label}: {} of {} {kind} runs read ({partial})",
+                self.runs,
+                self.expected.map_or("?".to_owned(), |n| n.to_string())
+            );
+        }
     }
 }
 
@@ -92,9 +115,9 @@ fn points_of(dir: &Path) -> anyhow::Result<Vec<(PathBuf, Vec<String>)>> {
     }
 }
 
-/// The runs of `dir` of the given `methods`, and how many files could not be read whole (1
-/// when it holds no run file yet).
-pub(super) fn rows_of(dir: &Path, methods: &[&str]) -> anyhow::Result<(Vec<Row>, usize)> {
+/// The runs of `dir` of the given `methods`, and how many of its grid's runs of those
+/// methods were read (a directory with no run file yet counts one file unread).
+pub(super) fn rows_of(dir: &Path, methods: &[&str]) -> anyhow::Result<(Vec<Row>, Tally)> {
     let has_runs = std::fs::read_dir(dir).is_ok_and(|mut it| {
         it.any(|e| e.is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".mcap")))
     });
@@ -103,18 +126,24 @@ pub(super) fn rows_of(dir: &Path, methods: &[&str]) -> anyhow::Result<(Vec<Row>,
     } else {
         (Vec::new(), 1)
     };
-    let rows = rows
+    let rows: Vec<Row> = rows
         .into_iter()
         .filter(|r| methods.contains(&r.method.as_str()))
         .collect();
-    Ok((rows, bad))
+    let tally = Tally {
+        runs: rows.iter().filter(|r| r.rrvg.is_some()).count(),
+        expected: methods
+            .iter()
+            .map(|m| sweep::expected_runs_of_method(dir, m))
+            .sum(),
+        bad,
+    };
+    Ok((rows, tally))
 }
 
 fn read_point(source: &str, dir: PathBuf, settings: Vec<String>) -> anyhow::Result<Point> {
     // Only heuristic runs count: the neuro-evolution results are held out.
-    let expected = sweep::expected_runs_of_method(&dir, "heuristic");
-    let (rows, bad) = rows_of(&dir, &["heuristic"])?;
-    let runs = rows.iter().filter(|r| r.rrvg.is_some()).count();
+    let (rows, tally) = rows_of(&dir, &["heuristic"])?;
     let mechanics = rows
         .first()
         .and_then(|r| crate::headroom::mechanics(&r.config_toml));
@@ -128,9 +157,7 @@ fn read_point(source: &str, dir: PathBuf, settings: Vec<String>) -> anyhow::Resu
         dir,
         settings,
         fit,
-        runs,
-        expected,
-        bad,
+        tally,
         mechanics,
         headroom: None,
     })
@@ -259,25 +286,6 @@ pub(super) fn point_columns(
     cols
 }
 
-/// Warns on stderr when a point (`label`) has no runs of `kind` yet (`none_note` follows
-/// that), or is not `whole`: `runs` read of the `expected`, so that its `what` are partial.
-pub(super) fn warn_if_partial(
-    label: &str,
-    (whole, runs, expected): (bool, usize, Option<usize>),
-    kind: &str,
-    none_note: &str,
-    what: &str,
-) {
-    if runs == 0 {
-        eprintln!("warning: {label}: no {kind} runs yet{none_note}");
-    } else if !whole {
-        eprintln!(
-            "warning: {label}: {runs} of {} {kind} runs read (its {what} are partial)",
-            expected.map_or("?".to_owned(), |n| n.to_string())
-        );
-    }
-}
-
 /// A point as warnings name it: its input directory, and its settings if it has any.
 pub(super) fn point_label(source: &str, settings: &[String]) -> String {
     if settings.is_empty() {
@@ -346,7 +354,7 @@ fn points_frame(keys: &[String], ranked: &[&Point]) -> anyhow::Result<DataFrame>
         column("supply_non_specialized", ranked, |p| p.fit.supply[1]),
         column("evaluated_specialized", ranked, |p| p.fit.evaluated[0]),
         column("evaluated_non_specialized", ranked, |p| p.fit.evaluated[1]),
-        column("heuristic_runs", ranked, |p| p.runs as u64),
+        column("heuristic_runs", ranked, |p| p.tally.runs as u64),
     ]);
     if ranked.iter().any(|p| p.headroom.is_some()) {
         cols.extend([
@@ -565,8 +573,8 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
         let source = d.display().to_string();
         for (dir, settings) in points_of(d)? {
             let p = read_point(&source, dir, settings)?;
-            let tally = (p.whole(), p.runs, p.expected);
-            warn_if_partial(&p.label(), tally, "heuristic", "", "figures");
+            p.tally
+                .warn(&p.label(), "heuristic", "its figures are partial");
             points.push(p);
         }
     }
@@ -676,7 +684,8 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<ExitCode> {
         ranking
     })?;
     eprintln!("{}", out.join("calibration.md").display());
-    let partial = points.iter().any(|p| !p.whole()) || headroom_points.iter().any(|p| !p.whole());
+    let partial =
+        points.iter().any(|p| !p.tally.whole()) || headroom_points.iter().any(|p| !p.tally.whole());
     Ok(if partial {
         ExitCode::from(Exit::Partial)
     } else {

@@ -7,9 +7,8 @@ use std::path::PathBuf;
 use polars::prelude::DataFrame;
 
 use crate::headroom::{self, ByMechanics, HEADROOM_SHARE, Headroom, METHODS, STRUCTURES, Verdict};
-use crate::sweep;
 
-use super::{column, point_columns, point_label, points_of, rows_of, warn_if_partial};
+use super::{Tally, column, point_columns, point_label, points_of, rows_of};
 
 /// One point of a headroom sweep.
 pub(super) struct HeadroomPoint {
@@ -21,12 +20,8 @@ pub(super) struct HeadroomPoint {
     /// Its task mechanics, from its runs' configuration.
     pub(super) mechanics: Option<toml::Table>,
     pub(super) headroom: Headroom,
-    /// NE runs read.
-    runs: usize,
-    /// NE runs its grid holds.
-    expected: Option<usize>,
-    /// Files that could not be read whole.
-    bad: usize,
+    /// Its NE runs read.
+    pub(super) tally: Tally,
 }
 
 impl HeadroomPoint {
@@ -37,10 +32,6 @@ impl HeadroomPoint {
     /// `KEY=VALUE` per varied key.
     pub(super) fn settings(&self) -> &[String] {
         &self.settings
-    }
-
-    pub(super) fn whole(&self) -> bool {
-        self.bad == 0 && self.expected.is_some_and(|n| n == self.runs)
     }
 }
 
@@ -55,25 +46,18 @@ pub(super) fn read_points(dirs: &[PathBuf]) -> anyhow::Result<Vec<HeadroomPoint>
     for d in dirs {
         let source = d.display().to_string();
         for (dir, settings) in points_of(d)? {
-            let expected = METHODS
-                .iter()
-                .map(|m| sweep::expected_runs_of_method(&dir, m))
-                .sum::<Option<usize>>();
-            let (rows, bad) = rows_of(&dir, &METHODS)?;
+            let (rows, tally) = rows_of(&dir, &METHODS)?;
             let config = rows.first().map(|r| r.config_toml.as_str());
             let p = HeadroomPoint {
                 source: source.clone(),
                 reading: config.and_then(headroom::reading),
                 mechanics: config.and_then(headroom::mechanics),
                 headroom: headroom::headroom(&rows),
-                runs: rows.iter().filter(|r| r.rrvg.is_some()).count(),
                 dir,
                 settings,
-                expected,
-                bad,
+                tally,
             };
-            let tally = (p.whole(), p.runs, p.expected);
-            warn_if_partial(&p.label(), tally, "NE", " (headroom)", "headroom");
+            p.tally.warn(&p.label(), "NE", "its headroom is partial");
             out.push(p);
         }
     }
@@ -213,7 +197,7 @@ pub(super) fn frames(
         }),
         column("headroom", points, |p| p.headroom.verdict.word()),
         column("max_share", points, |p| p.headroom.max_share()),
-        column("ne_runs", points, |p| p.runs as u64),
+        column("ne_runs", points, |p| p.tally.runs as u64),
     ]);
     let points_df = DataFrame::new(points.len(), cols)?;
 
