@@ -375,7 +375,7 @@ fn bad_input_is_named_with_its_exit_code() {
     std::fs::set_permissions(&fake, perms).unwrap();
     let o = (0..3)
         .map(|_| {
-            common::replay_spawning(&mcap)
+            common::replay_spawning(&mcap, common::free_port())
                 .env("PATH", &bin)
                 .output()
                 .unwrap()

@@ -12,10 +12,10 @@ use std::process::Command;
 
 use common::{s, tmp};
 
-/// The real `rerun` on PATH (CI installs rerun-sdk before the tests).
 /// A short run with frames, for replays whose viewer is the point.
 const QUICK_RUN: &str = "--group Q --structure 7 --seed 1 --iterations 40 --record frames";
 
+/// The real `rerun` on PATH (CI installs rerun-sdk before the tests).
 fn real_rerun() -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
     std::env::split_paths(&path)
@@ -132,8 +132,7 @@ fn spawn_and_look(
         attempt += 1;
         let _ = std::fs::remove_file(&viewer.pid_file);
         let port = common::free_port();
-        let out = common::redrock()
-            .args(["replay", s(mcap), "--spawn", "--port", &port.to_string()])
+        let out = common::replay_spawning(mcap, port)
             .args(bind_args)
             .env("PATH", &path)
             .output()
@@ -202,7 +201,7 @@ fn the_viewer_is_asked_to_bind_loopback_by_default() {
                 bin.display(),
                 std::env::var("PATH").unwrap_or_default()
             );
-            let child = common::replay_spawning(&mcap)
+            let child = common::replay_spawning(&mcap, common::free_port())
                 .args(*bind)
                 .env("PATH", &path)
                 .stdout(std::process::Stdio::null())

@@ -65,12 +65,8 @@ pub fn mean_sd_chart(
     series: &[Series],
     spread: &Spread,
 ) -> anyhow::Result<()> {
-    let (bars, marks) = match spread {
-        Spread::Bars => (true, &[][..]),
-        Spread::Band(marks) => (false, *marks),
-    };
     let whole = |x: f64| format!("{x:.0}");
-    chart_with(path, title, (x_desc, &whole), y_desc, series, bars, marks)
+    chart_with(path, title, (x_desc, &whole), y_desc, series, spread)
 }
 
 /// As [`mean_sd_chart`] with [`Spread::Bars`], on categories: the series' x is an index into
@@ -91,7 +87,7 @@ pub fn category_chart(
             String::new()
         }
     };
-    chart_with(path, title, (x_desc, &label), y_desc, series, true, &[])
+    chart_with(path, title, (x_desc, &label), y_desc, series, &Spread::Bars)
 }
 
 fn chart_with(
@@ -100,9 +96,12 @@ fn chart_with(
     (x_desc, x_label): (&str, &dyn Fn(f64) -> String),
     y_desc: &str,
     series: &[Series],
-    bars: bool,
-    marks: &[(usize, Vec<f64>)],
+    spread: &Spread,
 ) -> anyhow::Result<()> {
+    let (bars, marks) = match spread {
+        Spread::Bars => (true, &[][..]),
+        Spread::Band(marks) => (false, *marks),
+    };
     // A point that is not a number (a fitness of -inf in a log: no genotype was evaluated)
     // has no place on the chart; the rest are drawn.
     let finite: Vec<Series> = series

@@ -125,16 +125,10 @@ pub fn free_port() -> u16 {
         .port()
 }
 
-/// `redrock replay RUN --spawn --port P` on a free port `P`, to be given its `PATH` and run.
-pub fn replay_spawning(run: &Path) -> Command {
+/// `redrock replay RUN --spawn --port PORT`, to be given its `PATH` and run.
+pub fn replay_spawning(run: &Path, port: u16) -> Command {
     let mut c = redrock();
-    c.args([
-        "replay",
-        s(run),
-        "--spawn",
-        "--port",
-        &free_port().to_string(),
-    ]);
+    c.args(["replay", s(run), "--spawn", "--port", &port.to_string()]);
     c
 }
 
