@@ -92,17 +92,7 @@ fn calibrate_ranks_points_by_the_objective() {
     let plain = dir.path().join("plain");
     sweep(&plain, &["--set", "heuristic.fov_voxels=49"]);
     let out = dir.path().join("cal");
-    let o = redrock()
-        .args([
-            "analyze",
-            "calibrate",
-            s(&coarse),
-            s(&plain),
-            "--out",
-            s(&out),
-        ])
-        .output()
-        .unwrap();
+    let o = common::analyze(&["calibrate", s(&coarse), s(&plain), "--out", s(&out)]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rows = ranked(&out);
     assert_eq!(rows.len(), 4);
@@ -142,10 +132,7 @@ fn calibrate_ranks_points_by_the_objective() {
     // A run missing: still ranked, with a warning naming the point, exit 3.
     let victim = coarse.join("valued_rocks=3000/heuristic-Q-s7-r01.mcap");
     std::fs::remove_file(&victim).unwrap();
-    let o = redrock()
-        .args(["analyze", "calibrate", s(&coarse), "--out", s(&out)])
-        .output()
-        .unwrap();
+    let o = common::analyze(&["calibrate", s(&coarse), "--out", s(&out)]);
     common::expect_code(&o, 3);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -286,19 +273,15 @@ fn calibrate_headroom_is_what_generation_0s_test_events_show() {
         ],
     );
     let out = dir.path().join("cal");
-    let o = redrock()
-        .args([
-            "analyze",
-            "calibrate",
-            s(&heuristic),
-            s(&unmatched),
-            "--headroom",
-            s(&ne),
-            "--out",
-            s(&out),
-        ])
-        .output()
-        .unwrap();
+    let o = common::analyze(&[
+        "calibrate",
+        s(&heuristic),
+        s(&unmatched),
+        "--headroom",
+        s(&ne),
+        "--out",
+        s(&out),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 
     // From the files: (supply, limit) -> (method, structure) -> shares.
@@ -408,17 +391,7 @@ fn calibrate_headroom_is_what_generation_0s_test_events_show() {
             std::fs::remove_file(f).unwrap();
         }
     }
-    let o = redrock()
-        .args([
-            "analyze",
-            "calibrate",
-            "--headroom",
-            s(&ne),
-            "--out",
-            s(&out),
-        ])
-        .output()
-        .unwrap();
+    let o = common::analyze(&["calibrate", "--headroom", s(&ne), "--out", s(&out)]);
     common::expect_code(&o, 3);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
